@@ -1,0 +1,9 @@
+"""The numpy-only math of Canned Animations: Bezier curves, splines, timing, rotations and the animation model.
+
+Nothing in this package imports bpy, mathutils or bmesh; it runs anywhere numpy does.
+"""
+
+from .bezier import bezier, de_casteljau
+from .rotations import slerp
+
+__all__ = ["bezier", "de_casteljau", "slerp"]
