@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Installs the independent readers the export read-back tests use: assimp (Debian assimp-utils) and Khronos
+# gltf-validator (npm, into a local folder, not global). Idempotent: does nothing when both are already there.
+#   CANIM_TOOLS_DIR  where the npm package goes (default: .venv/tools, already git- and ruff-ignored)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+TOOLS_DIR=${CANIM_TOOLS_DIR:-.venv/tools}
+GLTF_VALIDATOR_VERSION=${GLTF_VALIDATOR_VERSION:-2.0.0-dev.3.10}
+
+if command -v assimp >/dev/null 2>&1; then
+  echo "install_tools: assimp present ($(command -v assimp))"
+else
+  SUDO=""
+  [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  echo "install_tools: installing assimp-utils (apt-get)"
+  # update only when the package is unknown: the lists may be absent on a fresh machine
+  apt-cache show assimp-utils >/dev/null 2>&1 || $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends assimp-utils >/dev/null
+  command -v assimp >/dev/null
+fi
+
+if [ -f "$TOOLS_DIR/node_modules/gltf-validator/package.json" ]; then
+  echo "install_tools: gltf-validator present ($TOOLS_DIR)"
+else
+  command -v npm >/dev/null || { echo "install_tools: npm not found (needs Node.js)" >&2; exit 1; }
+  echo "install_tools: installing gltf-validator@$GLTF_VALIDATOR_VERSION (npm, $TOOLS_DIR)"
+  mkdir -p "$TOOLS_DIR"
+  npm install --prefix "$TOOLS_DIR" --no-save --no-audit --no-fund --loglevel=error \
+    "gltf-validator@$GLTF_VALIDATOR_VERSION" >/dev/null
+  node -e "require(process.argv[1])" "$(cd "$TOOLS_DIR" && pwd)/node_modules/gltf-validator"
+fi
