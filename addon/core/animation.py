@@ -1,0 +1,559 @@
+"""The animation model: preset format version 1 (load / validate / dump) and sampling of both animations.
+
+A preset describes one canned animation twice: the *interpolating* animation passes **through** every key at its
+time, the *approximating* one only passes **near** the keys (the keys act as control points). Both share the keys,
+the timing and the rotation interpolation; they differ in the position (and scale) curve family.
+
+Conventions: times in seconds; locations in metres; quaternions ``[w, x, y, z]`` (normalised on load); Euler angles
+in degrees, Blender's convention (``[x, y, z]`` angles, the mode names the order the axes are applied about fixed
+axes). Every validation error is a :class:`PresetError` naming the file, the JSON path and the reason.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import rotations, splines, timing
+from .fileio import write_text_atomic
+
+FORMAT = "canned-animation"
+VERSION = 1
+NAME_PATTERN = re.compile(r"[a-z0-9_]+")
+AVATAR_SHAPES = ("sphere", "cube")
+EULER_ORDERS = ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX")
+VARIANTS = ("interpolating", "approximating")
+# A loop's last key is its seam: it must repeat the first key, up to this tolerance (locations in metres, rotations
+# as the angle between them in radians, scale factors).
+SEAM_TOLERANCE = 1e-6
+
+DEFAULTS = {
+    "description": "",
+    "avatar": {"shape": "sphere", "size": 1.0},
+    "fps": 24,
+    "loop": False,
+    "position": {"interpolating": "catmull_rom", "approximating": "bspline", "options": {}, "constant_speed": False},
+    "rotation": {"interpolation": "slerp", "euler_order": "XYZ"},
+    "timing": {"easing": "linear"},
+}
+
+
+class PresetError(ValueError):
+    """A preset that cannot be used. ``str(e)`` is ``"FILE: JSON.PATH: reason"``."""
+
+    def __init__(self, file: str, path: str, reason: str):
+        self.file = str(file)
+        self.path = path or "(top level)"
+        self.reason = reason
+        super().__init__(f"{self.file}: {self.path}: {self.reason}")
+
+
+@dataclass(frozen=True)
+class Key:
+    """One key frame. ``rotation`` / ``scale`` are always resolved (a key that gives none holds the previous key's);
+    ``rotation_given`` / ``scale_given`` remember what the preset said, so that dumping gives the same JSON back."""
+
+    time: float
+    location: tuple[float, float, float]
+    rotation: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)  # unit, wxyz
+    euler: tuple[float, float, float] | None = None  # degrees, when the preset gave Euler angles
+    euler_order: str | None = None
+    scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    easing: str | None = None  # easing of the segment that starts at this key (None: the animation's default)
+    rotation_given: bool = True
+    scale_given: bool = True
+
+
+@dataclass(frozen=True)
+class Animation:
+    name: str
+    keys: tuple[Key, ...]
+    description: str = ""
+    avatar_shape: str = "sphere"
+    avatar_size: float = 1.0
+    fps: float = 24
+    loop: bool = False
+    interpolating: str = "catmull_rom"
+    approximating: str = "bspline"
+    options: dict = field(default_factory=dict)
+    constant_speed: bool = False
+    rotation_mode: str = "slerp"
+    euler_order: str = "XYZ"
+    easing: str = "linear"
+    source: str = "<memory>"
+
+    @property
+    def times(self) -> np.ndarray:
+        return np.array([k.time for k in self.keys], dtype=float)
+
+    @property
+    def duration(self) -> float:
+        return self.keys[-1].time - self.keys[0].time
+
+    def family(self, variant: str) -> str:
+        return {"interpolating": self.interpolating, "approximating": self.approximating}[variant]
+
+    def action_name(self, variant: str) -> str:
+        return f"{self.name}.{variant}"
+
+
+@dataclass(frozen=True)
+class Samples:
+    """One animation sampled once per frame. ``rotation`` is unit and sign-continuous (wxyz)."""
+
+    name: str  # the action name, ``<animation>.<variant>``
+    variant: str
+    fps: float
+    frame: np.ndarray  # (N,) int
+    time: np.ndarray  # (N,) seconds, frame / fps
+    location: np.ndarray  # (N, 3)
+    rotation: np.ndarray  # (N, 4) wxyz
+    scale: np.ndarray  # (N, 3)
+
+    def __len__(self) -> int:
+        return len(self.frame)
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Loading and validation
+
+
+def load(path: str | os.PathLike) -> Animation:
+    """Read and validate a preset file."""
+    source = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise PresetError(source, "", f"not UTF-8 text ({exc.reason})") from None
+    except OSError as exc:
+        raise PresetError(source, "", f"cannot read the file ({exc.strerror or exc})") from None
+    return loads(text, source=source)
+
+
+def loads(text: str, *, source: str = "<string>") -> Animation:
+    """Parse and validate preset JSON text."""
+    if not text.strip():
+        raise PresetError(source, "", "the file is empty (expected a JSON object)")
+    try:
+        data = json.loads(text, parse_constant=_refuse_constant)
+    except _NonFinite as exc:
+        raise PresetError(source, "", f"{exc.args[0]} is not allowed: every number must be finite") from None
+    except json.JSONDecodeError as exc:
+        raise PresetError(source, "", f"invalid JSON at line {exc.lineno} column {exc.colno}: {exc.msg}") from None
+    except RecursionError:
+        raise PresetError(source, "", "invalid JSON: nested too deeply") from None
+    return from_dict(data, source=source)
+
+
+class _NonFinite(Exception):
+    pass
+
+
+def _refuse_constant(name: str):
+    raise _NonFinite(name)
+
+
+def from_dict(data: Any, *, source: str = "<memory>") -> Animation:
+    """Validate a parsed preset (a dict as from ``json.load``) and return the :class:`Animation`."""
+    v = _Validator(source)
+    top = v.mapping(data, "")
+    v.allowed(
+        top,
+        "",
+        required={"format", "version", "name", "keys"},
+        optional={"description", "avatar", "fps", "loop", "position", "rotation", "timing"},
+    )
+    if top["format"] != FORMAT:
+        v.fail("format", f"must be {FORMAT!r}, got {top['format']!r}")
+    if not isinstance(top["version"], int) or isinstance(top["version"], bool) or top["version"] != VERSION:
+        v.fail("version", f"unsupported version {top['version']!r}; this reader knows version {VERSION}")
+    name = v.string(top["name"], "name")
+    if not NAME_PATTERN.fullmatch(name):
+        v.fail("name", f"{name!r} must match [a-z0-9_]+ (it is a file stem and an action name: no paths, no spaces)")
+    description = v.string(top.get("description", ""), "description")
+
+    avatar = v.mapping(top.get("avatar", DEFAULTS["avatar"]), "avatar")
+    v.allowed(avatar, "avatar", optional={"shape", "size"})
+    shape = v.choice(avatar.get("shape", "sphere"), "avatar.shape", AVATAR_SHAPES)
+    size = v.number(avatar.get("size", 1.0), "avatar.size", positive=True)
+
+    fps = v.number(top.get("fps", DEFAULTS["fps"]), "fps", positive=True)
+    if fps > 1000:
+        v.fail("fps", f"{fps:g} frames per second is beyond what Blender plays (at most 1000)")
+    loop = v.boolean(top.get("loop", False), "loop")
+
+    position = v.mapping(top.get("position", {}), "position")
+    v.allowed(position, "position", optional={"interpolating", "approximating", "options", "constant_speed"})
+    interpolating = v.choice(
+        position.get("interpolating", "catmull_rom"), "position.interpolating", tuple(splines.INTERPOLATING)
+    )
+    approximating = v.choice(
+        position.get("approximating", "bspline"), "position.approximating", tuple(splines.APPROXIMATING)
+    )
+    options = v.mapping(position.get("options", {}), "position.options")
+    allowed_options = set(splines.FAMILY_OPTIONS.get(interpolating, ())) | set(
+        splines.FAMILY_OPTIONS.get(approximating, ())
+    )
+    for option, value in options.items():
+        if option not in allowed_options:
+            valid = ", ".join(sorted(allowed_options)) or "none"
+            v.fail(
+                f"position.options.{option}",
+                f"unknown option for {interpolating} / {approximating} (valid: {valid})",
+            )
+        v.number(value, f"position.options.{option}")
+    options = {k: float(val) for k, val in options.items()}
+    constant_speed = v.boolean(position.get("constant_speed", False), "position.constant_speed")
+
+    rotation = v.mapping(top.get("rotation", {}), "rotation")
+    v.allowed(rotation, "rotation", optional={"interpolation", "euler_order"})
+    rotation_mode = v.choice(rotation.get("interpolation", "slerp"), "rotation.interpolation", rotations.ROTATION_MODES)
+    euler_order = v.choice(rotation.get("euler_order", "XYZ"), "rotation.euler_order", EULER_ORDERS)
+
+    timing_spec = v.mapping(top.get("timing", {}), "timing")
+    v.allowed(timing_spec, "timing", optional={"easing"})
+    easing = v.choice(timing_spec.get("easing", "linear"), "timing.easing", timing.EASINGS)
+
+    raw_keys = top["keys"]
+    if not isinstance(raw_keys, list):
+        v.fail("keys", f"must be a list of key objects, got {_kind(raw_keys)}")
+    if len(raw_keys) < 2:
+        v.fail("keys", f"at least 2 keys are needed, got {len(raw_keys)}")
+    keys: list[Key] = []
+    for i, raw in enumerate(raw_keys):
+        keys.append(_key(v, raw, f"keys[{i}]", keys[-1] if keys else None, euler_order))
+        if i and keys[i].time <= keys[i - 1].time:
+            relation = "duplicates" if keys[i].time == keys[i - 1].time else "comes before"
+            v.fail(
+                f"keys[{i}].time",
+                f"{keys[i].time:g} {relation} keys[{i - 1}].time = {keys[i - 1].time:g}; times must strictly increase",
+            )
+
+    if constant_speed and (easing != "linear" or any(k.easing not in (None, "linear") for k in keys[:-1])):
+        v.fail("position.constant_speed", "constant speed re-times the whole path and cannot be combined with easing")
+    if loop:
+        _check_seam(v, keys)
+    return Animation(
+        name=name,
+        keys=tuple(keys),
+        description=description,
+        avatar_shape=shape,
+        avatar_size=size,
+        fps=fps,
+        loop=loop,
+        interpolating=interpolating,
+        approximating=approximating,
+        options=options,
+        constant_speed=constant_speed,
+        rotation_mode=rotation_mode,
+        euler_order=euler_order,
+        easing=easing,
+        source=source,
+    )
+
+
+def _key(v: _Validator, raw: Any, path: str, previous: Key | None, default_order: str) -> Key:
+    key = v.mapping(raw, path)
+    v.allowed(key, path, required={"time", "location"}, optional={"rotation", "scale", "easing"})
+    time = v.number(key["time"], f"{path}.time")
+    location = v.vector(key["location"], f"{path}.location", 3)
+    euler = euler_order = None
+    if "rotation" in key:
+        spec = v.mapping(key["rotation"], f"{path}.rotation")
+        if "quaternion" in spec:
+            v.allowed(spec, f"{path}.rotation", required={"quaternion"})
+            q = np.array(v.vector(spec["quaternion"], f"{path}.rotation.quaternion", 4))
+            length = float(np.sqrt(q @ q))
+            if not length > 1e-12 or not math.isfinite(length):
+                v.fail(f"{path}.rotation.quaternion", "a zero quaternion is not a rotation")
+            quat = tuple(float(c) for c in q / length)
+        elif "euler" in spec:
+            v.allowed(spec, f"{path}.rotation", required={"euler"}, optional={"order"})
+            euler = v.vector(spec["euler"], f"{path}.rotation.euler", 3)
+            euler_order = v.choice(spec.get("order", default_order), f"{path}.rotation.order", EULER_ORDERS)
+            q = rotations.from_euler(np.radians(euler), order=euler_order)
+            quat = tuple(float(c) for c in q)
+        else:
+            v.fail(f"{path}.rotation", 'give either {"quaternion": [w, x, y, z]} or {"euler": [x, y, z], "order": …}')
+        rotation_given = True
+    else:
+        quat = previous.rotation if previous else (1.0, 0.0, 0.0, 0.0)
+        rotation_given = False
+    if "scale" in key:
+        scale = v.vector(key["scale"], f"{path}.scale", 3)
+        if any(s == 0 for s in scale):
+            v.fail(f"{path}.scale", "a zero scale factor collapses the avatar")
+        scale_given = True
+    else:
+        scale = previous.scale if previous else (1.0, 1.0, 1.0)
+        scale_given = False
+    easing = v.choice(key["easing"], f"{path}.easing", timing.EASINGS) if "easing" in key else None
+    return Key(
+        time=time,
+        location=location,
+        rotation=quat,
+        euler=euler,
+        euler_order=euler_order,
+        scale=scale,
+        easing=easing,
+        rotation_given=rotation_given,
+        scale_given=scale_given,
+    )
+
+
+def _check_seam(v: _Validator, keys: list[Key]) -> None:
+    first, last = keys[0], keys[-1]
+    path = f"keys[{len(keys) - 1}]"
+    gap = float(np.max(np.abs(np.subtract(first.location, last.location))))
+    if gap > SEAM_TOLERANCE:
+        v.fail(f"{path}.location", f"in a loop the last key is the seam and must repeat keys[0] (differs by {gap:g})")
+    angle = float(rotations.angle_between(np.array(first.rotation), np.array(last.rotation)))
+    if angle > SEAM_TOLERANCE:
+        v.fail(
+            f"{path}.rotation",
+            f"in a loop the last key must repeat keys[0]'s orientation (differs by {math.degrees(angle):.3g}°)",
+        )
+    gap = float(np.max(np.abs(np.subtract(first.scale, last.scale))))
+    if gap > SEAM_TOLERANCE:
+        v.fail(f"{path}.scale", f"in a loop the last key must repeat keys[0]'s scale (differs by {gap:g})")
+
+
+def _kind(value: Any) -> str:
+    return {dict: "an object", list: "a list", str: "a string", bool: "a boolean", type(None): "null"}.get(
+        type(value), "a number" if isinstance(value, (int, float)) else type(value).__name__
+    )
+
+
+class _Validator:
+    """Small typed readers that raise :class:`PresetError` with the file and JSON path."""
+
+    def __init__(self, source: str):
+        self.source = source
+
+    def fail(self, path: str, reason: str):
+        raise PresetError(self.source, path, reason)
+
+    def mapping(self, value: Any, path: str) -> dict:
+        if not isinstance(value, dict):
+            self.fail(path, f"must be a JSON object, got {_kind(value)}")
+        return value
+
+    def allowed(self, value: dict, path: str, *, required=frozenset(), optional=frozenset()) -> None:
+        prefix = f"{path}." if path else ""
+        for name in value:
+            if name not in required and name not in optional:
+                valid = ", ".join(sorted(set(required) | set(optional)))
+                self.fail(f"{prefix}{name}", f"unknown field (valid here: {valid})")
+        for name in sorted(required):
+            if name not in value:
+                self.fail(f"{prefix}{name}", "required field is missing")
+
+    def number(self, value: Any, path: str, *, positive: bool = False) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.fail(path, f"must be a number, got {_kind(value)}")
+        try:
+            number = float(value)
+        except OverflowError:
+            self.fail(path, "number is too large")
+        if not math.isfinite(number):
+            self.fail(path, "must be finite (no NaN or infinity)")
+        if positive and number <= 0:
+            self.fail(path, f"must be greater than 0, got {number:g}")
+        return number
+
+    def vector(self, value: Any, path: str, length: int) -> tuple[float, ...]:
+        if not isinstance(value, list):
+            self.fail(path, f"must be a list of {length} numbers, got {_kind(value)}")
+        if len(value) != length:
+            self.fail(path, f"must have {length} numbers, got {len(value)}")
+        return tuple(self.number(c, f"{path}[{i}]") for i, c in enumerate(value))
+
+    def string(self, value: Any, path: str) -> str:
+        if not isinstance(value, str):
+            self.fail(path, f"must be a string, got {_kind(value)}")
+        return value
+
+    def boolean(self, value: Any, path: str) -> bool:
+        if not isinstance(value, bool):
+            self.fail(path, f"must be true or false, got {_kind(value)}")
+        return value
+
+    def choice(self, value: Any, path: str, choices) -> str:
+        if not isinstance(value, str) or value not in choices:
+            shown = repr(value) if isinstance(value, str) else _kind(value)
+            self.fail(path, f"unknown value {shown} (valid: {', '.join(choices)})")
+        return value
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Writing
+
+
+def to_dict(animation: Animation) -> dict:
+    """The preset JSON object of ``animation`` (only what the preset said; defaults are written out explicitly)."""
+    keys = []
+    for key in animation.keys:
+        entry: dict[str, Any] = {"time": key.time, "location": list(key.location)}
+        if key.rotation_given:
+            if key.euler is not None:
+                entry["rotation"] = {"euler": list(key.euler), "order": key.euler_order}
+            else:
+                entry["rotation"] = {"quaternion": list(key.rotation)}
+        if key.scale_given:
+            entry["scale"] = list(key.scale)
+        if key.easing is not None:
+            entry["easing"] = key.easing
+        keys.append(entry)
+    return {
+        "format": FORMAT,
+        "version": VERSION,
+        "name": animation.name,
+        "description": animation.description,
+        "avatar": {"shape": animation.avatar_shape, "size": animation.avatar_size},
+        "fps": int(animation.fps) if float(animation.fps).is_integer() else animation.fps,
+        "loop": animation.loop,
+        "position": {
+            "interpolating": animation.interpolating,
+            "approximating": animation.approximating,
+            "options": dict(animation.options),
+            "constant_speed": animation.constant_speed,
+        },
+        "rotation": {"interpolation": animation.rotation_mode, "euler_order": animation.euler_order},
+        "timing": {"easing": animation.easing},
+        "keys": keys,
+    }
+
+
+def dumps(animation: Animation) -> str:
+    """Preset JSON text: indented, one key per line block, ending with a newline."""
+    return json.dumps(to_dict(animation), indent=2) + "\n"
+
+
+def dump(animation: Animation, path: str | os.PathLike, *, overwrite: bool = False) -> Path:
+    """Write ``animation`` as a preset file, atomically; refuses to replace an existing file unless ``overwrite``."""
+    return write_text_atomic(path, dumps(animation), overwrite=overwrite)
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Sampling
+
+
+def frames_of(animation: Animation, fps: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The integer frames covering the keys' time span at ``fps`` and their times (``frame / fps``)."""
+    fps = float(animation.fps if fps is None else fps)
+    if not (math.isfinite(fps) and fps > 0):
+        raise ValueError(f"fps must be a positive number, got {fps!r}")
+    times = animation.times
+    # A small slack so that a key time that is a whole frame in decimal (0.1 s at 30 fps) is not lost to rounding.
+    first = math.ceil(times[0] * fps - 1e-9)
+    last = math.floor(times[-1] * fps + 1e-9)
+    frame = np.arange(first, last + 1)
+    time = np.clip(frame / fps, times[0], times[-1])
+    return frame, time
+
+
+def position_curves(animation: Animation) -> dict[str, Any]:
+    """The location curve of each variant (a ``CubicBezierChain`` or a ``BezierCurve``), over the key times."""
+    points = np.array([k.location for k in animation.keys])
+    return {variant: _curve(animation, animation.family(variant), animation.times, points) for variant in VARIANTS}
+
+
+def exact_location_chains(animation: Animation) -> dict[str, Any]:
+    """Per variant, the location chain that Blender can hold exactly as Bezier keys, or ``None`` when the motion must
+    be sampled (a single high-order Bezier, easing or constant-speed re-timing change the curve's time law)."""
+    retimed = (
+        animation.constant_speed
+        or animation.easing != "linear"
+        or any(k.easing not in (None, "linear") for k in animation.keys[:-1])
+    )
+    result = {}
+    for variant, curve in position_curves(animation).items():
+        exact = isinstance(curve, splines.CubicBezierChain) and not retimed
+        result[variant] = curve if exact else None
+    return result
+
+
+def _curve(animation: Animation, family: str, times: np.ndarray, points: np.ndarray):
+    options = {k: v for k, v in animation.options.items() if k in splines.FAMILY_OPTIONS.get(family, ())}
+    return splines.make_curve(family, times, points, closed=animation.loop, **options)
+
+
+def sample(animation: Animation, *, fps: float | None = None) -> dict[str, Samples]:
+    """Sample both animations once per frame: ``{"interpolating": Samples, "approximating": Samples}``."""
+    frame, time = frames_of(animation, fps)
+    fps = float(animation.fps if fps is None else fps)
+    key_times = animation.times
+    easings = [k.easing or animation.easing for k in animation.keys[:-1]]
+    eased = time if all(e == "linear" for e in easings) else timing.retime_segments(time, key_times, easings)
+
+    quats = np.array([k.rotation for k in animation.keys])
+    euler_keys = None
+    if animation.rotation_mode in ("euler", "euler_shortest"):
+        euler_keys = np.array([_euler_key(k, animation.euler_order) for k in animation.keys])
+    rotation = rotations.interpolate_keys(
+        key_times,
+        quats,
+        eased,
+        mode=animation.rotation_mode,
+        closed=animation.loop,
+        euler_keys=euler_keys,
+        order=animation.euler_order,
+    )
+    points = np.array([k.location for k in animation.keys])
+    scales = np.array([k.scale for k in animation.keys])
+    result = {}
+    for variant in VARIANTS:
+        family = animation.family(variant)
+        path = _curve(animation, family, key_times, points)
+        if animation.constant_speed:
+            location = path.position(timing.constant_speed_times(path, time))
+        else:
+            location = path.position(eased)
+        if np.ptp(scales, axis=0).max() == 0:  # constant scale: no curve needed (and no overshoot possible)
+            scale = np.broadcast_to(scales[0], (len(time), 3)).copy()
+        else:
+            scale = _curve(animation, family, key_times, scales).position(eased)
+        result[variant] = Samples(
+            name=animation.action_name(variant),
+            variant=variant,
+            fps=fps,
+            frame=frame,
+            time=time,
+            location=location,
+            rotation=rotation,
+            scale=scale,
+        )
+    return result
+
+
+def _euler_key(key: Key, order: str) -> np.ndarray:
+    """A key's Euler angles in radians for ``order``: the preset's own angles when it gave them in that order (so the
+    naive interpolation shows exactly what the user typed, 359° included), else converted from the quaternion."""
+    if key.euler is not None and key.euler_order == order:
+        return np.radians(key.euler)
+    return rotations.to_euler(np.array(key.rotation), order=order)
+
+
+def key_distances(animation: Animation) -> dict[str, np.ndarray]:
+    """Each key's distance from each variant's location curve at the key's time (0 where the curve passes through)."""
+    points = np.array([k.location for k in animation.keys])
+    return {
+        variant: splines.key_distances(curve, animation.times, points)
+        for variant, curve in position_curves(animation).items()
+    }
+
+
+def shipped_presets_dir() -> Path:
+    """The folder of shipped presets: inside the installed extension, or the repository's ``presets/``."""
+    here = Path(__file__).resolve().parent.parent
+    for candidate in (here / "presets", here.parent / "presets"):
+        if candidate.is_dir():
+            return candidate
+    return here / "presets"
