@@ -229,6 +229,8 @@ def from_dict(data: Any, *, source: str = "<memory>") -> Animation:
     keys: list[Key] = []
     for i, raw in enumerate(raw_keys):
         keys.append(_key(v, raw, f"keys[{i}]", keys[-1] if keys else None, euler_order))
+        if i == 0 and keys[0].time < 0:
+            v.fail("keys[0].time", f"{keys[0].time:g} is negative; Blender's timeline starts at frame 0")
         if i and keys[i].time <= keys[i - 1].time:
             relation = "duplicates" if keys[i].time == keys[i - 1].time else "comes before"
             v.fail(

@@ -77,6 +77,7 @@ def test_base_preset_loads_and_normalises():
         ({**BASE, "keys": BASE["keys"][:1]}, "keys", "at least 2 keys"),
         (with_key(2, time=0.5), "keys[2].time", "duplicates"),
         (with_key(2, time=0.25), "keys[2].time", "strictly increase"),
+        (with_key(0, time=-1.0), "keys[0].time", "negative"),
         (with_key(1, time="0.5"), "keys[1].time", "must be a number"),
         (with_key(1, time=True), "keys[1].time", "must be a number"),
         (with_key(1, location=[1, 2]), "keys[1].location", "must have 3 numbers"),

@@ -1,0 +1,184 @@
+"""Bake an :class:`~canned_animations.core.animation.Animation` into Blender: both actions on the avatar.
+
+The one code path shared by the panel's operator and the headless scripts. Nothing about curves or rotations is
+computed here: the core samples, this module writes keys.
+
+Layout after a bake (what the exporters rely on):
+- the avatar (rotation mode QUATERNION) plays ``<name>.interpolating`` as its active action;
+- ``<name>.approximating`` is a strip on a **muted** NLA track ``canim.approximating``, so both are saved and exported;
+- both actions have a fake user; re-baking rewrites their F-curves in place (never stacks new actions or tracks).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import bpy
+
+from ..core import animation as core_animation
+from . import compat, keys
+from .avatar import AVATAR_PROPERTY, create_avatar, find_avatar
+
+KEY_MODES = ("sampled", "exact")
+TRACK_PREFIX = "canim."
+VARIANT_PROPERTY = "canim_variant"
+
+
+@dataclass
+class BakeResult:
+    object: bpy.types.Object
+    actions: dict  # variant -> bpy.types.Action
+    samples: dict  # variant -> core Samples
+    keys_written: int
+    frame_range: tuple[int, int]
+    key_mode: str
+    sampled_fallback: tuple[str, ...] = ()  # variants written sampled although exact keys were asked for
+
+    def summary(self) -> str:
+        frames = self.frame_range[1] - self.frame_range[0] + 1
+        names = " and ".join(a.name for a in self.actions.values())
+        note = f" ({', '.join(self.sampled_fallback)} sampled: not cubic pieces)" if self.sampled_fallback else ""
+        return f"baked {names} on {self.object.name}: {self.keys_written} keys, {frames} frames{note}"
+
+
+def bake_animation(
+    animation: core_animation.Animation,
+    *,
+    scene: bpy.types.Scene | None = None,
+    obj: bpy.types.Object | None = None,
+    key_mode: str = "sampled",
+    avatar_shape: str | None = None,
+) -> BakeResult:
+    """Make (or replace) both actions of ``animation`` on ``obj`` (default: the scene's avatar of this animation,
+    created if missing) and set the scene's fps and frame range. Returns what was made."""
+    if key_mode not in KEY_MODES:
+        raise ValueError(f"key mode must be one of {', '.join(KEY_MODES)}, got {key_mode!r}")
+    scene = scene or bpy.context.scene
+    samples = core_animation.sample(animation)
+    chains = core_animation.exact_location_chains(animation) if key_mode == "exact" else {}
+
+    if obj is None:
+        obj = find_avatar(scene, animation.name)
+    if obj is None:
+        obj = create_avatar(
+            scene,
+            shape=avatar_shape or animation.avatar_shape,
+            size=animation.avatar_size,
+            name=f"{animation.name}_avatar",
+        )
+    obj[AVATAR_PROPERTY] = animation.name
+    obj.rotation_mode = "QUATERNION"
+
+    actions = {}
+    total = 0
+    fallback = []
+    adt = obj.animation_data or obj.animation_data_create()
+    # Each action is written while assigned to the avatar, so that its slot is the avatar's.
+    for variant in reversed(core_animation.VARIANTS):  # approximating first: interpolating ends up active
+        action = _ensure_action(animation.action_name(variant), variant, animation)
+        compat.assign_action(obj, action)
+        chain = chains.get(variant)
+        if key_mode == "exact" and chain is None:
+            fallback.append(variant)
+        total += keys.write_samples(
+            action,
+            obj,
+            samples[variant],
+            key_mode="exact" if chain is not None else "sampled",
+            location_chain=chain,
+            fps=samples[variant].fps,
+        )
+        actions[variant] = action
+    actions = {variant: actions[variant] for variant in core_animation.VARIANTS}
+    _park_on_muted_track(obj, actions["approximating"], "approximating")
+    compat.assign_action(obj, actions["interpolating"])
+    adt.action_extrapolation = "HOLD"
+
+    first, last = int(samples["interpolating"].frame[0]), int(samples["interpolating"].frame[-1])
+    _set_scene_timing(scene, animation.fps, first, last)
+    scene.frame_set(first)
+    return BakeResult(
+        object=obj,
+        actions=actions,
+        samples=samples,
+        keys_written=total,
+        frame_range=(first, last),
+        key_mode=key_mode,
+        sampled_fallback=tuple(fallback),
+    )
+
+
+def _ensure_action(name: str, variant: str, animation) -> bpy.types.Action:
+    action = bpy.data.actions.get(name)
+    if action is None:
+        action = compat.new_action(name)
+    else:
+        compat.clear_action(action)
+    action.use_fake_user = True
+    action[VARIANT_PROPERTY] = variant
+    action["canim_animation"] = animation.name
+    action["canim_description"] = animation.description
+    # Blender's own frame range of the action (exporters that export per action read it).
+    first, last = core_animation.frames_of(animation)[0][[0, -1]]
+    action.use_frame_range = True
+    action.frame_range = (float(first), float(max(last, first + 1)))
+    return action
+
+
+def _park_on_muted_track(obj: bpy.types.Object, action: bpy.types.Action, variant: str) -> None:
+    """Put ``action`` alone on the muted track ``canim.<variant>`` (replacing what the track held)."""
+    adt = obj.animation_data
+    track_name = TRACK_PREFIX + variant
+    track = adt.nla_tracks.get(track_name)
+    if track is None:
+        track = adt.nla_tracks.new()
+        track.name = track_name
+    for strip in list(track.strips):
+        track.strips.remove(strip)
+    start = int(action.frame_range[0])
+    strip = track.strips.new(action.name, start, action)
+    compat.assign_strip_action(strip, action, obj)
+    strip.extrapolation = "HOLD"
+    track.mute = True
+    track.is_solo = False
+
+
+def set_playing(obj: bpy.types.Object, variant: str) -> bpy.types.Action:
+    """Make ``variant`` the avatar's active action; the other variant moves to its muted NLA track."""
+    if variant not in core_animation.VARIANTS:
+        raise ValueError(f"variant must be one of {', '.join(core_animation.VARIANTS)}, got {variant!r}")
+    adt = obj.animation_data
+    if adt is None:
+        raise ValueError(f"{obj.name} has no baked animation")
+    found = {}
+    candidates = [adt.action] + [s.action for t in adt.nla_tracks if t.name.startswith(TRACK_PREFIX) for s in t.strips]
+    for action in candidates:
+        if action is not None and action.get(VARIANT_PROPERTY) in core_animation.VARIANTS:
+            found[action[VARIANT_PROPERTY]] = action
+    if set(found) != set(core_animation.VARIANTS):
+        raise ValueError(
+            f"{obj.name} does not hold both baked animations (found: {', '.join(sorted(found)) or 'none'})"
+        )
+    other = "approximating" if variant == "interpolating" else "interpolating"
+    for track in list(adt.nla_tracks):
+        if track.name.startswith(TRACK_PREFIX):
+            adt.nla_tracks.remove(track)
+    _park_on_muted_track(obj, found[other], other)
+    compat.assign_action(obj, found[variant])
+    return found[variant]
+
+
+def playing_variant(obj: bpy.types.Object) -> str | None:
+    adt = obj.animation_data
+    if adt is None or adt.action is None:
+        return None
+    return adt.action.get(VARIANT_PROPERTY)
+
+
+def _set_scene_timing(scene: bpy.types.Scene, fps: float, first: int, last: int) -> None:
+    # Blender stores fps as an integer over a float base (29.97 = 30 / 1.001).
+    rounded = max(1, round(fps))
+    scene.render.fps = rounded
+    scene.render.fps_base = rounded / fps
+    scene.frame_start = first
+    scene.frame_end = max(last, first)
