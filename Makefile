@@ -1,12 +1,12 @@
-# Canned Animations — the two commands are `make demo` and `make test`; each sets up what it needs.
+# Canned Animations. The two commands are `make demo` (bake every preset to .blend/.fbx/.glb/.csv, plots, previews)
+# and `make test`; each creates .venv and installs what it needs.
 PYTHON ?= python3.11
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
-BPY_SCRIPTS := $(VENV)/lib/python3.11/site-packages/bpy/5.0/scripts
-EXT_TOOL := $(BPY_SCRIPTS)/addons_core/bl_pkg/cli/blender_ext.py
+TOOLS_STAMP := $(VENV)/.tools-installed
 
-.PHONY: demo test test-core test-blender test-compat lint format bench extension clean
+.PHONY: demo test test-core test-blender test-compat tools lint format bench extension presets clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -14,16 +14,30 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -q -e '.[test,blender,plots,dev]'
 	touch $(STAMP)
 
+# assimp (Debian assimp-utils) and Khronos gltf-validator (npm): the independent readers of our exports.
+$(TOOLS_STAMP): .ci/install_tools.sh | $(STAMP)
+	.ci/install_tools.sh
+	touch $(TOOLS_STAMP)
+
+tools: $(TOOLS_STAMP)
+
 demo: $(STAMP)
 	$(PY) blender_scripts/demo.py --out-dir out
 
-test: $(STAMP)
+test: $(STAMP) $(TOOLS_STAMP)
 	$(PY) -m ruff check .
 	$(PY) -m ruff format --check .
 	$(PY) -m pytest -q
 
 test-core: $(STAMP)
 	$(PY) -m pytest -q tests/core
+
+test-blender: $(STAMP) $(TOOLS_STAMP)
+	$(PY) -m pytest -q tests/blender
+
+# The Blender-side tests again under the 4.2 LTS and 4.5 LTS bpy wheels (their own venvs).
+test-compat: $(STAMP)
+	tools/compat_env.sh
 
 lint: $(STAMP)
 	$(PY) -m ruff check .
@@ -36,6 +50,15 @@ format: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/bench_curves.py
 	$(PY) benchmarks/bench_rotations.py
+	$(PY) benchmarks/bench_bake.py
+	$(PY) benchmarks/bench_export.py
+
+# dist/canned_animations-<version>.zip, built and validated by Blender's own extension tool.
+extension: $(STAMP)
+	tools/build_extension.sh
+
+presets: $(STAMP)
+	$(PY) blender_scripts/make_presets.py
 
 clean:
 	rm -rf out dist build *.egg-info
