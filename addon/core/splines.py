@@ -1,0 +1,632 @@
+"""Position curves through (or near) timed key frames: cubic Bezier chains and single Bezier curves.
+
+Every curve is a function of time in seconds. Interpolating families pass through every key at its time; the
+approximating ones (``bezier``, ``bspline``) use the keys as control points and pass through the first and last only.
+
+Most families are built as a ``CubicBezierChain``: one cubic Bezier per key interval. A Hermite piece from key i to
+key i+1 (duration ``h``, outgoing tangent ``m_out_i``, incoming tangent ``m_in_{i+1}``, both in units per second) has
+the control points
+
+    P_i,   P_i + m_out_i h / 3,   P_{i+1} - m_in_{i+1} h / 3,   P_{i+1}.
+
+Where ``m_in_i == m_out_i`` the chain is C1 in time (velocity continuous); C0 always (consecutive pieces share keys).
+
+**Closed curves** (``closed=True``): ``points[-1]`` must equal ``points[0]``; the last key is the seam, the period is
+``times[-1] - times[0]`` and ``evaluate`` wraps ``t`` into it. Tangents at the seam use wrap-around neighbours (key
+n-2 before key 0, key 1 after key n-1), periodic systems for ``natural`` and a periodic B-spline for ``bspline``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+
+from .bezier import _as_control_points, _bezier, elevate, hodograph
+
+__all__ = [
+    "APPROXIMATING",
+    "FAMILY_OPTIONS",
+    "INTERPOLATING",
+    "BezierCurve",
+    "CubicBezierChain",
+    "Junction",
+    "bezier_curve",
+    "bspline",
+    "cardinal",
+    "catmull_rom",
+    "key_distances",
+    "kochanek_bartels",
+    "linear",
+    "make_curve",
+    "natural",
+]
+
+TIME_TOLERANCE = 1e-9  # open curves accept t this far outside their span (rounding of frame / fps), then clamp
+SEAM_TOLERANCE = 1e-9  # closed curves: |points[-1] - points[0]| allowed, relative to the key scale
+
+
+class Junction(NamedTuple):
+    """How two consecutive pieces meet at ``time``: position gap, |velocity jump| (units/s) and the angle in degrees
+    between the two velocities (0 when either is zero)."""
+
+    time: float
+    position_gap: float
+    velocity_jump: float
+    direction_angle_deg: float
+
+
+def _junction(time: float, p_left, p_right, v_left, v_right) -> Junction:
+    nl, nr = float(np.linalg.norm(v_left)), float(np.linalg.norm(v_right))
+    if nl == 0.0 or nr == 0.0:
+        angle = 0.0
+    else:
+        cos = float(np.dot(v_left, v_right)) / (nl * nr)
+        angle = math.degrees(math.acos(min(1.0, max(-1.0, cos))))
+    return Junction(
+        float(time),
+        float(np.linalg.norm(np.asarray(p_right) - p_left)),
+        float(np.linalg.norm(np.asarray(v_right) - v_left)),
+        angle,
+    )
+
+
+def _as_times(t) -> np.ndarray:
+    arr = np.asarray(t, dtype=np.float64)
+    if arr.ndim == 0:
+        arr = arr.reshape(1)
+    if arr.ndim != 1:
+        raise ValueError(f"t must be a scalar or a 1-D array of times, got shape {arr.shape}")
+    if arr.size == 0:
+        raise ValueError("t is empty: need at least one time")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError("t contains NaN or inf")
+    return arr
+
+
+def _derivative_order(derivative) -> int:
+    if isinstance(derivative, bool) or not isinstance(derivative, (int, np.integer)) or derivative < 0:
+        raise ValueError(f"derivative must be a non-negative integer, got {derivative!r}")
+    return int(derivative)
+
+
+def _wrap_or_clamp(t: np.ndarray, start: float, end: float, closed: bool) -> np.ndarray:
+    """Closed: wrap into [start, end] by the period. Open: refuse beyond ``TIME_TOLERANCE``, then clamp."""
+    if closed:
+        return start + np.mod(t - start, end - start)
+    lo, hi = float(t.min()), float(t.max())
+    if lo < start - TIME_TOLERANCE or hi > end + TIME_TOLERANCE:
+        raise ValueError(f"t outside the curve's time span [{start:g}, {end:g}]: got values in [{lo:g}, {hi:g}]")
+    return np.clip(t, start, end)
+
+
+# ---------------------------------------------------------------------------------------------------------------------
+# curve types
+
+
+@dataclass(frozen=True, eq=False)
+class CubicBezierChain:
+    """K cubic Bezier pieces; piece k spans ``[times[k], times[k+1]]`` with control points ``control_points[k]``.
+
+    In local time ``s = t - times[k]`` (``u = s / h_k``) piece k is ``sum_i B_i^3(u) C[k, i]``; evaluated in power
+    form ``c0 + s (c1 + s (c2 + s c3))`` with per-piece coefficients precomputed once (cubic: well conditioned).
+    Derivatives are in units per second^k; they exist piecewise (at a junction the right-hand piece is used).
+    """
+
+    times: np.ndarray
+    control_points: np.ndarray
+    closed: bool = False
+    family: str = "bezier_chain"
+    passes_through_keys: bool = True
+    _coeffs: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self):
+        times = np.array(self.times, dtype=np.float64)
+        cp = np.array(self.control_points, dtype=np.float64)
+        if times.ndim != 1 or times.size < 2:
+            raise ValueError(f"chain times must be a 1-D array of at least 2 values, got shape {times.shape}")
+        if not np.all(np.isfinite(times)) or not np.all(np.isfinite(cp)):
+            raise ValueError("chain times or control points contain NaN or inf")
+        if np.any(np.diff(times) <= 0):
+            raise ValueError("chain times must be strictly increasing")
+        if cp.ndim != 3 or cp.shape[:2] != (times.size - 1, 4) or cp.shape[2] == 0:
+            raise ValueError(f"control points must have shape ({times.size - 1}, 4, d), got {cp.shape}")
+        if self.closed and not np.allclose(cp[-1, 3], cp[0, 0], rtol=0.0, atol=SEAM_TOLERANCE * _scale(cp)):
+            raise ValueError("closed chain: the last piece must end where the first begins")
+        h = np.diff(times)[:, None]
+        p0, p1, p2, p3 = cp[:, 0], cp[:, 1], cp[:, 2], cp[:, 3]
+        # power coefficients in local seconds: a_j / h^j with a the power form in u
+        coeffs = np.stack(
+            [p0, 3.0 * (p1 - p0) / h, 3.0 * (p0 - 2.0 * p1 + p2) / h**2, (p3 - p0 + 3.0 * (p1 - p2)) / h**3]
+        )
+        for name, value in (("times", times), ("control_points", cp), ("_coeffs", coeffs)):
+            value.flags.writeable = False
+            object.__setattr__(self, name, value)
+        object.__setattr__(self, "closed", bool(self.closed))
+
+    @property
+    def start(self) -> float:
+        return float(self.times[0])
+
+    @property
+    def end(self) -> float:
+        return float(self.times[-1])
+
+    @property
+    def dimension(self) -> int:
+        return int(self.control_points.shape[2])
+
+    def evaluate(self, t, *, derivative: int = 0) -> np.ndarray:
+        """Position (``derivative=0``) or the k-th time derivative at ``t (m,)`` → ``(m, d)``."""
+        k = _derivative_order(derivative)
+        t = _wrap_or_clamp(_as_times(t), self.start, self.end, self.closed)
+        if k > 3:
+            return np.zeros((t.shape[0], self.dimension))
+        seg = np.searchsorted(self.times, t, side="right") - 1
+        np.clip(seg, 0, self.times.size - 2, out=seg)
+        s = (t - self.times[seg])[:, None]
+        c = self._coeffs
+        # Horner on gathered coefficients, in place; derivative k uses j!/(j-k)! c_j
+        if k == 0:
+            out = c[3][seg]
+            out *= s
+            out += c[2][seg]
+            out *= s
+            out += c[1][seg]
+            out *= s
+            out += c[0][seg]
+        elif k == 1:
+            out = c[3][seg]
+            out *= 3.0 * s
+            out += 2.0 * c[2][seg]
+            out *= s
+            out += c[1][seg]
+        elif k == 2:
+            out = c[3][seg]
+            out *= 6.0 * s
+            out += 2.0 * c[2][seg]
+        else:
+            out = 6.0 * c[3][seg]
+        return out
+
+    def position(self, t) -> np.ndarray:
+        return self.evaluate(t)
+
+    def velocity(self, t) -> np.ndarray:
+        return self.evaluate(t, derivative=1)
+
+    def acceleration(self, t) -> np.ndarray:
+        return self.evaluate(t, derivative=2)
+
+    def continuity(self) -> list[Junction]:
+        """One ``Junction`` per inner key time (and one at the seam, time ``times[-1]``, when closed)."""
+        cp, h = self.control_points, np.diff(self.times)
+        v_end = 3.0 * (cp[:, 3] - cp[:, 2]) / h[:, None]  # velocity where each piece ends
+        v_start = 3.0 * (cp[:, 1] - cp[:, 0]) / h[:, None]  # ... and where it starts
+        result = [
+            _junction(self.times[k + 1], cp[k, 3], cp[k + 1, 0], v_end[k], v_start[k + 1]) for k in range(len(h) - 1)
+        ]
+        if self.closed:
+            result.append(_junction(self.times[-1], cp[-1, 3], cp[0, 0], v_end[-1], v_start[0]))
+        return result
+
+
+@dataclass(frozen=True, eq=False)
+class BezierCurve:
+    """One Bezier curve of order n over ``[t0, t1]``: ``P(t) = sum_i B_i^n(u) P_i`` with ``u = (t - t0) / (t1 - t0)``.
+
+    C-infinity inside; passes through the first and last control points only. Derivatives in units per second^k:
+    ``d^k P / dt^k = hodograph_k(u) / (t1 - t0)^k``. Closed curves (first == last control point) wrap t; they are C0
+    at the seam.
+    """
+
+    control_points: np.ndarray
+    t0: float
+    t1: float
+    closed: bool = False
+    family: str = "bezier"
+    passes_through_keys: bool = False
+
+    def __post_init__(self):
+        cp = _as_control_points(self.control_points).copy()
+        t0, t1 = float(self.t0), float(self.t1)
+        if not (math.isfinite(t0) and math.isfinite(t1)) or t1 <= t0:
+            raise ValueError(f"Bezier time span must be finite with t0 < t1, got [{t0}, {t1}]")
+        if self.closed and not np.allclose(cp[-1], cp[0], rtol=0.0, atol=SEAM_TOLERANCE * _scale(cp)):
+            raise ValueError("closed Bezier curve: the last control point must equal the first")
+        cp.flags.writeable = False
+        object.__setattr__(self, "control_points", cp)
+        object.__setattr__(self, "t0", t0)
+        object.__setattr__(self, "t1", t1)
+        object.__setattr__(self, "closed", bool(self.closed))
+
+    @property
+    def times(self) -> np.ndarray:
+        """The piece times ``[t0, t1]`` (one piece), for code that treats chains and single curves alike."""
+        return np.array([self.t0, self.t1])
+
+    @property
+    def start(self) -> float:
+        return self.t0
+
+    @property
+    def end(self) -> float:
+        return self.t1
+
+    @property
+    def dimension(self) -> int:
+        return int(self.control_points.shape[1])
+
+    def evaluate(self, t, *, derivative: int = 0) -> np.ndarray:
+        k = _derivative_order(derivative)
+        t = _wrap_or_clamp(_as_times(t), self.t0, self.t1, self.closed)
+        span = self.t1 - self.t0
+        u = np.clip((t - self.t0) / span, 0.0, 1.0)
+        q = hodograph(self.control_points, order=k) / span**k
+        if q.shape[0] == 1:
+            return np.repeat(q, u.shape[0], axis=0)
+        return _bezier(q, u)
+
+    def position(self, t) -> np.ndarray:
+        return self.evaluate(t)
+
+    def velocity(self, t) -> np.ndarray:
+        return self.evaluate(t, derivative=1)
+
+    def acceleration(self, t) -> np.ndarray:
+        return self.evaluate(t, derivative=2)
+
+    def continuity(self) -> list[Junction]:
+        """No inner junctions; the seam junction when closed."""
+        if not self.closed:
+            return []
+        cp = self.control_points
+        n, span = cp.shape[0] - 1, self.t1 - self.t0
+        return [_junction(self.t1, cp[-1], cp[0], n * (cp[-1] - cp[-2]) / span, n * (cp[1] - cp[0]) / span)]
+
+
+def _scale(a: np.ndarray) -> float:
+    return max(1.0, float(np.abs(a).max()))
+
+
+# ---------------------------------------------------------------------------------------------------------------------
+# key validation and Hermite assembly
+
+
+def _keys(times, points, closed: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Checked ``times (n,)`` and ``points (n, d)``."""
+    times = np.asarray(times, dtype=np.float64)
+    points = np.asarray(points, dtype=np.float64)
+    if times.ndim != 1:
+        raise ValueError(f"times must be a 1-D array, got shape {times.shape}")
+    if points.ndim != 2 or points.shape[1] == 0:
+        raise ValueError(f"points must be a 2-D (n, d) array, got shape {points.shape}")
+    if points.shape[0] != times.shape[0]:
+        raise ValueError(f"mismatched shapes: {times.shape[0]} times but {points.shape[0]} points")
+    n = times.shape[0]
+    if n < 2:
+        raise ValueError(f"need at least 2 keys, got {n}")
+    if not np.all(np.isfinite(times)):
+        raise ValueError("times contain NaN or inf")
+    if not np.all(np.isfinite(points)):
+        raise ValueError("points contain NaN or inf")
+    if np.any(np.diff(times) <= 0):
+        bad = int(np.argmax(np.diff(times) <= 0))
+        raise ValueError(f"times must be strictly increasing (key {bad + 1}: {times[bad + 1]:g} after {times[bad]:g})")
+    if closed:
+        if n < 3:
+            raise ValueError(f"a closed curve needs at least 3 keys (the last repeats the first), got {n}")
+        if not np.allclose(points[-1], points[0], rtol=0.0, atol=SEAM_TOLERANCE * _scale(points)):
+            raise ValueError("closed curve: the last key (the seam) must equal the first, points[-1] != points[0]")
+    return times, points
+
+
+def _option(value, name: str) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(x):
+        raise ValueError(f"{name} must be finite, got {x}")
+    return x
+
+
+def _hermite_chain(times, points, m_out, m_in, *, closed: bool, family: str) -> CubicBezierChain:
+    """Pieces ``P_i, P_i + m_out_i h/3, P_{i+1} - m_in_{i+1} h/3, P_{i+1}``; ``m_out``/``m_in`` are ``(n, d)``."""
+    h = np.diff(times)[:, None]
+    cp = np.stack([points[:-1], points[:-1] + m_out[:-1] * h / 3.0, points[1:] - m_in[1:] * h / 3.0, points[1:]], 1)
+    if closed:
+        cp[-1, 3] = cp[0, 0]  # the seam key is the first key, exactly
+    return CubicBezierChain(times, cp, closed=closed, family=family, passes_through_keys=True)
+
+
+def _neighbour_slopes(times, points, closed: bool):
+    """Chord slopes around each key: ``v_prev_i = (P_i - P_{i-1}) / h_{i-1}``, ``v_next_i``, and the spans ``h_prev``,
+    ``h_next`` ``(n, 1)``. Closed: wrap-around neighbours (key n-2 before key 0, key 1 after key n-1). Open ends get
+    the one existing chord on both sides."""
+    h = np.diff(times)[:, None]
+    v = np.diff(points, axis=0) / h
+    if closed:
+        v_prev = np.concatenate([v[-1:], v])
+        v_next = np.concatenate([v, v[:1]])
+        h_prev = np.concatenate([h[-1:], h])
+        h_next = np.concatenate([h, h[:1]])
+    else:
+        v_prev = np.concatenate([v[:1], v])
+        v_next = np.concatenate([v, v[-1:]])
+        h_prev = np.concatenate([h[:1], h])
+        h_next = np.concatenate([h, h[-1:]])
+    return v_prev, v_next, h_prev, h_next
+
+
+# ---------------------------------------------------------------------------------------------------------------------
+# interpolating families
+
+
+def linear(times, points, *, closed: bool = False) -> CubicBezierChain:
+    """Straight segments between consecutive keys at constant speed per segment: ``P(t) = (1-u) P_i + u P_{i+1}``.
+
+    Passes through the keys; C0 (velocity jumps at keys), also at the seam when closed.
+    """
+    times, points = _keys(times, points, closed)
+    v = np.diff(points, axis=0) / np.diff(times)[:, None]
+    m_out = np.concatenate([v, v[-1:]])  # segment i starts with its own slope ...
+    m_in = np.concatenate([v[:1], v])  # ... and ends with it
+    return _hermite_chain(times, points, m_out, m_in, closed=closed, family="linear")
+
+
+def _catmull_rom_tangents(times, points, closed: bool) -> np.ndarray:
+    # m_i = (P_{i+1} - P_{i-1}) / (t_{i+1} - t_{i-1}) == time-weighted mean of the two chord slopes
+    v_prev, v_next, h_prev, h_next = _neighbour_slopes(times, points, closed)
+    m = (h_prev * v_prev + h_next * v_next) / (h_prev + h_next)
+    if not closed:
+        m[0], m[-1] = v_next[0], v_prev[-1]  # one-sided differences at the open ends
+    return m
+
+
+def catmull_rom(times, points, *, closed: bool = False) -> CubicBezierChain:
+    """Catmull-Rom in time: Hermite pieces with ``m_i = (P_{i+1} - P_{i-1}) / (t_{i+1} - t_{i-1})``.
+
+    Open ends use one-sided differences (``m_0 = (P_1 - P_0) / (t_1 - t_0)``, likewise at the end); closed curves use
+    the wrap-around neighbours. Passes through the keys; C1 in time (incoming = outgoing tangent), also at the seam.
+    """
+    times, points = _keys(times, points, closed)
+    m = _catmull_rom_tangents(times, points, closed)
+    return _hermite_chain(times, points, m, m, closed=closed, family="catmull_rom")
+
+
+def cardinal(times, points, *, closed: bool = False, tension: float = 0.0) -> CubicBezierChain:
+    """Cardinal spline: the Catmull-Rom tangents scaled by ``1 - tension`` (0: Catmull-Rom, 1: zero tangents).
+
+    Passes through the keys; C1 (also at the seam when closed).
+    """
+    tension = _option(tension, "tension")
+    times, points = _keys(times, points, closed)
+    m = (1.0 - tension) * _catmull_rom_tangents(times, points, closed)
+    return _hermite_chain(times, points, m, m, closed=closed, family="cardinal")
+
+
+def kochanek_bartels(
+    times, points, *, closed: bool = False, tension: float = 0.0, continuity: float = 0.0, bias: float = 0.0
+) -> CubicBezierChain:
+    """Kochanek-Bartels (TCB) spline, adapted to non-uniform key spacing.
+
+    With chord slopes ``v_prev = (P_i - P_{i-1}) / h_{i-1}``, ``v_next = (P_{i+1} - P_i) / h_i`` and time weights
+    ``w_prev = h_{i-1} / (h_{i-1} + h_i)``, ``w_next = h_i / (h_{i-1} + h_i)``, the tangents (units per second) are
+
+        m_out_i = (1-T) [ (1+B)(1-C) w_prev v_prev + (1-B)(1+C) w_next v_next ]   (leaving key i)
+        m_in_i  = (1-T) [ (1+B)(1+C) w_prev v_prev + (1-B)(1-C) w_next v_next ]   (arriving at key i)
+
+    This is the paper's formula with its non-uniform adjustment (the tangents scaled by 2 h / (h_{i-1} + h_i))
+    written per second: for equal spacing it is the classic TCB, and T = C = B = 0 gives exactly ``catmull_rom``.
+    Open ends use ``(1 - T)`` times the one-sided chord slope. Passes through the keys; C1 when C == 0,
+    ``continuity != 0`` deliberately makes ``m_in != m_out`` (a velocity jump at every key, seam included).
+    """
+    tension = _option(tension, "tension")
+    continuity = _option(continuity, "continuity")
+    bias = _option(bias, "bias")
+    times, points = _keys(times, points, closed)
+    v_prev, v_next, h_prev, h_next = _neighbour_slopes(times, points, closed)
+    a = h_prev * v_prev / (h_prev + h_next)
+    b = h_next * v_next / (h_prev + h_next)
+    tt, cc, bb = 1.0 - tension, continuity, bias
+    m_out = tt * ((1 + bb) * (1 - cc) * a + (1 - bb) * (1 + cc) * b)
+    m_in = tt * ((1 + bb) * (1 + cc) * a + (1 - bb) * (1 - cc) * b)
+    if not closed:
+        m_out[0], m_in[0] = tt * v_next[0], tt * v_next[0]
+        m_out[-1], m_in[-1] = tt * v_prev[-1], tt * v_prev[-1]
+    return _hermite_chain(times, points, m_out, m_in, closed=closed, family="kochanek_bartels")
+
+
+def _solve_tridiagonal(lower, diag, upper, rhs):
+    """Thomas algorithm (a loop over keys, each step vectorised over the d coordinates); diagonally dominant."""
+    n = diag.shape[0]
+    c = np.empty(n)
+    x = np.empty_like(rhs)
+    c_prev, d_prev = 0.0, np.zeros(rhs.shape[1])
+    for i in range(n):
+        denom = diag[i] - lower[i] * c_prev
+        c_prev = upper[i] / denom
+        d_prev = (rhs[i] - lower[i] * d_prev) / denom
+        c[i], x[i] = c_prev, d_prev
+    for i in range(n - 2, -1, -1):
+        x[i] -= c[i] * x[i + 1]
+    return x
+
+
+def _natural_tangents(times, points, closed: bool) -> np.ndarray:
+    """Key slopes of the C2 cubic spline. Equating the second derivatives of neighbouring Hermite pieces at key i:
+
+        h_i m_{i-1} + 2 (h_{i-1} + h_i) m_i + h_{i-1} m_{i+1} = 3 (h_i v_{i-1} + h_{i-1} v_i)
+
+    with natural ends (P'' = 0): ``2 m_0 + m_1 = 3 v_0`` and ``m_{n-2} + 2 m_{n-1} = 3 v_{n-2}``; closed: the same
+    equation at every distinct key with cyclic neighbours (periodic spline).
+    """
+    h = np.diff(times)
+    v = np.diff(points, axis=0) / h[:, None]
+    n = times.shape[0]
+    if not closed:
+        lower, diag, upper = np.zeros(n), np.empty(n), np.zeros(n)
+        rhs = np.empty_like(points)
+        diag[0], upper[0], rhs[0] = 2.0, 1.0, 3.0 * v[0]
+        diag[-1], lower[-1], rhs[-1] = 2.0, 1.0, 3.0 * v[-1]
+        lower[1:-1], diag[1:-1], upper[1:-1] = h[1:], 2.0 * (h[:-1] + h[1:]), h[:-1]
+        rhs[1:-1] = 3.0 * (h[1:, None] * v[:-1] + h[:-1, None] * v[1:])
+        return _solve_tridiagonal(lower, diag, upper, rhs)
+    # periodic: unknowns m_0 .. m_{q-1} for the q = n-1 distinct keys; key i's previous span is h[i-1] (cyclic)
+    q = n - 1
+    h_prev, v_prev = np.roll(h, 1), np.roll(v, 1, axis=0)
+    lower, diag, upper = h, 2.0 * (h_prev + h), h_prev
+    rhs = 3.0 * (h[:, None] * v_prev + h_prev[:, None] * v)
+    if q < 3:  # the cyclic corners coincide with the off-diagonals: tiny dense system
+        a = np.zeros((q, q))
+        idx = np.arange(q)
+        a[idx, idx] += diag
+        np.add.at(a, (idx, (idx - 1) % q), lower)
+        np.add.at(a, (idx, (idx + 1) % q), upper)
+        m = np.linalg.solve(a, rhs)
+    else:  # Sherman-Morrison: cyclic = tridiagonal + u w^T with the corners moved into a rank-one term
+        gamma = -diag[0]
+        d2 = diag.copy()
+        d2[0] -= gamma
+        d2[-1] -= lower[0] * upper[-1] / gamma
+        lo, up = lower.copy(), upper.copy()
+        lo[0], up[-1] = 0.0, 0.0
+        u = np.zeros((q, 1))
+        u[0], u[-1] = gamma, upper[-1]
+        y = _solve_tridiagonal(lo, d2, up, rhs)
+        z = _solve_tridiagonal(lo, d2, up, u)
+        w0, w1 = 1.0, lower[0] / gamma  # w = (1, 0, .., 0, lower_0 / gamma)
+        factor = (w0 * y[0] + w1 * y[-1]) / (1.0 + w0 * z[0, 0] + w1 * z[-1, 0])
+        m = y - z * factor
+    return np.concatenate([m, m[:1]])
+
+
+def natural(times, points, *, closed: bool = False) -> CubicBezierChain:
+    """The C2 cubic spline in time: natural end conditions (zero acceleration at the first and last key) when open,
+    periodic when closed (C2 across the seam). Passes through the keys."""
+    times, points = _keys(times, points, closed)
+    m = _natural_tangents(times, points, closed)
+    return _hermite_chain(times, points, m, m, closed=closed, family="natural")
+
+
+# ---------------------------------------------------------------------------------------------------------------------
+# approximating families
+
+
+def bezier_curve(times, points, *, closed: bool = False) -> BezierCurve:
+    """One Bezier curve of order n-1 with the n keys as control points over ``[t_0, t_{n-1}]``,
+    ``u = (t - t_0) / (t_{n-1} - t_0)``. Passes through the first and last key only (inner key times are ignored);
+    C-infinity inside, C0 at the seam when closed."""
+    times, points = _keys(times, points, closed)
+    return BezierCurve(points, times[0], times[-1], closed=closed)
+
+
+_DEGREE = 3
+
+
+def _insert_knot(knots: np.ndarray, cp: np.ndarray, x: float) -> tuple[np.ndarray, np.ndarray]:
+    """Boehm's insertion of knot ``x`` once into a cubic B-spline (the curve is unchanged)."""
+    p = _DEGREE
+    k = int(np.searchsorted(knots, x, side="right")) - 1  # knots[k] <= x < knots[k+1]
+    s = int(np.count_nonzero(knots == x))
+    new = np.empty((cp.shape[0] + 1, cp.shape[1]))
+    new[: k - p + 1] = cp[: k - p + 1]
+    new[k - s + 1 :] = cp[k - s :]
+    i = np.arange(k - p + 1, k - s + 1)
+    a = ((x - knots[i]) / (knots[i + p] - knots[i]))[:, None]
+    new[i] = (1.0 - a) * cp[i - 1] + a * cp[i]
+    return np.insert(knots, k + 1, x), new
+
+
+def _bspline_pieces(knots: np.ndarray, cp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Bezier pieces of the cubic B-spline on its domain ``[knots[3], knots[-4]]``: every breakpoint in the domain is
+    raised to multiplicity 3 by knot insertion; then the span ``[x_j, x_{j+1}]`` is the Bezier curve of the 4 control
+    points ending at that span's index. Returns ``(breakpoints (K+1,), control points (K, 4, d))``."""
+    p = _DEGREE
+    lo, hi = knots[p], knots[-p - 1]
+    breaks = np.unique(knots[(knots >= lo) & (knots <= hi)])
+    for x in breaks:  # a loop over knots, each insertion vectorised
+        for _ in range(p - int(np.count_nonzero(knots == x))):
+            knots, cp = _insert_knot(knots, cp, x)
+    last = [int(np.searchsorted(knots, x, side="right")) - 1 for x in breaks[:-1]]  # span index k: knots[k] = x_j
+    pieces = np.stack([cp[k - p : k + 1] for k in last])
+    return breaks, pieces
+
+
+def bspline(times, points, *, closed: bool = False) -> CubicBezierChain:
+    """Cubic B-spline with the keys as control points, in time; C2; returned as Bezier pieces (knot insertion).
+
+    Open (clamped): knots ``t_0`` x4, interior knots by averaging, ``u_{j+3} = (t_j + t_{j+1} + t_{j+2}) / 3`` for
+    j = 1..n-4, ``t_{n-1}`` x4; starts at the first key and ends at the last, the pieces span the distinct knots.
+    2 or 3 keys: the line / quadratic Bezier of the keys, elevated to a cubic (the clamped B-spline of that degree).
+    Closed: periodic cubic B-spline with the knots at the key times (extended periodically), so each key's basis
+    function is centred on its own time; pieces are the key intervals and the curve is C2 across the seam.
+    Passes through no inner key in general.
+    """
+    times, points = _keys(times, points, closed)
+    n = times.shape[0]
+    if closed:
+        q = n - 1  # distinct control points D_0 .. D_{q-1}, periodic
+        period = times[-1] - times[0]
+        j = np.arange(-3, q + 4)  # knot u_c = t_{c-3}, c = 0 .. q+6 (control c <-> D_{c-1}, centred on t_{c-1})
+        knots = times[j % q] + period * (j // q)
+        control = points[np.arange(-1, q + 2) % q]
+        breaks, pieces = _bspline_pieces(knots, control)
+        pieces[-1, 3] = pieces[0, 0]  # exact seam (rounding of the two insertions)
+    elif n < 4:
+        pieces = elevate(points, times=4 - n)[None]
+        breaks = np.array([times[0], times[-1]])
+    else:
+        interior = (times[1:-3] + times[2:-2] + times[3:-1]) / 3.0
+        knots = np.concatenate([np.full(4, times[0]), interior, np.full(4, times[-1])])
+        breaks, pieces = _bspline_pieces(knots, points)
+    return CubicBezierChain(breaks, pieces, closed=closed, family="bspline", passes_through_keys=False)
+
+
+# ---------------------------------------------------------------------------------------------------------------------
+# registries
+
+INTERPOLATING: dict[str, Callable] = {
+    "linear": linear,
+    "catmull_rom": catmull_rom,
+    "cardinal": cardinal,
+    "kochanek_bartels": kochanek_bartels,
+    "natural": natural,
+}
+APPROXIMATING: dict[str, Callable] = {"bezier": bezier_curve, "bspline": bspline}
+FAMILY_OPTIONS: dict[str, set[str]] = {
+    "linear": set(),
+    "catmull_rom": set(),
+    "cardinal": {"tension"},
+    "kochanek_bartels": {"tension", "continuity", "bias"},
+    "natural": set(),
+    "bezier": set(),
+    "bspline": set(),
+}
+_ALIASES = {"bezier_curve": "bezier"}  # the constructor's name, accepted for the family "bezier"
+
+
+def make_curve(family: str, times, points, *, closed: bool = False, **options):
+    """Build the curve of ``family`` (a key of ``INTERPOLATING`` or ``APPROXIMATING``) with its options."""
+    name = _ALIASES.get(family, family)
+    constructors = {**INTERPOLATING, **APPROXIMATING}
+    if name not in constructors:
+        raise ValueError(f"unknown curve family {family!r} (valid: {', '.join(constructors)})")
+    unknown = sorted(set(options) - FAMILY_OPTIONS[name])
+    if unknown:
+        valid = ", ".join(sorted(FAMILY_OPTIONS[name])) or "none"
+        raise ValueError(f"unknown option(s) {', '.join(unknown)} for curve family {name!r} (valid: {valid})")
+    return constructors[name](times, points, closed=closed, **options)
+
+
+def key_distances(curve, times, points) -> np.ndarray:
+    """Each key's distance from the curve at the key's time, ``(n,)`` (0 where the curve passes through)."""
+    times = _as_times(times)
+    points = np.asarray(points, dtype=np.float64)
+    if points.ndim != 2 or points.shape[0] != times.shape[0]:
+        raise ValueError(f"mismatched shapes: {times.shape[0]} times but points of shape {points.shape}")
+    return np.linalg.norm(curve.position(times) - points, axis=1)
