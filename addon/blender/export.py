@@ -1,0 +1,380 @@
+"""Saving baked canned animations for later use: a .blend asset file, a Unity-ready .fbx and a .glb.
+
+Every file goes through :func:`canned_animations.core.fileio.atomic_output` (temp file beside the target, renamed on
+success), so a target is either complete or absent. The exporters run Blender's own operators, which read the
+selection and the objects' animation state; each function puts that state back afterwards (selection, active object,
+active action and slot, NLA mute/solo flags, the current frame), so exporting never changes the scene.
+
+Anything named ``CANIM_guides*`` (or in a collection so named) is helper geometry and is never exported.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+from collections.abc import Iterable, Iterator
+from pathlib import Path
+
+import bpy
+import numpy as np
+
+from ..core.fileio import atomic_output
+
+GUIDES_PREFIX = "CANIM_guides"
+#: Side of the square preview drawn for each action asset, pixels.
+PREVIEW_SIZE = 128
+#: Names of the temporary NLA tracks the FBX export adds (one take per strip); removed again afterwards.
+_FBX_TRACK_PREFIX = "canim.fbx_take."
+
+FBX_OPTIONS = dict(
+    # Unity: Y up, -Z forward, metres at scale 1, the conversion baked into the data so the root carries no -90° X.
+    axis_forward="-Z",
+    axis_up="Y",
+    global_scale=1.0,
+    apply_unit_scale=True,
+    apply_scale_options="FBX_SCALE_ALL",
+    bake_space_transform=True,
+    object_types={"MESH"},
+    use_mesh_modifiers=True,
+    mesh_smooth_type="FACE",  # Unity warns about missing smoothing groups otherwise
+    add_leaf_bones=False,
+    use_custom_props=False,
+    path_mode="AUTO",
+    embed_textures=False,
+    # Animation: every frame sampled, nothing simplified away; one take per NLA strip, named by the strip (set up by
+    # export_fbx so each strip is named after its action). All-actions mode would name takes "object|action" and give
+    # every object every compatible action in the file.
+    bake_anim=True,
+    bake_anim_use_all_bones=False,
+    bake_anim_use_nla_strips=True,
+    bake_anim_use_all_actions=False,
+    bake_anim_force_startend_keying=True,
+    bake_anim_step=1.0,
+    bake_anim_simplify_factor=0.0,
+)
+
+GLB_OPTIONS = dict(
+    export_format="GLB",
+    export_yup=True,
+    export_apply=False,
+    export_cameras=False,
+    export_lights=False,
+    export_extras=False,
+    export_animations=True,
+    # ACTIONS: the active action and every *unmuted strip* (its track may be muted) become one glTF animation each,
+    # named by the action; that is exactly the bake's arrangement.
+    export_animation_mode="ACTIONS",
+    export_force_sampling=True,
+    export_frame_step=1,
+    export_frame_range=False,
+    export_sampling_interpolation_fallback="LINEAR",
+    export_optimize_animation_size=False,  # it drops "duplicate" keys: a hold would lose its samples
+    export_optimize_animation_keep_anim_object=True,
+    export_anim_slide_to_zero=False,
+    export_bake_animation=False,
+    export_merge_animation="ACTION",
+    export_current_frame=False,
+)
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# What is exported
+
+
+def is_guide(obj: bpy.types.Object) -> bool:
+    """True for the guides (motion paths, key markers): named or collected under ``CANIM_guides*``."""
+    if obj.name.startswith(GUIDES_PREFIX):
+        return True
+    return any(c.name.startswith(GUIDES_PREFIX) for c in obj.users_collection)
+
+
+def _exportable(objects: Iterable[bpy.types.Object], *, kinds=("MESH",)) -> list[bpy.types.Object]:
+    result = []
+    for obj in objects:
+        if obj is None or obj in result or is_guide(obj) or obj.type not in kinds:
+            continue
+        result.append(obj)
+    if not result:
+        raise ValueError(f"nothing to export: no {'/'.join(kinds)} object among the given ones (guides never count)")
+    return result
+
+
+def object_actions(obj: bpy.types.Object) -> list[tuple[bpy.types.Action, object]]:
+    """The actions ``obj`` plays or holds: its active action first, then those of its NLA strips; with their slots."""
+    adt = obj.animation_data
+    if adt is None:
+        return []
+    found: list[tuple[bpy.types.Action, object]] = []
+    if adt.action is not None:
+        found.append((adt.action, getattr(adt, "action_slot", None)))
+    for track in adt.nla_tracks:
+        for strip in track.strips:
+            if strip.action is not None and all(strip.action != a for a, _ in found):
+                found.append((strip.action, getattr(strip, "action_slot", None)))
+    return found
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Scene state kept across an exporter run
+
+
+@contextlib.contextmanager
+def _selected(objects: list[bpy.types.Object]) -> Iterator[None]:
+    """Select exactly ``objects`` (the first active) for an operator's ``use_selection``; restore afterwards."""
+    view_layer = bpy.context.view_layer
+    in_layer = set(view_layer.objects)
+    missing = [o.name for o in objects if o not in in_layer]
+    if missing:
+        raise ValueError(f"not in the current view layer, cannot be exported: {', '.join(missing)}")
+    was_selected = [o for o in view_layer.objects if o.select_get()]
+    was_active = view_layer.objects.active
+    try:
+        for o in was_selected:
+            o.select_set(False)
+        for o in objects:
+            o.select_set(True)
+        view_layer.objects.active = objects[0]
+        yield
+    finally:
+        for o in view_layer.objects:
+            o.select_set(False)
+        for o in was_selected:
+            with contextlib.suppress(ReferenceError, RuntimeError):
+                o.select_set(True)
+        view_layer.objects.active = was_active
+
+
+@contextlib.contextmanager
+def _animation_state(objects: list[bpy.types.Object]) -> Iterator[None]:
+    """Record active action/slot, NLA flags and names, object transforms and the frame; put them all back."""
+    scene = bpy.context.scene
+    frame = (scene.frame_current, scene.frame_subframe)
+    saved = []
+    for obj in objects:
+        adt = obj.animation_data
+        if adt is None:
+            saved.append((obj, None))
+            continue
+        tracks = [(t, t.mute, t.is_solo, t.name, [(s, s.mute, s.name) for s in t.strips]) for t in adt.nla_tracks]
+        slot = getattr(adt, "action_slot", None)
+        saved.append((obj, (adt.action, slot, adt.use_tweak_mode, adt.use_nla, tracks)))
+    transforms = [(o, o.matrix_basis.copy()) for o in objects]
+    try:
+        yield
+    finally:
+        for obj, state in saved:
+            adt = obj.animation_data
+            if state is None:
+                continue
+            action, slot, tweak, use_nla, tracks = state
+            kept = {t.as_pointer() for t, *_ in tracks}
+            for track in list(adt.nla_tracks):
+                if track.as_pointer() not in kept:
+                    adt.nla_tracks.remove(track)
+            for track, mute, _solo, name, strips in tracks:
+                track.mute, track.name = mute, name
+                for strip, s_mute, s_name in strips:
+                    strip.mute, strip.name = s_mute, s_name
+            # is_solo is exclusive: setting one clears the others, so set only the one that was solo.
+            for track, _mute, solo, *_ in tracks:
+                if solo:
+                    track.is_solo = True
+            adt.use_nla = use_nla
+            if adt.action != action:
+                adt.action = action
+            if action is not None and slot is not None and adt.action_slot != slot:
+                adt.action_slot = slot
+            if adt.use_tweak_mode != tweak:
+                adt.use_tweak_mode = tweak
+        for obj, matrix in transforms:
+            obj.matrix_basis = matrix
+        scene.frame_set(frame[0], subframe=frame[1])
+
+
+def _takes_as_strips(objects: list[bpy.types.Object]) -> list[str]:
+    """Arrange each object's actions as one unmuted single-strip NLA track each, strip named after the action, every
+    other track muted: the FBX exporter's NLA mode then writes exactly one take per action, named by it.
+
+    Must run inside :func:`_animation_state`, which undoes all of it. Returns the take names.
+    """
+    names = []
+    for obj in objects:
+        adt = obj.animation_data
+        if adt is None:
+            continue
+        actions = object_actions(obj)
+        wanted = {a.name for a, _ in actions}
+        for track in adt.nla_tracks:
+            for strip in track.strips:
+                if strip.name in wanted:  # strip names are unique per object: free the action names for the takes
+                    strip.name = f"{strip.name}~"
+            track.mute = True
+        if adt.use_tweak_mode:
+            adt.use_tweak_mode = False
+        # The active action stays: the exporter sets it aside while it samples the strips and puts it back before it
+        # writes the objects' rest transforms, which so show the active action's pose (else the top strip's).
+        for action, slot in actions:
+            track = adt.nla_tracks.new()
+            track.name = _FBX_TRACK_PREFIX + action.name
+            start = action.frame_range[0]
+            strip = track.strips.new(action.name, math.floor(start), action)
+            if slot is not None and getattr(strip, "action_slot", slot) != slot:
+                strip.action_slot = slot
+            strip.name = action.name
+            if strip.name != action.name:
+                raise RuntimeError(f"{obj.name}: cannot name the FBX take {action.name!r} (got {strip.name!r})")
+            names.append(action.name)
+        adt.use_nla = True
+    return names
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# .blend
+
+
+def save_blend(path: str | os.PathLike, *, overwrite: bool = False, actions: Iterable[bpy.types.Action] = ()) -> Path:
+    """Save a copy of the current file to ``path`` with the canned actions (and their avatars) marked as assets.
+
+    ``actions`` defaults to every action the scene's objects play or hold (guides excluded). Each gets a fake user and
+    a preview: a drawing of its motion path (``asset_generate_preview`` renders only pose actions and needs a camera
+    and a GPU context, which a headless Blender lacks). The session keeps its own file name (``copy=True``).
+    """
+    scene = bpy.context.scene
+    actions = list(actions)
+    avatars = [o for o in scene.objects if not is_guide(o) and object_actions(o)]
+    if not actions:
+        for obj in avatars:
+            actions.extend(a for a, _ in object_actions(obj) if a not in actions)
+    if not actions:
+        raise ValueError("save_blend: no action to save (bake an animation first)")
+    for action in actions:
+        action.use_fake_user = True
+        if action.asset_data is None:
+            action.asset_mark()
+        _draw_preview(action, _action_locations(action))
+        action.asset_data.description = action.asset_data.description or f"Canned animation {action.name}"
+    for obj in avatars:
+        if obj.asset_data is None:
+            obj.asset_mark()
+        first = object_actions(obj)[0][0]
+        _draw_preview(obj, _action_locations(first))
+    target = Path(path)
+    with atomic_output(target, overwrite=overwrite) as tmp:
+        # Blender would rename an existing file to .blend1 first; the empty placeholder must go.
+        tmp.unlink()
+        result = bpy.ops.wm.save_as_mainfile(filepath=str(tmp), copy=True, check_existing=False, compress=True)
+        if "FINISHED" not in result:
+            raise RuntimeError(f"{target}: Blender did not save the file ({result})")
+        with contextlib.suppress(FileNotFoundError):
+            Path(str(tmp) + "1").unlink()
+    return target
+
+
+def _action_fcurves(action: bpy.types.Action):
+    try:
+        from . import compat
+    except ImportError:  # compat is the one place that knows slots; fall back to the 4.4+ layout if it is absent
+        compat = None
+    if compat is not None:
+        return list(compat.action_fcurves(action))
+    if hasattr(action, "layers"):
+        return [
+            fc for layer in action.layers for strip in layer.strips for bag in strip.channelbags for fc in bag.fcurves
+        ]
+    return list(action.fcurves)
+
+
+def _action_locations(action: bpy.types.Action) -> np.ndarray:
+    """The action's location at every frame of its range, ``(n, 3)`` (missing channels read as 0)."""
+    start, end = action.frame_range
+    frames = np.arange(math.floor(start), math.ceil(end) + 1, dtype=float)
+    out = np.zeros((len(frames), 3))
+    for fc in _action_fcurves(action):
+        if fc.data_path == "location" and 0 <= fc.array_index < 3:
+            out[:, fc.array_index] = [fc.evaluate(f) for f in frames]
+    return out
+
+
+def preview_pixels(locations: np.ndarray, size: int = PREVIEW_SIZE) -> np.ndarray:
+    """RGBA float pixels ``(size, size, 4)`` (bottom row first, as Blender stores them) drawing the motion path seen
+    along the axis it varies least in: a line shading from blue (start) to orange (end), a dot at each end."""
+    img = np.empty((size, size, 4), dtype=np.float32)
+    img[...] = (0.08, 0.08, 0.1, 1.0)
+    pts = np.asarray(locations, dtype=float).reshape(-1, 3)
+    if len(pts) == 0:
+        return img
+    spread = np.ptp(pts, axis=0)
+    axes = np.sort(np.argsort(spread)[1:])  # the two axes it moves most along, in x-before-y-before-z order
+    p2 = pts[:, axes]
+    lo, hi = p2.min(axis=0), p2.max(axis=0)
+    extent = max(float((hi - lo).max()), 1e-9)
+    margin = 0.12 * size
+    xy = (p2 - (lo + hi) / 2) / extent * (size - 2 * margin) + size / 2
+    # dense resampling so the polyline has no gaps between frames
+    seg = np.linalg.norm(np.diff(xy, axis=0), axis=1) if len(xy) > 1 else np.zeros(0)
+    u = np.concatenate([[0.0], np.cumsum(seg)])
+    n = max(int(u[-1] * 2), 1) + 1
+    s = np.linspace(0.0, u[-1], n) if u[-1] > 0 else np.zeros(1)
+    dense = np.column_stack([np.interp(s, u, xy[:, 0]), np.interp(s, u, xy[:, 1])]) if u[-1] > 0 else xy[:1]
+    frac = s / u[-1] if u[-1] > 0 else np.zeros(len(dense))
+    start_rgb, end_rgb = np.array([0.25, 0.55, 1.0]), np.array([1.0, 0.6, 0.15])
+    for (x, y), f in zip(dense, frac, strict=True):
+        _dot(img, x, y, 1.2, start_rgb + (end_rgb - start_rgb) * f)
+    _dot(img, *dense[0], 4.0, start_rgb)
+    _dot(img, *dense[-1], 4.0, end_rgb)
+    return img
+
+
+def _dot(img: np.ndarray, x: float, y: float, radius: float, rgb) -> None:
+    size = img.shape[0]
+    x0, x1 = max(int(x - radius), 0), min(int(x + radius) + 1, size - 1)
+    y0, y1 = max(int(y - radius), 0), min(int(y + radius) + 1, size - 1)
+    if x0 > x1 or y0 > y1:
+        return
+    yy, xx = np.mgrid[y0 : y1 + 1, x0 : x1 + 1]
+    inside = (xx - x) ** 2 + (yy - y) ** 2 <= radius**2
+    img[y0 : y1 + 1, x0 : x1 + 1, :3][inside] = rgb
+
+
+def _draw_preview(id_block: bpy.types.ID, locations: np.ndarray) -> None:
+    preview = id_block.preview_ensure()
+    preview.image_size = (PREVIEW_SIZE, PREVIEW_SIZE)
+    preview.image_pixels_float.foreach_set(preview_pixels(locations).ravel())
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# .fbx and .glb
+
+
+def export_fbx(path: str | os.PathLike, objects: Iterable[bpy.types.Object], *, overwrite: bool = False) -> Path:
+    """Export ``objects`` (meshes; guides skipped) to a Unity-ready FBX: one take per action, named by the action."""
+    objects = _exportable(objects)
+    target = Path(path)
+    with atomic_output(target, overwrite=overwrite) as tmp:
+        with _animation_state(objects), _selected(objects):
+            takes = _takes_as_strips(objects)
+            if not takes:
+                raise ValueError(f"{target}: the objects have no action to export")
+            result = bpy.ops.export_scene.fbx(filepath=str(tmp), use_selection=True, **FBX_OPTIONS)
+        if "FINISHED" not in result:
+            raise RuntimeError(f"{target}: the FBX exporter failed ({result})")
+    return target
+
+
+def export_glb(path: str | os.PathLike, objects: Iterable[bpy.types.Object], *, overwrite: bool = False) -> Path:
+    """Export ``objects`` (meshes; guides skipped) to a binary glTF: one animation per action, named by the action,
+    sampled every frame with LINEAR interpolation, rotations as quaternions."""
+    objects = _exportable(objects)
+    target = Path(path)
+    with atomic_output(target, overwrite=overwrite) as tmp:
+        with _animation_state(objects), _selected(objects):
+            for obj in objects:
+                adt = obj.animation_data
+                for track in adt.nla_tracks if adt is not None else ():
+                    for strip in track.strips:
+                        strip.mute = False  # ACTIONS mode skips muted strips (not muted tracks)
+            result = bpy.ops.export_scene.gltf(filepath=str(tmp), use_selection=True, **GLB_OPTIONS)
+        if "FINISHED" not in result:
+            raise RuntimeError(f"{target}: the glTF exporter failed ({result})")
+    return target
