@@ -53,8 +53,8 @@ EULER_ORDERS = ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX")
 ROTATION_MODES = ("slerp", "squad", "euler", "euler_shortest")
 
 # Below this 4-D angle φ slerp switches to normalised lerp (the seed's L'Hôpital limit). The sin form itself is accurate
-# down to φ = 0 exclusive (we compute φ with atan2, not arccos), so only φ -> 0 needs care; nlerp's angle error is
-# φ^3 / (6 sqrt 3) · ... < φ^3 / 10, i.e. < 1e-19 here, far below the 1e-12 promise.
+# down to φ = 0 exclusive (we compute φ with atan2, not arccos), so only φ -> 0 needs care; nlerp's 4-D angle error is
+# max_t |atan2(t sin φ, 1 - t + t cos φ) - tφ| ≈ 0.016 φ^3, i.e. ~2e-20 here, far below the 1e-12 promise.
 SLERP_NLERP_ANGLE = 1e-6
 # A quaternion pair magnitude (e.g. |sin(θ2/2)| of a normalised quaternion) below this counts as gimbal lock in
 # to_euler / to_zxz; the last-applied angle is then set to 0 (as Blender does). Rotation error of that choice < 1e-12.
@@ -250,9 +250,9 @@ def to_axis_angle(q) -> tuple[np.ndarray, np.ndarray]:
 def to_matrix(q) -> np.ndarray:
     """Rotation matrix ``(..., 3, 3)`` of the (normalised) quaternion, the seed's matrix::
 
-        [[1 - 2y² - 2z², 2xy - 2sz,     2xz + 2sy    ],
-         [2xy + 2sz,     1 - 2x² - 2z², 2yz - 2sx    ],
-         [2xz - 2sy,     2sx + 2yz,     1 - 2x² - 2y²]]
+    [[1 - 2y² - 2z², 2xy - 2sz,     2xz + 2sy    ],
+     [2xy + 2sz,     1 - 2x² - 2z², 2yz - 2sx    ],
+     [2xz - 2sy,     2sx + 2yz,     1 - 2x² - 2y²]]
     """
     q = normalize(q)
     s, x, y, z = np.moveaxis(q, -1, 0)
