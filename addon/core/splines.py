@@ -63,9 +63,9 @@ def _junction(time: float, p_left, p_right, v_left, v_right) -> Junction:
     nl, nr = float(np.linalg.norm(v_left)), float(np.linalg.norm(v_right))
     if nl == 0.0 or nr == 0.0:
         angle = 0.0
-    else:
-        cos = float(np.dot(v_left, v_right)) / (nl * nr)
-        angle = math.degrees(math.acos(min(1.0, max(-1.0, cos))))
+    else:  # Kahan's angle formula: accurate near 0 and 180 degrees, where acos of the cosine is not
+        a, b = np.asarray(v_left) * nr, np.asarray(v_right) * nl
+        angle = math.degrees(2.0 * math.atan2(float(np.linalg.norm(a - b)), float(np.linalg.norm(a + b))))
     return Junction(
         float(time),
         float(np.linalg.norm(np.asarray(p_right) - p_left)),
