@@ -123,6 +123,7 @@ def object_actions(obj: bpy.types.Object) -> list[tuple[bpy.types.Action, object
 def _selected(objects: list[bpy.types.Object]) -> Iterator[None]:
     """Select exactly ``objects`` (the first active) for an operator's ``use_selection``; restore afterwards."""
     view_layer = bpy.context.view_layer
+    view_layer.update()  # its object list syncs lazily: an object linked just now is missing until then
     in_layer = set(view_layer.objects)
     missing = [o.name for o in objects if o not in in_layer]
     if missing:
@@ -210,6 +211,8 @@ def _takes_as_strips(objects: list[bpy.types.Object]) -> list[str]:
                 if strip.name in wanted:  # strip names are unique per object: free the action names for the takes
                     strip.name = f"{strip.name}~"
             track.mute = True
+            if track.is_solo:  # a solo track would silence the take tracks
+                track.is_solo = False
         if adt.use_tweak_mode:
             adt.use_tweak_mode = False
         # The active action stays: the exporter sets it aside while it samples the strips and puts it back before it
