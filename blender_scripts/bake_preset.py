@@ -1,0 +1,302 @@
+"""Bake canned-animation presets headless and save them for later use: .blend assets, Unity .fbx, .glb, CSV.
+
+    python blender_scripts/bake_preset.py PRESET.json [PRESET.json ...] --out-dir DIR
+        [--formats blend,fbx,glb,csv] [--avatar cube|sphere] [--key-mode sampled|exact] [--force]
+    blender --background --python blender_scripts/bake_preset.py -- PRESET.json ... --out-dir DIR
+
+Per preset NAME: NAME.blend, NAME.fbx, NAME.glb, NAME.interpolating.csv, NAME.approximating.csv. Every preset is
+validated and every target path checked before anything is written, so bad input leaves the output folder as it was.
+Progress goes to stderr, one line per preset and stage: ``[i/n] NAME STAGE SECONDS s: detail`` (benchmarks parse it).
+
+Exit codes: 0 done; 2 bad input (invalid preset, unknown option, an output exists without --force), with one message
+naming file, field and reason; 1 any other failure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import importlib.util
+import sys
+import time
+import traceback
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+T0 = time.perf_counter()
+REPO = Path(__file__).resolve().parents[1]
+PROG = "bake_preset.py"
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+VARIANTS = ("interpolating", "approximating")
+
+
+class BadInput(Exception):
+    """Refused input: the message names file, field and reason; exit code 2."""
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# The package, also when the blender binary runs this file (the add-on is then usually not installed)
+
+
+def package():
+    """``canned_animations``: the installed one if it is this repository's ``addon/``, else loaded from there."""
+    if "canned_animations" in sys.modules:
+        return sys.modules["canned_animations"]
+    addon = REPO / "addon"
+    try:
+        spec = importlib.util.find_spec("canned_animations")
+    except (ImportError, ValueError):
+        spec = None
+    if spec is not None and spec.origin and Path(spec.origin).resolve().parent == addon.resolve():
+        return importlib.import_module("canned_animations")
+    spec = importlib.util.spec_from_file_location(
+        "canned_animations", addon / "__init__.py", submodule_search_locations=[str(addon)]
+    )
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["canned_animations"] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def submodule(name: str):
+    package()
+    return importlib.import_module(f"canned_animations.{name}")
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Outputs: what each --formats word writes. Later outputs (--plots, --preview) register here the same way and add
+# their flag in add_arguments; plan() checks their targets and run_job() calls them like the others.
+
+
+@dataclass(frozen=True)
+class Output:
+    name: str
+    suffixes: tuple[str, ...]  # one file per suffix: NAME + suffix
+    write: Callable  # write(baked, targets: dict[suffix, Path], overwrite: bool) -> str (a detail for the log)
+
+
+def _write_blend(baked, targets, overwrite):
+    export = submodule("blender.export")
+    (path,) = targets.values()
+    export.save_blend(path, overwrite=overwrite, actions=list(baked.actions.values()))
+    return f"{path.name} ({len(baked.actions)} action assets)"
+
+
+def _write_fbx(baked, targets, overwrite):
+    (path,) = targets.values()
+    submodule("blender.export").export_fbx(path, [baked.object], overwrite=overwrite)
+    return path.name
+
+
+def _write_glb(baked, targets, overwrite):
+    (path,) = targets.values()
+    submodule("blender.export").export_glb(path, [baked.object], overwrite=overwrite)
+    return path.name
+
+
+def _write_csv(baked, targets, overwrite):
+    write_csv = submodule("core.samples_csv").write_csv
+    for variant in VARIANTS:
+        write_csv(baked.samples[variant], targets[f".{variant}.csv"], overwrite=overwrite)
+    return ", ".join(p.name for p in targets.values())
+
+
+OUTPUTS: dict[str, Output] = {
+    "blend": Output("blend", (".blend",), _write_blend),
+    "fbx": Output("fbx", (".fbx",), _write_fbx),
+    "glb": Output("glb", (".glb",), _write_glb),
+    "csv": Output("csv", tuple(f".{v}.csv" for v in VARIANTS), _write_csv),
+}
+DEFAULT_FORMATS = ("blend", "fbx", "glb", "csv")
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Arguments
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit 2 (argparse's default prints the whole usage first)
+        raise BadInput(f"{self.prog}: {message} (see --help)")
+
+
+def _formats(text: str) -> tuple[str, ...]:
+    words = [w.strip() for w in text.split(",") if w.strip()]
+    unknown = [w for w in words if w not in OUTPUTS]
+    if unknown or not words:
+        raise argparse.ArgumentTypeError(
+            f"unknown format {', '.join(unknown) or '(none given)'}; choose from {','.join(OUTPUTS)}"
+        )
+    return tuple(dict.fromkeys(words))
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options both scripts share."""
+    parser.add_argument("--out-dir", required=True, type=Path, help="folder for the files (created if missing)")
+    parser.add_argument(
+        "--formats", type=_formats, default=DEFAULT_FORMATS, help=f"comma list of {','.join(OUTPUTS)} (default: all)"
+    )
+    parser.add_argument("--avatar", choices=("cube", "sphere"), help="avatar shape (default: the preset's)")
+    parser.add_argument("--key-mode", choices=("sampled", "exact"), default="sampled", help="how keys are written")
+    parser.add_argument("--force", action="store_true", help="replace existing output files")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog=PROG, description="Bake canned-animation presets and save them (.blend, .fbx, .glb, CSV).")
+    parser.add_argument("presets", nargs="+", type=Path, metavar="PRESET.json")
+    add_arguments(parser)
+    return parser
+
+
+def script_argv(argv: Sequence[str] | None = None) -> list[str]:
+    """The script's own arguments: after ``--`` under the blender binary (which owns the others), else argv[1:]."""
+    if argv is not None:
+        return list(argv)
+    if "--" in sys.argv:
+        return sys.argv[sys.argv.index("--") + 1 :]
+    if _inside_blender_binary():
+        return []
+    return sys.argv[1:]
+
+
+def _inside_blender_binary() -> bool:
+    bpy = sys.modules.get("bpy")  # the blender binary imports bpy before it runs the script; python does not
+    return bpy is not None and bool(getattr(bpy.app, "binary_path", "")) and not getattr(bpy.app, "is_module", False)
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Planning: everything checked before anything is written
+
+
+@dataclass
+class Job:
+    source: Path
+    animation: object
+    targets: dict[str, dict[str, Path]] = field(default_factory=dict)  # output name -> suffix -> path
+
+    @property
+    def name(self) -> str:
+        return self.animation.name
+
+    def paths(self) -> list[Path]:
+        return [p for per in self.targets.values() for p in per.values()]
+
+
+def load_presets(paths: Sequence[Path]) -> list[Job]:
+    animation = submodule("core.animation")
+    jobs, seen = [], {}
+    for path in paths:
+        try:
+            anim = animation.load(path)
+        except animation.PresetError as exc:
+            raise BadInput(str(exc)) from None
+        except (ValueError, OSError) as exc:  # anything else the loader lets through is still bad input
+            raise BadInput(f"{path}: : {exc}") from None
+        if anim.name in seen:
+            raise BadInput(
+                f"{path}: name: {anim.name!r} is also the name of {seen[anim.name]}; their files would clash"
+            )
+        seen[anim.name] = path
+        jobs.append(Job(path, anim))
+    return jobs
+
+
+def plan(jobs: list[Job], out_dir: Path, formats: Sequence[str], *, force: bool, extra: Sequence[Path] = ()) -> None:
+    """Fill each job's targets and refuse (BadInput) an out-dir that is not a folder or an existing target."""
+    if out_dir.exists() and not out_dir.is_dir():
+        raise BadInput(f"{out_dir}: --out-dir: exists and is not a folder")
+    for job in jobs:
+        job.targets = {f: {s: out_dir / f"{job.name}{s}" for s in OUTPUTS[f].suffixes} for f in formats}
+    if force:
+        return
+    for path in [p for job in jobs for p in job.paths()] + list(extra):
+        if path.exists():
+            raise BadInput(f"{path}: output: exists; pass --force to replace it")
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Running
+
+
+def log(message: str) -> None:
+    print(message, file=sys.stderr, flush=True)
+
+
+class Progress:
+    def __init__(self, total: int):
+        self.total = total
+
+    def stage(self, index: int, name: str, stage: str, seconds: float, detail: str = "") -> None:
+        log(f"[{index}/{self.total}] {name} {stage} {seconds:.3f} s" + (f": {detail}" if detail else ""))
+
+
+def start_blender():
+    """Import bpy (the slow part of starting) and log how long the process took to get here."""
+    import bpy
+
+    log(f"{PROG}: Blender {bpy.app.version_string} ready after {time.perf_counter() - T0:.3f} s")
+    return bpy
+
+
+def bake_job(job: Job, *, key_mode: str, avatar: str | None, fresh: bool = True):
+    """Bake one preset; ``fresh``: into a new empty file (nothing of the previous preset is left to be exported)."""
+    import bpy
+
+    if fresh:
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+    return submodule("blender.bake").bake_animation(job.animation, key_mode=key_mode, avatar_shape=avatar)
+
+
+def run_job(job: Job, index: int, progress: Progress, *, key_mode: str, avatar: str | None, force: bool) -> int:
+    """Bake and write every output of one job; returns the number of files written."""
+    t = time.perf_counter()
+    baked = bake_job(job, key_mode=key_mode, avatar=avatar)
+    detail = baked.summary() if hasattr(baked, "summary") else f"{baked.keys_written} keys"
+    progress.stage(index, job.name, "bake", time.perf_counter() - t, detail)
+    written = 0
+    for name, targets in job.targets.items():
+        t = time.perf_counter()
+        detail = OUTPUTS[name].write(baked, targets, force)
+        progress.stage(index, job.name, name, time.perf_counter() - t, detail)
+        written += len(targets)
+    return written
+
+
+def run_jobs(jobs: list[Job], args) -> int:
+    progress = Progress(len(jobs))
+    start_blender()
+    files = 0
+    for index, job in enumerate(jobs, 1):
+        files += run_job(job, index, progress, key_mode=args.key_mode, avatar=args.avatar, force=args.force)
+    return files
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    try:
+        args = build_parser().parse_args(script_argv(argv))
+        jobs = load_presets(args.presets)
+        plan(jobs, args.out_dir, args.formats, force=args.force)
+        files = run_jobs(jobs, args)
+    except BadInput as exc:
+        log(f"{PROG}: error: {exc}")
+        return EXIT_BAD_INPUT
+    except FileExistsError as exc:  # appeared while we worked
+        log(f"{PROG}: error: {exc}")
+        return EXIT_BAD_INPUT
+    except Exception as exc:
+        traceback.print_exc()
+        log(f"{PROG}: failed: {type(exc).__name__}: {exc}")
+        return EXIT_FAILED
+    log(f"{PROG}: done: {len(jobs)} preset(s), {files} file(s) in {args.out_dir} ({time.perf_counter() - T0:.2f} s)")
+    return EXIT_OK
+
+
+def exit_with(code: int) -> None:
+    """Exit with ``code``; under the blender binary too (a SystemExit from --python ends Blender with that code)."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    sys.exit(code)
+
+
+if __name__ == "__main__":
+    exit_with(main())
