@@ -492,17 +492,34 @@ def slerp(q0, q1, t) -> np.ndarray:
     return w @ (np.stack((q0, q1)) / np.sin(phi))
 
 
-def _slerp_rows(q0: np.ndarray, q1: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """Row-wise slerp of unit ``q0, q1 (m, 4)`` at ``u (m,)``, no hemisphere flip (callers choose the arc)."""
-    phi = 2.0 * np.arctan2(np.linalg.norm(q0 - q1, axis=-1), np.linalg.norm(q0 + q1, axis=-1))
+def _arc(q0: np.ndarray, q1: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """4-D angle ``φ = 2 atan2(|q0 - q1|, |q0 + q1|)`` of unit rows, ``1 / sin φ`` and the nlerp mask ``φ < threshold``.
+
+    ``sin φ = 2 sin(φ/2) cos(φ/2) = |q0 - q1| |q0 + q1| / 2`` for unit rows, which saves a sine per row.
+    """
+    dm, dp = q0 - q1, q0 + q1
+    a = np.sqrt(np.einsum("...i,...i->...", dm, dm))
+    b = np.sqrt(np.einsum("...i,...i->...", dp, dp))
+    phi = 2.0 * np.arctan2(a, b)
     small = phi < SLERP_NLERP_ANGLE
-    sphi = np.where(small, 1.0, np.sin(phi))
-    w0 = np.where(small, 1.0 - u, np.sin((1.0 - u) * phi) / sphi)
-    w1 = np.where(small, u, np.sin(u * phi) / sphi)
+    inv_sin = 2.0 / np.where(small, 1.0, a * b)
+    return phi, inv_sin, small
+
+
+def _blend(q0: np.ndarray, q1: np.ndarray, phi, inv_sin, small, u: np.ndarray) -> np.ndarray:
+    """``sin((1-u)φ)/sin φ · q0 + sin(uφ)/sin φ · q1`` per row; rows flagged small use normalised lerp."""
+    w0 = np.sin((1.0 - u) * phi) * inv_sin
+    w1 = np.sin(u * phi) * inv_sin
     out = w0[:, None] * q0 + w1[:, None] * q1
     if np.any(small):
-        out[small] /= np.linalg.norm(out[small], axis=1, keepdims=True)
+        lerp = (1.0 - u[small, None]) * q0[small] + u[small, None] * q1[small]
+        out[small] = lerp / np.linalg.norm(lerp, axis=1, keepdims=True)
     return out
+
+
+def _slerp_rows(q0: np.ndarray, q1: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Row-wise slerp of unit ``q0, q1 (m, 4)`` at ``u (m,)``, no hemisphere flip (callers choose the arc)."""
+    return _blend(q0, q1, *_arc(q0, q1), u)
 
 
 # ----------------------------------------------------------------------------------------------------------------------
@@ -582,7 +599,8 @@ def slerp_keys(times, quats, t, *, closed: bool = False) -> np.ndarray:
     quats = _check_key_quats(times, quats, closed=closed)
     t = _key_times(times, t, closed=closed)
     seg, u = _segments(times, t)
-    return make_sign_continuous(_slerp_rows(quats[seg], quats[seg + 1], u))
+    phi, inv_sin, small = _arc(quats[:-1], quats[1:])  # per segment, not per sample
+    return make_sign_continuous(_blend(quats[seg], quats[seg + 1], phi[seg], inv_sin[seg], small[seg], u))
 
 
 def _rel_log(qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
@@ -664,14 +682,14 @@ def interpolate_keys(
     if mode not in ROTATION_MODES:
         raise ValueError(f"mode: unknown rotation mode {mode!r}; valid modes are {', '.join(ROTATION_MODES)}")
     _check_order(order)
+    if quats is None and (mode in ("slerp", "squad") or euler_keys is None):
+        raise ValueError(f"quats: required for mode {mode!r} (only the Euler modes can use euler_keys instead)")
     if mode == "slerp":
         return slerp_keys(times, quats, t, closed=closed)
     if mode == "squad":
         return squad_keys(times, quats, t, closed=closed)
     times = _check_times(times)
     if euler_keys is None:
-        if quats is None:
-            raise ValueError("quats: needed when euler_keys is not given")
         eulers = to_euler(_check_key_quats(times, quats, closed=closed), order)
     else:
         eulers = _as_vec3(euler_keys, "euler_keys")

@@ -15,8 +15,8 @@ from canned_animations.core import rotations as R
 EXACT = 1e-12  # pure-math identities
 ROUND = 1e-9  # round trips through atan2 / conditioning-sensitive paths
 BLENDER_TOL = 1e-6  # mathutils stores float32
-FD_STEP = 1e-4  # seconds, finite-difference step for angular velocity
-C1_TOL = 1e-6  # rad/s: O(FD_STEP^2) truncation of the 2nd-order one-sided estimates + ~1e-12 rounding
+FD_STEP = 1e-5  # seconds, finite-difference step for angular velocity
+C1_TOL = 1e-7  # rad/s: O(FD_STEP^2) truncation (measured ~4e-9) of the one-sided estimates + ~1e-10 rounding
 KINK_MIN = 1e-2  # rad/s: a genuine C0 kink (slerp keys) must exceed this, proving the C1 check can fail
 
 IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
@@ -621,6 +621,8 @@ def test_interpolate_keys_euler_modes_use_given_euler_keys():
         ({"times": [0.0, 1.0], "quats": [IDENTITY] * 2, "t": [np.nan]}, "t: contains NaN"),
         ({"times": [0.0, 1.0], "quats": [IDENTITY, [0, 1.0, 0, 0]], "closed": True}, "seam"),
         ({"times": [0.0, 1.0], "quats": [IDENTITY] * 2, "mode": "cubic"}, "slerp, squad, euler, euler_shortest"),
+        ({"times": [0.0, 1.0], "quats": None}, "quats: required"),
+        ({"times": [0.0, 1.0], "quats": None, "mode": "euler"}, "quats: required"),
     ],
 )
 def test_key_series_validation(kwargs, match):
