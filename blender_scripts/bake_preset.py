@@ -191,7 +191,7 @@ def load_presets(paths: Sequence[Path]) -> list[Job]:
         except animation.PresetError as exc:
             raise BadInput(str(exc)) from None
         except (ValueError, OSError) as exc:  # anything else the loader lets through is still bad input
-            raise BadInput(f"{path}: : {exc}") from None
+            raise BadInput(f"{path}: {exc}") from None
         if anim.name in seen:
             raise BadInput(
                 f"{path}: name: {anim.name!r} is also the name of {seen[anim.name]}; their files would clash"
@@ -271,24 +271,30 @@ def run_jobs(jobs: list[Job], args) -> int:
     return files
 
 
-def main(argv: Sequence[str] | None = None) -> int:
+def guarded(body: Callable[[], str]) -> int:
+    """Run ``body`` (returns the summary line) and map its outcome to the exit code, with one message on stderr."""
     try:
-        args = build_parser().parse_args(script_argv(argv))
-        jobs = load_presets(args.presets)
-        plan(jobs, args.out_dir, args.formats, force=args.force)
-        files = run_jobs(jobs, args)
-    except BadInput as exc:
-        log(f"{PROG}: error: {exc}")
-        return EXIT_BAD_INPUT
-    except FileExistsError as exc:  # appeared while we worked
+        summary = body()
+    except (BadInput, FileExistsError) as exc:  # FileExistsError: a target appeared while we worked
         log(f"{PROG}: error: {exc}")
         return EXIT_BAD_INPUT
     except Exception as exc:
         traceback.print_exc()
         log(f"{PROG}: failed: {type(exc).__name__}: {exc}")
         return EXIT_FAILED
-    log(f"{PROG}: done: {len(jobs)} preset(s), {files} file(s) in {args.out_dir} ({time.perf_counter() - T0:.2f} s)")
+    log(f"{PROG}: done: {summary} ({time.perf_counter() - T0:.2f} s)")
     return EXIT_OK
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    def body():
+        args = build_parser().parse_args(script_argv(argv))
+        jobs = load_presets(args.presets)
+        plan(jobs, args.out_dir, args.formats, force=args.force)
+        files = run_jobs(jobs, args)
+        return f"{len(jobs)} preset(s), {files} file(s) in {args.out_dir}"
+
+    return guarded(body)
 
 
 def exit_with(code: int) -> None:
