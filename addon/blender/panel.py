@@ -1,0 +1,218 @@
+"""The sidebar UI: 3D Viewport > Sidebar > Canned. Drawing only; the operators do the work."""
+
+from __future__ import annotations
+
+import bpy
+
+from ..core import animation as core_animation
+from ..core import splines
+from . import bake
+from .properties import OPTION_NAMES, scene_fps
+
+_ROTATION_ICONS = {"EULER": "ORIENTATION_GIMBAL", "QUATERNION": "CON_ROTLIKE", "HOLD": "DOT"}
+
+
+def _frame_label(time: float, fps: float) -> str:
+    frame = time * fps
+    return f"f {round(frame)}" if abs(frame - round(frame)) < 1e-4 else f"f {frame:.2f}"
+
+
+def _duplicate_times(keys) -> list[int]:
+    """1-based numbers of keys whose time repeats the previous key's (the list is kept sorted)."""
+    return [i + 1 for i in range(1, len(keys)) if abs(keys[i].time - keys[i - 1].time) < 1e-6]
+
+
+class CANIM_UL_keys(bpy.types.UIList):
+    """The key list: number, time (seconds, editable), frame at the scene's fps, how the orientation is given."""
+
+    def draw_item(self, context, layout, _data, item, _icon, _active_data, _active_propname, index):
+        if self.layout_type in {"DEFAULT", "COMPACT"}:
+            row = layout.row(align=True)
+            row.label(text=f"{index + 1}")
+            row.prop(item, "time", text="", emboss=False)
+            row.label(text=_frame_label(item.time, scene_fps(context.scene)))
+            row.label(text="", icon=_ROTATION_ICONS.get(item.rotation_input, "DOT"))
+            if item.use_scale:
+                row.label(text="", icon="FULLSCREEN_ENTER")
+        else:
+            layout.alignment = "CENTER"
+            layout.label(text=f"{index + 1}")
+
+
+class _CannedPanel:
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "Canned"
+
+
+class VIEW3D_PT_canim_main(_CannedPanel, bpy.types.Panel):
+    bl_label = "Canned Animations"
+
+    def draw(self, context):
+        settings = context.scene.canim
+        layout = self.layout
+        row = layout.row(align=True)
+        row.menu("CANIM_MT_presets", text=settings.last_preset or "Presets", icon="PRESET")
+        row.operator("canim.preset_save", text="", icon="ADD")
+        row.operator("canim.preset_import", text="", icon="IMPORT")
+        row.operator("canim.preset_export", text="", icon="EXPORT")
+        col = layout.column()
+        col.use_property_split = True
+        col.use_property_decorate = False
+        col.prop(settings, "name")
+        if not core_animation.NAME_PATTERN.fullmatch(settings.name):
+            col.label(text="Name: use a-z, 0-9 and _ only", icon="ERROR")
+        col.prop(settings, "description", text="About")
+
+
+class _SubPanel(_CannedPanel):
+    bl_parent_id = "VIEW3D_PT_canim_main"
+
+
+class VIEW3D_PT_canim_avatar(_SubPanel, bpy.types.Panel):
+    bl_label = "Avatar"
+
+    def draw(self, context):
+        settings = context.scene.canim
+        layout = self.layout
+        layout.prop(settings, "avatar", text="")
+        row = layout.row(align=True)
+        row.prop(settings, "avatar_shape", expand=True)
+        row.prop(settings, "avatar_size")
+        row = layout.row(align=True)
+        icon = "MESH_CUBE" if settings.avatar_shape == "cube" else "MESH_UVSPHERE"
+        row.operator("canim.avatar_create", text="Create", icon=icon)
+        row.operator("canim.avatar_use_active", text="Use Active", icon="RESTRICT_SELECT_OFF")
+
+
+class VIEW3D_PT_canim_keys(_SubPanel, bpy.types.Panel):
+    bl_label = "Key Frames"
+
+    def draw(self, context):
+        settings = context.scene.canim
+        layout = self.layout
+        row = layout.row()
+        row.template_list("CANIM_UL_keys", "", settings, "keys", settings, "key_index", rows=4)
+        col = row.column(align=True)
+        col.operator("canim.key_add", icon="ADD", text="")
+        col.operator("canim.key_remove", icon="REMOVE", text="")
+        col.separator()
+        col.operator("canim.key_move", icon="TRIA_UP", text="").direction = "UP"
+        col.operator("canim.key_move", icon="TRIA_DOWN", text="").direction = "DOWN"
+
+        if len(settings.keys) < 2:
+            layout.label(text="Add at least 2 keys (Add uses the avatar at this frame)", icon="INFO")
+        for number in _duplicate_times(settings.keys):
+            layout.label(text=f"Keys {number - 1} and {number} share a time", icon="ERROR")
+        if not 0 <= settings.key_index < len(settings.keys):
+            return
+        key = settings.keys[settings.key_index]
+        box = layout.box()
+        col = box.column()
+        col.use_property_split = True
+        col.use_property_decorate = False
+        col.prop(key, "time")
+        sub = col.row()
+        sub.alignment = "RIGHT"
+        sub.label(text=f"frame {key.time * scene_fps(context.scene):.2f} at {scene_fps(context.scene):g} fps")
+        col.prop(key, "location")
+        col.row().prop(key, "rotation_input", expand=True)
+        if key.rotation_input == "EULER":
+            col.prop(key, "euler_order")
+            col.prop(key, "euler")
+            shown = col.column()
+            shown.enabled = False  # derived from the angles, shown for reference
+            shown.prop(key, "quaternion")
+        elif key.rotation_input == "QUATERNION":
+            col.prop(key, "quaternion")
+            col.prop(key, "euler_order", text="Show as")
+            shown = col.column()
+            shown.enabled = False
+            shown.prop(key, "euler")
+        else:
+            col.label(text="Holds the previous key's orientation", icon="INFO")
+        col.prop(key, "use_scale")
+        if key.use_scale:
+            col.prop(key, "scale")
+        if settings.key_index < len(settings.keys) - 1:
+            col.prop(key, "easing", text="Easing to Next")
+
+
+class VIEW3D_PT_canim_curves(_SubPanel, bpy.types.Panel):
+    bl_label = "Curves"
+
+    def draw(self, context):
+        settings = context.scene.canim
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        col = layout.column()
+        shown = set()
+        for family_prop in ("interpolating", "approximating"):
+            family = getattr(settings, family_prop)
+            col.prop(settings, family_prop)
+            # Only the options the chosen family reads (an option is shown once, under the first family using it).
+            for option in OPTION_NAMES:
+                if option in splines.FAMILY_OPTIONS.get(family, ()) and option not in shown:
+                    col.prop(settings, option)
+                    shown.add(option)
+        col.separator()
+        col.prop(settings, "easing")
+        col.prop(settings, "constant_speed")
+        if settings.constant_speed and settings.easing != "linear":
+            col.label(text="Constant speed needs linear easing", icon="ERROR")
+        col.prop(settings, "loop")
+        if settings.loop:
+            col.label(text="The last key must repeat the first", icon="INFO")
+        col.separator()
+        col.prop(settings, "rotation_mode")
+        col.prop(settings, "euler_order")
+        col.separator()
+        col.prop(settings, "fps")
+        col.row().prop(settings, "key_mode", expand=True)
+
+
+class VIEW3D_PT_canim_bake(_SubPanel, bpy.types.Panel):
+    bl_label = "Bake"
+
+    def draw(self, context):
+        settings = context.scene.canim
+        layout = self.layout
+        row = layout.row()
+        row.scale_y = 1.4
+        row.operator("canim.bake", icon="RENDER_ANIMATION")
+        obj = settings.avatar
+        playing = bake.playing_variant(obj) if obj is not None else None
+        layout.label(text="Playing:")
+        row = layout.row(align=True)
+        for variant in core_animation.VARIANTS:
+            op = row.operator("canim.set_playing", text=variant.capitalize(), depress=playing == variant)
+            op.variant = variant
+        if settings.last_report:
+            # The summary is long for the sidebar: the part before the colon names the actions, the rest the counts.
+            head, _, tail = settings.last_report.partition(": ")
+            col = layout.column(align=True)
+            col.label(text=head, icon="CHECKMARK")
+            if tail:
+                col.label(text=tail)
+
+
+class VIEW3D_PT_canim_guides(_SubPanel, bpy.types.Panel):
+    bl_label = "Guides"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        layout = self.layout
+        layout.prop(context.scene.canim, "show_guides")
+        layout.label(text="Viewport guides arrive in a later version", icon="INFO")
+
+
+CLASSES = (
+    CANIM_UL_keys,
+    VIEW3D_PT_canim_main,
+    VIEW3D_PT_canim_avatar,
+    VIEW3D_PT_canim_keys,
+    VIEW3D_PT_canim_curves,
+    VIEW3D_PT_canim_bake,
+    VIEW3D_PT_canim_guides,
+)
