@@ -264,11 +264,12 @@ def test_loop_is_continuous_across_the_seam():
     data = preset(loop=True, position={"interpolating": "catmull_rom", "approximating": "bspline"})
     data["keys"][3] = dict(data["keys"][0], time=2.0)
     a = anim.from_dict(data, source="loop.json")
-    for s in anim.sample(a, fps=240).values():
+    fps = 24000  # one-sided differences at h = 1/fps: the error is about h * |acceleration| (~1e-3 here)
+    for s in anim.sample(a, fps=fps).values():
         assert np.allclose(s.location[0], s.location[-1], atol=THROUGH_KEYS_TOL)
-        v_start = (s.location[1] - s.location[0]) * 240
-        v_end = (s.location[-1] - s.location[-2]) * 240
-        assert np.linalg.norm(v_start - v_end) < 0.05 * np.linalg.norm(v_start) + 1e-9
+        v_start = (s.location[1] - s.location[0]) * fps
+        v_end = (s.location[-1] - s.location[-2]) * fps
+        assert np.linalg.norm(v_start - v_end) < 0.01 * np.linalg.norm(v_start)
 
 
 @pytest.mark.parametrize("mode", ["slerp", "squad", "euler", "euler_shortest"])
