@@ -32,6 +32,9 @@ FILE_TOL = 1e-4
 #: Key times vs the CSV's times, seconds.
 TIME_TOL = 1e-5
 NAME = "demo"
+NODE = NAME  # the fixture's avatar object; a real bake names it NAME_avatar
+#: The fixture starts at frame 6, not 0, so that time offsets in the files show.
+FIRST_FRAME = 6
 VARIANTS = baked_scene.VARIANTS
 
 
@@ -63,7 +66,7 @@ def exported(tmp_path_factory):
     from canned_animations.core.samples_csv import write_csv
 
     out = tmp_path_factory.mktemp("export")
-    samples = baked_scene.fake_samples(NAME, first=0)
+    samples = baked_scene.fake_samples(NAME, first=FIRST_FRAME)
     obj = baked_scene.build_baked_scene(samples, name=NAME, shape="cube")
     guides = baked_scene.add_guides()
     for g in guides:
@@ -141,30 +144,6 @@ def test_blend_previews_differ_per_action(exported):
 # .fbx
 
 
-def _check_y_up_channels(anims: dict, csv: dict, label: str) -> None:
-    """Every take / animation present, named by its action, and matching the CSV after the Y-up conversion."""
-    assert sorted(anims) == sorted(f"{NAME}.{v}" for v in VARIANTS), f"{label}: {sorted(anims)}"
-    for variant in VARIANTS:
-        channels = anims[f"{NAME}.{variant}"]
-        assert {node for node, _ in channels} == {NAME}, f"{label}: animated nodes {channels.keys()}"
-        want = csv[variant]
-        times, loc, interp = channels[(NAME, "translation")]
-        rtimes, rot, rinterp = channels[(NAME, "rotation")]
-        stimes, scale, _ = channels[(NAME, "scale")]
-        assert interp == rinterp == "LINEAR"
-        n = len(want["frame"])
-        assert len(times) == len(rtimes) == len(stimes) == n, f"{label} {variant}: {len(times)} keys for {n} frames"
-        for t in (times, rtimes, stimes):
-            assert np.abs(t - (want["time"] - want["time"][0])).max() < TIME_TOL
-        errors = {
-            "location": np.abs(loc - readers.y_up(want["location"])).max(),
-            "rotation": readers.quat_error(readers.xyzw_to_wxyz(rot), readers.y_up_quat(want["rotation"])),
-            "scale": np.abs(scale - readers.y_up_scale(want["scale"])).max(),
-        }
-        bad = {k: v for k, v in errors.items() if not v < FILE_TOL}
-        assert not bad, f"{label} {variant}: {bad}"
-
-
 @pytest.fixture(scope="module")
 def fbx_via_assimp(exported):
     if readers.assimp() is None:
@@ -175,7 +154,15 @@ def fbx_via_assimp(exported):
 
 def test_fbx_read_by_assimp_matches_the_csv(exported, fbx_via_assimp):
     doc, binary = fbx_via_assimp
-    _check_y_up_channels(readers.animations(doc, binary), exported["csv"], "fbx/assimp")
+    readers.check_y_up_channels(
+        readers.animations(doc, binary),
+        exported["csv"],
+        "fbx/assimp",
+        name=NAME,
+        node=NODE,
+        zero_start=True,
+        tol=FILE_TOL,
+    )
 
 
 def test_fbx_has_only_the_avatar_upright_at_unit_scale(fbx_via_assimp):
@@ -258,7 +245,16 @@ def test_the_validator_catches_a_broken_glb(exported, validator, tmp_path):
 def test_glb_animations_match_the_csv(exported):
     doc, binary = readers.load_glb(exported["paths"]["glb"])
     assert [n.get("name") for n in doc["nodes"]] == [NAME], "only the avatar (guides must never be exported)"
-    _check_y_up_channels(readers.animations(doc, binary), exported["csv"], "glb")
+    readers.check_y_up_channels(
+        readers.animations(doc, binary),
+        exported["csv"],
+        "glb",
+        name=NAME,
+        node=NODE,
+        zero_start=False,
+        tol=FILE_TOL,
+        time_tol=TIME_TOL,
+    )
 
 
 # --------------------------------------------------------------------------------------------------------------------
