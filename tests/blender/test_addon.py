@@ -1,0 +1,453 @@
+"""The sidebar add-on driven through ``bpy.ops.canim.*`` in the bpy module (no window: EXEC only, no undo here;
+undo is checked in the real window by blender_scripts/ui_check.py)."""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+
+import numpy as np
+import pytest
+
+bpy = pytest.importorskip("bpy")
+
+import canned_animations  # noqa: E402
+from canned_animations.blender import bake, operators, presets_ui, properties  # noqa: E402
+from canned_animations.core import animation as core_animation  # noqa: E402
+
+PANELS = (
+    "VIEW3D_PT_canim_main",
+    "VIEW3D_PT_canim_avatar",
+    "VIEW3D_PT_canim_keys",
+    "VIEW3D_PT_canim_curves",
+    "VIEW3D_PT_canim_bake",
+    "VIEW3D_PT_canim_guides",
+)
+OPERATORS = (
+    "avatar_create",
+    "avatar_use_active",
+    "key_add",
+    "key_remove",
+    "key_move",
+    "bake",
+    "set_playing",
+    "preset_load",
+    "preset_save",
+    "preset_import",
+    "preset_export",
+)
+
+# Every per-key variant the format has: Euler keys in their own order and in the default one, a quaternion key, a key
+# that holds the previous orientation and scale, per-key easing, family options (only the ones given).
+RICH = {
+    "format": "canned-animation",
+    "version": 1,
+    "name": "rich_round_trip",
+    "description": "every per-key variant",
+    "avatar": {"shape": "cube", "size": 0.5},
+    "fps": 30,
+    "loop": False,
+    "position": {
+        "interpolating": "kochanek_bartels",
+        "approximating": "bezier",
+        "options": {"tension": 0.25, "bias": -0.5},
+        "constant_speed": False,
+    },
+    "rotation": {"interpolation": "squad", "euler_order": "ZXY"},
+    "timing": {"easing": "ease_in_out"},
+    "keys": [
+        {"time": 0.0, "location": [0, 0, 0], "rotation": {"euler": [10, 20, 359], "order": "YZX"}, "scale": [1, 1, 1]},
+        {"time": 0.1, "location": [1.5, -2.25, 0.125], "rotation": {"quaternion": [1, 1, 1, 1]}, "easing": "ease_out"},
+        {"time": 0.75, "location": [3, 1, 0]},
+        {"time": 1.3, "location": [4, 0, 2], "rotation": {"euler": [0, 90, 0]}, "scale": [2, 2, 0.5]},
+    ],
+}
+LOOP = {
+    "format": "canned-animation",
+    "version": 1,
+    "name": "loop_round_trip",
+    "fps": 29.97,
+    "loop": True,
+    "position": {"interpolating": "natural", "approximating": "bspline", "constant_speed": True},
+    "rotation": {"interpolation": "euler_shortest"},
+    "keys": [
+        {"time": 0.2, "location": [0, 0, 0], "rotation": {"euler": [0, 0, 0]}},
+        {"time": 0.7, "location": [1, 0.3, 0], "rotation": {"euler": [0, 0, 170]}},
+        {"time": 1.45, "location": [0, 1, 0.5], "rotation": {"quaternion": [0.2, 0.1, -0.3, 0.9]}},
+        {"time": 2.0, "location": [0, 0, 0], "rotation": {"euler": [0, 0, 0]}},
+    ],
+}
+
+
+@pytest.fixture
+def user_presets(tmp_path, monkeypatch):
+    """The user presets folder, redirected so the developer's own Blender config is never touched."""
+    folder = tmp_path / "user_presets"
+    folder.mkdir()
+    monkeypatch.setattr(presets_ui, "user_presets_dir", lambda: folder)
+    return folder
+
+
+@pytest.fixture
+def canim(user_presets):
+    """A fresh empty scene with the add-on registered; yields ``scene.canim``."""
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    canned_animations.register()
+    try:
+        yield bpy.context.scene.canim
+    finally:
+        canned_animations.unregister()
+
+
+def write_preset(folder, data, name=None):
+    path = folder / f"{name or data['name']}.json"
+    path.write_text(json.dumps(data, indent=2), encoding="utf-8")
+    return path
+
+
+def error_of(call, **props) -> str:
+    """Run ``bpy.ops.canim.<call>`` expecting an ERROR report; bpy raises it as RuntimeError("Error: ...")."""
+    with pytest.raises(RuntimeError) as info:
+        getattr(bpy.ops.canim, call)(**props)
+    message = str(info.value).strip()
+    assert message.startswith("Error: "), message
+    return message.removeprefix("Error: ")
+
+
+class _Reporter:
+    """Stands in for the operator instance, to see the return value next to the report (bpy.ops raises instead)."""
+
+    def __init__(self):
+        self.reports = []
+
+    def report(self, kind, message):
+        self.reports.append((set(kind), message))
+
+
+def execute_directly(operator_class):
+    stub = _Reporter()
+    result = operator_class.execute(stub, bpy.context)
+    return result, stub.reports
+
+
+def add_key(scene, frame, location, *, euler=None, mode="XYZ"):
+    avatar = scene.canim.avatar
+    scene.frame_set(frame)
+    avatar.location = location
+    if euler is not None:
+        avatar.rotation_mode = mode
+        avatar.rotation_euler = [math.radians(a) for a in euler]
+    assert bpy.ops.canim.key_add() == {"FINISHED"}
+
+
+def three_keys(canim):
+    scene = canim.id_data
+    scene.render.fps = 24
+    assert bpy.ops.canim.avatar_create() == {"FINISHED"}
+    add_key(scene, 0, (0, 0, 0))
+    add_key(scene, 12, (1, 0, 2), euler=(0, 0, 45))
+    add_key(scene, 24, (2, 0, 0), euler=(0, 0, 90))
+    return canim.avatar
+
+
+def assert_json_close(got, want, path="$"):
+    """Same JSON up to float formatting (the panel stores float32)."""
+    if isinstance(want, dict):
+        assert isinstance(got, dict) and set(got) == set(want), f"{path}: {sorted(got)} != {sorted(want)}"
+        for name in want:
+            assert_json_close(got[name], want[name], f"{path}.{name}")
+    elif isinstance(want, list):
+        assert isinstance(got, list) and len(got) == len(want), f"{path}: {got} != {want}"
+        for i, (g, w) in enumerate(zip(got, want, strict=True)):
+            assert_json_close(g, w, f"{path}[{i}]")
+    elif isinstance(want, bool) or isinstance(want, str) or want is None:
+        assert got == want and type(got) is type(want), f"{path}: {got!r} != {want!r}"
+    else:
+        assert isinstance(got, (int, float)) and not isinstance(got, bool), f"{path}: {got!r} is not a number"
+        assert math.isclose(got, want, rel_tol=1e-6, abs_tol=1e-6), f"{path}: {got!r} != {want!r}"
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Registration and naming
+
+
+def test_register_unregister_twice():
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    for _ in range(2):
+        canned_animations.register()
+        assert hasattr(bpy.types.Scene, "canim")
+        assert all(hasattr(bpy.types, name) for name in PANELS)
+        assert isinstance(bpy.context.scene.canim, properties.CANIM_PG_settings)
+        canned_animations.unregister()
+        assert not hasattr(bpy.types.Scene, "canim")
+        assert not any(hasattr(bpy.types, name) for name in PANELS)
+        assert not hasattr(bpy.types, "CANIM_OT_bake")
+
+
+def test_classes_follow_the_house_rules(canim):
+    from canned_animations import blender
+
+    for cls in blender.classes:
+        if issubclass(cls, bpy.types.Panel):
+            assert re.fullmatch(r"VIEW3D_PT_canim_\w+", cls.__name__)
+            assert (cls.bl_space_type, cls.bl_region_type, cls.bl_category) == ("VIEW_3D", "UI", "Canned")
+        elif issubclass(cls, bpy.types.Operator):
+            assert re.fullmatch(r"CANIM_OT_\w+", cls.__name__)
+            assert cls.bl_idname == "canim." + cls.__name__.removeprefix("CANIM_OT_")
+            assert "REGISTER" in cls.bl_options
+        elif issubclass(cls, bpy.types.PropertyGroup):
+            assert cls.__name__.startswith("CANIM_PG_")
+        elif issubclass(cls, bpy.types.UIList):
+            assert cls.__name__.startswith("CANIM_UL_")
+        elif issubclass(cls, bpy.types.Menu):
+            assert cls.__name__.startswith("CANIM_MT_")
+    for name in OPERATORS:
+        assert getattr(bpy.ops.canim, name).idname() == f"CANIM_OT_{name}"
+    # Operators that change the .blend can be undone; saving / exporting a file changes nothing in it.
+    for name in OPERATORS:
+        options = getattr(bpy.types, f"CANIM_OT_{name}").bl_options
+        assert ("UNDO" in options) == (name not in {"preset_save", "preset_export"}), name
+    assert bpy.types.VIEW3D_PT_canim_avatar.bl_parent_id == "VIEW3D_PT_canim_main"
+    assert hasattr(bpy.types, "CANIM_UL_keys") and hasattr(bpy.types, "CANIM_MT_presets")
+    assert canim.show_guides is False
+    canim.show_guides = True  # the hook exists and does nothing yet
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Avatar and keys
+
+
+def test_create_avatar_at_the_3d_cursor(canim):
+    scene = canim.id_data
+    scene.cursor.location = (1, 2, 3)
+    canim.avatar_shape, canim.avatar_size, canim.name = "cube", 2.0, "hop"
+    assert bpy.ops.canim.avatar_create() == {"FINISHED"}
+    obj = canim.avatar
+    assert obj.name == "hop_avatar" and obj.type == "MESH"
+    assert tuple(obj.location) == pytest.approx((1, 2, 3))
+    assert tuple(obj.dimensions) == pytest.approx((2, 2, 2))
+    assert bpy.context.view_layer.objects.active == obj
+
+
+def test_use_active_object(canim):
+    assert "no active object" in error_of("avatar_use_active")
+    obj = bpy.data.objects.new("Target", None)
+    canim.id_data.collection.objects.link(obj)
+    bpy.context.view_layer.objects.active = obj
+    assert bpy.ops.canim.avatar_use_active() == {"FINISHED"}
+    assert canim.avatar == obj
+
+
+def test_add_keys_from_the_avatar(canim):
+    scene = canim.id_data
+    scene.render.fps = 30
+    assert "no avatar" in error_of("key_add")
+    bpy.ops.canim.avatar_create()
+    add_key(scene, 15, (1, 2, 3), euler=(10, 20, 30), mode="ZYX")
+    add_key(scene, 0, (0, 0, 0))  # added before: the list stays sorted
+    canim.avatar.scale = (2, 2, 2)
+    canim.avatar.rotation_mode = "QUATERNION"
+    canim.avatar.rotation_quaternion = (0, 0, 0, 2)  # normalised on the way in
+    add_key(scene, 45, (3, 0, 0))
+    keys = canim.keys
+    assert [k.time for k in keys] == pytest.approx([0.0, 0.5, 1.5])
+    assert canim.key_index == 2
+    assert tuple(keys[1].location) == pytest.approx((1, 2, 3))
+    assert (keys[1].rotation_input, keys[1].euler_order) == ("EULER", "ZYX")
+    assert tuple(keys[1].euler) == pytest.approx((10, 20, 30))
+    assert keys[2].rotation_input == "QUATERNION" and tuple(keys[2].quaternion) == pytest.approx((0, 0, 0, 1))
+    assert keys[2].use_scale and not keys[1].use_scale
+
+
+def test_duplicate_time_is_refused(canim):
+    avatar = three_keys(canim)
+    scene = canim.id_data
+    scene.frame_set(12)
+    avatar.location = (9, 9, 9)
+    message = error_of("key_add")
+    assert message == "key 2 is at 0.500 s (frame 12) already: go to another frame first"
+    assert len(canim.keys) == 3 and tuple(canim.keys[1].location) == pytest.approx((1, 0, 2))
+    result, reports = execute_directly(operators.CANIM_OT_key_add)
+    assert result == {"CANCELLED"} and reports == [({"ERROR"}, message)]
+
+
+def test_editing_a_time_resorts_and_move_swaps_poses(canim):
+    three_keys(canim)
+    keys = canim.keys
+    keys[0].time = 2.0  # the first key becomes the last
+    assert [k.time for k in keys] == pytest.approx([0.5, 1.0, 2.0])
+    assert tuple(keys[2].location) == pytest.approx((0, 0, 0)) and canim.key_index == 2
+    # Moving up trades poses with the previous key; the times stay sorted where they were.
+    assert bpy.ops.canim.key_move(direction="UP") == {"FINISHED"}
+    assert [k.time for k in keys] == pytest.approx([0.5, 1.0, 2.0])
+    assert tuple(keys[1].location) == pytest.approx((0, 0, 0)) and tuple(keys[2].location) == pytest.approx((2, 0, 0))
+    assert tuple(keys[2].euler) == pytest.approx((0, 0, 90)) and canim.key_index == 1
+    canim.key_index = 0
+    assert error_of("key_move", direction="UP") == "key 1 is the first key already"
+    assert bpy.ops.canim.key_remove() == {"FINISHED"}
+    assert len(keys) == 2
+    canim.key_index = 5
+    assert error_of("key_remove") == "there is no key 6"
+
+
+@pytest.mark.parametrize("mode", core_animation.EULER_ORDERS)
+def test_euler_degrees_are_stored_as_blenders_quaternion(canim, mode):
+    from mathutils import Euler
+
+    key = canim.keys.add()
+    key.euler_order = mode
+    key.euler = (30, -45, 60)
+    want = Euler([math.radians(a) for a in (30, -45, 60)], mode).to_quaternion()
+    got = np.array(tuple(key.quaternion))
+    assert min(np.abs(got - np.array(want)).max(), np.abs(got + np.array(want)).max()) < 1e-6
+    # Changing the mode keeps the orientation (as Blender does) and re-expresses the angles.
+    key.euler_order = "XYZ" if mode != "XYZ" else "ZYX"
+    assert np.array(tuple(key.quaternion)) == pytest.approx(got, abs=1e-6)
+    again = Euler([math.radians(a) for a in key.euler], key.euler_order).to_quaternion()
+    assert abs(abs(np.dot(np.array(again), got)) - 1) < 1e-6
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Bake and which variant plays
+
+
+def test_bake_rebake_and_set_playing(canim):
+    avatar = three_keys(canim)
+    canim.name = "hop"
+    assert bpy.ops.canim.bake() == {"FINISHED"}
+    assert canim.last_report.startswith(f"baked hop.interpolating and hop.approximating on {avatar.name}: ")
+    assert re.search(r": \d+ keys, 25 frames$", canim.last_report)
+    for _ in range(2):  # re-baking replaces: still two actions, one muted track
+        assert bpy.ops.canim.bake() == {"FINISHED"}
+    assert sorted(a.name for a in bpy.data.actions) == ["hop.approximating", "hop.interpolating"]
+    tracks = avatar.animation_data.nla_tracks
+    assert [(t.name, t.mute) for t in tracks] == [("canim.approximating", True)]
+    assert bake.playing_variant(avatar) == "interpolating"
+    assert bpy.ops.canim.set_playing() == {"FINISHED"}  # toggle
+    assert bake.playing_variant(avatar) == "approximating"
+    assert bpy.ops.canim.set_playing() == {"FINISHED"}
+    assert bake.playing_variant(avatar) == "interpolating"
+    assert bpy.ops.canim.set_playing(variant="approximating") == {"FINISHED"}
+    assert bake.playing_variant(avatar) == "approximating"
+    assert [(t.name, t.mute) for t in avatar.animation_data.nla_tracks] == [("canim.interpolating", True)]
+    # The baked key reproduces the panel's key at its frame.
+    bpy.context.scene.frame_set(12)
+    assert bpy.ops.canim.set_playing(variant="interpolating") == {"FINISHED"}
+    bpy.context.scene.frame_set(12)
+    assert tuple(avatar.location) == pytest.approx((1, 0, 2), abs=1e-5)
+
+
+def test_bake_refuses_bad_input_with_a_report(canim):
+    assert error_of("bake") == "cannot bake: no avatar: create one or use the active object (Avatar panel)"
+    bpy.ops.canim.avatar_create()
+    add_key(canim.id_data, 0, (0, 0, 0))
+    message = error_of("bake")
+    assert message == "cannot bake: keys: at least 2 keys are needed, got 1"
+    result, reports = execute_directly(operators.CANIM_OT_bake)
+    assert result == {"CANCELLED"} and reports == [({"ERROR"}, message)]
+    add_key(canim.id_data, 10, (1, 0, 0))
+    add_key(canim.id_data, 20, (2, 0, 0))
+    canim.keys[2].time = canim.keys[1].time  # edited into a duplicate
+    assert "key 3.time" in error_of("bake") and "times must strictly increase" in error_of("bake")
+    canim.keys[2].time = 1.0
+    canim.name = "Bad Name"
+    assert "cannot bake: name: 'Bad Name' must match [a-z0-9_]+" in error_of("bake")
+    canim.name = "ok"
+    canim.loop = True
+    assert "in a loop the last key is the seam" in error_of("bake")
+    canim.loop = False
+    assert "plays no baked animation" in error_of("set_playing")
+    assert not bpy.data.actions
+    assert bpy.ops.canim.bake() == {"FINISHED"}
+
+
+def test_avatar_removed_from_the_scene_is_refused(canim):
+    avatar = three_keys(canim)
+    canim.id_data.collection.objects.unlink(avatar)
+    assert error_of("bake") == f"cannot bake: the avatar {avatar.name} is not in the scene {canim.id_data.name}"
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Presets
+
+
+@pytest.mark.parametrize("data", [RICH, LOOP], ids=["rich", "loop"])
+def test_preset_load_save_round_trip(canim, user_presets, tmp_path, data):
+    source = write_preset(tmp_path, data)
+    want = core_animation.to_dict(core_animation.load(source))
+    assert bpy.ops.canim.preset_load(filepath=str(source)) == {"FINISHED"}
+    assert canim.last_preset == data["name"] and len(canim.keys) == len(data["keys"])
+    assert bpy.ops.canim.preset_save() == {"FINISHED"}
+    saved = json.loads((user_presets / f"{data['name']}.json").read_text(encoding="utf-8"))
+    assert_json_close(saved, want)
+    if data is RICH:  # short decimals survive float32 exactly
+        assert saved == want
+    # The panel bakes what the headless path bakes.
+    panel = core_animation.sample(properties.animation_from_settings(canim))
+    direct = core_animation.sample(core_animation.load(source))
+    for variant in core_animation.VARIANTS:
+        np.testing.assert_allclose(panel[variant].location, direct[variant].location, atol=1e-5)
+        np.testing.assert_allclose(panel[variant].rotation, direct[variant].rotation, atol=1e-5)
+
+
+def test_shipped_presets_round_trip(canim, user_presets):
+    shipped = presets_ui.preset_files(presets_ui.shipped_presets_dir())
+    if not shipped:
+        pytest.skip("no shipped presets yet")
+    for path in shipped:
+        want = core_animation.to_dict(core_animation.load(path))
+        assert bpy.ops.canim.preset_load(filepath=str(path)) == {"FINISHED"}
+        assert bpy.ops.canim.preset_save(overwrite=True) == {"FINISHED"}
+        saved = json.loads((user_presets / f"{want['name']}.json").read_text(encoding="utf-8"))
+        assert_json_close(saved, want, path.name)
+
+
+def test_preset_save_asks_before_overwriting(canim, user_presets, tmp_path):
+    bpy.ops.canim.preset_load(filepath=str(write_preset(tmp_path, RICH)))
+    assert bpy.ops.canim.preset_save() == {"FINISHED"}
+    target = user_presets / "rich_round_trip.json"
+    first = target.read_text(encoding="utf-8")
+    canim.description = "changed"
+    assert "exists" in error_of("preset_save") and "overwrite" in error_of("preset_save")
+    assert target.read_text(encoding="utf-8") == first
+    assert bpy.ops.canim.preset_save(overwrite=True) == {"FINISHED"}
+    assert json.loads(target.read_text(encoding="utf-8"))["description"] == "changed"
+    assert bpy.ops.canim.preset_save(name="other_name") == {"FINISHED"}
+    assert json.loads((user_presets / "other_name.json").read_text(encoding="utf-8"))["name"] == "other_name"
+    assert "must match [a-z0-9_]+" in error_of("preset_save", name="../escape")
+    assert sorted(p.name for p in user_presets.iterdir()) == ["other_name.json", "rich_round_trip.json"]
+
+
+def test_import_of_a_broken_preset_reports_the_validator(canim, tmp_path):
+    broken = json.loads(json.dumps(RICH))
+    broken["keys"][2]["time"] = 0.1
+    path = write_preset(tmp_path, broken, name="broken")
+    with pytest.raises(core_animation.PresetError) as info:
+        core_animation.load(path)
+    assert error_of("preset_import", filepath=str(path)) == str(info.value)
+    assert "keys[2].time" in str(info.value)
+    not_json = tmp_path / "not_json.json"
+    not_json.write_text("{ nope", encoding="utf-8")
+    assert error_of("preset_import", filepath=str(not_json)).startswith(f"{not_json}: (top level): invalid JSON")
+    assert error_of("preset_load", filepath=str(tmp_path / "missing.json")).endswith(
+        "cannot read the file (No such file or directory)"
+    )
+    assert len(canim.keys) == 0  # nothing half-loaded
+
+
+def test_import_and_export(canim, tmp_path):
+    source = write_preset(tmp_path, RICH)
+    assert bpy.ops.canim.preset_import(filepath=str(source)) == {"FINISHED"}
+    out = tmp_path / "elsewhere" / "exported.json"
+    out.parent.mkdir()
+    assert bpy.ops.canim.preset_export(filepath=str(out)) == {"FINISHED"}
+    assert json.loads(out.read_text(encoding="utf-8")) == core_animation.to_dict(core_animation.load(source))
+
+
+def test_preset_folders(canim):
+    # Not an extension here (the package is canned_animations): the legacy folder under the user scripts.
+    assert presets_ui.addon_package() == "canned_animations"
+    shipped = presets_ui.shipped_presets_dir()
+    assert shipped.name == "presets"
+    assert all(p.suffix == ".json" and p.name != "schema.json" for p in presets_ui.preset_files(shipped))
