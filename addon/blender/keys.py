@@ -25,11 +25,12 @@ _HANDLE_TYPE = {item.identifier: item.value for item in _KEY_PROPS["handle_left_
 JOINT_TOL = 1e-6
 
 
-def _fill(fcurve: bpy.types.FCurve, co, left, right, interpolation: str, handle_type: str) -> int:
-    """Replace the keys of ``fcurve`` by ``co (n, 2)`` with the given handles; returns n.
+def _fill(fcurve: bpy.types.FCurve, co, interpolation: str, handles=None) -> int:
+    """Replace the keys of ``fcurve`` by ``co (n, 2)``; returns n.
 
-    The keys arrive sorted and unique, and every handle is set, so ``fcurve.update()`` (a sort plus a handle
-    recalculation) is not needed.
+    ``handles=(left, right, handle_type)`` sets both handles, each ``(n, 2)``, and their type; without it they stay
+    as ``add()`` leaves them (AUTO_CLAMPED at the origin). The keys arrive sorted and unique, so
+    ``fcurve.update()`` (a sort plus a handle recalculation, ~0.3 us a key) is not needed.
     """
     n = len(co)
     points = fcurve.keyframe_points
@@ -37,12 +38,14 @@ def _fill(fcurve: bpy.types.FCurve, co, left, right, interpolation: str, handle_
         points.clear()  # replace, never stack
     points.add(n)
     points.foreach_set("co", np.ascontiguousarray(co, dtype=np.float32).ravel())
-    points.foreach_set("handle_left", np.ascontiguousarray(left, dtype=np.float32).ravel())
-    points.foreach_set("handle_right", np.ascontiguousarray(right, dtype=np.float32).ravel())
     points.foreach_set("interpolation", np.full(n, _INTERPOLATION[interpolation], dtype=np.int32))
-    types = np.full(n, _HANDLE_TYPE[handle_type], dtype=np.int32)
-    points.foreach_set("handle_left_type", types)
-    points.foreach_set("handle_right_type", types)
+    if handles is not None:
+        left, right, handle_type = handles
+        points.foreach_set("handle_left", np.ascontiguousarray(left, dtype=np.float32).ravel())
+        points.foreach_set("handle_right", np.ascontiguousarray(right, dtype=np.float32).ravel())
+        types = np.full(n, _HANDLE_TYPE[handle_type], dtype=np.int32)
+        points.foreach_set("handle_left_type", types)
+        points.foreach_set("handle_right_type", types)
     return n
 
 
@@ -63,8 +66,9 @@ def write_sampled(
 ) -> int:
     """One LINEAR key per frame for each component of ``values (N,)`` or ``(N, k)``; returns N*k keys written.
 
-    Existing keys of those F-curves are replaced. Handles are VECTOR (a third of the way to the neighbours), which
-    is what Blender would compute; they do not affect LINEAR evaluation but keep the Graph Editor tidy.
+    Existing keys of those F-curves are replaced. Only ``co`` and ``interpolation`` are written: LINEAR evaluation
+    never reads handles, and Blender's own ``bpy_extras.anim_utils.bake_action`` leaves them the same way (its
+    next handle recalculation places them). Writing them too would cost 60% more (benchmarks/bench_bake.py).
     """
     frames = _check_frames(frames)
     values = np.asarray(values, dtype=np.float64)
@@ -75,23 +79,14 @@ def write_sampled(
     if not np.all(np.isfinite(values)):
         raise ValueError(f"{data_path}: values must be finite")
     n, k = values.shape
-    # co[i, j] = (frame_i, value_ij) for component j; handles point a third of the way to the neighbouring key,
-    # mirrored at the ends (one key: a third of a frame either side).
-    co = np.empty((k, n, 2))
+    # co[j, i] = (frame_i, value_ij) for component j, in float32 (Blender's precision) for a straight copy.
+    co = np.empty((k, n, 2), dtype=np.float32)
     co[:, :, 0] = frames
     co[:, :, 1] = values.T
-    if n > 1:
-        step = np.diff(co, axis=1) / 3.0
-        to_prev = np.concatenate([-step[:, :1], -step], axis=1)
-        to_next = np.concatenate([step, step[:, -1:]], axis=1)
-    else:
-        to_next = np.zeros_like(co)
-        to_next[:, :, 0] = 1.0 / 3.0
-        to_prev = -to_next
     written = 0
     for j in range(k):
         fcurve = compat.ensure_fcurve(action, obj, data_path, j, group=group)
-        written += _fill(fcurve, co[j], co[j] + to_prev[j], co[j] + to_next[j], "LINEAR", "VECTOR")
+        written += _fill(fcurve, co[j], "LINEAR")
     return written
 
 
@@ -135,7 +130,7 @@ def _write_bezier_keys(action, obj, data_path, keys, group) -> int:
     written = 0
     for j in range(co.shape[0]):
         fcurve = compat.ensure_fcurve(action, obj, data_path, j, group=group)
-        written += _fill(fcurve, co[j], left[j], right[j], "BEZIER", "FREE")
+        written += _fill(fcurve, co[j], "BEZIER", (left[j], right[j], "FREE"))
     return written
 
 

@@ -140,6 +140,16 @@ def test_sampled_keys_at_fractional_frames(scene, new_object):
         assert abs(fc.evaluate(x.mean()) - mid) < BLENDER_TOL
 
 
+def test_a_single_key_holds_its_value(scene, new_object):
+    obj = new_object()
+    action = compat.new_action("single")
+    assert keys.write_sampled(action, obj, "scale", np.array([7]), np.array([[1.5, 2.0, 0.5]])) == 3
+    compat.assign_action(obj, action)
+    for frame in (1, 7, 30):
+        scene.frame_set(frame)
+        np.testing.assert_allclose(obj.scale, (1.5, 2.0, 0.5), atol=BLENDER_TOL, rtol=0)
+
+
 @pytest.mark.parametrize("t0", [0.0, 2.5])
 def test_exact_bezier_keys_reproduce_the_chain(scene, new_object, t0):
     rng = np.random.default_rng(3)
