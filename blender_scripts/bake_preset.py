@@ -117,7 +117,7 @@ DEFAULT_FORMATS = ("blend", "fbx", "glb", "csv")
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, exit 2 (argparse's default prints the whole usage first)
-        raise BadInput(f"{self.prog}: {message} (see --help)")
+        raise BadInput(f"{message} (see --help)")
 
 
 def _formats(text: str) -> tuple[str, ...]:

@@ -1,0 +1,401 @@
+"""The headless scripts end to end: blender_scripts/bake_preset.py and bake_all.py run as separate processes (the
+way CI, the Makefile and users run them), their files read back by independent readers, their refusals checked.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+bpy = pytest.importorskip("bpy", reason="needs the bpy module (real Blender)")
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fixtures"))
+import readers  # noqa: E402
+
+pytestmark = [pytest.mark.blender, pytest.mark.slow]
+
+REPO = Path(__file__).resolve().parents[2]
+BAKE_PRESET = REPO / "blender_scripts" / "bake_preset.py"
+BAKE_ALL = REPO / "blender_scripts" / "bake_all.py"
+VARIANTS = ("interpolating", "approximating")
+SUFFIXES = (".blend", ".fbx", ".glb", ".interpolating.csv", ".approximating.csv")
+#: Blender's evaluation of the saved actions vs the CSV (F-curve keys are float32).
+BLEND_TOL = 1e-5
+#: FBX / glTF values (float32 files; FBX goes through Euler angles) vs the CSV.
+FILE_TOL = 1e-4
+TIME_TOL = 1e-5
+#: Seconds one script run may take (a run is about a second; CI machines are slower).
+RUN_TIMEOUT = 300
+PROGRESS = re.compile(r"^\[(\d+)/(\d+)\] (\S+) (\S+) ([0-9.]+) s(: .*)?$")
+
+HOP = {
+    "format": "canned-animation",
+    "version": 1,
+    "name": "hop",
+    "fps": 24,
+    "avatar": {"shape": "cube"},
+    "keys": [
+        {"time": 0, "location": [0, 0, 0]},
+        {"time": 0.5, "location": [1, 0, 1], "rotation": {"euler": [0, 0, 90]}},
+        {"time": 1.0, "location": [2, 1, 0], "rotation": {"euler": [0, 45, 200]}, "scale": [1, 1, 2]},
+        {"time": 1.5, "location": [3, 0, 0.5], "rotation": {"quaternion": [0, 1, 0, 0]}},
+    ],
+}
+SPIN = {
+    "format": "canned-animation",
+    "version": 1,
+    "name": "spin",
+    "fps": 30,
+    "loop": True,
+    "avatar": {"shape": "sphere", "size": 0.5},
+    "keys": [
+        {"time": 0, "location": [0, 0, 0]},
+        {"time": 1, "location": [0, 2, 0], "rotation": {"euler": [0, 0, 170]}},
+        {"time": 2, "location": [2, 2, 1], "rotation": {"euler": [90, 0, 300]}},
+        {"time": 3, "location": [0, 0, 0], "rotation": {"euler": [0, 0, 0]}},
+    ],
+}
+PRESETS = {"hop": HOP, "spin": SPIN}
+
+
+def write_preset(folder: Path, data: dict | str, name: str | None = None) -> Path:
+    name = name or (data["name"] if isinstance(data, dict) else "preset")
+    path = folder / f"{name}.json"
+    path.write_text(data if isinstance(data, str) else json.dumps(data, indent=1), encoding="utf-8")
+    return path
+
+
+def run(script: Path, *args, python: list[str] | None = None) -> subprocess.CompletedProcess:
+    cmd = (python or [sys.executable]) + [str(script), *map(str, args)]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=RUN_TIMEOUT, cwd=REPO)
+
+
+def snapshot(folder: Path) -> dict[str, tuple[bytes, int]]:
+    return {p.name: (p.read_bytes(), p.stat().st_mtime_ns) for p in sorted(folder.iterdir())} if folder.exists() else {}
+
+
+def message(proc: subprocess.CompletedProcess) -> str:
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    return lines[-1] if lines else ""
+
+
+@pytest.fixture(scope="module")
+def baked(tmp_path_factory):
+    presets = tmp_path_factory.mktemp("presets")
+    out = tmp_path_factory.mktemp("baked") / "out"  # not there yet: the script makes it
+    files = [write_preset(presets, data) for data in PRESETS.values()]
+    proc = run(BAKE_PRESET, *files, "--out-dir", out)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    csv = {name: {v: readers.read_samples_csv(out / f"{name}.{v}.csv") for v in VARIANTS} for name in PRESETS}
+    return {"presets": presets, "files": files, "out": out, "proc": proc, "csv": csv}
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# A good run
+
+
+def test_every_file_is_written_with_progress_and_summary(baked):
+    names = sorted(p.name for p in baked["out"].iterdir())
+    assert names == sorted(f"{n}{s}" for n in PRESETS for s in SUFFIXES), "missing files or temporaries left"
+    stages = [PROGRESS.match(line) for line in baked["proc"].stderr.splitlines()]
+    seen = {(m[3], m[4]) for m in stages if m}
+    assert seen == {(n, stage) for n in PRESETS for stage in ("bake", "blend", "fbx", "glb", "csv")}
+    assert re.search(r"done: 2 preset\(s\), 10 file\(s\)", message(baked["proc"]))
+
+
+def test_blend_files_evaluate_to_the_csv(baked):
+    for name in PRESETS:
+        bpy.ops.wm.open_mainfile(filepath=str(baked["out"] / f"{name}.blend"))
+        obj = bpy.data.objects[f"{name}_avatar"]
+        adt = obj.animation_data
+        assert adt.action.name == f"{name}.interpolating"
+        assert [t.mute for t in adt.nla_tracks if t.name == "canim.approximating"] == [True]
+        for variant in VARIANTS:
+            action = bpy.data.actions[f"{name}.{variant}"]
+            assert action.use_fake_user and action.asset_data is not None
+            assert action.preview is not None and action.preview.image_size[0] > 0
+            adt.action = action
+            csv = baked["csv"][name][variant]
+            got = []
+            for frame in csv["frame"].astype(int):
+                bpy.context.scene.frame_set(int(frame))
+                got.append([*obj.location, *obj.rotation_quaternion, *obj.scale])
+            got = np.array(got)
+            want = np.column_stack([csv["location"], csv["rotation"], csv["scale"]])
+            err = np.abs(got - want).max(axis=0)
+            assert err.max() < BLEND_TOL, f"{name}.{variant}: per-column errors {err}"
+
+
+def test_fbx_files_read_by_assimp_match_the_csv(baked, tmp_path):
+    if readers.assimp() is None:
+        pytest.skip(f"assimp not found ({readers.INSTALL_HINT})")
+    for name in PRESETS:
+        doc, binary = readers.load_gltf(readers.assimp_to_gltf(baked["out"] / f"{name}.fbx", tmp_path / f"{name}.gltf"))
+        readers.check_y_up_channels(
+            readers.animations(doc, binary),
+            baked["csv"][name],
+            f"{name}.fbx",
+            name=name,
+            node=f"{name}_avatar",
+            zero_start=True,
+            tol=FILE_TOL,
+            time_tol=TIME_TOL,
+        )
+
+
+def test_fbx_reimported_into_blender_has_both_takes(baked):
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.import_scene.fbx(filepath=str(baked["out"] / "hop.fbx"), bake_space_transform=True, anim_offset=0.0)
+    assert [o.name for o in bpy.data.objects] == ["hop_avatar"]
+    assert sorted(a.name for a in bpy.data.actions) == ["hop_avatar|hop.approximating", "hop_avatar|hop.interpolating"]
+    obj = bpy.data.objects["hop_avatar"]
+    csv = baked["csv"]["hop"]["approximating"]
+    obj.animation_data.action = bpy.data.actions["hop_avatar|hop.approximating"]
+    last = int(csv["frame"][-1] - csv["frame"][0])
+    bpy.context.scene.frame_set(last)
+    assert np.abs(np.array(obj.matrix_basis.translation) - csv["location"][-1]).max() < FILE_TOL
+
+
+def test_glb_files_validate_and_match_the_csv(baked):
+    have_validator = readers.gltf_validator_dir() is not None
+    for name in PRESETS:
+        path = baked["out"] / f"{name}.glb"
+        doc, binary = readers.load_glb(path)
+        readers.check_y_up_channels(
+            readers.animations(doc, binary),
+            baked["csv"][name],
+            f"{name}.glb",
+            name=name,
+            node=f"{name}_avatar",
+            zero_start=False,
+            tol=FILE_TOL,
+            time_tol=TIME_TOL,
+        )
+        if have_validator:
+            issues = readers.validate_gltf(path)["issues"]
+            assert issues["numErrors"] == 0, issues["messages"][:10]
+    if not have_validator:
+        pytest.skip(f"channels match; gltf-validator not found ({readers.INSTALL_HINT})")
+
+
+def test_exact_keys_evaluate_to_the_csv(tmp_path):
+    preset = write_preset(tmp_path, HOP)
+    out = tmp_path / "out"
+    proc = run(
+        BAKE_PRESET, preset, "--out-dir", out, "--key-mode", "exact", "--formats", "blend,csv", "--avatar", "sphere"
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert sorted(p.name for p in out.iterdir()) == ["hop.approximating.csv", "hop.blend", "hop.interpolating.csv"]
+    bpy.ops.wm.open_mainfile(filepath=str(out / "hop.blend"))
+    obj = bpy.data.objects["hop_avatar"]
+    assert len(obj.data.vertices) > 8, "--avatar sphere was not applied"
+    for variant in VARIANTS:
+        csv = readers.read_samples_csv(out / f"hop.{variant}.csv")
+        obj.animation_data.action = bpy.data.actions[f"hop.{variant}"]
+        got = []
+        for frame in csv["frame"].astype(int):
+            bpy.context.scene.frame_set(int(frame))
+            got.append(tuple(obj.location))
+        assert np.abs(np.array(got) - csv["location"]).max() < BLEND_TOL, variant
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Refusals: exit 2, one message naming file, field and reason, nothing written
+
+
+def _bad_cases():
+    few = copy.deepcopy(HOP)
+    few["keys"] = few["keys"][:1]
+    unknown = copy.deepcopy(HOP)
+    unknown["colour"] = "red"
+    bad_name = copy.deepcopy(HOP)
+    bad_name["name"] = "../Hop Hop"
+    bad_key = copy.deepcopy(HOP)
+    bad_key["keys"][2]["time"] = 0.25
+    return {
+        "invalid json": ('{"format": "canned-animation", "version": 1,', [], ["invalid JSON"]),
+        "fewer than 2 keys": (few, [], ["keys", "at least 2"]),
+        "unknown field": (unknown, [], ["colour"]),
+        "bad name": (bad_name, [], ["name", "[a-z0-9_]+"]),
+        "times out of order": (bad_key, [], ["keys[2].time", "strictly increase"]),
+        "unknown option": (HOP, ["--bogus"], ["--bogus"]),
+        "unknown format": (HOP, ["--formats", "blend,obj"], ["--formats", "obj"]),
+        "unknown avatar": (HOP, ["--avatar", "teapot"], ["--avatar", "teapot"]),
+    }
+
+
+@pytest.mark.parametrize("case", list(_bad_cases()))
+def test_bad_input_exits_2_with_one_message_and_writes_nothing(tmp_path, case):
+    data, extra, expected = _bad_cases()[case]
+    preset = write_preset(tmp_path, data, name="hop")
+    good = write_preset(tmp_path, SPIN)  # a good preset first: it must not be baked either
+    out = tmp_path / "out"
+    proc = run(BAKE_PRESET, good, preset, "--out-dir", out, *extra)
+    assert proc.returncode == 2, proc.stderr[-3000:]
+    msg = message(proc)
+    assert msg.startswith("bake_preset.py: error: "), msg
+    for word in expected:
+        assert word in msg, f"{word!r} not in {msg!r}"
+    if not extra:  # a preset problem names the file
+        assert str(preset) in msg, msg
+    assert "Traceback" not in proc.stderr
+    assert not out.exists() or list(out.iterdir()) == []
+
+
+def test_a_missing_preset_file_exits_2(tmp_path):
+    out = tmp_path / "out"
+    proc = run(BAKE_PRESET, tmp_path / "nope.json", "--out-dir", out)
+    assert proc.returncode == 2
+    assert "nope.json" in message(proc) and "cannot read" in message(proc)
+    assert not out.exists()
+
+
+def test_a_second_run_without_force_changes_nothing(baked):
+    before = snapshot(baked["out"])
+    proc = run(BAKE_PRESET, *baked["files"], "--out-dir", baked["out"])
+    assert proc.returncode == 2
+    assert "exists" in message(proc) and "--force" in message(proc) and str(baked["out"]) in message(proc)
+    assert snapshot(baked["out"]) == before  # same names, same bytes, same modification times
+
+
+def test_one_existing_target_blocks_the_whole_run(tmp_path):
+    preset = write_preset(tmp_path, HOP)
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "hop.glb").write_bytes(b"keep me")
+    proc = run(BAKE_PRESET, preset, "--out-dir", out)
+    assert proc.returncode == 2 and "hop.glb" in message(proc)
+    assert snapshot(out) and [p.name for p in out.iterdir()] == ["hop.glb"]
+    assert (out / "hop.glb").read_bytes() == b"keep me"
+    proc = run(BAKE_PRESET, preset, "--out-dir", out, "--force", "--formats", "glb,csv")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert (out / "hop.glb").read_bytes()[:4] == b"glTF"
+    assert sorted(p.name for p in out.iterdir()) == ["hop.approximating.csv", "hop.glb", "hop.interpolating.csv"]
+
+
+def test_any_other_failure_exits_1(tmp_path):
+    preset = write_preset(tmp_path, HOP)
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+    proc = run(BAKE_PRESET, preset, "--out-dir", blocker / "sub", "--formats", "csv")
+    assert proc.returncode == 1, proc.stderr[-3000:]
+    assert message(proc).startswith("bake_preset.py: failed: ")
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Where the package comes from; the blender binary
+
+
+_WITHOUT_INSTALL = """
+import runpy, sys
+# hide the editable install, as under a blender binary that never saw this venv
+sys.meta_path[:] = [f for f in sys.meta_path if "__editable__" not in getattr(f, "__module__", "")]
+sys.path_hooks[:] = [h for h in sys.path_hooks if "__editable__" not in getattr(h, "__module__", "")]
+sys.path_importer_cache.clear()
+sys.argv = sys.argv[1:]  # [script, args...], as python would have set it
+try:
+    runpy.run_path(sys.argv[0], run_name="__main__")
+finally:
+    print("PACKAGE", sys.modules["canned_animations"].__file__)
+"""
+
+
+def test_the_script_loads_the_repository_package_when_it_is_not_installed(tmp_path):
+    preset = write_preset(tmp_path, HOP)
+    proc = run(
+        BAKE_PRESET,
+        preset,
+        "--out-dir",
+        tmp_path / "out",
+        "--formats",
+        "csv",
+        python=[sys.executable, "-c", _WITHOUT_INSTALL],
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    (where,) = re.findall(r"^PACKAGE (.*)$", proc.stdout, re.M)
+    assert Path(where).resolve() == (REPO / "addon" / "__init__.py").resolve()
+
+
+def _blender_binary() -> str | None:
+    return os.environ.get("CANIM_BLENDER") or shutil.which("blender")
+
+
+@pytest.mark.skipif(_blender_binary() is None, reason="no blender binary (put one on PATH or set CANIM_BLENDER)")
+def test_under_the_blender_binary(tmp_path, baked):
+    preset = write_preset(tmp_path, HOP)
+    out = tmp_path / "out"
+    cmd = [_blender_binary(), "--background", "--factory-startup", "--python", str(BAKE_PRESET), "--"]
+    proc = subprocess.run(
+        cmd + [str(preset), "--out-dir", str(out), "--formats", "csv,glb"], capture_output=True, text=True, timeout=600
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    for variant in VARIANTS:
+        assert (out / f"hop.{variant}.csv").read_bytes() == (baked["out"] / f"hop.{variant}.csv").read_bytes()
+    proc = subprocess.run(cmd + [str(preset), "--out-dir", str(out)], capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 2 and "--force" in proc.stderr
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# bake_all.py
+
+
+def test_bake_all_with_library(tmp_path):
+    presets = tmp_path / "presets"
+    presets.mkdir()
+    for data in PRESETS.values():
+        write_preset(presets, data)
+    (presets / "schema.json").write_text('{"$schema": "not a preset"}')
+    out = tmp_path / "out"
+    proc = run(BAKE_ALL, "--presets-dir", presets, "--out-dir", out, "--library", "--formats", "blend,glb")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    expected = ["canned_animations.blend"] + [f"{n}{s}" for n in PRESETS for s in (".blend", ".glb")]
+    assert sorted(p.name for p in out.iterdir()) == sorted(expected)
+    bpy.ops.wm.open_mainfile(filepath=str(out / "canned_animations.blend"))
+    assets = sorted(a.name for a in bpy.data.actions if a.asset_data is not None)
+    assert assets == sorted(f"{n}.{v}" for n in PRESETS for v in VARIANTS)
+    assert sorted(o.name for o in bpy.data.objects) == sorted(f"{n}_avatar" for n in PRESETS)
+    # the library target is checked before anything is written, like every other
+    before = snapshot(out)
+    (out / "hop.glb").unlink()
+    proc = run(BAKE_ALL, "--presets-dir", presets, "--out-dir", out, "--library", "--formats", "glb")
+    assert proc.returncode == 2 and "spin.glb" in message(proc)
+    assert not (out / "hop.glb").exists()
+    del before["hop.glb"]
+    assert snapshot(out) == before
+
+
+def test_bake_all_refuses_an_invalid_preset_in_the_folder(tmp_path):
+    presets = tmp_path / "presets"
+    presets.mkdir()
+    write_preset(presets, HOP)
+    write_preset(presets, "[1, 2]", name="broken")
+    out = tmp_path / "out"
+    proc = run(BAKE_ALL, "--presets-dir", presets, "--out-dir", out)
+    assert proc.returncode == 2 and "broken.json" in message(proc)
+    assert not out.exists()
+
+
+SHIPPED = sorted(p for p in (REPO / "presets").glob("*.json") if p.name != "schema.json")
+
+
+@pytest.mark.skipif(not SHIPPED, reason="no shipped presets in presets/ yet")
+def test_bake_all_shipped_presets_to_every_format(tmp_path):
+    out = tmp_path / "out"
+    proc = run(BAKE_ALL, "--out-dir", out, "--library")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    names = [json.loads(p.read_text())["name"] for p in SHIPPED]
+    expected = {"canned_animations.blend"} | {f"{n}{s}" for n in names for s in SUFFIXES}
+    assert {p.name for p in out.iterdir()} == expected
+    if readers.gltf_validator_dir() is not None:
+        for name in names:
+            issues = readers.validate_gltf(out / f"{name}.glb")["issues"]
+            assert issues["numErrors"] == 0, (name, issues["messages"][:5])
