@@ -32,6 +32,8 @@ for line in "${lines[@]}"; do
     if [ -z "${SKIP_INSTALL:-}" ]; then
         echo "=== $venv: installing ${BPY_SPEC[$line]} ==="
         test -x "$py" || "$PYTHON" -m venv "$venv" || { status=1; summary+=("$venv: venv failed"); continue; }
+        # Keep the venv out of git whatever the repository's .gitignore says (what Python 3.13+ venv does itself).
+        echo "*" >"$venv/.gitignore"
         "$py" -m pip install -q --upgrade pip &&
             "$py" -m pip install -q "${BPY_SPEC[$line]}" "${NUMPY_SPEC[$line]}" pytest hypothesis scipy &&
             "$py" -m pip install -q -e . ||
