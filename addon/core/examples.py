@@ -254,7 +254,7 @@ def crawling_bug(
     lobes: int = 3,
     wobble: float = 0.25,
     strides: int = 12,
-    keys_per_stride: int = 6,
+    keys_per_stride: int = 8,
     duration: float = 12.0,
     bob: float = 0.01,
     sway: float = 6.0,
@@ -267,8 +267,9 @@ def crawling_bug(
 
     The gait: ``strides`` strides per lap, each two steps; the body bobs up by ``bob`` metres once per step
     (``bob sin²``) and sways (rolls about its forward axis) ``sway`` degrees to either side once per stride, so the
-    sway leaves the heading alone. The keys sample this at ``keys_per_stride`` evenly spaced times per stride; the
-    last key is the seam and repeats the first (``loop``).
+    sway leaves the heading alone. The keys sample this at ``keys_per_stride`` evenly spaced times per stride (a
+    multiple of 4 puts keys on the top of each bob and the ends of each sway); the last key is the seam and repeats
+    the first (``loop``).
 
     The heading: after rounding, the loader's curve (closed ``catmull_rom`` through the keys) is built and each key's
     yaw is the direction of that curve's analytic velocity at the key's time (unwrapped: the last key has the first

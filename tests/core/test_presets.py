@@ -1,0 +1,394 @@
+"""The shipped presets: valid, canonical, each the output of its generator, and each keeping its promise in numbers
+(measured on ``core.animation.sample`` and the loader's curves; numpy only)."""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import jsonschema
+import numpy as np
+import pytest
+
+from canned_animations.core import animation as anim
+from canned_animations.core import examples, rotations
+
+ROOT = Path(__file__).resolve().parents[2]
+PRESETS = ROOT / "presets"
+SCHEMA = json.loads((PRESETS / "schema.json").read_text(encoding="utf-8"))
+NAMES = sorted(examples.EXAMPLES)
+
+THROUGH_KEYS_TOL = 1e-9  # an interpolating curve hits its keys (pure math)
+ROUNDING = 0.5e-6  # the files round every number to 6 decimals
+KEY_TOL = 1e-6  # a promise about key values, up to that rounding
+VOLUME_TOL = 4e-6  # sx*sy*sz of rounded factors (each off by ROUNDING, the smallest factor about 0.65)
+VISIBLY_OFF = 1e-3  # an approximating curve misses some key by more than this (metres)
+BALL_VISIBLY_OFF = 0.05  # ... and the ball's B-spline misses its apexes / contacts by more than this
+GROUND_SINK = 0.05  # between keys the interpolating ball's bottom may dip this fraction of its radius (see examples)
+HEADING_TOL_DEG = 2.0  # the bug faces its direction of travel
+KEY_HEADING_TOL_DEG = 1e-5  # ... exactly at the keys, up to the rounding of the yaw in degrees
+FD_STEP = 1e-5  # seconds, finite differences at a seam
+C1_TOL = 1e-3  # |velocity jump| across a seam, m/s (finite differences of a C1 curve differ by ~acceleration * step)
+STRAIGHT_TOL_DEG = 1e-6  # sums of per-frame slerp steps along one great circle
+FLIP_RATIO = 2.5  # the gimbal preset's largest per-frame Euler step is at least this many times slerp's
+TURNING_SPEED_RATIO = 0.01  # at a pendulum's turning point, speed / top speed (and turn rate / top turn rate)
+FINE_FPS = 1000  # sampling rate for measurements between frames
+
+
+def load(name: str) -> anim.Animation:
+    return anim.load(PRESETS / f"{name}.json")
+
+
+def default(generator, option: str):
+    return inspect.signature(generator).parameters[option].default
+
+
+def key_array(animation: anim.Animation, attribute: str) -> np.ndarray:
+    return np.array([getattr(k, attribute) for k in animation.keys], dtype=float)
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# every preset
+
+
+def test_the_shipped_files_are_exactly_the_generators():
+    shipped = {p.stem for p in PRESETS.glob("*.json")} - {"schema"}
+    assert shipped == set(examples.EXAMPLES)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_shipped_file_is_its_generators_output(name):
+    text = (PRESETS / f"{name}.json").read_text(encoding="utf-8")
+    assert text == json.dumps(examples.EXAMPLES[name](), indent=2) + "\n"
+    assert text == examples.preset_text(examples.EXAMPLES[name]())
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_shipped_file_is_valid_and_canonical(name):
+    data = json.loads((PRESETS / f"{name}.json").read_text(encoding="utf-8"))
+    jsonschema.Draft202012Validator(SCHEMA).validate(data)
+    animation = load(name)
+    assert animation.name == name
+    assert len(animation.description) > 80, "a clear description"
+    assert anim.to_dict(animation) == data  # nothing the loader would change: every field written out
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_both_animations_through_and_near_the_keys(name):
+    animation = load(name)
+    distances = anim.key_distances(animation)
+    assert distances["interpolating"].max() <= THROUGH_KEYS_TOL
+    assert distances["approximating"].max() > VISIBLY_OFF
+    samples = anim.sample(animation)
+    assert set(samples) == set(anim.VARIANTS)
+    assert not np.allclose(samples["interpolating"].location, samples["approximating"].location, atol=VISIBLY_OFF)
+
+
+def test_make_presets_check_passes_and_notices_a_stale_file(tmp_path):
+    script = ROOT / "blender_scripts" / "make_presets.py"
+    ok = subprocess.run([sys.executable, str(script), "--check"], capture_output=True, text=True, check=False)
+    assert ok.returncode == 0, ok.stderr
+    for name in NAMES:
+        (tmp_path / f"{name}.json").write_text(examples.preset_text(examples.EXAMPLES[name]()), encoding="utf-8")
+    (tmp_path / "pendulum.json").write_text("{}\n", encoding="utf-8")
+    stale = subprocess.run(
+        [sys.executable, str(script), "--check", "--dir", str(tmp_path)], capture_output=True, text=True, check=False
+    )
+    assert stale.returncode == 1 and "pendulum.json" in stale.stderr
+    assert (tmp_path / "pendulum.json").read_text(encoding="utf-8") == "{}\n"  # --check writes nothing
+    fixed = subprocess.run([sys.executable, str(script), "--dir", str(tmp_path)], capture_output=True, text=True)
+    assert fixed.returncode == 0
+    assert (tmp_path / "pendulum.json").read_text(encoding="utf-8") == (PRESETS / "pendulum.json").read_text("utf-8")
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(f"{n}.json" for n in NAMES)  # no temporary left
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# bouncing ball
+
+
+def ball_schedule(*, height, restitution, bounces, contact_time):
+    """The physics, independently: apex and touch-down times and apex heights (bottom above the ground)."""
+    g = examples.G
+    apex_t, apex_h, touch_t = [], [], []
+    t = 0.0
+    for k in range(bounces + 1):
+        h = height * restitution ** (2 * k)
+        if k:
+            t += math.sqrt(2 * h / g)  # rise from the previous lift-off to this apex
+        apex_t.append(t)
+        apex_h.append(h)
+        t += math.sqrt(2 * h / g)  # fall
+        touch_t.append(t)
+        t += contact_time
+    return np.array(apex_t), np.array(apex_h), np.array(touch_t)
+
+
+def ball_roles(animation, radius):
+    """Indices of the touch-down, squash, lift-off and apex keys, found from the key values alone."""
+    z = key_array(animation, "location")[:, 2]
+    scale = key_array(animation, "scale")
+    round_ = np.all(np.abs(scale - 1) <= KEY_TOL, axis=1)
+    contacts = np.flatnonzero(round_ & (np.abs(z - radius) <= KEY_TOL))
+    squashes = np.flatnonzero(scale[:, 2] < 1)
+    inner = np.arange(1, len(z) - 1)
+    apexes = np.concatenate([[0], inner[(z[inner] > z[inner - 1]) & (z[inner] > z[inner + 1])]])
+    return contacts[0::2], squashes, contacts[1::2], apexes
+
+
+BALL_VARIANTS = [
+    {},
+    {"height": 1.0, "restitution": 0.5, "bounces": 2, "radius": 0.1, "drift": 0.0},
+    {"height": 3.0, "restitution": 0.8, "bounces": 6, "radius": 0.3, "contact_time": 0.1, "fps": 30},
+]
+
+
+@pytest.mark.parametrize("options", BALL_VARIANTS, ids=["shipped", "low", "lively"])
+def test_ball_times_and_heights_come_from_the_physics(options):
+    gen = examples.bouncing_ball
+    p = {k: options.get(k, default(gen, k)) for k in ("height", "restitution", "bounces", "radius", "squash")}
+    data = gen(**options)
+    if not options:
+        assert data == json.loads((PRESETS / "bouncing_ball.json").read_text(encoding="utf-8"))
+    animation = anim.from_dict(data)
+    radius = p["radius"]
+    assert animation.avatar_shape == "sphere" and animation.avatar_size == pytest.approx(2 * radius)
+    touch, squash, lift, apex = ball_roles(animation, radius)
+    assert len(touch) == len(lift) == len(squash) == len(apex) == p["bounces"] + 1
+    times = animation.times
+    contact_time = options.get("contact_time") or math.pi * radius * p["squash"] / math.sqrt(
+        2 * examples.G * p["height"]
+    )
+    assert np.allclose(times[lift] - times[touch], contact_time, atol=2 * ROUNDING)
+    apex_t, apex_h, touch_t = ball_schedule(
+        height=p["height"], restitution=p["restitution"], bounces=p["bounces"], contact_time=contact_time
+    )
+    loc = key_array(animation, "location")
+    # contacts on the ground; the apex heights decay by e^2 and the times are the fall's
+    assert np.all(np.abs(loc[touch, 2] - radius) <= KEY_TOL) and np.all(np.abs(loc[lift, 2] - radius) <= KEY_TOL)
+    heights = loc[apex, 2] - radius
+    assert np.all(np.abs(heights - apex_h) <= KEY_TOL)
+    assert np.all(np.abs(heights[1:] - p["restitution"] ** 2 * heights[:-1]) <= KEY_TOL)
+    assert np.all(np.abs(times[apex] - apex_t) <= KEY_TOL)
+    assert np.all(np.abs(times[touch] - touch_t) <= KEY_TOL)
+    assert times[touch[0]] == pytest.approx(math.sqrt(2 * p["height"] / examples.G), abs=KEY_TOL)  # the first fall
+    airtime = times[touch[1:]] - times[lift[:-1]]
+    assert np.all(np.abs(airtime - 2 * np.sqrt(2 * apex_h[1:] / examples.G)) <= 2 * KEY_TOL)
+    # squash between touch-down and lift-off, bottom on the ground; every scale key keeps the volume
+    scale = key_array(animation, "scale")
+    assert np.all((touch < squash) & (squash < lift))
+    assert np.all(np.abs(loc[squash, 2] - radius * scale[squash, 2]) <= 2 * KEY_TOL)
+    assert np.all(np.abs(np.prod(scale, axis=1) - 1) <= VOLUME_TOL)
+    assert scale[:, 2].max() > 1 and scale[:, 2].min() < 1  # stretch in flight and squash on contact
+    assert np.all(loc[:, 2] - radius * scale[:, 2] >= -KEY_TOL)  # no key under the ground
+    # the interpolating curve passes through each contact and apex, the approximating one visibly does not
+    curves = anim.position_curves(animation)
+    events = np.concatenate([touch, lift, apex])
+    hit = np.linalg.norm(curves["interpolating"].position(times[events]) - loc[events], axis=1)
+    miss = np.linalg.norm(curves["approximating"].position(times[events]) - loc[events], axis=1)
+    assert hit.max() <= THROUGH_KEYS_TOL
+    assert miss.max() > BALL_VISIBLY_OFF
+
+
+def test_ball_bottom_stays_on_or_near_the_ground_between_keys():
+    animation = load("bouncing_ball")
+    radius = animation.avatar_size / 2
+    for variant, samples in anim.sample(animation).items():
+        bottom = samples.location[:, 2] - radius * samples.scale[:, 2]
+        assert bottom.min() >= -GROUND_SINK * radius, (variant, bottom.min())
+    drift = default(examples.bouncing_ball, "drift")
+    loc = key_array(animation, "location")
+    assert np.allclose(loc[:, 0], drift * animation.times, atol=KEY_TOL)  # the drift that makes the path visible
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"restitution": 1.0}, "restitution"),
+        ({"bounces": 0}, "bounces"),
+        ({"height": -1.0}, "height"),
+        ({"squash": 1.0}, "squash"),
+        ({"stretch": 3.0, "bounces": 8}, "under the ground"),
+    ],
+)
+def test_ball_refuses_bad_options(options, message):
+    with pytest.raises(ValueError, match=message):
+        examples.bouncing_ball(**options)
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# crawling bug
+
+
+def heading_errors_deg(animation, variant: str, *, fps=None) -> np.ndarray:
+    """Per frame: the angle between the body's forward axis (local x, projected on the ground) and the direction of
+    the variant's velocity (the loader's curve, analytic)."""
+    samples = anim.sample(animation, fps=fps)[variant]
+    forward = rotations.rotate_vectors(samples.rotation, np.array([1.0, 0.0, 0.0]))
+    velocity = anim.position_curves(animation)[variant].velocity(samples.time)
+    diff = np.arctan2(forward[:, 1], forward[:, 0]) - np.arctan2(velocity[:, 1], velocity[:, 0])
+    return np.abs(np.degrees(np.angle(np.exp(1j * diff))))
+
+
+@pytest.mark.parametrize("variant", anim.VARIANTS)
+def test_bug_heading_follows_its_velocity_at_every_frame(variant):
+    animation = load("crawling_bug")
+    assert animation.loop and animation.rotation_mode == "slerp"
+    assert heading_errors_deg(animation, variant).max() <= HEADING_TOL_DEG
+    assert heading_errors_deg(animation, variant, fps=10 * animation.fps).max() <= HEADING_TOL_DEG  # between frames
+
+
+def test_bug_heading_is_exact_at_the_keys_and_needs_its_key_count():
+    animation = load("crawling_bug")
+    curve = anim.position_curves(animation)["interpolating"]
+    v = curve.velocity(animation.times)
+    forward = rotations.rotate_vectors(key_array(animation, "rotation"), np.array([1.0, 0.0, 0.0]))
+    diff = np.arctan2(forward[:, 1], forward[:, 0]) - np.arctan2(v[:, 1], v[:, 0])
+    assert np.abs(np.degrees(np.angle(np.exp(1j * diff)))).max() <= KEY_HEADING_TOL_DEG
+    sparse = anim.from_dict(examples.crawling_bug(keys_per_stride=4))  # fewer keys: slerp cuts the corners
+    assert heading_errors_deg(sparse, "interpolating").max() > HEADING_TOL_DEG
+
+
+def seam_velocity_jump(curve, start: float, end: float) -> tuple[float, float]:
+    """Finite differences on both sides of a closed curve's seam: (|v_before - v_after|, |v_after|)."""
+    before = (curve.position(end) - curve.position(end - FD_STEP))[0] / FD_STEP
+    after = (curve.position(start + FD_STEP) - curve.position(start))[0] / FD_STEP
+    return float(np.linalg.norm(before - after)), float(np.linalg.norm(after))
+
+
+@pytest.mark.parametrize("name", ["crawling_bug", "figure_eight", "pendulum"])
+def test_loops_repeat_their_first_key_and_are_c1_at_the_seam(name):
+    animation = load(name)
+    assert animation.loop
+    first, last = animation.keys[0], animation.keys[-1]
+    assert first.location == last.location and first.scale == last.scale
+    assert rotations.angle_between(np.array(first.rotation), np.array(last.rotation)) <= KEY_TOL
+    for variant, curve in anim.position_curves(animation).items():
+        jump, speed = seam_velocity_jump(curve, animation.times[0], animation.times[-1])
+        assert jump <= C1_TOL, (variant, jump, speed)
+        before_seam = curve.position(animation.times[-1] - 1e-12)
+        assert np.linalg.norm(before_seam - curve.position(animation.times[0])) <= KEY_TOL  # closed
+    samples = anim.sample(animation)["interpolating"]
+    if float(animation.duration * animation.fps).is_integer():
+        assert np.allclose(samples.location[-1], samples.location[0], atol=KEY_TOL)
+
+
+def test_seam_check_notices_a_kink():
+    data = examples.figure_eight()
+    data["position"]["options"]["continuity"] = 0.5  # TCB continuity != 0 breaks C1 at every key, the seam too
+    animation = anim.from_dict(data)
+    jump, _ = seam_velocity_jump(anim.position_curves(animation)["interpolating"], 0.0, animation.times[-1])
+    assert jump > 100 * C1_TOL
+
+
+def test_bug_gait_bobs_and_sways():
+    animation = load("crawling_bug")
+    bob, sway = default(examples.crawling_bug, "bob"), default(examples.crawling_bug, "sway")
+    z = key_array(animation, "location")[:, 2]
+    assert np.ptp(z) == pytest.approx(bob, abs=2 * ROUNDING)
+    roll = np.degrees(rotations.to_euler(key_array(animation, "rotation"), order="XYZ")[:, 0])
+    assert np.abs(roll).max() == pytest.approx(sway, abs=KEY_TOL)
+    assert animation.avatar_shape == "cube" and max(animation.keys[0].scale) > 2 * min(animation.keys[0].scale)
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# rotations: tumbling cube and gimbal lock
+
+
+def per_frame_steps_deg(animation, mode: str) -> tuple[np.ndarray, np.ndarray]:
+    """Angle turned in each frame interval (degrees) under ``mode``, and the frame each interval ends at."""
+    samples = anim.sample(dataclasses.replace(animation, rotation_mode=mode))["interpolating"]
+    steps = np.degrees(rotations.angle_between(samples.rotation[:-1], samples.rotation[1:]))
+    return steps, samples.frame[1:]
+
+
+def turn_per_segment(animation, mode: str) -> np.ndarray:
+    steps, end_frame = per_frame_steps_deg(animation, mode)
+    key_frames = animation.times * animation.fps
+    assert np.allclose(key_frames, np.round(key_frames)), "key times on frames, so segments split at frames"
+    segment = np.searchsorted(np.round(key_frames), end_frame, side="left") - 1
+    return np.array([steps[segment == i].sum() for i in range(len(animation.keys) - 1)])
+
+
+def test_tumbling_cube_takes_the_short_way_under_slerp():
+    animation = load("tumbling_cube")
+    assert animation.rotation_mode == "slerp"
+    eulers = np.array([k.euler for k in animation.keys])
+    euler_change = np.abs(np.diff(eulers, axis=0)).sum(axis=1)
+    assert np.count_nonzero(euler_change > 180) >= 3  # the keys are more than 180° apart in Euler terms
+    q = key_array(animation, "rotation")
+    shortest = np.degrees(rotations.angle_between(q[:-1], q[1:]))
+    slerped = turn_per_segment(animation, "slerp")
+    assert np.all(slerped <= 180 + STRAIGHT_TOL_DEG)
+    assert np.allclose(slerped, shortest, atol=STRAIGHT_TOL_DEG)  # one great-circle arc per segment
+    long_way = turn_per_segment(animation, "euler")  # single-axis Euler changes: the typed angle, the long way
+    assert np.allclose(long_way, euler_change, atol=1e-6)
+    assert np.all(long_way[euler_change > 180] > 180)
+
+
+def test_gimbal_preset_shows_the_flip_slerp_avoids():
+    animation = load("gimbal_lock")
+    assert animation.rotation_mode == "euler" and animation.euler_order == "XYZ"
+    eulers = np.radians(np.array([k.euler for k in animation.keys]))
+    assert rotations.gimbal_proximity(eulers, "XYZ").min() <= KEY_TOL  # a key at y = 90°
+    euler_steps, _ = per_frame_steps_deg(animation, "euler")
+    slerp_steps, _ = per_frame_steps_deg(animation, "slerp")
+    assert euler_steps.max() >= FLIP_RATIO * slerp_steps.max(), (euler_steps.max(), slerp_steps.max())
+    q = key_array(animation, "rotation")
+    shortest = np.degrees(rotations.angle_between(q[:-1], q[1:])).sum()
+    assert slerp_steps.sum() == pytest.approx(shortest, abs=1e-6)
+    assert euler_steps.sum() > shortest + 20  # the detour, degrees
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# pendulum and figure-eight
+
+
+def test_pendulum_period_is_the_exact_one():
+    length = 1.5
+    small = examples.pendulum_period(length, 1e-4)
+    assert small == pytest.approx(2 * math.pi * math.sqrt(length / examples.G), rel=1e-9)
+    theta = math.radians(35)
+    series = 2 * math.pi * math.sqrt(length / examples.G) * (1 + theta**2 / 16 + 11 * theta**4 / 3072)
+    assert examples.pendulum_period(length, 35) == pytest.approx(series, rel=1e-4)
+    assert load("pendulum").duration == pytest.approx(examples.pendulum_period(length, 35), abs=KEY_TOL)
+    with pytest.raises(ValueError, match="amplitude"):
+        examples.pendulum_period(length, 180)
+
+
+def turning_ratios(animation) -> tuple[float, float]:
+    """Speed and turn rate next to the turning points (the keys at the extremes), relative to their maxima."""
+    samples = anim.sample(animation, fps=FINE_FPS)["interpolating"]
+    dt = 1 / FINE_FPS
+    speed = np.linalg.norm(np.diff(samples.location, axis=0), axis=1) / dt
+    turn = np.linalg.norm(rotations.angular_velocity(samples.rotation, dt), axis=1)
+    middle = (samples.time[1:] + samples.time[:-1]) / 2
+    x = key_array(animation, "location")[:, 0]
+    turning = animation.times[np.abs(x) >= np.abs(x).max() - KEY_TOL]
+    near = np.array([np.argmin(np.abs(middle - t)) for t in turning])
+    return float(speed[near].max() / speed.max()), float(turn[near].max() / turn.max())
+
+
+def test_pendulum_slows_to_rest_at_its_turning_points():
+    animation = load("pendulum")
+    assert animation.loop and any(k.easing for k in animation.keys)
+    speed, turn = turning_ratios(animation)
+    assert speed <= TURNING_SPEED_RATIO and turn <= TURNING_SPEED_RATIO, (speed, turn)
+    plain = dataclasses.replace(animation, keys=tuple(dataclasses.replace(k, easing=None) for k in animation.keys))
+    assert turning_ratios(plain)[1] > 0.5  # without the easing slerp turns at full rate into the turning point
+
+
+def test_figure_eight_is_a_closed_tcb_flight_that_does_not_hit_itself():
+    animation = load("figure_eight")
+    assert animation.loop and animation.interpolating == "kochanek_bartels" and animation.options
+    assert animation.options.get("continuity", 0.0) == 0.0  # C1
+    loc = key_array(animation, "location")
+    crossing = np.flatnonzero(np.linalg.norm(loc[:-1, :2], axis=1) <= KEY_TOL)
+    assert len(crossing) == 2 and abs(loc[crossing[0], 2] - loc[crossing[1], 2]) >= 0.5
+    path = anim.sample(animation)["interpolating"].location
+    assert np.ptp(path[:, 0]) > 1.5 * np.ptp(path[:, 1])  # two lobes side by side along x
+    assert np.any(path[:, 1] > 0.1) and np.any(path[:, 1] < -0.1)
