@@ -18,7 +18,9 @@ _START_SUBDIVISIONS = 4  # sub-intervals per piece before refinement
 _MAX_SUBDIVISIONS = 4096  # refinement stops here (a cusp makes the speed non-smooth: convergence is then slow)
 _LENGTH_RTOL = 1e-13  # refine the length table until two levels agree to this, relative
 _TIME_TOLERANCE = 1e-9  # t this far outside the span is clamped (frame / fps rounding), further is an error
-_NEWTON_MAX_STEPS = 60  # safeguarded Newton / bisection steps; Newton converges in a handful
+_ROUNDING = 64 * np.finfo(np.float64).eps  # S itself carries this relative rounding: no use iterating below it
+_NEWTON_MAX_STEPS = 60  # safeguarded Newton / bisection steps on a cubic; Newton converges in a handful
+_MAX_REFINEMENTS = 40  # rounds of halving the constant-speed table's cells
 
 
 def _ease_in_out(u):
@@ -70,8 +72,10 @@ def _as_times(t, name: str = "t") -> np.ndarray:
 
 
 def _into_span(t: np.ndarray, start: float, end: float, closed: bool) -> np.ndarray:
-    if closed:
-        return start + np.mod(t - start, end - start)
+    if closed:  # wrap by the period; the end of a period stays the end (a time law must not jump back)
+        wrapped = start + np.mod(t - start, end - start)
+        wrapped[(wrapped == start) & (t > start)] = end
+        return wrapped
     if t.min() < start - _TIME_TOLERANCE or t.max() > end + _TIME_TOLERANCE:
         raise ValueError(f"t outside the time span [{start:g}, {end:g}]: got values in [{t.min():g}, {t.max():g}]")
     return np.clip(t, start, end)
@@ -171,48 +175,73 @@ def arc_length(curve, t0=None, t1=None) -> float:
     return float(_length_table(curve, t0, t1)[1][-1])
 
 
+def _hermite_table(curve, start: float, end: float, limit: float):
+    """Grid ``g``, cumulative length ``cum`` and speed ``v`` at the grid, refined until the cubic Hermite model of
+    the arc length on every cell (values ``cum``, slopes ``v``) is within ``limit`` of the Gauss-Legendre length at
+    the cell's midpoint (the Hermite error, h^4 max|S^(4)| / 384, peaks there); failing cells are halved, all at
+    once per round."""
+    grid, cum = _length_table(curve, start, end)
+    parts = np.diff(cum)
+    speed = np.linalg.norm(curve.velocity(grid), axis=1)
+    for _ in range(_MAX_REFINEMENTS):
+        lo, hi = grid[:-1], grid[1:]
+        mid = 0.5 * (lo + hi)
+        left = _speed_integrals(curve, lo, mid)
+        model = 0.5 * parts + (hi - lo) * (speed[:-1] - speed[1:]) / 8.0
+        bad = np.flatnonzero(np.abs(left - model) > limit)
+        if bad.size == 0:
+            break
+        parts = np.insert(parts, bad + 1, parts[bad] - left[bad])
+        parts[bad + np.arange(bad.size)] = left[bad]  # each bad cell's first half, at its shifted index
+        grid = np.insert(grid, bad + 1, mid[bad])
+        speed = np.insert(speed, bad + 1, np.linalg.norm(curve.velocity(mid[bad]), axis=1))
+    return grid, np.concatenate([[0.0], np.cumsum(parts)]), speed
+
+
 def constant_speed_times(curve, t, *, tol: float = 1e-6) -> np.ndarray:
     """Re-time ``t`` so that the arc length grows linearly: returns ``t'`` with ``S(t') = L (t - a) / (b - a)``,
     where ``S`` is the arc length from the span start ``a`` and ``L`` the length over ``[a, b]``; so
     ``curve.position(constant_speed_times(curve, t))`` moves at the constant speed ``L / (b - a)``.
 
-    Accurate to ``tol`` relative: ``|S(t') - target| <= tol L``. Inversion, vectorised over all samples: a cumulative
-    length table (``_length_table``) locates each target's sub-interval and gives a linear first guess, then
-    safeguarded Newton steps ``t' -= (S(t') - target) / |P'(t')|`` (bisection whenever Newton leaves the bracket).
-    Closed curves wrap ``t`` into the period first. A curve of zero length returns ``t`` unchanged (wrapped).
+    Accurate to ``tol`` relative: ``|S(t') - target| <= tol L``. Inversion, vectorised over all samples: a dense
+    cumulative length table whose cubic Hermite model of S on each cell, in r = (t' - g_j) / h,
+    ``S_j + dS (3r^2 - 2r^3) + h v_j (r^3 - 2r^2 + r) + h v_{j+1} (r^3 - r^2)``, is within ``tol L / 100`` of the
+    true length (``_hermite_table``); each target is located by ``searchsorted`` and solved by safeguarded Newton
+    steps on its cell's cubic (bisection whenever Newton leaves the bracket), so there is no curve evaluation per
+    sample. Closed curves wrap ``t`` into the period first (the end of a period stays the end). A curve of zero
+    length returns ``t`` unchanged.
     """
     tol = float(tol)
     if not np.isfinite(tol) or tol <= 0:
         raise ValueError(f"tol must be a positive finite number, got {tol}")
     start, end = _span(curve)
     t = _into_span(_as_times(t), start, end, bool(getattr(curve, "closed", False)))
-    grid, cum = _length_table(curve, start, end)
-    total = cum[-1]
+    total = arc_length(curve)
     if total == 0.0:
         return t
+    good = max(0.01 * tol, _ROUNDING) * total
+    grid, cum, speed = _hermite_table(curve, start, end, good)
     target = total * (t - start) / (end - start)
     j = np.clip(np.searchsorted(cum, target, side="right") - 1, 0, grid.size - 2)
-    lo, hi = grid[j].copy(), grid[j + 1].copy()
-    base, piece = cum[j], cum[j + 1] - cum[j]
-    frac = np.divide(target - base, piece, out=np.zeros_like(target), where=piece > 0)
-    tau = lo + np.clip(frac, 0.0, 1.0) * (hi - lo)
-    anchor = grid[j]  # S(tau) = cum[j] + ∫_anchor^tau |P'|
-    limit = tol * total
-    active = np.arange(t.size)
+    h = grid[j + 1] - grid[j]
+    ds = cum[j + 1] - cum[j]
+    a0, a1 = h * speed[j], h * speed[j + 1]
+    c3, c2, c1 = a0 + a1 - 2.0 * ds, 3.0 * ds - 2.0 * a0 - a1, a0  # the cubic minus S_j: c3 r^3 + c2 r^2 + c1 r
+    rhs = target - cum[j]
+    r = np.clip(np.divide(rhs, ds, out=np.zeros_like(rhs), where=ds > 0), 0.0, 1.0)  # chord guess
+    lo, hi = np.zeros_like(r), np.ones_like(r)
+    active = np.arange(r.size)
     for _ in range(_NEWTON_MAX_STEPS):
-        x = tau[active]
-        f = base[active] + _speed_integrals(curve, anchor[active], x) - target[active]
-        ok = np.abs(f) <= 0.01 * limit  # margin below tol: rounding in S itself is ~1e-13 L
+        x = r[active]
+        f = ((c3[active] * x + c2[active]) * x + c1[active]) * x - rhs[active]
+        ok = np.abs(f) <= 0.01 * good
         active, x, f = active[~ok], x[~ok], f[~ok]
         if active.size == 0:
             break
-        a, b = lo[active], hi[active]
-        a = np.where(f < 0, x, a)
-        b = np.where(f > 0, x, b)
+        a = np.where(f < 0, x, lo[active])
+        b = np.where(f > 0, x, hi[active])
         lo[active], hi[active] = a, b
-        speed = np.linalg.norm(curve.velocity(x), axis=1)
-        step = np.divide(f, speed, out=np.full_like(f, np.inf), where=speed > 0)
-        newton = x - step
-        inside = (newton > a) & (newton < b)
-        tau[active] = np.where(inside, newton, 0.5 * (a + b))
-    return tau
+        slope = (3.0 * c3[active] * x + 2.0 * c2[active]) * x + c1[active]
+        newton = x - np.divide(f, slope, out=np.full_like(f, np.inf), where=slope > 0)
+        r[active] = np.where((newton > a) & (newton < b), newton, 0.5 * (a + b))
+    return grid[j] + h * r
