@@ -44,11 +44,9 @@ def preset_files(folder: Path) -> list[Path]:
 
 def write_library(jobs: list[bp.Job], path: Path, *, key_mode: str, avatar: str | None, force: bool) -> int:
     """Bake every preset side by side into one fresh file and save it with all actions marked as assets."""
-    import bpy
-
     export = bp.submodule("blender.export")
     t = time.perf_counter()
-    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bp.fresh_file()
     actions = []
     for job in jobs:
         baked = bp.bake_job(job, key_mode=key_mode, avatar=avatar, fresh=False)

@@ -240,17 +240,24 @@ def start_blender():
 
 def bake_job(job: Job, *, key_mode: str, avatar: str | None, fresh: bool = True):
     """Bake one preset; ``fresh``: into a new empty file (nothing of the previous preset is left to be exported)."""
+    if fresh:
+        fresh_file()
+    return submodule("blender.bake").bake_animation(job.animation, key_mode=key_mode, avatar_shape=avatar)
+
+
+def fresh_file() -> None:
     import bpy
 
-    if fresh:
-        bpy.ops.wm.read_factory_settings(use_empty=True)
-    return submodule("blender.bake").bake_animation(job.animation, key_mode=key_mode, avatar_shape=avatar)
+    bpy.ops.wm.read_factory_settings(use_empty=True)
 
 
 def run_job(job: Job, index: int, progress: Progress, *, key_mode: str, avatar: str | None, force: bool) -> int:
     """Bake and write every output of one job; returns the number of files written."""
     t = time.perf_counter()
-    baked = bake_job(job, key_mode=key_mode, avatar=avatar)
+    fresh_file()
+    progress.stage(index, job.name, "reset", time.perf_counter() - t, "empty file")
+    t = time.perf_counter()
+    baked = bake_job(job, key_mode=key_mode, avatar=avatar, fresh=False)
     detail = baked.summary() if hasattr(baked, "summary") else f"{baked.keys_written} keys"
     progress.stage(index, job.name, "bake", time.perf_counter() - t, detail)
     written = 0

@@ -322,22 +322,25 @@ def preview_pixels(locations: np.ndarray, size: int = PREVIEW_SIZE) -> np.ndarra
     dense = np.column_stack([np.interp(s, u, xy[:, 0]), np.interp(s, u, xy[:, 1])]) if u[-1] > 0 else xy[:1]
     frac = s / u[-1] if u[-1] > 0 else np.zeros(len(dense))
     start_rgb, end_rgb = np.array([0.25, 0.55, 1.0]), np.array([1.0, 0.6, 0.15])
-    for (x, y), f in zip(dense, frac, strict=True):
-        _dot(img, x, y, 1.2, start_rgb + (end_rgb - start_rgb) * f)
-    _dot(img, *dense[0], 4.0, start_rgb)
-    _dot(img, *dense[-1], 4.0, end_rgb)
+    _dots(img, dense, 1.2, start_rgb + (end_rgb - start_rgb) * frac[:, None])
+    _dots(img, dense[:1], 4.0, start_rgb[None])
+    _dots(img, dense[-1:], 4.0, end_rgb[None])
     return img
 
 
-def _dot(img: np.ndarray, x: float, y: float, radius: float, rgb) -> None:
-    size = img.shape[0]
-    x0, x1 = max(int(x - radius), 0), min(int(x + radius) + 1, size - 1)
-    y0, y1 = max(int(y - radius), 0), min(int(y + radius) + 1, size - 1)
-    if x0 > x1 or y0 > y1:
-        return
-    yy, xx = np.mgrid[y0 : y1 + 1, x0 : x1 + 1]
-    inside = (xx - x) ** 2 + (yy - y) ** 2 <= radius**2
-    img[y0 : y1 + 1, x0 : x1 + 1, :3][inside] = rgb
+def _dots(img: np.ndarray, centres: np.ndarray, radius: float, rgb: np.ndarray) -> None:
+    """Paint a disc at each centre (later ones on top), all at once: a stencil of pixel offsets per centre."""
+    r = int(np.ceil(radius))
+    oy, ox = np.mgrid[-r : r + 1, -r : r + 1]
+    ox, oy = ox.ravel(), oy.ravel()
+    base = np.floor(centres).astype(int)
+    px = base[:, 0:1] + ox  # (n, k)
+    py = base[:, 1:2] + oy
+    inside = ((px + 0.5 - centres[:, 0:1]) ** 2 + (py + 0.5 - centres[:, 1:2]) ** 2 <= radius**2) & (
+        (px >= 0) & (px < img.shape[1]) & (py >= 0) & (py < img.shape[0])
+    )
+    colours = np.broadcast_to(rgb[:, None, :], (*px.shape, 3))
+    img[py[inside], px[inside], :3] = colours[inside]
 
 
 def _draw_preview(id_block: bpy.types.ID, locations: np.ndarray) -> None:

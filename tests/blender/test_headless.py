@@ -108,7 +108,7 @@ def test_every_file_is_written_with_progress_and_summary(baked):
     assert names == sorted(f"{n}{s}" for n in PRESETS for s in SUFFIXES), "missing files or temporaries left"
     stages = [PROGRESS.match(line) for line in baked["proc"].stderr.splitlines()]
     seen = {(m[3], m[4]) for m in stages if m}
-    assert seen == {(n, stage) for n in PRESETS for stage in ("bake", "blend", "fbx", "glb", "csv")}
+    assert seen == {(n, stage) for n in PRESETS for stage in ("reset", "bake", "blend", "fbx", "glb", "csv")}
     assert re.search(r"done: 2 preset\(s\), 10 file\(s\)", message(baked["proc"]))
 
 
