@@ -1,0 +1,282 @@
+"""Preview renders of a baked avatar, headless with Workbench: an onion-skin contact sheet and a looping GIF.
+
+- :func:`render_contact_sheet` → ``NAME.preview.png``: one render in which copies of the avatar ("ghosts") stand at
+  evenly spaced frames, fading in from the first to the last, with the avatar's path drawn in.
+- :func:`render_gif` → ``NAME.gif``: the avatar every ``step`` frames over the scene's frame range (path drawn in),
+  rendered with Workbench and assembled with PIL into a GIF that loops at the animation's speed.
+
+Both frame the path with a temporary orthographic camera (and a sun, for engines that use lights), render with
+``BLENDER_WORKBENCH`` and put the scene back as it was: render settings, camera, current frame, the avatar's colour
+and visibility; every temporary object and its data are removed. Files go through ``core.fileio.atomic_output``.
+The path is where the avatar *is* at each frame (its evaluated world location), so nothing is recomputed here.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+
+import bpy
+import numpy as np
+from mathutils import Matrix, Vector
+
+from ..core.fileio import atomic_output
+from . import guides
+
+DEFAULT_SHEET_RESOLUTION = (640, 360)
+DEFAULT_GIF_RESOLUTION = (320, 180)
+#: Direction from the path's centre towards the camera (front-left, above): paths in x–z and x–y both read well.
+VIEW_DIRECTION = (0.45, -1.0, 0.6)
+#: Free space around the framed path, as a factor on its projected size.
+MARGIN = 1.18
+#: Ghost opacity from the first to the last frame of the contact sheet.
+GHOST_ALPHA = (0.22, 1.0)
+AVATAR_COLOUR = (0.78, 0.78, 0.80)
+BACKGROUND = (0.93, 0.93, 0.92)  # linear RGB; the view transform is "Standard"
+TEMP_COLLECTION = "CANIM_preview"
+PATH_COLOUR = "interpolating"
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Public
+
+
+def render_contact_sheet(
+    scene: bpy.types.Scene,
+    obj: bpy.types.Object,
+    path: str | os.PathLike,
+    *,
+    frames: int = 8,
+    resolution: tuple[int, int] = DEFAULT_SHEET_RESOLUTION,
+    overwrite: bool = False,
+) -> Path:
+    """Render the onion-skin contact sheet of ``obj`` over the scene's frame range to ``path`` (PNG)."""
+    if isinstance(frames, bool) or not isinstance(frames, int) or frames < 1:
+        raise ValueError(f"frames must be a positive integer, got {frames!r}")
+    width, height = _resolution(resolution)
+    target = Path(path)
+    with atomic_output(target, overwrite=overwrite) as tmp:
+        with _stage(scene, obj, (width, height)) as stage:
+            picks = np.unique(np.round(np.linspace(scene.frame_start, scene.frame_end, frames)).astype(int))
+            alphas = np.linspace(*GHOST_ALPHA, len(picks)) if len(picks) > 1 else [1.0]
+            for frame, alpha in zip(picks, alphas, strict=True):
+                stage.ghost(int(frame), float(alpha))
+            obj.hide_render = True  # the ghosts stand in for it (restored by the stage)
+            _render_still(scene, tmp)
+    return target
+
+
+def render_gif(
+    scene: bpy.types.Scene,
+    obj: bpy.types.Object,
+    path: str | os.PathLike,
+    *,
+    step: int = 2,
+    resolution: tuple[int, int] = DEFAULT_GIF_RESOLUTION,
+    overwrite: bool = False,
+) -> Path:
+    """Render every ``step``-th frame of the scene's range and write a looping GIF to ``path`` (real-time speed)."""
+    from PIL import Image  # deferred: the optional "plots" extra
+
+    if isinstance(step, bool) or not isinstance(step, int) or step < 1:
+        raise ValueError(f"step must be a positive integer, got {step!r}")
+    width, height = _resolution(resolution)
+    fps = scene.render.fps / scene.render.fps_base
+    target = Path(path)
+    with atomic_output(target, overwrite=overwrite) as tmp, tempfile.TemporaryDirectory(prefix="canim_gif_") as work:
+        with _stage(scene, obj, (width, height)):
+            files = []
+            for frame in range(scene.frame_start, scene.frame_end + 1, step):
+                scene.frame_set(frame)
+                files.append(Path(work) / f"{frame:06d}.png")
+                _render_still(scene, files[-1])
+        images = [Image.open(f).convert("RGB") for f in files]
+        palette = images[0].quantize(colors=255)  # one palette for all frames: no flicker between frames
+        frames = [im.quantize(palette=palette, dither=Image.Dither.NONE) for im in images]
+        frames[0].save(
+            tmp,
+            format="GIF",
+            save_all=True,
+            append_images=frames[1:],
+            duration=max(20, round(1000 * step / fps)),
+            loop=0,
+        )
+    return target
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# The stage: camera, light, path and render settings for the duration of a preview
+
+
+class _Stage:
+    def __init__(self, scene: bpy.types.Scene, obj: bpy.types.Object, collection: bpy.types.Collection):
+        self.scene, self.obj, self.collection = scene, obj, collection
+
+    def ghost(self, frame: int, alpha: float) -> bpy.types.Object:
+        """A still copy of the avatar (sharing its mesh) where the avatar is at ``frame``, with opacity ``alpha``."""
+        self.scene.frame_set(frame)
+        matrix = self.obj.matrix_world.copy()
+        ghost = self.obj.copy()
+        ghost.animation_data_clear()
+        for key in list(ghost.keys()):
+            del ghost[key]  # not an avatar: find_avatar must never pick a ghost
+        ghost.name = f"{TEMP_COLLECTION}.ghost.{frame}"
+        ghost.parent = None
+        ghost.matrix_world = matrix
+        ghost.color = (*AVATAR_COLOUR, alpha)
+        ghost.hide_render = False
+        self.collection.objects.link(ghost)
+        return ghost
+
+
+@contextlib.contextmanager
+def _stage(scene: bpy.types.Scene, obj: bpy.types.Object, resolution: tuple[int, int]) -> Iterator[_Stage]:
+    """Set up the preview (path, camera, light, Workbench settings) and undo all of it afterwards."""
+    frame = scene.frame_current
+    settings = _render_settings(scene, resolution)
+    saved = [(owner, attr, getattr(owner, attr)) for owner, attr, _ in settings]
+    saved += [(obj, "color", tuple(obj.color)), (obj, "hide_render", obj.hide_render)]
+    saved += [(scene, "camera", scene.camera), (scene, "world", scene.world)]
+    collection = bpy.data.collections.new(TEMP_COLLECTION)
+    scene.collection.children.link(collection)
+    try:
+        points = _evaluated_path(scene, obj)
+        guides.poly_curve(
+            f"{TEMP_COLLECTION}.path", [points], PATH_COLOUR, collection, bevel=0.006 * _extent(points, obj)
+        )
+        camera = _camera(collection, points, obj, resolution)
+        _sun(collection, camera)
+        for owner, attr, value in settings:
+            setattr(owner, attr, value)
+        scene.camera = camera
+        scene.world = _world()
+        obj.color = (*AVATAR_COLOUR, 1.0)
+        yield _Stage(scene, obj, collection)
+    finally:
+        for owner, attr, value in saved:
+            setattr(owner, attr, value)
+        _remove_collection(collection)
+        for world in [w for w in bpy.data.worlds if w.name.startswith(TEMP_COLLECTION) and w.users == 0]:
+            bpy.data.worlds.remove(world)
+        scene.frame_set(frame)
+
+
+def _render_settings(scene: bpy.types.Scene, resolution: tuple[int, int]) -> list[tuple[object, str, object]]:
+    """(owner, attribute, preview value) for everything a preview changes."""
+    render, shading = scene.render, scene.display.shading
+    return [
+        (render, "engine", "BLENDER_WORKBENCH"),
+        (render, "resolution_x", resolution[0]),
+        (render, "resolution_y", resolution[1]),
+        (render, "resolution_percentage", 100),
+        (render, "film_transparent", False),
+        (render, "use_file_extension", False),
+        (render.image_settings, "file_format", "PNG"),
+        (render.image_settings, "color_mode", "RGB"),
+        (scene.view_settings, "view_transform", "Standard"),
+        (scene.display, "render_aa", "8"),
+        (shading, "light", "STUDIO"),
+        (shading, "color_type", "OBJECT"),
+        (shading, "show_object_outline", True),
+    ]
+
+
+def _render_still(scene: bpy.types.Scene, path: Path) -> None:
+    scene.render.filepath = str(path)
+    result = bpy.ops.render.render(write_still=True, scene=scene.name)
+    if "FINISHED" not in result or not path.exists():
+        raise RuntimeError(f"{path}: the Workbench render failed ({result})")
+
+
+def _evaluated_path(scene: bpy.types.Scene, obj: bpy.types.Object) -> np.ndarray:
+    """The avatar's world location at every frame of the scene's range, ``(n, 3)``."""
+    points = []
+    for frame in range(scene.frame_start, scene.frame_end + 1):
+        scene.frame_set(frame)
+        points.append(tuple(obj.matrix_world.translation))
+    return np.array(points if len(points) > 1 else points * 2)
+
+
+def _extent(points: np.ndarray, obj: bpy.types.Object) -> float:
+    return max(float(np.ptp(points, axis=0).max()), _radius(obj) * 2, 1e-3)
+
+
+def _radius(obj: bpy.types.Object) -> float:
+    """Half the avatar's bounding-box diagonal at the current frame (the margin covers squash and stretch)."""
+    return 0.5 * float(np.linalg.norm(obj.dimensions))
+
+
+def _camera(collection, points: np.ndarray, obj: bpy.types.Object, resolution) -> bpy.types.Object:
+    """An orthographic camera looking along ``-VIEW_DIRECTION`` that frames ``points`` plus the avatar's size."""
+    centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
+    direction = Vector(VIEW_DIRECTION).normalized()
+    rotation = (-direction).to_track_quat("-Z", "Y")
+    right, up = rotation @ Vector((1, 0, 0)), rotation @ Vector((0, 1, 0))
+    offsets = points - centre
+    r = _radius(obj)
+    width = float(np.ptp(offsets @ np.array(right))) + 2 * r
+    height = float(np.ptp(offsets @ np.array(up))) + 2 * r
+    aspect = resolution[0] / resolution[1]
+    data = bpy.data.cameras.new(f"{TEMP_COLLECTION}.camera")
+    data.type = "ORTHO"
+    data.sensor_fit = "AUTO"  # ortho_scale spans the longer side of the image
+    longer = max(width, height * aspect) if aspect >= 1 else max(width / aspect, height)
+    data.ortho_scale = MARGIN * longer
+    distance = 2.0 * (_extent(points, obj) + r) + 1.0
+    data.clip_end = 4.0 * distance
+    camera = bpy.data.objects.new(data.name, data)
+    camera.matrix_world = Matrix.Translation(Vector(centre) + distance * direction) @ rotation.to_matrix().to_4x4()
+    collection.objects.link(camera)
+    return camera
+
+
+def _sun(collection, camera: bpy.types.Object) -> bpy.types.Object:
+    """A sun shining from over the camera's left shoulder (Workbench ignores it; other engines need it)."""
+    data = bpy.data.lights.new(f"{TEMP_COLLECTION}.sun", "SUN")
+    data.energy = 3.0
+    sun = bpy.data.objects.new(data.name, data)
+    sun.matrix_world = camera.matrix_world @ Matrix.Rotation(math.radians(-20), 4, "Y")
+    collection.objects.link(sun)
+    return sun
+
+
+def _world() -> bpy.types.World:
+    """A temporary world whose colour is the render's background (Workbench renders the world colour)."""
+    world = bpy.data.worlds.new(f"{TEMP_COLLECTION}.world")
+    world.color = BACKGROUND
+    return world
+
+
+def _remove_collection(collection: bpy.types.Collection) -> None:
+    """Remove the preview's collection, its objects and the data only they used (the ghosts share the avatar's)."""
+    objects = list(collection.all_objects)
+    data = {o.data for o in objects if o.data is not None and o.data.name.startswith(TEMP_COLLECTION)}
+    for obj in objects:
+        bpy.data.objects.remove(obj)
+    bpy.data.collections.remove(collection)
+    kinds = (
+        (bpy.types.Curve, bpy.data.curves),
+        (bpy.types.Camera, bpy.data.cameras),
+        (bpy.types.Light, bpy.data.lights),
+    )
+    for block in data:
+        for kind, blocks in kinds:
+            if isinstance(block, kind) and block.users == 0:
+                blocks.remove(block)
+    for material in list(bpy.data.materials):
+        if guides.GUIDE_PROPERTY in material and material.users == 0:
+            bpy.data.materials.remove(material)
+
+
+def _resolution(resolution) -> tuple[int, int]:
+    try:
+        width, height = (int(v) for v in resolution)
+    except (TypeError, ValueError):
+        raise ValueError(f"resolution must be (width, height) in pixels, got {resolution!r}") from None
+    if not (16 <= width <= 4096 and 16 <= height <= 4096):
+        raise ValueError(f"resolution must be between 16 and 4096 pixels a side, got {width} x {height}")
+    return width, height
