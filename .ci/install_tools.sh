@@ -13,9 +13,9 @@ else
   SUDO=""
   [ "$(id -u)" -eq 0 ] || SUDO="sudo"
   echo "install_tools: installing assimp-utils (apt-get)"
-  # update only when the package is unknown: the lists may be absent on a fresh machine
-  apt-cache show assimp-utils >/dev/null 2>&1 || $SUDO apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends assimp-utils >/dev/null
+  # try the package lists as they are first; on a fresh machine they are absent or stale, so update and retry
+  install() { DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends assimp-utils >/dev/null; }
+  install 2>/dev/null || { $SUDO apt-get update -qq && install; }
   command -v assimp >/dev/null
 fi
 

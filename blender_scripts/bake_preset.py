@@ -246,9 +246,15 @@ def bake_job(job: Job, *, key_mode: str, avatar: str | None, fresh: bool = True)
 
 
 def fresh_file() -> None:
+    """A new empty file with factory scene settings, so nothing of the previous preset is left to be exported.
+
+    ``read_homefile`` with the factory startup data does this without re-registering every add-on as
+    ``read_factory_settings`` does: 7 ms instead of 45 ms here, and no add-on register errors (Debian's Blender 5.2
+    prints bl_pkg tracebacks on each). Preferences are kept; nothing baked or exported depends on them.
+    """
     import bpy
 
-    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
 
 
 def run_job(job: Job, index: int, progress: Progress, *, key_mode: str, avatar: str | None, force: bool) -> int:
