@@ -175,6 +175,7 @@ def _render_settings(scene: bpy.types.Scene, resolution: tuple[int, int]) -> lis
         (render, "resolution_percentage", 100),
         (render, "film_transparent", False),
         (render, "use_file_extension", False),
+        (render, "filepath", render.filepath),  # each render sets its own; saved so that it is put back
         (render.image_settings, "file_format", "PNG"),
         (render.image_settings, "color_mode", "RGB"),
         (scene.view_settings, "view_transform", "Standard"),

@@ -1,0 +1,112 @@
+"""Workbench previews: the onion-skin contact sheet and the looping GIF have the asked size, show something, move, and
+leave the scene exactly as it was."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+bpy = pytest.importorskip("bpy", reason="needs the bpy module (real Blender)")
+Image = pytest.importorskip("PIL.Image", reason="needs pillow (the 'plots' extra)")
+
+from canned_animations.blender import bake, guides, preview  # noqa: E402
+from canned_animations.core import animation as core_animation  # noqa: E402
+from canned_animations.core import examples  # noqa: E402
+
+pytestmark = pytest.mark.blender
+
+#: A blank image has no variance; the avatar and path on the background give far more (0–1 grey values).
+MIN_PIXEL_STD = 0.02
+#: Share of pixels that must differ between the GIF's first and middle frames (the avatar moved).
+MIN_MOVED_PIXELS = 0.002
+SHEET = (200, 120)
+GIF = (120, 72)
+
+
+@pytest.fixture
+def baked(scene):
+    animation = core_animation.from_dict(examples.EXAMPLES["tumbling_cube"](), source="tumbling_cube")
+    result = bake.bake_animation(animation, scene=scene)
+    guides.show_guides(scene, animation)
+    scene.frame_set(5)
+    return result
+
+
+def _state(scene) -> dict:
+    data = {k: len(getattr(bpy.data, k)) for k in ("objects", "curves", "meshes", "materials", "cameras", "lights")}
+    data["worlds"] = len(bpy.data.worlds)
+    render = scene.render
+    return {
+        **data,
+        "engine": render.engine,
+        "size": (render.resolution_x, render.resolution_y, render.resolution_percentage),
+        "filepath": render.filepath,
+        "camera": scene.camera,
+        "world": scene.world,
+        "frame": scene.frame_current,
+        "view": scene.view_settings.view_transform,
+        "color_type": scene.display.shading.color_type,
+    }
+
+
+def _grey(image) -> np.ndarray:
+    return np.asarray(image.convert("L"), dtype=float) / 255.0
+
+
+def test_contact_sheet_has_the_size_shows_the_motion_and_restores_the_scene(baked, tmp_path):
+    scene, obj = baked.object.users_scene[0], baked.object
+    before = _state(scene)
+    colour, hidden = tuple(obj.color), obj.hide_render
+    path = preview.render_contact_sheet(scene, obj, tmp_path / "t.preview.png", frames=6, resolution=SHEET)
+    with Image.open(path) as im:
+        assert im.size == SHEET
+        assert _grey(im).std() > MIN_PIXEL_STD
+    assert _state(scene) == before
+    assert (tuple(obj.color), obj.hide_render) == (colour, hidden)
+    assert not [o for o in bpy.data.objects if o.name.startswith(preview.TEMP_COLLECTION)]
+    assert [o for o in scene.objects if o.get("canim_animation")] == [obj], "a ghost was left or marked as avatar"
+
+
+def test_one_frame_sheet_differs_from_eight(baked, tmp_path):
+    scene, obj = baked.object.users_scene[0], baked.object
+    one = preview.render_contact_sheet(scene, obj, tmp_path / "one.png", frames=1, resolution=SHEET)
+    eight = preview.render_contact_sheet(scene, obj, tmp_path / "eight.png", frames=8, resolution=SHEET)
+    with Image.open(one) as a, Image.open(eight) as b:
+        assert np.mean(np.abs(_grey(a) - _grey(b)) > 0.1) > MIN_MOVED_PIXELS
+
+
+def test_gif_loops_at_the_animation_speed_and_moves(baked, tmp_path):
+    scene, obj = baked.object.users_scene[0], baked.object
+    before = _state(scene)
+    step = 4
+    path = preview.render_gif(scene, obj, tmp_path / "t.gif", step=step, resolution=GIF)
+    frames = scene.frame_end - scene.frame_start + 1
+    with Image.open(path) as im:
+        assert im.size == GIF
+        assert im.n_frames == math.ceil(frames / step)
+        assert im.info["loop"] == 0
+        # GIF delays are whole centiseconds
+        assert abs(im.info["duration"] - 1000 * step / scene.render.fps) <= 10
+        first = _grey(im)
+        assert first.std() > MIN_PIXEL_STD
+        im.seek(im.n_frames // 2)
+        middle = _grey(im)
+    assert np.mean(np.abs(first - middle) > 0.1) > MIN_MOVED_PIXELS
+    assert _state(scene) == before
+
+
+def test_existing_files_are_kept_and_bad_options_refused(baked, tmp_path):
+    scene, obj = baked.object.users_scene[0], baked.object
+    target = tmp_path / "t.preview.png"
+    target.write_bytes(b"mine")
+    with pytest.raises(FileExistsError):
+        preview.render_contact_sheet(scene, obj, target, resolution=SHEET)
+    assert target.read_bytes() == b"mine"
+    for kwargs in ({"frames": 0}, {"resolution": (8, 8)}, {"resolution": "big"}):
+        with pytest.raises(ValueError):
+            preview.render_contact_sheet(scene, obj, tmp_path / "x.png", **kwargs)
+    with pytest.raises(ValueError, match="step"):
+        preview.render_gif(scene, obj, tmp_path / "x.gif", step=0)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["t.preview.png"]
