@@ -1,0 +1,122 @@
+"""The plot sheet: drawn without bpy, of the promised size, not blank, and its helpers show what the core computed."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+pytest.importorskip("matplotlib", reason="needs matplotlib (the 'plots' extra)")
+Image = pytest.importorskip("PIL.Image", reason="needs pillow (the 'plots' extra)")
+
+from canned_animations.core import animation as core_animation  # noqa: E402
+from canned_animations.core import examples  # noqa: E402
+from canned_animations.viz import plots  # noqa: E402
+
+#: A blank (one-colour) sheet has no variance; axes, lines and text give far more (0–1 grey values).
+MIN_PIXEL_STD = 0.05
+#: Share of the sheet's pixels that are not background: lines and text must cover at least this much.
+MIN_INK = 0.02
+#: slerp turns at a constant rate within a segment: relative spread of |ω| inside one (finite differences, 1e-9 s²).
+SLERP_FLAT = 1e-6
+#: The naive Euler interpolation of the gimbal-lock preset varies its rate by more than this inside a segment.
+EULER_VARIES = 0.5
+DPI = 40
+
+
+def _animation(name: str):
+    return core_animation.from_dict(examples.EXAMPLES[name](), source=name)
+
+
+def _grey(path) -> np.ndarray:
+    with Image.open(path) as im:
+        return np.asarray(im.convert("L"), dtype=float) / 255.0
+
+
+def test_sheet_is_drawn_without_bpy(tmp_path):
+    """In a fresh interpreter where ``import bpy`` fails, the sheet is written at SHEET_SIZE * dpi pixels."""
+    target = tmp_path / "gimbal_lock.plots.png"
+    code = textwrap.dedent(
+        f"""
+        import sys
+        sys.modules["bpy"] = None  # any import of bpy now raises ImportError
+        sys.modules["mathutils"] = None
+        from canned_animations.core import animation, examples
+        from canned_animations.viz import plots
+        anim = animation.from_dict(examples.EXAMPLES["gimbal_lock"]())
+        plots.plot_sheet(anim, {str(target)!r}, dpi={DPI})
+        """
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    with Image.open(target) as im:
+        assert im.size == (round(plots.SHEET_SIZE[0] * DPI), round(plots.SHEET_SIZE[1] * DPI))
+    grey = _grey(target)
+    assert grey.std() > MIN_PIXEL_STD
+    assert np.mean(grey < 0.9) > MIN_INK
+
+
+@pytest.mark.parametrize("name", sorted(examples.EXAMPLES))
+def test_every_shipped_example_has_a_sheet(name, tmp_path):
+    path = plots.plot_sheet(_animation(name), tmp_path / f"{name}.plots.png", dpi=DPI)
+    assert _grey(path).std() > MIN_PIXEL_STD
+
+
+def test_an_existing_sheet_is_kept_unless_overwrite(tmp_path):
+    target = tmp_path / "x.plots.png"
+    target.write_bytes(b"mine")
+    with pytest.raises(FileExistsError):
+        plots.plot_sheet(_animation("pendulum"), target, dpi=DPI)
+    assert target.read_bytes() == b"mine"
+    plots.plot_sheet(_animation("pendulum"), target, dpi=DPI, overwrite=True)
+    assert target.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["x.plots.png"]
+
+
+def test_bad_options_are_refused(tmp_path):
+    with pytest.raises(ValueError, match="dpi"):
+        plots.plot_sheet(_animation("pendulum"), tmp_path / "x.png", dpi=5)
+    with pytest.raises(ValueError, match="oversample"):
+        plots.plot_data(_animation("pendulum"), oversample=0)
+    assert list(tmp_path.iterdir()) == []
+
+
+def _segment_spread(t, w, times) -> list[float]:
+    """Relative spread (max - min) / mean of w strictly inside each key segment."""
+    spreads = []
+    for a, b in zip(times[:-1], times[1:], strict=True):
+        inside = (t > a + 1e-9) & (t < b - 1e-9)
+        seg = w[inside]
+        if seg.size > 2 and seg.mean() > 1e-9:
+            spreads.append(float((seg.max() - seg.min()) / seg.mean()))
+    return spreads
+
+
+def test_angular_speed_is_flat_per_segment_for_slerp_not_for_euler():
+    anim = _animation("gimbal_lock")
+    assert anim.rotation_mode == "euler"
+    euler = plots.angular_speed(plots.plot_data(anim).samples["interpolating"])
+    slerp = plots.angular_speed(plots.plot_data(plots.with_rotation_mode(anim, "slerp")).samples["interpolating"])
+    assert max(_segment_spread(*slerp, anim.times)) < SLERP_FLAT
+    assert max(_segment_spread(*euler, anim.times)) > EULER_VARIES
+
+
+def test_junctions_tell_c0_from_c1():
+    keys = [{"time": float(i), "location": [float(i), float(i % 2), 0.0]} for i in range(4)]
+    base = {"format": "canned-animation", "version": 1, "name": "zigzag", "keys": keys}
+    c1 = core_animation.from_dict(base)  # catmull_rom: C1 everywhere
+    c0 = core_animation.from_dict({**base, "position": {"interpolating": "linear"}})
+    assert plots.junctions(core_animation.position_curves(c1)["interpolating"])[1] == []
+    kinks = plots.junctions(core_animation.position_curves(c0)["interpolating"])[1]
+    assert [j.time for j in kinks] == [1.0, 2.0]
+
+
+def test_control_polygon_shares_piece_ends():
+    curve = core_animation.position_curves(_animation("figure_eight"))["interpolating"]
+    polygon = plots.control_polygon(curve)
+    cp = curve.control_points
+    assert polygon.shape == (3 * cp.shape[0] + 1, 3)
+    np.testing.assert_array_equal(polygon[::3], np.concatenate([cp[:, 0], cp[-1:, 3]]))
