@@ -78,6 +78,14 @@ GLB_OPTIONS = dict(
 )
 
 
+def _known(operator, options: dict) -> dict:
+    """The options this Blender's exporter knows. Older exporters (4.2 LTS) lack some newer options, whose defaults
+    there already behave as we ask (e.g. 4.2's glTF exporter has no sampling-interpolation fallback: it samples
+    LINEAR)."""
+    known = set(operator.get_rna_type().properties.keys())
+    return {name: value for name, value in options.items() if name in known}
+
+
 # --------------------------------------------------------------------------------------------------------------------
 # What is exported
 
@@ -362,7 +370,9 @@ def export_fbx(path: str | os.PathLike, objects: Iterable[bpy.types.Object], *, 
             takes = _takes_as_strips(objects)
             if not takes:
                 raise ValueError(f"{target}: the objects have no action to export")
-            result = bpy.ops.export_scene.fbx(filepath=str(tmp), use_selection=True, **FBX_OPTIONS)
+            result = bpy.ops.export_scene.fbx(
+                filepath=str(tmp), use_selection=True, **_known(bpy.ops.export_scene.fbx, FBX_OPTIONS)
+            )
         if "FINISHED" not in result:
             raise RuntimeError(f"{target}: the FBX exporter failed ({result})")
     return target
@@ -380,7 +390,9 @@ def export_glb(path: str | os.PathLike, objects: Iterable[bpy.types.Object], *, 
                 for track in adt.nla_tracks if adt is not None else ():
                     for strip in track.strips:
                         strip.mute = False  # ACTIONS mode skips muted strips (not muted tracks)
-            result = bpy.ops.export_scene.gltf(filepath=str(tmp), use_selection=True, **GLB_OPTIONS)
+            result = bpy.ops.export_scene.gltf(
+                filepath=str(tmp), use_selection=True, **_known(bpy.ops.export_scene.gltf, GLB_OPTIONS)
+            )
         if "FINISHED" not in result:
             raise RuntimeError(f"{target}: the glTF exporter failed ({result})")
     return target

@@ -23,6 +23,8 @@ def atomic_output(path: str | os.PathLike, *, overwrite: bool = False) -> Iterat
     fd, tmp_name = tempfile.mkstemp(prefix=f".{target.stem}.", suffix=f".tmp{target.suffix}", dir=target.parent)
     os.close(fd)
     tmp = Path(tmp_name)
+    # mkstemp makes the file owner-only; give it the permissions a plain open() would (shared assets stay readable).
+    os.chmod(tmp, 0o666 & ~_umask())
     try:
         yield tmp
         if not tmp.exists() or tmp.stat().st_size == 0:
@@ -33,6 +35,12 @@ def atomic_output(path: str | os.PathLike, *, overwrite: bool = False) -> Iterat
     finally:
         with contextlib.suppress(FileNotFoundError):
             tmp.unlink()
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def write_text_atomic(path: str | os.PathLike, text: str, *, overwrite: bool = False) -> Path:
