@@ -82,8 +82,6 @@ def _as_times(t) -> np.ndarray:
         raise ValueError(f"t must be a scalar or a 1-D array of times, got shape {arr.shape}")
     if arr.size == 0:
         raise ValueError("t is empty: need at least one time")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError("t contains NaN or inf")
     return arr
 
 
@@ -94,13 +92,69 @@ def _derivative_order(derivative) -> int:
 
 
 def _wrap_or_clamp(t: np.ndarray, start: float, end: float, closed: bool) -> np.ndarray:
-    """Closed: wrap into [start, end] by the period. Open: refuse beyond ``TIME_TOLERANCE``, then clamp."""
-    if closed:
-        return start + np.mod(t - start, end - start)
+    """Closed: wrap into [start, end] by the period. Open: refuse beyond ``TIME_TOLERANCE``, then clamp.
+    NaN / inf are refused too (min / max propagate them, which saves a separate pass)."""
     lo, hi = float(t.min()), float(t.max())
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise ValueError("t contains NaN or inf")
+    if closed:
+        if lo >= start and hi <= end:
+            return t
+        return start + np.mod(t - start, end - start)
     if lo < start - TIME_TOLERANCE or hi > end + TIME_TOLERANCE:
         raise ValueError(f"t outside the curve's time span [{start:g}, {end:g}]: got values in [{lo:g}, {hi:g}]")
+    if lo >= start and hi <= end:
+        return t
     return np.clip(t, start, end)
+
+
+_SLICE_MIN = 64  # sorted t with at least this many samples per piece: evaluate piece by piece on contiguous slices
+
+
+_BLOCK = 1 << 16  # samples per block on the unsorted path
+_BUCKET_STEPS = 8  # the bucket lookup may advance at most this many pieces per sample, else binary search
+
+
+def _bucket_table(times: np.ndarray):
+    """A uniform lookup table for piece indices: bucket b of G over the span starts in piece ``first[b]``; G is
+    chosen so that a bucket holds about one piece boundary. ``None`` when pieces are too uneven for it to pay."""
+    pieces, span = times.size - 1, times[-1] - times[0]
+    count = int(np.clip(np.ceil(2.0 * span / np.diff(times).min()), pieces, 1 << 20))
+    edges = times[0] + span * (np.arange(count) / count)
+    first = np.clip(np.searchsorted(times, edges, side="right") - 1, 0, pieces - 1)
+    steps = int(np.diff(np.append(first, pieces - 1)).max())
+    return None if steps > _BUCKET_STEPS else (count / span, first, steps)
+
+
+def _locate(times: np.ndarray, buckets, t: np.ndarray) -> np.ndarray:
+    """Piece index of each t: the largest k < K with ``times[k] <= t``, like ``searchsorted(side="right") - 1``.
+
+    With a bucket table: start at the bucket's first piece, advance while the next piece has begun (at most
+    ``steps + 1`` vectorised passes), then step back once where the bucket index rounded up. ~3x faster than a
+    binary search per sample on unsorted input."""
+    pieces = times.size - 1
+    if buckets is None:
+        return np.clip(np.searchsorted(times, t, side="right") - 1, 0, pieces - 1)
+    scale, first, steps = buckets
+    b = ((t - times[0]) * scale).astype(np.intp)
+    np.clip(b, 0, first.size - 1, out=b)
+    seg = first[b]
+    for _ in range(steps + 1):  # +1: t just past a bucket edge may have rounded into the previous bucket
+        seg += (times[seg + 1] <= t) & (seg < pieces - 1)
+    seg -= (times[seg] > t) & (seg > 0)
+    return seg
+
+
+def _horner(out: np.ndarray, coeffs, s: np.ndarray) -> None:
+    """``out = (((c0 s + c1) s + c2) s + ...)`` in place, highest power first; ``coeffs`` broadcast to ``out``."""
+    if len(coeffs) == 1:
+        out[...] = coeffs[0]
+        return
+    np.multiply(coeffs[0], s, out=out)
+    for c in coeffs[1:-1]:
+        out += c
+        out *= s
+    out += coeffs[-1]
 
 
 # ---------------------------------------------------------------------------------------------------------------------
@@ -113,7 +167,11 @@ class CubicBezierChain:
 
     In local time ``s = t - times[k]`` (``u = s / h_k``) piece k is ``sum_i B_i^3(u) C[k, i]``; evaluated in power
     form ``c0 + s (c1 + s (c2 + s c3))`` with per-piece coefficients precomputed once (cubic: well conditioned).
-    Derivatives are in units per second^k; they exist piecewise (at a junction the right-hand piece is used).
+    Derivatives are in units per second^k; they exist piecewise (at a junction the right-hand piece is used, at the
+    end of the span the last piece). ``evaluate`` returns an ``(m, d)`` array that is the transposed view of a
+    coordinate-major buffer (fast inner loops over samples); ``np.ascontiguousarray`` it if C order matters.
+    Sorted ``t`` (e.g. frames) is evaluated piece by piece on contiguous slices; unsorted ``t`` through a bucket
+    table and one gather of the coefficients per block.
     """
 
     times: np.ndarray
@@ -121,7 +179,8 @@ class CubicBezierChain:
     closed: bool = False
     family: str = "bezier_chain"
     passes_through_keys: bool = True
-    _coeffs: np.ndarray = field(init=False, repr=False)
+    _poly: tuple = field(init=False, repr=False)
+    _buckets: tuple | None = field(init=False, repr=False)
 
     def __post_init__(self):
         times = np.array(self.times, dtype=np.float64)
@@ -142,9 +201,20 @@ class CubicBezierChain:
         coeffs = np.stack(
             [p0, 3.0 * (p1 - p0) / h, 3.0 * (p0 - 2.0 * p1 + p2) / h**2, (p3 - p0 + 3.0 * (p1 - p2)) / h**3]
         )
-        for name, value in (("times", times), ("control_points", cp), ("_coeffs", coeffs)):
+        # derivative k: sum_j j!/(j-k)! c_j s^(j-k); stored highest power first, (K, 4-k, d), for Horner
+        poly = []
+        for k in range(4):
+            factors = [math.perm(j, k) for j in range(k, 4)]
+            # (4-k, d, K): per power and coordinate a contiguous row over the pieces (cheap gathers, and the
+            # evaluation runs coordinate-major so the inner loops span samples, not the d = 3 coordinates)
+            rows = np.stack([f * coeffs[j].T for f, j in zip(factors, range(k, 4), strict=True)][::-1])
+            rows.flags.writeable = False
+            poly.append(np.ascontiguousarray(rows))
+        for name, value in (("times", times), ("control_points", cp)):
             value.flags.writeable = False
             object.__setattr__(self, name, value)
+        object.__setattr__(self, "_poly", tuple(poly))
+        object.__setattr__(self, "_buckets", _bucket_table(times))
         object.__setattr__(self, "closed", bool(self.closed))
 
     @property
@@ -163,34 +233,29 @@ class CubicBezierChain:
         """Position (``derivative=0``) or the k-th time derivative at ``t (m,)`` → ``(m, d)``."""
         k = _derivative_order(derivative)
         t = _wrap_or_clamp(_as_times(t), self.start, self.end, self.closed)
+        m, d = t.shape[0], self.dimension
         if k > 3:
-            return np.zeros((t.shape[0], self.dimension))
-        seg = np.searchsorted(self.times, t, side="right") - 1
-        np.clip(seg, 0, self.times.size - 2, out=seg)
-        s = (t - self.times[seg])[:, None]
-        c = self._coeffs
-        # Horner on gathered coefficients, in place; derivative k uses j!/(j-k)! c_j
-        if k == 0:
-            out = c[3][seg]
-            out *= s
-            out += c[2][seg]
-            out *= s
-            out += c[1][seg]
-            out *= s
-            out += c[0][seg]
-        elif k == 1:
-            out = c[3][seg]
-            out *= 3.0 * s
-            out += 2.0 * c[2][seg]
-            out *= s
-            out += c[1][seg]
-        elif k == 2:
-            out = c[3][seg]
-            out *= 6.0 * s
-            out += 2.0 * c[2][seg]
-        else:
-            out = 6.0 * c[3][seg]
-        return out
+            return np.zeros((m, d))
+        poly, times = self._poly[k], self.times
+        pieces = times.size - 1
+        out = np.empty((d, m))  # coordinate-major; returned as its (m, d) transpose (a view, no copy)
+        if m >= _SLICE_MIN * pieces and (m == 1 or bool((t[1:] >= t[:-1]).all())):
+            # sorted samples (the usual case: frames): each piece is a contiguous slice, coefficients broadcast
+            bounds = np.concatenate([[0], np.searchsorted(t, times[1:-1], side="left"), [m]])
+            for i in range(pieces):  # a loop over pieces, each slice vectorised
+                a, b = bounds[i], bounds[i + 1]
+                if a < b:
+                    _horner(out[:, a:b], poly[:, :, i : i + 1], t[a:b] - times[i])
+            return out.T
+        width = poly.shape[0]
+        flat = poly.reshape(width * d, pieces)
+        for a in range(0, m, _BLOCK):  # a loop over blocks of samples (bounded temporaries), each vectorised
+            tb = t[a : a + _BLOCK]
+            seg = _locate(times, self._buckets, tb)
+            s = tb - times[seg]
+            c = flat.take(seg, axis=1).reshape(width, d, -1)  # all coefficients of the block, one gather
+            _horner(out[:, a : a + _BLOCK], c, s)
+        return out.T
 
     def position(self, t) -> np.ndarray:
         return self.evaluate(t)

@@ -1,5 +1,7 @@
 """Key-frame splines: scipy oracles, passing through keys, continuity (reported and measured), closed seams, errors."""
 
+from math import comb
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -99,7 +101,7 @@ def test_natural_matches_scipy_cubic_spline(closed):
     times, points = _keys(closed=closed)
     curve = natural(times, points, closed=closed)
     oracle = CubicSpline(times, points, bc_type="periodic" if closed else "natural")
-    t = _dense(times)
+    t = _dense(times)[:-1] if closed else _dense(times)  # scipy wraps the end to the start; the 3rd derivative jumps
     for k in range(4):
         np.testing.assert_allclose(curve.evaluate(t, derivative=k), oracle(t, k), rtol=0, atol=MATH * 10**k)
 
@@ -340,6 +342,45 @@ def test_property_bspline_matches_scipy(n, seed):
     oracle = BSpline(np.r_[[times[0]] * 4, interior, [times[-1]] * 4], points, 3)
     t = _dense(times, 301)
     np.testing.assert_allclose(bspline(times, points).position(t), oracle(t), atol=MATH * 10)
+
+
+@settings(derandomize=True, deadline=None, max_examples=30)
+@given(
+    pieces=st.integers(1, 40),
+    uneven=st.booleans(),
+    derivative=st.integers(0, 3),
+    seed=st.integers(0, 2**31 - 1),
+)
+def test_property_evaluation_paths_agree(pieces, uneven, derivative, seed):
+    """Sorted t (piece slices), unsorted t (bucket lookup, or binary search for very uneven pieces) and a per-piece
+    reference from the control points agree, also exactly at and one ulp around the piece times."""
+    rng = np.random.default_rng(seed)
+    spans = rng.uniform(0.1, 1.0, pieces)
+    if uneven and pieces >= 12:  # a run of 10 tiny pieces: more boundaries in one bucket than the lookup steps
+        start = rng.integers(pieces - 10)
+        spans[start : start + 10] *= 1e-7
+    times = np.concatenate([[0.0], np.cumsum(spans)])
+    points = rng.uniform(-5, 5, size=(pieces + 1, 2))
+    curve = catmull_rom(times, points)
+    assert (curve._buckets is None) == (uneven and pieces >= 12)  # both lookups are exercised
+    around = [times, np.nextafter(times[1:], -np.inf), np.nextafter(times[:-1], np.inf)]
+    t = np.concatenate([rng.uniform(times[0], times[-1], 64 * pieces + 7), *around])  # enough for the slice path
+    k = np.clip(np.searchsorted(times, t, side="right") - 1, 0, pieces - 1)
+    u = (t - times[k]) / np.diff(times)[k]
+    cp = curve.control_points[k]
+    # reference: the hodograph of each piece, evaluated in u, scaled by 1 / h^derivative
+    q = cp
+    for _ in range(derivative):
+        q = (q.shape[1] - 1) * np.diff(q, axis=1)
+    deg = q.shape[1] - 1
+    ref = sum(comb(deg, i) * (u**i * (1 - u) ** (deg - i))[:, None] * q[:, i] for i in range(deg + 1))
+    ref = ref / np.diff(times)[k][:, None] ** derivative
+    scale = max(np.abs(ref).max(), 1.0)
+    order = np.argsort(t, kind="stable")
+    sorted_eval = np.empty_like(ref)
+    sorted_eval[order] = curve.evaluate(t[order], derivative=derivative)
+    np.testing.assert_allclose(curve.evaluate(t, derivative=derivative), ref, rtol=0, atol=MATH * scale)
+    np.testing.assert_allclose(sorted_eval, ref, rtol=0, atol=MATH * scale)
 
 
 # ---------------------------------------------------------------------------------------------------------------------
