@@ -1,0 +1,215 @@
+"""Checks in the real Blender window, which the bpy module cannot do: undo of every data-changing operator, the
+sidebar drawing without errors on the "Canned" tab; and the README screenshot (``--shot``).
+
+Run inside the real Blender with a virtual screen (the project is bound at /project), from the project root:
+
+    /work/shared/tools/real-blender shot out/ui_check.png 40 --python /project/blender_scripts/ui_check.py
+    /work/shared/tools/real-blender shot docs/panel.png 25 --python /project/blender_scripts/ui_check.py -- --shot
+
+The checks write ``out/ui_check.json`` (``{"passed": bool, "checks": [...]}``) and quit Blender; ``--shot`` leaves
+the window open on a baked bouncing ball with the sidebar showing the Canned tab. ``--zip PATH`` installs a built
+extension zip (as a user does) instead of loading the add-on from ``addon/``.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import sys
+import traceback
+from pathlib import Path
+
+import bpy
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULT = ROOT / "out" / "ui_check.json"
+PRESET = ROOT / "presets" / "bouncing_ball.json"
+TAB = "Canned"
+
+argv = sys.argv[sys.argv.index("--") + 1 :] if "--" in sys.argv else []
+SHOT = "--shot" in argv
+ZIP = argv[argv.index("--zip") + 1] if "--zip" in argv else None
+
+draw_errors: list[str] = []
+checks: list[dict] = []
+
+
+def load_addon():
+    """The add-on, from the checkout (as the package canned_animations) or installed from a zip (as bl_ext...)."""
+    if ZIP:
+        bpy.ops.extensions.package_install_files(filepath=ZIP, repo="user_default", enable_on_install=True)
+        return sys.modules["bl_ext.user_default.canned_animations"]
+    spec = importlib.util.spec_from_file_location(
+        "canned_animations", ROOT / "addon" / "__init__.py", submodule_search_locations=[str(ROOT / "addon")]
+    )
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["canned_animations"] = module
+    spec.loader.exec_module(module)
+    module.register()
+    return module
+
+
+def watch_draws(module):
+    """Record exceptions raised while Blender draws our panels and list (it only prints them to the console)."""
+    blender = sys.modules[module.__name__ + ".blender"]
+    for cls in blender.classes:
+        for name in ("draw", "draw_item"):
+            original = cls.__dict__.get(name)
+            if original is None:
+                continue
+
+            def wrapped(self, *args, _original=original, _where=f"{cls.__name__}.{name}"):
+                try:
+                    return _original(self, *args)
+                except Exception:
+                    draw_errors.append(f"{_where}: {traceback.format_exc(limit=3)}")
+                    raise
+
+            setattr(cls, name, wrapped)
+
+
+def view3d():
+    window = bpy.context.window_manager.windows[0]
+    area = max((a for a in window.screen.areas if a.type == "VIEW_3D"), key=lambda a: a.width * a.height)
+    region = next(r for r in area.regions if r.type == "WINDOW")
+    return window, area, region
+
+
+def open_sidebar(area):
+    area.spaces.active.show_region_ui = True
+    area.tag_redraw()
+
+
+def select_tab(area) -> str:
+    sidebar = next(r for r in area.regions if r.type == "UI")
+    try:
+        sidebar.active_panel_category = TAB
+    except AttributeError:  # read-only in some versions: then only a click on the tab changes it
+        pass
+    except (TypeError, ValueError):  # categories exist only after the region drew once
+        pass
+    area.tag_redraw()
+    return sidebar.active_panel_category
+
+
+def check(name, ok, **details):
+    checks.append({"name": name, "ok": bool(ok), **details})
+
+
+def state():
+    """What undo must bring back: keys, objects, actions, the playing action."""
+    scene = bpy.context.scene
+    avatar = scene.canim.avatar
+    adt = avatar.animation_data if avatar else None
+    return {
+        "keys": [(round(k.time, 6), tuple(round(c, 6) for c in k.location)) for k in scene.canim.keys],
+        "objects": sorted(o.name for o in scene.objects),
+        "actions": sorted(a.name for a in bpy.data.actions),
+        "avatar": avatar.name if avatar else None,
+        "playing": adt.action.name if adt and adt.action else None,
+        "tracks": sorted(t.name for t in adt.nla_tracks) if adt else [],
+    }
+
+
+def undo_check(label, call):
+    """Push an undo step, run the operator as the UI does (undo on), then undo: the state before must come back."""
+    bpy.ops.ed.undo_push(message=f"before {label}")
+    before = state()
+    result = call()
+    after = state()
+    bpy.ops.ed.undo()
+    restored = state()
+    check(
+        f"undo {label}",
+        result == {"FINISHED"} and after != before and restored == before,
+        result=sorted(result),
+        changed=after != before,
+        restored=restored == before,
+        before=before if restored != before else None,
+        after_undo=restored if restored != before else None,
+    )
+    # Redo the step for the next check (undo then a fresh run keeps each check independent of the last).
+    call()
+
+
+def run_checks():
+    try:
+        _run_checks()
+    except Exception:
+        check("checks ran to the end", False, error=traceback.format_exc(limit=5))
+    bpy.app.timers.register(finish_checks, first_interval=2.0)
+    return None
+
+
+def _run_checks():
+    window, area, region = view3d()
+    with bpy.context.temp_override(window=window, area=area, region=region):
+        open_sidebar(area)
+        # Undo replaces the data-blocks: every reference is fetched again after each step (bpy.context.scene).
+        undo_check(
+            "preset load",
+            lambda: bpy.ops.canim.preset_load("EXEC_DEFAULT", True, filepath=str(PRESET)),
+        )
+        canim = bpy.context.scene.canim
+        check("preset loaded", len(canim.keys) > 2, keys=len(canim.keys), animation=canim.name)
+        undo_check("create avatar", lambda: bpy.ops.canim.avatar_create("EXEC_DEFAULT", True))
+        undo_check("bake", lambda: bpy.ops.canim.bake("EXEC_DEFAULT", True))
+        baked = state()
+        check("bake made both actions", len(baked["actions"]) == 2, actions=baked["actions"], tracks=baked["tracks"])
+        undo_check("set playing", lambda: bpy.ops.canim.set_playing("EXEC_DEFAULT", True))
+        undo_check("re-bake", lambda: bpy.ops.canim.bake("EXEC_DEFAULT", True))
+        bpy.context.scene.frame_set(int(bpy.context.scene.frame_end) + 5)
+        undo_check("add key", lambda: bpy.ops.canim.key_add("EXEC_DEFAULT", True))
+        bpy.context.scene.canim.key_index = 1
+        undo_check("move key", lambda: bpy.ops.canim.key_move("EXEC_DEFAULT", True, direction="DOWN"))
+        undo_check("remove key", lambda: bpy.ops.canim.key_remove("EXEC_DEFAULT", True))
+        select_tab(area)
+
+
+def finish_checks():
+    _window, area, _region = view3d()
+    tab = select_tab(area)
+    check("sidebar shows the Canned tab", tab == TAB, tab=tab)
+    check("panels drew without errors", not draw_errors, errors=draw_errors[:5])
+    passed = all(c["ok"] for c in checks)
+    RESULT.parent.mkdir(exist_ok=True)
+    RESULT.write_text(
+        json.dumps({"passed": passed, "blender": bpy.app.version_string, "checks": checks}, indent=2),
+        encoding="utf-8",
+    )
+    print(f"ui_check: {'PASSED' if passed else 'FAILED'} ({len(checks)} checks) -> {RESULT}")
+    bpy.ops.wm.quit_blender()
+    return None
+
+
+def prepare_shot():
+    """A baked bouncing ball with the sidebar on the Canned tab, a key selected, halfway through the animation."""
+    window, area, region = view3d()
+    with bpy.context.temp_override(window=window, area=area, region=region):
+        for obj in list(bpy.context.scene.objects):
+            bpy.data.objects.remove(obj)
+        bpy.ops.canim.preset_load(filepath=str(PRESET))
+        bpy.context.scene.cursor.location = (0, 0, 0)
+        bpy.ops.canim.avatar_create()
+        bpy.ops.canim.bake()
+        scene = bpy.context.scene
+        scene.canim.key_index = 2
+        scene.frame_set((scene.frame_start + scene.frame_end) // 2)
+        open_sidebar(area)
+        space = area.spaces.active
+        space.region_3d.view_perspective = "PERSP"
+        bpy.ops.view3d.view_selected()
+    bpy.app.timers.register(finish_shot, first_interval=1.0)
+    return None
+
+
+def finish_shot():
+    _window, area, _region = view3d()
+    tab = select_tab(area)
+    print(f"ui_check --shot: sidebar tab {tab}")
+    return None if tab == TAB else 1.0
+
+
+addon = load_addon()
+watch_draws(addon)
+bpy.app.timers.register(prepare_shot if SHOT else run_checks, first_interval=7.0)
