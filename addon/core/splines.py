@@ -108,7 +108,7 @@ def _wrap_or_clamp(t: np.ndarray, start: float, end: float, closed: bool) -> np.
     return np.clip(t, start, end)
 
 
-_SLICE_MIN = 64  # sorted t with at least this many samples per piece: evaluate piece by piece on contiguous slices
+_SLICE_MIN = 512  # sorted t with this many samples per piece: piece-by-piece slices (below, the gather wins)
 
 
 _BLOCK = 1 << 16  # samples per block on the unsorted path

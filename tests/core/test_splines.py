@@ -364,7 +364,7 @@ def test_property_evaluation_paths_agree(pieces, uneven, derivative, seed):
     curve = catmull_rom(times, points)
     assert (curve._buckets is None) == (uneven and pieces >= 12)  # both lookups are exercised
     around = [times, np.nextafter(times[1:], -np.inf), np.nextafter(times[:-1], np.inf)]
-    t = np.concatenate([rng.uniform(times[0], times[-1], 64 * pieces + 7), *around])  # enough for the slice path
+    t = np.concatenate([rng.uniform(times[0], times[-1], 512 * pieces + 7), *around])  # enough for the slice path
     k = np.clip(np.searchsorted(times, t, side="right") - 1, 0, pieces - 1)
     u = (t - times[k]) / np.diff(times)[k]
     cp = curve.control_points[k]
