@@ -38,6 +38,8 @@ GHOST_ALPHA = (0.22, 1.0)
 AVATAR_COLOUR = (0.78, 0.78, 0.80)
 BACKGROUND = (0.93, 0.93, 0.92)  # linear RGB; the view transform is "Standard"
 TEMP_COLLECTION = "CANIM_preview"
+#: A ghost is left out when its centre is closer than this share of the avatar's radius to an earlier ghost's.
+GHOST_SPACING = 0.3
 PATH_COLOUR = "interpolating"
 
 
@@ -61,10 +63,10 @@ def render_contact_sheet(
     target = Path(path)
     with atomic_output(target, overwrite=overwrite) as tmp:
         with _stage(scene, obj, (width, height)) as stage:
-            picks = np.unique(np.round(np.linspace(scene.frame_start, scene.frame_end, frames)).astype(int))
+            picks = _distinct_poses(scene, obj, np.linspace(scene.frame_start, scene.frame_end, frames))
             alphas = np.linspace(*GHOST_ALPHA, len(picks)) if len(picks) > 1 else [1.0]
             for frame, alpha in zip(picks, alphas, strict=True):
-                stage.ghost(int(frame), float(alpha))
+                stage.ghost(frame, float(alpha))
             obj.hide_render = True  # the ghosts stand in for it (restored by the stage)
             _render_still(scene, tmp)
     return target
@@ -183,7 +185,22 @@ def _render_settings(scene: bpy.types.Scene, resolution: tuple[int, int]) -> lis
         (shading, "light", "STUDIO"),
         (shading, "color_type", "OBJECT"),
         (shading, "show_object_outline", True),
+        (shading, "show_backface_culling", True),  # transparent ghosts: no inner faces showing through
     ]
+
+
+def _distinct_poses(scene: bpy.types.Scene, obj: bpy.types.Object, frames) -> list[int]:
+    """The whole frames nearest to ``frames``, dropping any where the avatar stands (almost) where an earlier ghost
+    stands (a loop's seam, a pendulum's turning point): overlapping ghosts fight over the same pixels."""
+    picks, centres = [], []
+    spacing = GHOST_SPACING * _radius(obj)
+    for frame in dict.fromkeys(int(f) for f in np.round(frames)):
+        scene.frame_set(frame)
+        centre = np.array(obj.matrix_world.translation)
+        if not any(np.linalg.norm(centre - c) < spacing for c in centres):
+            picks.append(frame)
+            centres.append(centre)
+    return picks
 
 
 def _render_still(scene: bpy.types.Scene, path: Path) -> None:
