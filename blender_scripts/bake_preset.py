@@ -111,6 +111,47 @@ OUTPUTS: dict[str, Output] = {
 DEFAULT_FORMATS = ("blend", "fbx", "glb", "csv")
 
 
+def _write_plots(baked, targets, overwrite):
+    (path,) = targets.values()
+    submodule("viz.plots").plot_sheet(baked.animation, path, overwrite=overwrite)
+    return path.name
+
+
+def _write_preview(baked, targets, overwrite):
+    preview = submodule("blender.preview")
+    scene = baked.object.users_scene[0]
+    preview.render_contact_sheet(scene, baked.object, targets[".preview.png"], overwrite=overwrite)
+    preview.render_gif(scene, baked.object, targets[".gif"], overwrite=overwrite)
+    return ", ".join(p.name for p in targets.values())
+
+
+#: Outputs asked for by their own flag (--plots, --preview), with the modules they need beyond Blender.
+EXTRA_OUTPUTS = {"plots": ("matplotlib", "PIL"), "preview": ("PIL",)}
+OUTPUTS["plots"] = Output("plots", (".plots.png",), _write_plots)
+OUTPUTS["preview"] = Output("preview", (".preview.png", ".gif"), _write_preview)
+
+
+class _AddOutput(argparse.Action):
+    """``--plots`` / ``--preview``: add the output to the formats (before or after --formats), if it can be made."""
+
+    def __init__(self, option_strings, dest, **kwargs):
+        super().__init__(option_strings, dest, nargs=0, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        missing = [m for m in EXTRA_OUTPUTS[self.dest] if importlib.util.find_spec(m) is None]
+        if missing:
+            parser.error(f"{option_string} needs {', '.join(missing)} (pip install matplotlib pillow)")
+        namespace.extra_outputs = (*namespace.extra_outputs, self.dest)
+        namespace.formats = tuple(dict.fromkeys((*namespace.formats, self.dest)))
+
+
+class _SetFormats(argparse.Action):
+    """``--formats``: the words given, plus any output a flag before it added."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        namespace.formats = tuple(dict.fromkeys((*values, *namespace.extra_outputs)))
+
+
 # --------------------------------------------------------------------------------------------------------------------
 # Arguments
 
@@ -134,8 +175,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options both scripts share."""
     parser.add_argument("--out-dir", required=True, type=Path, help="folder for the files (created if missing)")
     parser.add_argument(
-        "--formats", type=_formats, default=DEFAULT_FORMATS, help=f"comma list of {','.join(OUTPUTS)} (default: all)"
+        "--formats",
+        type=_formats,
+        action=_SetFormats,
+        default=DEFAULT_FORMATS,
+        help=f"comma list of {','.join(OUTPUTS)} (default: {','.join(DEFAULT_FORMATS)})",
     )
+    parser.set_defaults(extra_outputs=())
+    parser.add_argument("--plots", action=_AddOutput, help="also write NAME.plots.png (matplotlib)")
+    parser.add_argument("--preview", action=_AddOutput, help="also write NAME.preview.png and NAME.gif (Workbench)")
     parser.add_argument("--avatar", choices=("cube", "sphere"), help="avatar shape (default: the preset's)")
     parser.add_argument("--key-mode", choices=("sampled", "exact"), default="sampled", help="how keys are written")
     parser.add_argument("--force", action="store_true", help="replace existing output files")
@@ -264,6 +312,7 @@ def run_job(job: Job, index: int, progress: Progress, *, key_mode: str, avatar: 
     progress.stage(index, job.name, "reset", time.perf_counter() - t, "empty file")
     t = time.perf_counter()
     baked = bake_job(job, key_mode=key_mode, avatar=avatar, fresh=False)
+    baked.animation = job.animation  # the plots draw the keys and curves
     detail = baked.summary() if hasattr(baked, "summary") else f"{baked.keys_written} keys"
     progress.stage(index, job.name, "bake", time.perf_counter() - t, detail)
     written = 0
