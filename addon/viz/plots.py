@@ -74,10 +74,16 @@ def plot_data(animation: core_animation.Animation, *, oversample: int = OVERSAMP
     )
 
 
+def midpoint_velocity(samples) -> tuple[np.ndarray, np.ndarray]:
+    """``(t_mid, Δlocation / Δt)`` of a sampled series: the velocity ``(m-1, 3)`` at each interval's midpoint."""
+    dt = np.diff(samples.time)
+    return samples.time[:-1] + dt / 2, np.diff(samples.location, axis=0) / dt[:, None]
+
+
 def midpoint_speed(samples) -> tuple[np.ndarray, np.ndarray]:
     """``(t_mid, |Δlocation| / Δt)`` of a sampled series: the speed at each interval's midpoint."""
-    dt = np.diff(samples.time)
-    return samples.time[:-1] + dt / 2, np.linalg.norm(np.diff(samples.location, axis=0), axis=1) / dt
+    t, v = midpoint_velocity(samples)
+    return t, np.linalg.norm(v, axis=1)
 
 
 def angular_speed(samples) -> tuple[np.ndarray, np.ndarray]:
@@ -236,8 +242,10 @@ def draw_position(ax, data: PlotData, *, variants=VARIANTS) -> None:
 def draw_speed(ax, data: PlotData, *, variants=VARIANTS, junction_marks=True) -> None:
     """Speed against time per variant; junction marks: ○ C1 (velocity continuous), ✕ C0 (velocity jumps)."""
     mark_key_times(ax, data)
+    top = 0.0
     for variant in variants:
         t, v = midpoint_speed(data.samples[variant])
+        top = max(top, float(v.max()))
         ax.plot(t, v, color=hex_colour(variant), lw=1.6, label=variant)
         if not junction_marks or data.animation.constant_speed:
             continue
@@ -254,7 +262,7 @@ def draw_speed(ax, data: PlotData, *, variants=VARIANTS, junction_marks=True) ->
     ax.set_xlabel("time (s)")
     ax.set_ylabel("speed (m/s)")
     ax.set_title("speed against time (grey lines: key times)")
-    ax.set_ylim(bottom=0)
+    ax.set_ylim(0, max(top * 1.25, 1e-3))  # room for the legend above the lines
     ax.legend(fontsize=8, ncol=4, loc="best")
     ax.grid(alpha=0.3)
 
