@@ -29,6 +29,10 @@ from . import guides
 
 DEFAULT_SHEET_RESOLUTION = (640, 360)
 DEFAULT_GIF_RESOLUTION = (320, 180)
+#: The default step keeps a GIF to at most this many frames (a 12 s animation at 24 fps: every 4th frame).
+MAX_GIF_FRAMES = 96
+#: GIF frames use FXAA (about 2x faster than 8 samples; the palette quantisation hides the difference).
+GIF_ANTIALIAS = "FXAA"
 #: Direction from the path's centre towards the camera (front-left, above): paths in x–z and x–y both read well.
 VIEW_DIRECTION = (0.45, -1.0, 0.6)
 #: Free space around the framed path, as a factor on its projected size.
@@ -77,20 +81,24 @@ def render_gif(
     obj: bpy.types.Object,
     path: str | os.PathLike,
     *,
-    step: int = 2,
+    step: int | None = None,
     resolution: tuple[int, int] = DEFAULT_GIF_RESOLUTION,
     overwrite: bool = False,
 ) -> Path:
-    """Render every ``step``-th frame of the scene's range and write a looping GIF to ``path`` (real-time speed)."""
+    """Render every ``step``-th frame of the scene's range and write a looping GIF to ``path`` (real-time speed).
+
+    ``step`` None: every second frame, fewer for long animations (at most :data:`MAX_GIF_FRAMES` frames)."""
     from PIL import Image  # deferred: the optional "plots" extra
 
+    if step is None:
+        step = max(2, math.ceil((scene.frame_end - scene.frame_start + 1) / MAX_GIF_FRAMES))
     if isinstance(step, bool) or not isinstance(step, int) or step < 1:
         raise ValueError(f"step must be a positive integer, got {step!r}")
     width, height = _resolution(resolution)
     fps = scene.render.fps / scene.render.fps_base
     target = Path(path)
     with atomic_output(target, overwrite=overwrite) as tmp, tempfile.TemporaryDirectory(prefix="canim_gif_") as work:
-        with _stage(scene, obj, (width, height)):
+        with _stage(scene, obj, (width, height), antialias=GIF_ANTIALIAS):
             files = []
             for frame in range(scene.frame_start, scene.frame_end + 1, step):
                 scene.frame_set(frame)
@@ -136,10 +144,12 @@ class _Stage:
 
 
 @contextlib.contextmanager
-def _stage(scene: bpy.types.Scene, obj: bpy.types.Object, resolution: tuple[int, int]) -> Iterator[_Stage]:
+def _stage(
+    scene: bpy.types.Scene, obj: bpy.types.Object, resolution: tuple[int, int], *, antialias: str = "8"
+) -> Iterator[_Stage]:
     """Set up the preview (path, camera, light, Workbench settings) and undo all of it afterwards."""
     frame = scene.frame_current
-    settings = _render_settings(scene, resolution)
+    settings = _render_settings(scene, resolution, antialias)
     saved = [(owner, attr, getattr(owner, attr)) for owner, attr, _ in settings]
     saved += [(obj, "color", tuple(obj.color)), (obj, "hide_render", obj.hide_render)]
     saved += [(scene, "camera", scene.camera), (scene, "world", scene.world)]
@@ -167,7 +177,9 @@ def _stage(scene: bpy.types.Scene, obj: bpy.types.Object, resolution: tuple[int,
         scene.frame_set(frame)
 
 
-def _render_settings(scene: bpy.types.Scene, resolution: tuple[int, int]) -> list[tuple[object, str, object]]:
+def _render_settings(
+    scene: bpy.types.Scene, resolution: tuple[int, int], antialias: str = "8"
+) -> list[tuple[object, str, object]]:
     """(owner, attribute, preview value) for everything a preview changes."""
     render, shading = scene.render, scene.display.shading
     return [
@@ -181,7 +193,7 @@ def _render_settings(scene: bpy.types.Scene, resolution: tuple[int, int]) -> lis
         (render.image_settings, "file_format", "PNG"),
         (render.image_settings, "color_mode", "RGB"),
         (scene.view_settings, "view_transform", "Standard"),
-        (scene.display, "render_aa", "8"),
+        (scene.display, "render_aa", antialias),
         (shading, "light", "STUDIO"),
         (shading, "color_type", "OBJECT"),
         (shading, "show_object_outline", True),
