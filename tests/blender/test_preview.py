@@ -110,3 +110,33 @@ def test_existing_files_are_kept_and_bad_options_refused(baked, tmp_path):
     with pytest.raises(ValueError, match="step"):
         preview.render_gif(scene, obj, tmp_path / "x.gif", step=0)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["t.preview.png"]
+
+
+def test_bake_preset_flags_write_plots_and_previews_with_the_usual_rules(tmp_path):
+    """``bake_preset.py --plots --preview`` writes the three files; an existing one is refused before any work."""
+    pytest.importorskip("matplotlib")
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[2] / "blender_scripts" / "bake_preset.py"
+    preset = tmp_path / "pendulum.json"
+    preset.write_text(examples.preset_text(examples.EXAMPLES["pendulum"]()), encoding="utf-8")
+    out = tmp_path / "out"
+
+    def run(*extra):
+        cmd = [sys.executable, str(script), str(preset), "--out-dir", str(out), "--formats", "csv", *extra]
+        return subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+
+    done = run("--plots", "--preview")
+    assert done.returncode == 0, done.stderr[-3000:]
+    made = {p.name for p in out.iterdir()}
+    assert {"pendulum.plots.png", "pendulum.preview.png", "pendulum.gif"} <= made
+    for path in out.iterdir():
+        path.unlink()
+    (out / "pendulum.gif").write_bytes(b"mine")
+    refused = run("--preview")
+    assert refused.returncode == 2, refused.stderr[-3000:]
+    assert "pendulum.gif" in refused.stderr
+    assert (out / "pendulum.gif").read_bytes() == b"mine"
+    assert [p.name for p in out.iterdir()] == ["pendulum.gif"], "nothing may be written when a target exists"
