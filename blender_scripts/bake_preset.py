@@ -312,7 +312,6 @@ def run_job(job: Job, index: int, progress: Progress, *, key_mode: str, avatar: 
     progress.stage(index, job.name, "reset", time.perf_counter() - t, "empty file")
     t = time.perf_counter()
     baked = bake_job(job, key_mode=key_mode, avatar=avatar, fresh=False)
-    baked.animation = job.animation  # the plots draw the keys and curves
     detail = baked.summary() if hasattr(baked, "summary") else f"{baked.keys_written} keys"
     progress.stage(index, job.name, "bake", time.perf_counter() - t, detail)
     written = 0

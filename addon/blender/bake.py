@@ -32,6 +32,7 @@ class BakeResult:
     keys_written: int
     frame_range: tuple[int, int]
     key_mode: str
+    animation: core_animation.Animation | None = None  # what was baked (plots and guides draw its keys and curves)
     sampled_fallback: tuple[str, ...] = ()  # variants written sampled although exact keys were asked for
 
     def summary(self) -> str:
@@ -104,6 +105,7 @@ def bake_animation(
         keys_written=total,
         frame_range=(first, last),
         key_mode=key_mode,
+        animation=animation,
         sampled_fallback=tuple(fallback),
     )
 
