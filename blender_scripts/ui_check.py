@@ -4,7 +4,10 @@ sidebar drawing without errors on the "Canned" tab; and the README screenshot (`
 Run inside the real Blender with a virtual screen (the project is bound at /project), from the project root:
 
     /work/shared/tools/real-blender shot out/ui_check.png 40 --python /project/blender_scripts/ui_check.py
-    /work/shared/tools/real-blender shot docs/panel.png 25 --python /project/blender_scripts/ui_check.py -- --shot
+    CLICKS="1371,782 1369,208" /work/shared/tools/real-blender shot docs/panel.png 15 \
+        --python /project/blender_scripts/ui_check.py -- --shot
+
+(the clicks fold the Curves and Avatar sub-panels so that Bake and its report fit the 1600x900 screen).
 
 The checks write ``out/ui_check.json`` (``{"passed": bool, "checks": [...]}``) and quit Blender; ``--shot`` leaves
 the window open on a baked bouncing ball with the sidebar showing the Canned tab. ``--zip PATH`` installs a built
@@ -15,11 +18,13 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import math
 import sys
 import traceback
 from pathlib import Path
 
 import bpy
+from mathutils import Euler
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULT = ROOT / "out" / "ui_check.json"
@@ -31,6 +36,7 @@ SHOT = "--shot" in argv
 ZIP = argv[argv.index("--zip") + 1] if "--zip" in argv else None
 
 draw_errors: list[str] = []
+draws: dict[str, int] = {}
 checks: list[dict] = []
 
 
@@ -50,22 +56,39 @@ def load_addon():
 
 
 def watch_draws(module):
-    """Record exceptions raised while Blender draws our panels and list (it only prints them to the console)."""
+    """Count our panels' draws and record their exceptions (Blender only prints those to the console).
+
+    The wrappers keep the original argument counts: Blender checks them when it calls a registered ``draw``.
+    """
     blender = sys.modules[module.__name__ + ".blender"]
+
+    def guarded(where, call):
+        try:
+            call()
+            draws[where] = draws.get(where, 0) + 1
+        except Exception:
+            draw_errors.append(f"{where}: {traceback.format_exc(limit=3)}")
+            raise
+
+    def wrap_draw(original, where):
+        def draw(self, context):
+            guarded(where, lambda: original(self, context))
+
+        return draw
+
+    def wrap_draw_item(original, where):
+        def draw_item(self, context, layout, data, item, icon, active_data, active_property, index):
+            guarded(
+                where, lambda: original(self, context, layout, data, item, icon, active_data, active_property, index)
+            )
+
+        return draw_item
+
     for cls in blender.classes:
-        for name in ("draw", "draw_item"):
-            original = cls.__dict__.get(name)
-            if original is None:
-                continue
-
-            def wrapped(self, *args, _original=original, _where=f"{cls.__name__}.{name}"):
-                try:
-                    return _original(self, *args)
-                except Exception:
-                    draw_errors.append(f"{_where}: {traceback.format_exc(limit=3)}")
-                    raise
-
-            setattr(cls, name, wrapped)
+        if "draw" in cls.__dict__:
+            cls.draw = wrap_draw(cls.__dict__["draw"], cls.__name__)
+        if "draw_item" in cls.__dict__:
+            cls.draw_item = wrap_draw_item(cls.__dict__["draw_item"], cls.__name__)
 
 
 def view3d():
@@ -166,11 +189,19 @@ def _run_checks():
         select_tab(area)
 
 
+_waited = [0]
+
+
 def finish_checks():
     _window, area, _region = view3d()
+    open_sidebar(area)
     tab = select_tab(area)
+    if not draws and _waited[0] < 10:  # give the window a few redraws
+        _waited[0] += 1
+        return 1.0
+    check("sidebar open", area.spaces.active.show_region_ui, waited_s=2 + _waited[0])
     check("sidebar shows the Canned tab", tab == TAB, tab=tab)
-    check("panels drew without errors", not draw_errors, errors=draw_errors[:5])
+    check("panels drew without errors", draws and not draw_errors, draws=draws, errors=draw_errors[:5])
     passed = all(c["ok"] for c in checks)
     RESULT.parent.mkdir(exist_ok=True)
     RESULT.write_text(
@@ -183,7 +214,7 @@ def finish_checks():
 
 
 def prepare_shot():
-    """A baked bouncing ball with the sidebar on the Canned tab, a key selected, halfway through the animation."""
+    """A baked bouncing ball with the sidebar on the Canned tab, a key selected, the baked path drawn."""
     window, area, region = view3d()
     with bpy.context.temp_override(window=window, area=area, region=region):
         for obj in list(bpy.context.scene.objects):
@@ -193,12 +224,26 @@ def prepare_shot():
         bpy.ops.canim.avatar_create()
         bpy.ops.canim.bake()
         scene = bpy.context.scene
-        scene.canim.key_index = 2
-        scene.frame_set((scene.frame_start + scene.frame_end) // 2)
-        open_sidebar(area)
-        space = area.spaces.active
-        space.region_3d.view_perspective = "PERSP"
-        bpy.ops.view3d.view_selected()
+        scene.canim.key_index = 1
+        # The baked path as a motion path (the interpolating animation, through every key).
+        bpy.ops.object.paths_calculate(display_type="RANGE", range="SCENE")
+        scene.frame_set(round(scene.canim.keys[4].time * scene.render.fps))
+        # The 3D view alone in the window: the whole sidebar height for the panel.
+        bpy.ops.screen.screen_full_area()
+    bpy.app.timers.register(frame_view, first_interval=1.0)
+    return None
+
+
+def frame_view():
+    _window, area, _region = view3d()
+    open_sidebar(area)
+    view = area.spaces.active.region_3d
+    view.view_perspective = "PERSP"
+    # From the front, a little from above; the path sits left of the sidebar.
+    view.view_rotation = Euler((math.radians(82), 0, 0)).to_quaternion()
+    view.view_location = (2.3, 0, 1.0)
+    view.view_distance = 5.0
+    area.spaces.active.overlay.show_floor = True
     bpy.app.timers.register(finish_shot, first_interval=1.0)
     return None
 

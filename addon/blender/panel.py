@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import textwrap
+
 import bpy
 
 from ..core import animation as core_animation
@@ -29,7 +31,7 @@ class CANIM_UL_keys(bpy.types.UIList):
         if self.layout_type in {"DEFAULT", "COMPACT"}:
             row = layout.row(align=True)
             row.label(text=f"{index + 1}")
-            row.prop(item, "time", text="", emboss=False)
+            row.label(text=f"{item.time:.3f} s")
             row.label(text=_frame_label(item.time, scene_fps(context.scene)))
             row.label(text="", icon=_ROTATION_ICONS.get(item.rotation_input, "DOT"))
             if item.use_scale:
@@ -37,6 +39,13 @@ class CANIM_UL_keys(bpy.types.UIList):
         else:
             layout.alignment = "CENTER"
             layout.label(text=f"{index + 1}")
+
+
+def _split_column(layout):
+    col = layout.column()
+    col.use_property_split = True
+    col.use_property_decorate = False
+    return col
 
 
 class _CannedPanel:
@@ -107,16 +116,17 @@ class VIEW3D_PT_canim_keys(_SubPanel, bpy.types.Panel):
         if not 0 <= settings.key_index < len(settings.keys):
             return
         key = settings.keys[settings.key_index]
+        fps = scene_fps(context.scene)
         box = layout.box()
-        col = box.column()
-        col.use_property_split = True
-        col.use_property_decorate = False
+        col = _split_column(box)
         col.prop(key, "time")
         sub = col.row()
         sub.alignment = "RIGHT"
-        sub.label(text=f"frame {key.time * scene_fps(context.scene):.2f} at {scene_fps(context.scene):g} fps")
+        sub.label(text=f"frame {key.time * fps:.2f} at {fps:g} fps")
         col.prop(key, "location")
-        col.row().prop(key, "rotation_input", expand=True)
+        # Full width: the three choices do not fit beside a label in the sidebar.
+        box.row().prop(key, "rotation_input", expand=True)
+        col = _split_column(box)
         if key.rotation_input == "EULER":
             col.prop(key, "euler_order")
             col.prop(key, "euler")
@@ -183,18 +193,18 @@ class VIEW3D_PT_canim_bake(_SubPanel, bpy.types.Panel):
         row.operator("canim.bake", icon="RENDER_ANIMATION")
         obj = settings.avatar
         playing = bake.playing_variant(obj) if obj is not None else None
-        layout.label(text="Playing:")
-        row = layout.row(align=True)
+        split = layout.split(factor=0.12, align=True)
+        split.label(text="", icon="PLAY")  # "plays": an icon, so both buttons fit the sidebar's width
+        row = split.row(align=True)
         for variant in core_animation.VARIANTS:
             op = row.operator("canim.set_playing", text=variant.capitalize(), depress=playing == variant)
             op.variant = variant
         if settings.last_report:
-            # The summary is long for the sidebar: the part before the colon names the actions, the rest the counts.
-            head, _, tail = settings.last_report.partition(": ")
+            # Labels do not wrap: the summary is wrapped to the sidebar's width by hand.
+            chars = max(16, int(context.region.width / (7 * context.preferences.view.ui_scale)))
             col = layout.column(align=True)
-            col.label(text=head, icon="CHECKMARK")
-            if tail:
-                col.label(text=tail)
+            for i, line in enumerate(textwrap.wrap(settings.last_report, chars)):
+                col.label(text=line, icon="CHECKMARK" if i == 0 else "BLANK1")
 
 
 class VIEW3D_PT_canim_guides(_SubPanel, bpy.types.Panel):

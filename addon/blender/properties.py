@@ -147,10 +147,10 @@ def euler_degrees(quaternion, order: str) -> list[float]:
 
 
 class CANIM_PG_key(bpy.types.PropertyGroup):
+    # Plain seconds rather than the TIME_ABSOLUTE unit, which shows "639 ms" and cuts off in the narrow list.
     time: FloatProperty(
-        name="Time",
+        name="Time (s)",
         description="Time of the key in seconds (the list stays sorted by time)",
-        unit="TIME_ABSOLUTE",
         min=0.0,
         precision=3,
         step=10,

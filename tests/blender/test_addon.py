@@ -451,3 +451,13 @@ def test_preset_folders(canim):
     shipped = presets_ui.shipped_presets_dir()
     assert shipped.name == "presets"
     assert all(p.suffix == ".json" and p.name != "schema.json" for p in presets_ui.preset_files(shipped))
+
+
+@pytest.mark.xfail(reason="bake.py: a re-bake after set_playing leaves the canim.interpolating track (reported)")
+def test_rebake_after_switching_keeps_one_muted_track(canim):
+    avatar = three_keys(canim)
+    assert bpy.ops.canim.bake() == {"FINISHED"}
+    assert bpy.ops.canim.set_playing() == {"FINISHED"}
+    assert bpy.ops.canim.bake() == {"FINISHED"}
+    assert [(t.name, t.mute) for t in avatar.animation_data.nla_tracks] == [("canim.approximating", True)]
+    assert bake.playing_variant(avatar) == "interpolating"
