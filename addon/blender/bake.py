@@ -91,6 +91,7 @@ def bake_animation(
         )
         actions[variant] = action
     actions = {variant: actions[variant] for variant in core_animation.VARIANTS}
+    _remove_our_tracks(obj)  # after set_playing the other variant's track may exist: a bake always starts clean
     _park_on_muted_track(obj, actions["approximating"], "approximating")
     compat.assign_action(obj, actions["interpolating"])
     adt.action_extrapolation = "HOLD"
@@ -145,6 +146,13 @@ def _park_on_muted_track(obj: bpy.types.Object, action: bpy.types.Action, varian
     track.is_solo = False
 
 
+def _remove_our_tracks(obj: bpy.types.Object) -> None:
+    adt = obj.animation_data
+    for track in list(adt.nla_tracks):
+        if track.name.startswith(TRACK_PREFIX):
+            adt.nla_tracks.remove(track)
+
+
 def set_playing(obj: bpy.types.Object, variant: str) -> bpy.types.Action:
     """Make ``variant`` the avatar's active action; the other variant moves to its muted NLA track."""
     if variant not in core_animation.VARIANTS:
@@ -162,9 +170,7 @@ def set_playing(obj: bpy.types.Object, variant: str) -> bpy.types.Action:
             f"{obj.name} does not hold both baked animations (found: {', '.join(sorted(found)) or 'none'})"
         )
     other = "approximating" if variant == "interpolating" else "interpolating"
-    for track in list(adt.nla_tracks):
-        if track.name.startswith(TRACK_PREFIX):
-            adt.nla_tracks.remove(track)
+    _remove_our_tracks(obj)
     _park_on_muted_track(obj, found[other], other)
     compat.assign_action(obj, found[variant])
     return found[variant]

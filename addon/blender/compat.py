@@ -11,6 +11,8 @@ The channelbag is reached through ``layer.strips[0].channelbag(slot, ensure=True
 
 from __future__ import annotations
 
+import atexit
+import typing
 from collections.abc import Iterator
 
 import bpy
@@ -20,6 +22,17 @@ IS_SLOTTED: bool = bpy.app.version >= (4, 4, 0)
 
 #: The layer name Blender's own key insertion uses; an action made here looks like one keyed by hand.
 LAYER_NAME = "Layer"
+
+
+def get_action_slot(owner):
+    """The slot ``owner`` (an ``AnimData`` or an ``NlaStrip``) plays of its action, or None (always on legacy)."""
+    return owner.action_slot if IS_SLOTTED else None
+
+
+def set_action_slot(owner, slot) -> None:
+    """Make ``owner`` (an ``AnimData`` or an ``NlaStrip``) play ``slot`` of its action; no-op for None or legacy."""
+    if IS_SLOTTED and slot is not None and owner.action_slot != slot:
+        owner.action_slot = slot
 
 
 def new_action(name: str) -> bpy.types.Action:
@@ -86,17 +99,16 @@ def assign_action(obj: bpy.types.ID, action: bpy.types.Action | None) -> None:
     """Make ``action`` the active action of ``obj`` (None unassigns); on 4.4+ also selects ``obj``'s slot."""
     adt = obj.animation_data or obj.animation_data_create()
     adt.action = action
-    if IS_SLOTTED and action is not None:
+    if action is not None:
         # Blender auto-picks a slot only when one matches; ensure_slot makes the pick deterministic.
-        adt.action_slot = ensure_slot(action, obj)
+        set_action_slot(adt, ensure_slot(action, obj))
 
 
 def assign_strip_action(strip: bpy.types.NlaStrip, action: bpy.types.Action, obj: bpy.types.ID) -> None:
     """Point an NLA strip at ``action`` and, on 4.4+, at ``obj``'s slot of it (a strip has its own slot choice)."""
     if strip.action != action:
         strip.action = action
-    if IS_SLOTTED:
-        strip.action_slot = ensure_slot(action, obj)
+    set_action_slot(strip, ensure_slot(action, obj))
 
 
 def _group(container, name: str):
@@ -149,3 +161,22 @@ def clear_action(action: bpy.types.Action, obj: bpy.types.ID | None = None) -> N
         bag.fcurves.clear()
         for group in list(bag.groups):
             bag.groups.remove(group)
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Shutdown of the bpy module on 4.2 LTS
+
+
+def _clear_typing_caches() -> None:
+    for clear in getattr(typing, "_cleanups", ()):
+        clear()
+
+
+# The bpy *module* (pip wheel) shuts Blender down only when the ``bpy`` module object is freed while Python
+# finalizes. On 4.2 LTS, anything still holding it at that point (typing's parameterisation caches do, through the
+# classes in them: ``typing.List[Keyframe]`` in the glTF exporter, imported on its first export) means Blender never
+# shuts down; its static space-type list then frees the UI's Python classes after Python is gone and the process
+# dies with SIGSEGV (exit status 139) after all its work succeeded. Emptying those caches at exit lets bpy be freed.
+# 4.5 LTS does not crash; the Blender binary (binary_path set) shuts down itself.
+if bpy.app.version < (4, 5, 0) and not bpy.app.binary_path:
+    atexit.register(_clear_typing_caches)

@@ -20,6 +20,7 @@ import bpy
 import numpy as np
 
 from ..core.fileio import atomic_output
+from . import compat
 
 GUIDES_PREFIX = "CANIM_guides"
 #: Side of the square preview drawn for each action asset, pixels.
@@ -115,11 +116,11 @@ def object_actions(obj: bpy.types.Object) -> list[tuple[bpy.types.Action, object
         return []
     found: list[tuple[bpy.types.Action, object]] = []
     if adt.action is not None:
-        found.append((adt.action, getattr(adt, "action_slot", None)))
+        found.append((adt.action, compat.get_action_slot(adt)))
     for track in adt.nla_tracks:
         for strip in track.strips:
             if strip.action is not None and all(strip.action != a for a, _ in found):
-                found.append((strip.action, getattr(strip, "action_slot", None)))
+                found.append((strip.action, compat.get_action_slot(strip)))
     return found
 
 
@@ -166,7 +167,7 @@ def _animation_state(objects: list[bpy.types.Object]) -> Iterator[None]:
             saved.append((obj, None))
             continue
         tracks = [(t, t.mute, t.is_solo, t.name, [(s, s.mute, s.name) for s in t.strips]) for t in adt.nla_tracks]
-        slot = getattr(adt, "action_slot", None)
+        slot = compat.get_action_slot(adt)
         saved.append((obj, (adt.action, slot, adt.use_tweak_mode, adt.use_nla, tracks)))
     transforms = [(o, o.matrix_basis.copy()) for o in objects]
     try:
@@ -192,8 +193,8 @@ def _animation_state(objects: list[bpy.types.Object]) -> Iterator[None]:
             adt.use_nla = use_nla
             if adt.action != action:
                 adt.action = action
-            if action is not None and slot is not None and adt.action_slot != slot:
-                adt.action_slot = slot
+            if action is not None:
+                compat.set_action_slot(adt, slot)
             if adt.use_tweak_mode != tweak:
                 adt.use_tweak_mode = tweak
         for obj, matrix in transforms:
@@ -230,8 +231,7 @@ def _takes_as_strips(objects: list[bpy.types.Object]) -> list[str]:
             track.name = _FBX_TRACK_PREFIX + action.name
             start = action.frame_range[0]
             strip = track.strips.new(action.name, math.floor(start), action)
-            if slot is not None and getattr(strip, "action_slot", slot) != slot:
-                strip.action_slot = slot
+            compat.set_action_slot(strip, slot)
             strip.name = action.name
             if strip.name != action.name:
                 raise RuntimeError(f"{obj.name}: cannot name the FBX take {action.name!r} (got {strip.name!r})")
@@ -282,26 +282,12 @@ def save_blend(path: str | os.PathLike, *, overwrite: bool = False, actions: Ite
     return target
 
 
-def _action_fcurves(action: bpy.types.Action):
-    try:
-        from . import compat
-    except ImportError:  # compat is the one place that knows slots; fall back to the 4.4+ layout if it is absent
-        compat = None
-    if compat is not None:
-        return list(compat.action_fcurves(action))
-    if hasattr(action, "layers"):
-        return [
-            fc for layer in action.layers for strip in layer.strips for bag in strip.channelbags for fc in bag.fcurves
-        ]
-    return list(action.fcurves)
-
-
 def _action_locations(action: bpy.types.Action) -> np.ndarray:
     """The action's location at every frame of its range, ``(n, 3)`` (missing channels read as 0)."""
     start, end = action.frame_range
     frames = np.arange(math.floor(start), math.ceil(end) + 1, dtype=float)
     out = np.zeros((len(frames), 3))
-    for fc in _action_fcurves(action):
+    for fc in compat.action_fcurves(action):
         if fc.data_path == "location" and 0 <= fc.array_index < 3:
             out[:, fc.array_index] = [fc.evaluate(f) for f in frames]
     return out
@@ -385,11 +371,16 @@ def export_glb(path: str | os.PathLike, objects: Iterable[bpy.types.Object], *, 
     target = Path(path)
     with atomic_output(target, overwrite=overwrite) as tmp:
         with _animation_state(objects), _selected(objects):
+            # 4.2's exporter (no export_merge_animation) merges NLA animations by track name and names them after
+            # the track; a track named after its action makes that the same as 4.4+'s merge by action.
+            by_track = "export_merge_animation" not in _known(bpy.ops.export_scene.gltf, GLB_OPTIONS)
             for obj in objects:
                 adt = obj.animation_data
                 for track in adt.nla_tracks if adt is not None else ():
                     for strip in track.strips:
                         strip.mute = False  # ACTIONS mode skips muted strips (not muted tracks)
+                    if by_track and len(track.strips) > 0 and track.strips[0].action is not None:
+                        track.name = track.strips[0].action.name  # _animation_state puts the name back
             result = bpy.ops.export_scene.gltf(
                 filepath=str(tmp), use_selection=True, **_known(bpy.ops.export_scene.gltf, GLB_OPTIONS)
             )

@@ -17,7 +17,7 @@ from bpy.props import EnumProperty, IntProperty
 
 from ..core import animation as core_animation
 from ..core import rotations
-from . import bake
+from . import bake, guides
 from .avatar import create_avatar
 from .properties import animation_from_settings, euler_degrees, quiet, scene_fps, sort_keys
 
@@ -251,7 +251,25 @@ class CANIM_OT_bake(bpy.types.Operator):
             return _fail(self, f"bake failed ({type(exc).__name__}: {exc}); see the console")
         settings.avatar = result.object
         settings.last_report = result.summary()
+        if settings.show_guides:  # guides follow re-bakes
+            guides.show_guides(context.scene, animation, result.object)
         self.report({"INFO"}, result.summary())
+        return {"FINISHED"}
+
+
+class CANIM_OT_remove_guides(bpy.types.Operator):
+    """Remove the viewport guides (paths, key markers, control polygons) and everything they created"""
+
+    bl_idname = "canim.remove_guides"
+    bl_label = "Remove Guides"
+    bl_options = {"REGISTER", "UNDO"}
+
+    def execute(self, context):
+        settings = context.scene.canim
+        if settings.show_guides:
+            settings.show_guides = False  # its update callback removes the guides
+        guides.remove_guides(context.scene)
+        self.report({"INFO"}, "guides removed")
         return {"FINISHED"}
 
 
@@ -298,4 +316,5 @@ CLASSES = (
     CANIM_OT_key_move,
     CANIM_OT_bake,
     CANIM_OT_set_playing,
+    CANIM_OT_remove_guides,
 )

@@ -213,8 +213,9 @@ class VIEW3D_PT_canim_guides(_SubPanel, bpy.types.Panel):
 
     def draw(self, context):
         layout = self.layout
-        layout.prop(context.scene.canim, "show_guides")
-        layout.label(text="Viewport guides arrive in a later version", icon="INFO")
+        row = layout.row(align=True)
+        row.prop(context.scene.canim, "show_guides", toggle=True, icon="CURVE_PATH")
+        row.operator("canim.remove_guides", text="", icon="TRASH")
 
 
 CLASSES = (

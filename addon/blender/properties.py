@@ -130,9 +130,10 @@ def _option_given(name):
     return update
 
 
-def _show_guides_changed(self, _context):
-    # Placeholder: the guides (curves drawn in the viewport) are added later; the toggle and its hook exist already.
-    pass
+def _show_guides_changed(self, context):
+    from . import guides  # guides imports this module: import it when the toggle is used
+
+    guides.on_show_guides_changed(self, context)
 
 
 def euler_degrees(quaternion, order: str) -> list[float]:
@@ -230,10 +231,9 @@ class CANIM_PG_settings(bpy.types.PropertyGroup):
 
     last_preset: StringProperty(name="Preset", description="The preset loaded last", default="")
     last_report: StringProperty(name="Last Bake", default="")
-    # A later feature draws the curves and keys in the viewport; the toggle exists so the panel has its place.
     show_guides: BoolProperty(
         name="Show Guides",
-        description="Draw both paths and the keys in the viewport (not available yet)",
+        description="Draw both paths, the keys and the control polygons in the viewport (never rendered or exported)",
         default=False,
         update=_show_guides_changed,
     )

@@ -453,7 +453,6 @@ def test_preset_folders(canim):
     assert all(p.suffix == ".json" and p.name != "schema.json" for p in presets_ui.preset_files(shipped))
 
 
-@pytest.mark.xfail(reason="bake.py: a re-bake after set_playing leaves the canim.interpolating track (reported)")
 def test_rebake_after_switching_keeps_one_muted_track(canim):
     avatar = three_keys(canim)
     assert bpy.ops.canim.bake() == {"FINISHED"}
@@ -461,3 +460,20 @@ def test_rebake_after_switching_keeps_one_muted_track(canim):
     assert bpy.ops.canim.bake() == {"FINISHED"}
     assert [(t.name, t.mute) for t in avatar.animation_data.nla_tracks] == [("canim.approximating", True)]
     assert bake.playing_variant(avatar) == "interpolating"
+
+
+def test_guides_follow_the_panel_and_rebakes_and_go_with_one_click(canim):
+    three_keys(canim)
+    scene = bpy.context.scene
+    assert bpy.ops.canim.bake() == {"FINISHED"}
+    objects_before = {o.name for o in bpy.data.objects}
+    scene.canim.show_guides = True
+    guides = bpy.data.collections.get("CANIM_guides")
+    assert guides is not None and len(guides.all_objects) > 0
+    before = sorted(o.name for o in guides.all_objects)
+    assert bpy.ops.canim.bake() == {"FINISHED"}  # a re-bake redraws: same guides, not stacked
+    assert sorted(o.name for o in bpy.data.collections["CANIM_guides"].all_objects) == before
+    assert bpy.ops.canim.remove_guides() == {"FINISHED"}
+    assert bpy.data.collections.get("CANIM_guides") is None
+    assert not scene.canim.show_guides
+    assert {o.name for o in bpy.data.objects} == objects_before
