@@ -311,7 +311,29 @@ def main(argv=None) -> int:
         t = time.perf_counter()
         path = plots.save_figure(FIGURES[name](args.dpi), args.out_dir / f"{name}.png", overwrite=True)
         print(f"{path.relative_to(REPO) if path.is_relative_to(REPO) else path} {time.perf_counter() - t:.2f} s")
+    if not args.names:
+        readme_pictures(args.out_dir)
     return 0
+
+
+def readme_pictures(out_dir: Path, preset: str = "bouncing_ball") -> None:
+    """The README's first pictures: the preset's plot sheet and onion-skin preview, made by the headless script
+    exactly as `make demo` makes them (needs the bpy module)."""
+    import shutil
+    import subprocess
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        command = [
+            sys.executable,
+            str(REPO / "blender_scripts" / "bake_preset.py"),
+            str(REPO / "presets" / f"{preset}.json"),
+        ]
+        command += ["--out-dir", tmp, "--formats", "csv", "--plots", "--preview"]
+        subprocess.run(command, check=True)
+        for suffix in (".plots.png", ".preview.png"):
+            shutil.copyfile(Path(tmp) / f"{preset}{suffix}", out_dir / f"{preset}{suffix}")
+            print(f"{out_dir / (preset + suffix)}")
 
 
 if __name__ == "__main__":

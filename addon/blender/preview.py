@@ -34,7 +34,8 @@ MAX_GIF_FRAMES = 96
 #: GIF frames use FXAA (about 2x faster than 8 samples; the palette quantisation hides the difference).
 GIF_ANTIALIAS = "FXAA"
 #: Direction from the path's centre towards the camera (front-left, above): paths in x–z and x–y both read well.
-VIEW_DIRECTION = (0.45, -1.0, 0.6)
+VIEW_DIRECTION = (0.45, -1.0, 0.6)  # for a path with no plane of its own (a point, a straight line)
+VIEW_TILT = 0.35  # how far the camera leans out of the path's plane normal, for a sense of depth
 #: Free space around the framed path, as a factor on its projected size.
 MARGIN = 1.18
 #: Ghost opacity from the first to the last frame of the contact sheet.
@@ -240,10 +241,26 @@ def _radius(obj: bpy.types.Object) -> float:
     return 0.5 * float(np.linalg.norm(obj.dimensions))
 
 
+def view_direction(points: np.ndarray) -> np.ndarray:
+    """From where to look at a path: face-on to its plane of motion (the normal of its best-fit plane, by SVD), from
+    the front (−Y) or from above (+Z) as a viewer expects, leaning a little out of the plane for depth. A bouncing
+    ball (x–z plane) is seen from the front, a figure-eight on the ground from above."""
+    offsets = points - points.mean(axis=0)
+    _, spread, axes = np.linalg.svd(offsets, full_matrices=False)
+    if spread.shape[0] < 3 or spread[1] <= 1e-6 * max(spread[0], 1e-12):
+        return np.array(VIEW_DIRECTION, dtype=float)  # no plane: a point or a straight line
+    normal = axes[-1]
+    if normal @ np.array([0.0, -1.0, 1.0]) < 0:
+        normal = -normal
+    lean = np.array([0.0, -1.0, 0.0]) if abs(normal[2]) > 0.7 else np.array([0.0, 0.0, 1.0])
+    direction = normal + VIEW_TILT * lean + 0.15 * np.array([1.0, 0.0, 0.0])
+    return direction / np.linalg.norm(direction)
+
+
 def _camera(collection, points: np.ndarray, obj: bpy.types.Object, resolution) -> bpy.types.Object:
-    """An orthographic camera looking along ``-VIEW_DIRECTION`` that frames ``points`` plus the avatar's size."""
+    """An orthographic camera looking along ``-view_direction(points)`` that frames ``points`` plus the avatar."""
     centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
-    direction = Vector(VIEW_DIRECTION).normalized()
+    direction = Vector(view_direction(points)).normalized()
     rotation = (-direction).to_track_quat("-Z", "Y")
     right, up = rotation @ Vector((1, 0, 0)), rotation @ Vector((0, 1, 0))
     offsets = points - centre
