@@ -55,7 +55,7 @@ bench: $(STAMP)
 
 # dist/canned_animations-<version>.zip, built and validated by Blender's own extension tool.
 extension: $(STAMP)
-	tools/build_extension.sh
+	tools/build_extension.sh dist
 
 presets: $(STAMP)
 	$(PY) blender_scripts/make_presets.py
