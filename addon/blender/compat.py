@@ -95,13 +95,19 @@ def _channelbags(action: bpy.types.Action) -> Iterator:
                 yield from strip.channelbags
 
 
-def assign_action(obj: bpy.types.ID, action: bpy.types.Action | None) -> None:
-    """Make ``action`` the active action of ``obj`` (None unassigns); on 4.4+ also selects ``obj``'s slot."""
+def action_slots(action: bpy.types.Action) -> list:
+    """The slots of ``action`` (none on legacy actions)."""
+    return list(action.slots) if IS_SLOTTED else []
+
+
+def assign_action(obj: bpy.types.ID, action: bpy.types.Action | None, *, slot=None) -> None:
+    """Make ``action`` the active action of ``obj`` (None unassigns); on 4.4+ also selects a slot: ``slot`` if given
+    (e.g. one an importer made and named), else ``obj``'s own (:func:`ensure_slot`). ``slot`` is ignored on legacy."""
     adt = obj.animation_data or obj.animation_data_create()
     adt.action = action
     if action is not None:
-        # Blender auto-picks a slot only when one matches; ensure_slot makes the pick deterministic.
-        set_action_slot(adt, ensure_slot(action, obj))
+        # Blender auto-picks a slot only when its identifier matches the last one used; choose explicitly.
+        set_action_slot(adt, slot if slot is not None else ensure_slot(action, obj))
 
 
 def assign_strip_action(strip: bpy.types.NlaStrip, action: bpy.types.Action, obj: bpy.types.ID) -> None:

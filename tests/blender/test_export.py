@@ -21,7 +21,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fixtures"))
 import baked_scene  # noqa: E402
 import readers  # noqa: E402
 
-from canned_animations.blender import export  # noqa: E402
+from canned_animations.blender import compat, export  # noqa: E402
 
 pytestmark = pytest.mark.blender
 
@@ -42,11 +42,12 @@ def _scene_state(obj) -> dict:
     """Everything the exporters touch and must give back."""
     adt = obj.animation_data
     view_layer = bpy.context.view_layer
+    slot = compat.get_action_slot(adt)  # None on 4.2 LTS, whose actions have no slots
     return {
         "selected": sorted(o.name for o in view_layer.objects if o.select_get()),
         "active": view_layer.objects.active.name if view_layer.objects.active else None,
         "action": adt.action.name if adt.action else None,
-        "slot": adt.action_slot.identifier if adt.action_slot else None,
+        "slot": slot.identifier if slot else None,
         "use_nla": adt.use_nla,
         "tracks": [
             (t.name, t.mute, t.is_solo, [(s.name, s.mute, s.action.name, s.frame_start, s.frame_end) for s in t.strips])
@@ -115,9 +116,8 @@ def test_blend_reopened_actions_evaluate_to_the_csv(exported):
         assert preview is not None and tuple(preview.image_size) == (export.PREVIEW_SIZE, export.PREVIEW_SIZE)
         pixels = np.array(preview.image_pixels_float[:]).reshape(export.PREVIEW_SIZE, export.PREVIEW_SIZE, 4)
         assert (pixels[..., :3].max(axis=2) > 0.5).sum() > 50, "the preview shows no drawn path"
-        slot = action.slots[0]
-        obj.animation_data.action = action
-        obj.animation_data.action_slot = slot
+        (slot,) = compat.action_slots(action) or (None,)  # 4.4+: the avatar's one slot; 4.2: no slots
+        compat.assign_action(obj, action, slot=slot)
         csv = exported["csv"][variant]
         got = {"location": [], "rotation": [], "scale": []}
         for frame in csv["frame"].astype(int):
@@ -196,8 +196,9 @@ def test_fbx_reimported_into_blender_matches_the_csv(exported):
     assert sorted(a.name for a in bpy.data.actions) == sorted(f"{NAME}|{NAME}.{v}" for v in VARIANTS)
     for variant in VARIANTS:
         action = bpy.data.actions[f"{NAME}|{NAME}.{variant}"]
-        obj.animation_data.action = action
-        obj.animation_data.action_slot = action.slots[0]
+        # 4.4+: the importer makes one slot per take; 4.5 names it "OBobject|take", which Blender does not pick itself
+        (slot,) = compat.action_slots(action) or (None,)
+        compat.assign_action(obj, action, slot=slot)
         csv = exported["csv"][variant]
         first = int(csv["frame"][0])
         loc, rot, scale = [], [], []

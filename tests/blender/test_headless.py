@@ -21,6 +21,8 @@ bpy = pytest.importorskip("bpy", reason="needs the bpy module (real Blender)")
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fixtures"))
 import readers  # noqa: E402
 
+from canned_animations.blender import compat  # noqa: E402
+
 pytestmark = [pytest.mark.blender, pytest.mark.slow]
 
 REPO = Path(__file__).resolve().parents[2]
@@ -159,7 +161,10 @@ def test_fbx_reimported_into_blender_has_both_takes(baked):
     assert sorted(a.name for a in bpy.data.actions) == ["hop_avatar|hop.approximating", "hop_avatar|hop.interpolating"]
     obj = bpy.data.objects["hop_avatar"]
     csv = baked["csv"]["hop"]["approximating"]
-    obj.animation_data.action = bpy.data.actions["hop_avatar|hop.approximating"]
+    action = bpy.data.actions["hop_avatar|hop.approximating"]
+    # 4.4+: the importer makes one slot per take; 4.5 names it "OBobject|take", which Blender does not pick itself
+    (slot,) = compat.action_slots(action) or (None,)
+    compat.assign_action(obj, action, slot=slot)
     last = int(csv["frame"][-1] - csv["frame"][0])
     bpy.context.scene.frame_set(last)
     assert np.abs(np.array(obj.matrix_basis.translation) - csv["location"][-1]).max() < FILE_TOL

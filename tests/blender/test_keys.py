@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -300,6 +302,41 @@ def test_nla_strip_uses_the_objects_slot(scene, new_object):
     obj.location = (9.0, 9.0, 9.0)
     scene.frame_set(18)
     np.testing.assert_allclose(obj.location, (9.0, 9.0, 9.0), atol=BLENDER_TOL, rtol=0)
+
+
+def test_assign_action_plays_a_slot_made_for_another_id(scene, new_object):
+    """Like an importer's action (4.5's FBX importer names its slot "OBobject|take"): the slot is not the object's, so
+    Blender picks none by itself; ``assign_action(slot=...)`` plays it and ``get_action_slot`` reports it."""
+    samples = random_samples(np.random.default_rng(13), np.arange(1, 11))
+    obj, other = new_object("Avatar"), new_object("Other")
+    action = compat.new_action("imported")
+    keys.write_samples(action, other, samples, fps=FPS)
+    (slot,) = compat.action_slots(action) or (None,)  # 4.2: no slots
+    assert (slot is None) == (not compat.IS_SLOTTED)
+    compat.assign_action(obj, action, slot=slot)
+    assert compat.get_action_slot(obj.animation_data) == slot
+    assert len(compat.action_slots(action)) == (1 if compat.IS_SLOTTED else 0), "no slot may be added"
+    scene.frame_set(7)
+    np.testing.assert_allclose(obj.location, samples.location[6], atol=BLENDER_TOL, rtol=0)
+
+
+_EXIT_AFTER_GLTF = """
+import sys
+import bpy
+import canned_animations.blender.compat
+bpy.ops.wm.read_factory_settings(use_empty=True)
+assert "FINISHED" in bpy.ops.export_scene.gltf(filepath=sys.argv[1])
+print("exported")
+"""
+
+
+def test_the_bpy_module_exits_cleanly_after_a_gltf_export(tmp_path):
+    """On 4.2 the process died with SIGSEGV at exit once the glTF exporter had run (see compat's shutdown note)."""
+    proc = subprocess.run(
+        [sys.executable, "-c", _EXIT_AFTER_GLTF, str(tmp_path / "x.glb")], capture_output=True, text=True, timeout=300
+    )
+    assert "exported" in proc.stdout, proc.stderr[-3000:]
+    assert proc.returncode == 0, f"exit status {proc.returncode}"
 
 
 def test_clear_action_removes_all_channels(scene, new_object):
