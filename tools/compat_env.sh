@@ -35,8 +35,7 @@ for line in "${lines[@]}"; do
         # Keep the venv out of git whatever the repository's .gitignore says (what Python 3.13+ venv does itself).
         echo "*" >"$venv/.gitignore"
         "$py" -m pip install -q --upgrade pip &&
-            "$py" -m pip install -q "${BPY_SPEC[$line]}" "${NUMPY_SPEC[$line]}" pytest hypothesis scipy &&
-            "$py" -m pip install -q -e . ||
+            "$py" -m pip install -q "${BPY_SPEC[$line]}" "${NUMPY_SPEC[$line]}" -e '.[test,plots]' ||
             { status=1; summary+=("$venv: install failed"); continue; }
     fi
     version=$("$py" -c 'import bpy; print(bpy.app.version_string)' 2>/dev/null || echo "?")
