@@ -242,6 +242,7 @@ def from_dict(data: Any, *, source: str = "<memory>") -> Animation:
         v.fail("position.constant_speed", "constant speed re-times the whole path and cannot be combined with easing")
     if loop:
         _check_seam(v, keys)
+        _check_whole_frames(v, keys, fps)
     return Animation(
         name=name,
         keys=tuple(keys),
@@ -325,6 +326,20 @@ def _check_seam(v: _Validator, keys: list[Key]) -> None:
     gap = float(np.max(np.abs(np.subtract(first.scale, last.scale))))
     if gap > SEAM_TOLERANCE:
         v.fail(f"{path}.scale", f"in a loop the last key must repeat keys[0]'s scale (differs by {gap:g})")
+
+
+def _check_whole_frames(v: _Validator, keys: list[Key], fps: float) -> None:
+    """A frame-based player (Blender, Unity, Godot) repeats a loop after a whole number of frames: a seam between two
+    frames would be skipped and the loop would stutter."""
+    for index in (0, len(keys) - 1):
+        frames = keys[index].time * fps
+        if abs(frames - round(frames)) > 1e-6:
+            below, above = math.floor(frames) / fps, math.ceil(frames) / fps
+            v.fail(
+                f"keys[{index}].time",
+                f"a loop must start and end on whole frames to repeat seamlessly: {keys[index].time:g} s is frame "
+                f"{frames:.4g} at {fps:g} fps (use {below:.6g} s or {above:.6g} s)",
+            )
 
 
 def _kind(value: Any) -> str:
@@ -487,7 +502,7 @@ def _curve(animation: Animation, family: str, times: np.ndarray, points: np.ndar
     return splines.make_curve(family, times, points, closed=animation.loop, **options)
 
 
-def sample(animation: Animation, *, fps: float | None = None) -> dict[str, Samples]:
+def sample(animation: Animation, fps: float | None = None) -> dict[str, Samples]:
     """Sample both animations once per frame: ``{"interpolating": Samples, "approximating": Samples}``."""
     frame, time = frames_of(animation, fps)
     fps = float(animation.fps if fps is None else fps)

@@ -373,13 +373,18 @@ def pendulum_period(length: float, amplitude_deg: float, *, g: float = G) -> flo
     return 4 * math.sqrt(length / g) * math.pi / (2 * a)
 
 
-def pendulum() -> dict:
-    """A sphere on a 1.5 m rod swinging 35° either side, one exact period (``pendulum_period``) per loop. Keys at
-    the turning points and the bottom; the sphere is turned with the rod. Segments leaving a turning point
+def pendulum(*, nominal_length: float = 1.5, amplitude: float = 35.0, fps: float = 24) -> dict:
+    """A sphere on a rod swinging ``amplitude`` degrees either side, one exact period (``pendulum_period``) per loop.
+
+    A loop must last a whole number of frames to repeat seamlessly in a frame-based player, so the period is rounded
+    to whole frames at ``fps`` and the rod length is the one whose exact period that is (the period grows as the
+    square root of the length: ``L = L_nominal (T / T(L_nominal))²``; 1.5 m → 1.4824 m for 60 frames at 24 fps).
+    Keys at the turning points and the bottom; the sphere is turned with the rod. Segments leaving a turning point
     ``ease_in`` and segments arriving at one ``ease_out``: speed and turn rate go to 0 at the turning points and
     match at the bottom (both easings have slope 2 there)."""
-    length, amplitude, pivot_z, size = 1.5, 35.0, 2.0, 0.3
-    period = pendulum_period(length, amplitude)
+    pivot_z, size = 2.0, 0.3
+    period = round(pendulum_period(nominal_length, amplitude) * fps) / fps
+    length = _r(nominal_length * (period / pendulum_period(nominal_length, amplitude)) ** 2)
     angles = [amplitude, 0.0, -amplitude, 0.0, amplitude]
     easings = ["ease_in", "ease_out", "ease_in", "ease_out", None]
     keys = []
@@ -389,11 +394,12 @@ def pendulum() -> dict:
         keys.append(_key(i * period / 4, location, euler=[0.0, -theta, 0.0], easing=easing))
     description = (
         f"A sphere on a {length:g} m rod swinging {amplitude:g}° either side, one period "
-        f"({period:.3f} s, exact for that amplitude) per loop. Keys at the turning points and the bottom; the "
-        "segments leaving a turning point ease in and those arriving ease out, so the sphere slows to rest at each "
-        "turning point (the position and the rod's turn alike) and keeps its speed through the bottom."
+        f"({period:.3f} s = {round(period * fps)} frames, exact for that length and amplitude) per loop. Keys at the "
+        "turning points and the bottom; the segments leaving a turning point ease in and those arriving ease out, so "
+        "the sphere slows to rest at each turning point (the position and the rod's turn alike) and keeps its speed "
+        "through the bottom."
     )
-    return _preset("pendulum", description, keys, shape="sphere", size=size, loop=True)
+    return _preset("pendulum", description, keys, shape="sphere", size=size, fps=fps, loop=True)
 
 
 def figure_eight() -> dict:

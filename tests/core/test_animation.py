@@ -124,6 +124,15 @@ def test_loop_needs_a_seam():
     assert a.loop
 
 
+def test_a_loop_lasts_a_whole_number_of_frames():
+    data = preset(loop=True)
+    data["keys"][3] = dict(data["keys"][0], time=2.01)  # 48.24 frames at 24 fps: the seam falls between frames
+    error = refuse(data, "keys[3].time", "whole frames")
+    assert "2 s or 2.04167 s" in error.reason
+    data["keys"][3]["time"] = 2.0
+    assert anim.from_dict(data, source="loop.json").loop
+
+
 def test_constant_speed_and_easing_do_not_mix():
     data = preset(position={"constant_speed": True}, timing={"easing": "ease_in_out"})
     refuse(data, "position.constant_speed", "easing")

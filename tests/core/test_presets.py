@@ -355,7 +355,12 @@ def test_pendulum_period_is_the_exact_one():
     theta = math.radians(35)
     series = 2 * math.pi * math.sqrt(length / examples.G) * (1 + theta**2 / 16 + 11 * theta**4 / 3072)
     assert examples.pendulum_period(length, 35) == pytest.approx(series, rel=1e-4)
-    assert load("pendulum").duration == pytest.approx(examples.pendulum_period(length, 35), abs=KEY_TOL)
+    pendulum = load("pendulum")
+    bottom = key_array(pendulum, "location")[1]
+    rod = 2.0 - bottom[2]  # the pivot is 2 m up, the bottom key straight below it
+    assert pendulum.duration == pytest.approx(examples.pendulum_period(rod, 35), abs=1e-5)  # rod rounded to 1e-6 m
+    frames = pendulum.duration * pendulum.fps
+    assert frames == pytest.approx(round(frames), abs=1e-9)  # a whole number of frames: the loop repeats seamlessly
     with pytest.raises(ValueError, match="amplitude"):
         examples.pendulum_period(length, 180)
 
