@@ -404,3 +404,16 @@ def test_bake_all_shipped_presets_to_every_format(tmp_path):
         for name in names:
             issues = readers.validate_gltf(out / f"{name}.glb")["issues"]
             assert issues["numErrors"] == 0, (name, issues["messages"][:5])
+
+
+def test_a_shell_glob_over_presets_skips_the_schema(tmp_path):
+    """`bake_preset.py presets/*.json` matches presets/schema.json too: it is skipped with a note, not refused."""
+    shutil.copyfile(REPO / "presets" / "schema.json", tmp_path / "schema.json")
+    shutil.copyfile(REPO / "presets" / "pendulum.json", tmp_path / "pendulum.json")
+    out = tmp_path / "out"
+    result = run(BAKE_PRESET, *sorted(tmp_path.glob("*.json")), "--out-dir", out, "--formats", "csv")
+    assert result.returncode == 0, result.stderr
+    assert "skipping" in result.stderr and "JSON Schema" in result.stderr
+    assert sorted(p.name for p in out.iterdir()) == ["pendulum.approximating.csv", "pendulum.interpolating.csv"]
+    only_schema = run(BAKE_PRESET, tmp_path / "schema.json", "--out-dir", tmp_path / "none")
+    assert only_schema.returncode == 2 and "no preset" in only_schema.stderr
