@@ -251,4 +251,4 @@ def on_show_guides_changed(settings, context) -> None:
         remove_guides(scene)
         print(f"Canned Animations: no guides: {exc}")
         return
-    show_guides(scene, animation)
+    show_guides(scene, animation, handles=settings.show_handles)

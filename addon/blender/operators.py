@@ -252,7 +252,7 @@ class CANIM_OT_bake(bpy.types.Operator):
         settings.avatar = result.object
         settings.last_report = result.summary()
         if settings.show_guides:  # guides follow re-bakes
-            guides.show_guides(context.scene, animation, result.object)
+            guides.show_guides(context.scene, animation, result.object, handles=settings.show_handles)
         self.report({"INFO"}, result.summary())
         return {"FINISHED"}
 

@@ -216,6 +216,9 @@ class VIEW3D_PT_canim_guides(_SubPanel, bpy.types.Panel):
         row = layout.row(align=True)
         row.prop(context.scene.canim, "show_guides", toggle=True, icon="CURVE_PATH")
         row.operator("canim.remove_guides", text="", icon="TRASH")
+        row = layout.row()
+        row.active = context.scene.canim.show_guides
+        row.prop(context.scene.canim, "show_handles")
 
 
 CLASSES = (

@@ -237,6 +237,12 @@ class CANIM_PG_settings(bpy.types.PropertyGroup):
         default=False,
         update=_show_guides_changed,
     )
+    show_handles: BoolProperty(
+        name="Tangent Handles",
+        description="Also draw each Bezier piece's tangent handles with the guides",
+        default=False,
+        update=_show_guides_changed,
+    )
 
 
 CLASSES = (CANIM_PG_key, CANIM_PG_settings)

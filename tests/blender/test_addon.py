@@ -72,10 +72,11 @@ LOOP = {
     "position": {"interpolating": "natural", "approximating": "bspline", "constant_speed": True},
     "rotation": {"interpolation": "euler_shortest"},
     "keys": [
-        {"time": 0.2, "location": [0, 0, 0], "rotation": {"euler": [0, 0, 0]}},
+        # A loop starts and ends on whole frames: 6 and 60 frames at 29.97 fps.
+        {"time": 0.2002002, "location": [0, 0, 0], "rotation": {"euler": [0, 0, 0]}},
         {"time": 0.7, "location": [1, 0.3, 0], "rotation": {"euler": [0, 0, 170]}},
         {"time": 1.45, "location": [0, 1, 0.5], "rotation": {"quaternion": [0.2, 0.1, -0.3, 0.9]}},
-        {"time": 2.0, "location": [0, 0, 0], "rotation": {"euler": [0, 0, 0]}},
+        {"time": 2.002002, "location": [0, 0, 0], "rotation": {"euler": [0, 0, 0]}},
     ],
 }
 
@@ -471,6 +472,11 @@ def test_guides_follow_the_panel_and_rebakes_and_go_with_one_click(canim):
     guides = bpy.data.collections.get("CANIM_guides")
     assert guides is not None and len(guides.all_objects) > 0
     before = sorted(o.name for o in guides.all_objects)
+    scene.canim.show_handles = True  # handles join the guides, and go again when switched off
+    with_handles = sorted(o.name for o in bpy.data.collections["CANIM_guides"].all_objects)
+    assert set(with_handles) > set(before)
+    scene.canim.show_handles = False
+    assert sorted(o.name for o in bpy.data.collections["CANIM_guides"].all_objects) == before
     assert bpy.ops.canim.bake() == {"FINISHED"}  # a re-bake redraws: same guides, not stacked
     assert sorted(o.name for o in bpy.data.collections["CANIM_guides"].all_objects) == before
     assert bpy.ops.canim.remove_guides() == {"FINISHED"}

@@ -180,7 +180,7 @@ def test_the_panel_toggle_draws_and_removes(baked, monkeypatch):
     from canned_animations.blender import properties
 
     monkeypatch.setattr(properties, "animation_from_settings", lambda settings: baked.animation)
-    settings = SimpleNamespace(id_data=baked.scene, show_guides=True)
+    settings = SimpleNamespace(id_data=baked.scene, show_guides=True, show_handles=False)
     guides.on_show_guides_changed(settings, bpy.context)
     assert guides.guides_collection(baked.scene) is not None
     settings.show_guides = False
@@ -197,7 +197,9 @@ def test_the_panel_toggle_with_bad_keys_draws_nothing(baked, monkeypatch):
 
     monkeypatch.setattr(properties, "animation_from_settings", refuse)
     guides.show_guides(baked.scene, baked.animation)
-    guides.on_show_guides_changed(SimpleNamespace(id_data=baked.scene, show_guides=True), bpy.context)
+    guides.on_show_guides_changed(
+        SimpleNamespace(id_data=baked.scene, show_guides=True, show_handles=False), bpy.context
+    )
     assert guides.guides_collection(baked.scene) is None
 
 
