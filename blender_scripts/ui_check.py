@@ -186,6 +186,12 @@ def _run_checks():
         bpy.context.scene.canim.key_index = 1
         undo_check("move key", lambda: bpy.ops.canim.key_move("EXEC_DEFAULT", True, direction="DOWN"))
         undo_check("remove key", lambda: bpy.ops.canim.key_remove("EXEC_DEFAULT", True))
+        bpy.context.scene.canim.show_guides = True
+        check("guides drawn", "CANIM_guides" in bpy.data.collections, objects=len(bpy.context.scene.objects))
+        drawn = state()
+        bpy.ops.canim.bake("EXEC_DEFAULT", True)
+        check("a re-bake redraws the guides, never stacks them", state() == drawn, objects=len(drawn["objects"]))
+        undo_check("remove guides", lambda: bpy.ops.canim.remove_guides("EXEC_DEFAULT", True))
         select_tab(area)
 
 
