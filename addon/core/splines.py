@@ -695,3 +695,12 @@ def key_distances(curve, times, points) -> np.ndarray:
     if points.ndim != 2 or points.shape[0] != times.shape[0]:
         raise ValueError(f"mismatched shapes: {times.shape[0]} times but points of shape {points.shape}")
     return np.linalg.norm(curve.position(times) - points, axis=1)
+
+
+def control_polygon(curve) -> np.ndarray:
+    """The control points of ``curve`` in order, ``(m, d)``: a ``BezierCurve``'s own, a chain's four per piece with
+    the ends that neighbouring pieces share given once (``3 K + 1`` points for ``K`` pieces)."""
+    cp = np.asarray(curve.control_points)
+    if cp.ndim == 2:  # one BezierCurve
+        return cp
+    return np.concatenate([cp[0, :1], cp[:, 1:].reshape(-1, cp.shape[2])])
