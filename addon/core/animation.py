@@ -27,8 +27,10 @@ from .fileio import write_text_atomic
 FORMAT = "canned-animation"
 VERSION = 1
 NAME_PATTERN = re.compile(r"[a-z0-9_]+")
+# Blender names are at most 63 bytes: the longest one made from a name is "<name>.approximating".
+NAME_MAX = 63 - len(".approximating")
 AVATAR_SHAPES = ("sphere", "cube")
-EULER_ORDERS = ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX")
+EULER_ORDERS = rotations.EULER_ORDERS
 VARIANTS = ("interpolating", "approximating")
 # A loop's last key is its seam: it must repeat the first key, up to this tolerance (locations in metres, rotations
 # as the angle between them in radians, scale factors).
@@ -177,6 +179,8 @@ def from_dict(data: Any, *, source: str = "<memory>") -> Animation:
     name = v.string(top["name"], "name")
     if not NAME_PATTERN.fullmatch(name):
         v.fail("name", f"{name!r} must match [a-z0-9_]+ (it is a file stem and an action name: no paths, no spaces)")
+    if len(name) > NAME_MAX:
+        v.fail("name", f"{len(name)} characters is too long: at most {NAME_MAX} (Blender names hold 63 bytes)")
     description = v.string(top.get("description", ""), "description")
 
     avatar = v.mapping(top.get("avatar", DEFAULTS["avatar"]), "avatar")
@@ -241,6 +245,8 @@ def from_dict(data: Any, *, source: str = "<memory>") -> Animation:
     if constant_speed and (easing != "linear" or any(k.easing not in (None, "linear") for k in keys[:-1])):
         v.fail("position.constant_speed", "constant speed re-times the whole path and cannot be combined with easing")
     if loop:
+        if len(keys) < 3:
+            v.fail("keys", f"a loop needs at least 3 keys (the last one is the seam), got {len(keys)}")
         _check_seam(v, keys)
         _check_whole_frames(v, keys, fps)
     return Animation(
@@ -288,6 +294,8 @@ def _key(v: _Validator, raw: Any, path: str, previous: Key | None, default_order
         rotation_given = True
     else:
         quat = previous.rotation if previous else (1.0, 0.0, 0.0, 0.0)
+        if previous is not None:  # a held orientation holds its Euler angles too (270° must not become −90°)
+            euler, euler_order = previous.euler, previous.euler_order
         rotation_given = False
     if "scale" in key:
         scale = v.vector(key["scale"], f"{path}.scale", 3)
@@ -337,8 +345,8 @@ def _check_whole_frames(v: _Validator, keys: list[Key], fps: float) -> None:
             below, above = math.floor(frames) / fps, math.ceil(frames) / fps
             v.fail(
                 f"keys[{index}].time",
-                f"a loop must start and end on whole frames to repeat seamlessly: {keys[index].time:g} s is frame "
-                f"{frames:.4g} at {fps:g} fps (use {below:.6g} s or {above:.6g} s)",
+                f"a loop must start and end on whole frames to repeat seamlessly: {keys[index].time:.9g} s is frame "
+                f"{frames:.9g} at {fps:g} fps (use {below:.9g} s or {above:.9g} s)",
             )
 
 
@@ -503,51 +511,56 @@ def _curve(animation: Animation, family: str, times: np.ndarray, points: np.ndar
 
 
 def sample(animation: Animation, fps: float | None = None) -> dict[str, Samples]:
-    """Sample both animations once per frame: ``{"interpolating": Samples, "approximating": Samples}``."""
+    """Sample both animations once per frame: ``{"interpolating": Samples, "approximating": Samples}``.
+
+    Easing re-times each segment (position, rotation and scale alike). Constant speed re-times each variant by its
+    path's arc length, and the rotation and scale follow the same re-timing, so every key's pose stays at its place on
+    the path (a heading keyed along the path still faces along it); only when things happen changes.
+    """
     frame, time = frames_of(animation, fps)
     fps = float(animation.fps if fps is None else fps)
     key_times = animation.times
     easings = [k.easing or animation.easing for k in animation.keys[:-1]]
     eased = time if all(e == "linear" for e in easings) else timing.retime_segments(time, key_times, easings)
-
-    quats = np.array([k.rotation for k in animation.keys])
-    euler_keys = None
-    if animation.rotation_mode in ("euler", "euler_shortest"):
-        euler_keys = np.array([_euler_key(k, animation.euler_order) for k in animation.keys])
-    rotation = rotations.interpolate_keys(
-        key_times,
-        quats,
-        eased,
-        mode=animation.rotation_mode,
-        closed=animation.loop,
-        euler_keys=euler_keys,
-        order=animation.euler_order,
-    )
     points = np.array([k.location for k in animation.keys])
     scales = np.array([k.scale for k in animation.keys])
+    shared_rotation = None if animation.constant_speed else _rotation_at(animation, eased)
     result = {}
     for variant in VARIANTS:
         family = animation.family(variant)
         path = _curve(animation, family, key_times, points)
-        if animation.constant_speed:
-            location = path.position(timing.constant_speed_times(path, time))
-        else:
-            location = path.position(eased)
+        warped = timing.constant_speed_times(path, time) if animation.constant_speed else eased
         if np.ptp(scales, axis=0).max() == 0:  # constant scale: no curve needed (and no overshoot possible)
             scale = np.broadcast_to(scales[0], (len(time), 3)).copy()
         else:
-            scale = _curve(animation, family, key_times, scales).position(eased)
+            scale = _curve(animation, family, key_times, scales).position(warped)
         result[variant] = Samples(
             name=animation.action_name(variant),
             variant=variant,
             fps=fps,
             frame=frame,
             time=time,
-            location=location,
-            rotation=rotation,
+            location=path.position(warped),
+            rotation=shared_rotation if shared_rotation is not None else _rotation_at(animation, warped),
             scale=scale,
         )
     return result
+
+
+def _rotation_at(animation: Animation, t: np.ndarray) -> np.ndarray:
+    """The keys' orientations interpolated at (re-timed) times ``t`` with the animation's rotation mode."""
+    euler_keys = None
+    if animation.rotation_mode in ("euler", "euler_shortest"):
+        euler_keys = np.array([_euler_key(k, animation.euler_order) for k in animation.keys])
+    return rotations.interpolate_keys(
+        animation.times,
+        np.array([k.rotation for k in animation.keys]),
+        t,
+        mode=animation.rotation_mode,
+        closed=animation.loop,
+        euler_keys=euler_keys,
+        order=animation.euler_order,
+    )
 
 
 def _euler_key(key: Key, order: str) -> np.ndarray:

@@ -15,6 +15,9 @@ from canned_animations.core import rotations
 from canned_animations.core.samples_csv import HEADER, read_csv, to_csv_text, write_csv
 
 THROUGH_KEYS_TOL = 1e-9  # interpolating curves hit their keys (pure math)
+HOLD_TOL = 1e-12  # a held orientation does not move (radians)
+MISS_MIN = 1e-3  # approximating curves miss inner keys by at least this (m) in the base preset
+SIGN_DOT_TOL = 1e-12  # |q_sampled · q_key| = 1 at the keys
 UNIT_TOL = 1e-12
 CSV_ROUND_TRIP_TOL = 0.0  # %.17g is exact for float64
 
@@ -98,6 +101,7 @@ def test_base_preset_loads_and_normalises():
         (preset(name="../evil"), "name", r"\[a-z0-9_\]\+"),
         (preset(name="Ball"), "name", r"\[a-z0-9_\]\+"),
         (preset(name=""), "name", r"\[a-z0-9_\]\+"),
+        (preset(name="a" * 50), "name", "at most 49"),
         (preset(avatar={"shape": "cone"}), "avatar.shape", "unknown value 'cone'"),
         (preset(avatar={"shape": "cube", "size": 0}), "avatar.size", "greater than 0"),
         (preset(position={"interpolating": "hermite"}), "position.interpolating", "unknown value 'hermite'"),
@@ -124,11 +128,47 @@ def test_loop_needs_a_seam():
     assert a.loop
 
 
+def test_a_loop_needs_three_keys():
+    keys = [BASE["keys"][0], dict(BASE["keys"][0], time=1.0)]
+    refuse(preset(loop=True, keys=keys), "keys", "at least 3 keys")
+
+
+def test_a_held_orientation_holds_its_euler_angles():
+    keys = [
+        {"time": 0.0, "location": [0, 0, 0], "rotation": {"euler": [0, 0, 0]}},
+        {"time": 1.0, "location": [1, 0, 0], "rotation": {"euler": [0, 0, 270]}},
+        {"time": 2.0, "location": [2, 0, 0]},  # holds 270° (not −90°, which would spin a full turn back)
+    ]
+    for mode in ("euler", "euler_shortest", "slerp"):
+        a = anim.from_dict(preset(keys=keys, rotation={"interpolation": mode}), source="hold.json")
+        assert a.keys[2].euler == (0, 0, 270) and not a.keys[2].rotation_given
+        s = anim.sample(a)["interpolating"]
+        held = s.rotation[(s.time >= 1.0)]
+        assert np.max(rotations.angle_between(held, held[0])) < HOLD_TOL, mode
+    assert "rotation" not in anim.to_dict(a)["keys"][2]  # dumping gives the same JSON back
+
+
+def test_constant_speed_keeps_each_pose_at_its_place_on_the_path():
+    keys = [
+        {"time": 0.0, "location": [0, 0, 0], "rotation": {"euler": [0, 0, 0]}},
+        {"time": 0.2, "location": [4, 0, 0], "rotation": {"euler": [0, 0, 90]}},
+        {"time": 2.0, "location": [5, 0, 0], "rotation": {"euler": [0, 0, 180]}},
+    ]
+    a = anim.from_dict(preset(keys=keys, position={"interpolating": "linear", "constant_speed": True}), source="c.json")
+    s = anim.sample(a, fps=1000)["interpolating"]
+    speed = np.linalg.norm(np.diff(s.location, axis=0), axis=1) * 1000
+    assert np.ptp(speed) < 1e-6 * speed.mean()  # constant speed: 5 m in 2 s
+    at_key = np.argmin(np.abs(s.location[:, 0] - 4))  # where the path passes key 1 (at 1.6 s, not 0.2 s)
+    assert abs(s.time[at_key] - 1.6) < 2e-3
+    expected = rotations.from_euler(np.radians([0, 0, 90]))
+    assert rotations.angle_between(s.rotation[at_key], expected) < math.radians(0.2)  # the key's pose is there
+
+
 def test_a_loop_lasts_a_whole_number_of_frames():
     data = preset(loop=True)
     data["keys"][3] = dict(data["keys"][0], time=2.01)  # 48.24 frames at 24 fps: the seam falls between frames
     error = refuse(data, "keys[3].time", "whole frames")
-    assert "2 s or 2.04167 s" in error.reason
+    assert "2.01 s is frame 48.24 at 24 fps (use 2 s or 2.04166667 s)" in error.reason
     data["keys"][3]["time"] = 2.0
     assert anim.from_dict(data, source="loop.json").loop
 
@@ -199,7 +239,17 @@ def test_arbitrary_field_values_give_a_clear_error_or_a_valid_animation(field_na
     except anim.PresetError as error:
         assert error.file == "fuzz.json" and error.reason
     else:
-        assert isinstance(a, anim.Animation)
+        both = anim.sample(a)  # what the loader accepts, the sampler can sample
+        assert all(np.isfinite(s.location).all() and np.isfinite(s.rotation).all() for s in both.values())
+
+
+@settings(derandomize=True, deadline=None, max_examples=300)
+@given(st.text(max_size=60) | json_values.map(json.dumps))
+def test_arbitrary_text_never_crashes_the_loader(text):
+    try:
+        anim.loads(text, source="fuzz.json")
+    except anim.PresetError as error:
+        assert error.file == "fuzz.json" and error.reason
 
 
 def test_dump_round_trip_gives_the_same_json(tmp_path):
@@ -231,14 +281,14 @@ def test_sample_both_animations():
     keys = np.array([k.location for k in a.keys])
     assert np.allclose(inter.location[key_frames], keys, atol=THROUGH_KEYS_TOL)
     miss = np.linalg.norm(approx.location[key_frames] - keys, axis=1)
-    assert miss[0] < THROUGH_KEYS_TOL and miss[-1] < THROUGH_KEYS_TOL and miss[1:-1].min() > 1e-3
+    assert miss[0] < THROUGH_KEYS_TOL and miss[-1] < THROUGH_KEYS_TOL and miss[1:-1].min() > MISS_MIN
     assert np.allclose(inter.scale[key_frames], [k.scale for k in a.keys], atol=THROUGH_KEYS_TOL)
     quats = np.array([k.rotation for k in a.keys])
     dots = np.abs(np.sum(inter.rotation[key_frames] * quats, axis=1))
-    assert np.allclose(dots, 1, atol=1e-12)
+    assert np.allclose(dots, 1, atol=SIGN_DOT_TOL)
     distances = anim.key_distances(a)
     assert np.all(distances["interpolating"] < THROUGH_KEYS_TOL)
-    assert np.allclose(distances["approximating"], miss, atol=1e-12)
+    assert np.allclose(distances["approximating"], miss, atol=THROUGH_KEYS_TOL)
 
 
 def test_sample_fps_override_and_fractional_start():
