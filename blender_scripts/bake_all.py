@@ -49,7 +49,7 @@ def write_library(jobs: list[bp.Job], path: Path, *, key_mode: str, avatar: str 
     bp.fresh_file()
     actions = []
     for job in jobs:
-        baked = bp.bake_job(job, key_mode=key_mode, avatar=avatar, fresh=False)
+        baked = bp.bake_job(job, key_mode=key_mode, avatar=avatar)
         actions.extend(baked.actions.values())
     export.save_blend(path, overwrite=force, actions=actions)
     bp.log(

@@ -300,10 +300,8 @@ def start_blender():
     return bpy
 
 
-def bake_job(job: Job, *, key_mode: str, avatar: str | None, fresh: bool = True):
-    """Bake one preset; ``fresh``: into a new empty file (nothing of the previous preset is left to be exported)."""
-    if fresh:
-        fresh_file()
+def bake_job(job: Job, *, key_mode: str, avatar: str | None):
+    """Bake one preset into the current file (run_job starts each preset in a fresh one)."""
     return submodule("blender.bake").bake_animation(job.animation, key_mode=key_mode, avatar_shape=avatar)
 
 
@@ -325,9 +323,8 @@ def run_job(job: Job, index: int, progress: Progress, *, key_mode: str, avatar: 
     fresh_file()
     progress.stage(index, job.name, "reset", time.perf_counter() - t, "empty file")
     t = time.perf_counter()
-    baked = bake_job(job, key_mode=key_mode, avatar=avatar, fresh=False)
-    detail = baked.summary() if hasattr(baked, "summary") else f"{baked.keys_written} keys"
-    progress.stage(index, job.name, "bake", time.perf_counter() - t, detail)
+    baked = bake_job(job, key_mode=key_mode, avatar=avatar)
+    progress.stage(index, job.name, "bake", time.perf_counter() - t, baked.summary())
     written = 0
     for name, targets in job.targets.items():
         t = time.perf_counter()

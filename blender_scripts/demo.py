@@ -1,14 +1,17 @@
-"""`make demo`: bake every shipped preset into --out-dir with every format (and plots and previews where
-available), the asset library `canned_animations.blend`, and a short report of what the math did.
+"""`make demo`: bake every shipped preset into --out-dir with every format, plots and previews, the asset library
+`canned_animations.blend`, and a short report of what the math did.
 
-    python blender_scripts/demo.py --out-dir out
+    python blender_scripts/demo.py --out-dir out [--no-pictures]
 
-It replaces its own previous output (the demo folder is disposable) and ends by listing what it wrote.
+It replaces its own previous output (the demo folder is disposable) and ends by listing what it wrote. Blender's own
+chatter (exporter and render logs on stdout) goes to OUT/bake.log; the progress lines stay on the terminal.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
+import subprocess
 import sys
 from pathlib import Path
 
@@ -28,14 +31,13 @@ def report(out_dir: Path) -> Path:
         "# Canned Animations demo report",
         "",
         "| preset | keys | length (s) | frames | loop | through (interpolating) | near (approximating) | "
-        "max key distance, interpolating / approximating (m) | junctions C1 (interp.) |",
+        "max key distance, interpolating / approximating (m) | C1 junctions (interpolating) |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for path in bake_all.preset_files(bp.REPO / "presets"):
         a = anim.load(path)
         distances = anim.key_distances(a)
-        curves = anim.position_curves(a)
-        continuity = curves["interpolating"].continuity() if hasattr(curves["interpolating"], "continuity") else []
+        continuity = anim.position_curves(a)["interpolating"].continuity()
         c1 = sum(1 for j in continuity if j.velocity_jump < 1e-6)
         frames = len(anim.frames_of(a)[0])
         lines.append(
@@ -48,27 +50,41 @@ def report(out_dir: Path) -> Path:
     return path
 
 
+def picture_flags() -> list[str]:
+    """--plots needs matplotlib and PIL, --preview PIL: use what is installed, say what is not."""
+    flags = []
+    for flag, modules in (("--plots", ("matplotlib", "PIL")), ("--preview", ("PIL",))):
+        missing = [m for m in modules if importlib.util.find_spec(m) is None]
+        if missing:
+            print(
+                f"demo: skipping {flag}: {', '.join(missing)} not installed (pip install '.[plots]')", file=sys.stderr
+            )
+        else:
+            flags.append(flag)
+    return flags
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="demo.py", description=__doc__.splitlines()[0])
     parser.add_argument("--out-dir", type=Path, default=Path("out"))
     parser.add_argument("--no-pictures", action="store_true", help="skip plots and preview renders (faster)")
     args = parser.parse_args(argv)
-    extra = [] if args.no_pictures else [flag for flag in ("--plots", "--preview") if flag in _supported_flags()]
-    code = bake_all.main(["--out-dir", str(args.out_dir), "--library", "--force", *extra])
+    args.out_dir.mkdir(parents=True, exist_ok=True)
+    flags = [] if args.no_pictures else picture_flags()
+    command = [sys.executable, str(HERE / "bake_all.py"), "--out-dir", str(args.out_dir), "--library", "--force"]
+    log_path = args.out_dir / "bake.log"
+    with log_path.open("w", encoding="utf-8") as log:
+        code = subprocess.run(command + flags, stdout=log, check=False).returncode
     if code != 0:
+        print(f"demo: bake_all.py failed (exit {code}); Blender's output is in {log_path}", file=sys.stderr)
         return code
     report_path = report(args.out_dir)
     print(f"demo: wrote {args.out_dir}/ :")
     for path in sorted(args.out_dir.iterdir()):
         if path.is_file() and not path.name.startswith("."):
             print(f"  {path.name:48s} {path.stat().st_size / 1024:9.1f} KiB")
-    print(f"demo: report: {report_path}")
+    print(f"demo: report: {report_path}; Blender's log: {log_path}")
     return 0
-
-
-def _supported_flags() -> set[str]:
-    parser = bake_all.build_parser()
-    return {option for action in parser._actions for option in action.option_strings}
 
 
 if __name__ == "__main__":
