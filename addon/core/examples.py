@@ -378,7 +378,7 @@ def pendulum(*, nominal_length: float = 1.5, amplitude: float = 35.0, fps: float
 
     A loop must last a whole number of frames to repeat seamlessly in a frame-based player, so the period is rounded
     to whole frames at ``fps`` and the rod length is the one whose exact period that is (the period grows as the
-    square root of the length: ``L = L_nominal (T / T(L_nominal))²``; 1.5 m → 1.4824 m for 60 frames at 24 fps).
+    square root of the length: ``L = L_nominal (T / T(L_nominal))²``; 1.5 m → 1.4816 m for 60 frames at 24 fps).
     Keys at the turning points and the bottom; the sphere is turned with the rod. Segments leaving a turning point
     ``ease_in`` and segments arriving at one ``ease_out``: speed and turn rate go to 0 at the turning points and
     match at the bottom (both easings have slope 2 there)."""
