@@ -482,11 +482,14 @@ def kochanek_bartels(
     With chord slopes ``v_prev = (P_i - P_{i-1}) / h_{i-1}``, ``v_next = (P_{i+1} - P_i) / h_i`` and time weights
     ``w_prev = h_{i-1} / (h_{i-1} + h_i)``, ``w_next = h_i / (h_{i-1} + h_i)``, the tangents (units per second) are
 
-        m_out_i = (1-T) [ (1+B)(1-C) w_prev v_prev + (1-B)(1+C) w_next v_next ]   (leaving key i)
-        m_in_i  = (1-T) [ (1+B)(1+C) w_prev v_prev + (1-B)(1-C) w_next v_next ]   (arriving at key i)
+        m_out_i = (1-T) [ (1+B)(1+C) w_prev v_prev + (1-B)(1-C) w_next v_next ]   (leaving key i)
+        m_in_i  = (1-T) [ (1+B)(1-C) w_prev v_prev + (1-B)(1+C) w_next v_next ]   (arriving at key i)
 
-    This is the paper's formula with its non-uniform adjustment (the tangents scaled by 2 h / (h_{i-1} + h_i))
-    written per second: for equal spacing it is the classic TCB, and T = C = B = 0 gives exactly ``catmull_rom``.
+    This is the paper's formula (Kochanek & Bartels 1984: source / outgoing tangent with (1+B)(1+C) on the previous
+    chord, destination / incoming with (1+B)(1-C)) with its non-uniform adjustment (the tangents scaled by
+    2 h / (h_{i-1} + h_i)) written per second: for equal spacing it is the classic TCB, and T = C = B = 0 gives
+    exactly ``catmull_rom``. C = -1 makes a corner: the curve arrives along the previous chord and leaves along the
+    next; C = +1 the inverted corner (arrives along the next chord's direction, leaves along the previous one's).
     Open ends use ``(1 - T)`` times the one-sided chord slope. Passes through the keys; C1 when C == 0,
     ``continuity != 0`` deliberately makes ``m_in != m_out`` (a velocity jump at every key, seam included).
     """
@@ -495,11 +498,11 @@ def kochanek_bartels(
     bias = _option(bias, "bias")
     times, points = _keys(times, points, closed)
     v_prev, v_next, h_prev, h_next = _neighbour_slopes(times, points, closed)
-    a = h_prev * v_prev / (h_prev + h_next)
-    b = h_next * v_next / (h_prev + h_next)
+    a, b, span = h_prev * v_prev, h_next * v_next, h_prev + h_next  # w_prev v_prev = a / span, w_next v_next = b / span
     tt, cc, bb = 1.0 - tension, continuity, bias
-    m_out = tt * ((1 + bb) * (1 - cc) * a + (1 - bb) * (1 + cc) * b)
-    m_in = tt * ((1 + bb) * (1 + cc) * a + (1 - bb) * (1 - cc) * b)
+    # divided last, as in _catmull_rom_tangents: T = C = B = 0 gives catmull_rom's tangents bit for bit
+    m_out = tt * (((1 + bb) * (1 + cc) * a + (1 - bb) * (1 - cc) * b) / span)
+    m_in = tt * (((1 + bb) * (1 - cc) * a + (1 - bb) * (1 + cc) * b) / span)
     if not closed:
         m_out[0], m_in[0] = tt * v_next[0], tt * v_next[0]
         m_out[-1], m_in[-1] = tt * v_prev[-1], tt * v_prev[-1]

@@ -33,6 +33,10 @@ FD_STEP = 1e-7  # seconds; central differences across a junction
 # rounding eps |P| / step ~ 1e-8; the bound used is FD_STEP max|P''| + FD_ROUNDING max|P'|.
 FD_ROUNDING = 1e-7
 JUMP_MIN = 1e-3  # a deliberate velocity jump (KB continuity, linear) is at least this (units/s) on random keys
+# KB corner test: velocities sampled this far (s) after / before the key turn by at most step max|P''| / |P'|
+# ~ 1e-7 * 10 / 0.5 rad ~ 1e-4 degrees away from the key's one-sided tangent (0 for C = -1: straight pieces)
+CORNER_STEP = 1e-7
+CORNER_ANGLE_TOL_DEG = 1e-3
 AWAY_MIN = 1e-3  # approximating curves miss inner random keys by at least this much
 SEED = 1234
 
@@ -167,6 +171,12 @@ def test_kochanek_bartels_defaults_are_catmull_rom_and_tension_is_cardinal():
     np.testing.assert_allclose(
         kochanek_bartels(times, points).position(t), catmull_rom(times, points).position(t), atol=MATH
     )
+    for closed in (False, True):  # the same tangents, bit for bit, open and closed
+        key_times, key_points = _keys(closed=closed)
+        np.testing.assert_array_equal(
+            kochanek_bartels(key_times, key_points, closed=closed).control_points,
+            catmull_rom(key_times, key_points, closed=closed).control_points,
+        )
     np.testing.assert_allclose(
         kochanek_bartels(times, points, tension=0.6).position(t),
         cardinal(times, points, tension=0.6).position(t),
@@ -174,18 +184,50 @@ def test_kochanek_bartels_defaults_are_catmull_rom_and_tension_is_cardinal():
     )
 
 
+def _published_tcb(points, i, tension, continuity, bias):
+    """Kochanek & Bartels (1984) tangents at inner key i for unit spacing, per frame, written out as published:
+    source (outgoing, start of segment i) and destination (incoming, end of segment i-1)."""
+    t, c, b = tension, continuity, bias
+    d_prev, d_next = points[i] - points[i - 1], points[i + 1] - points[i]
+    source = (1 - t) * (1 + b) * (1 + c) / 2 * d_prev + (1 - t) * (1 - b) * (1 - c) / 2 * d_next
+    destination = (1 - t) * (1 + b) * (1 - c) / 2 * d_prev + (1 - t) * (1 - b) * (1 + c) / 2 * d_next
+    return source, destination
+
+
 def test_kochanek_bartels_uniform_spacing_is_the_classic_tcb():
     """Unit spacing: the paper's per-frame tangents (no spacing adjustment) are per-second tangents."""
     times = np.arange(6.0)
     _, points = _keys(n=6)
     tt, cc, bb = 0.3, 0.5, -0.2
-    d_prev, d_next = points[1:-1] - points[:-2], points[2:] - points[1:-1]
-    source = (1 - tt) * (1 + bb) * (1 - cc) / 2 * d_prev + (1 - tt) * (1 - bb) * (1 + cc) / 2 * d_next
-    dest = (1 - tt) * (1 + bb) * (1 + cc) / 2 * d_prev + (1 - tt) * (1 - bb) * (1 - cc) / 2 * d_next
     curve = kochanek_bartels(times, points, tension=tt, continuity=cc, bias=bb)
     cp = curve.control_points
-    np.testing.assert_allclose(3 * (cp[1:, 1] - cp[1:, 0]), source, atol=MATH)  # leaving inner keys
-    np.testing.assert_allclose(3 * (cp[:-1, 3] - cp[:-1, 2]), dest, atol=MATH)  # arriving at inner keys
+    for i in range(1, len(times) - 1):
+        source, destination = _published_tcb(points, i, tt, cc, bb)
+        np.testing.assert_allclose(3 * (cp[i, 1] - cp[i, 0]), source, atol=MATH)  # leaving key i
+        np.testing.assert_allclose(3 * (cp[i - 1, 3] - cp[i - 1, 2]), destination, atol=MATH)  # arriving at key i
+
+
+def _angle_deg(u, v):
+    return float(np.degrees(np.arctan2(abs(u[0] * v[1] - u[1] * v[0]), u @ v)))
+
+
+@pytest.mark.parametrize(("tension", "bias"), [(0.0, 0.0), (0.3, -0.4)])
+@pytest.mark.parametrize("continuity", [-1.0, 1.0])
+def test_kochanek_bartels_continuity_minus_one_is_a_corner(continuity, tension, bias):
+    """C = -1: arrive at key 1 along the previous chord, leave along the next one; C = +1: the inverted corner."""
+    times = np.array([0.0, 1.0, 2.5, 3.2])  # non-uniform: the directions do not depend on the spacing
+    points = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.5]])
+    curve = kochanek_bartels(times, points, continuity=continuity, tension=tension, bias=bias)
+    prev_chord, next_chord = points[1] - points[0], points[2] - points[1]
+    leaving = curve.velocity([times[1] + CORNER_STEP])[0]
+    arriving = curve.velocity([times[1] - CORNER_STEP])[0]
+    if continuity < 0:
+        assert _angle_deg(leaving, next_chord) < CORNER_ANGLE_TOL_DEG
+        assert _angle_deg(arriving, prev_chord) < CORNER_ANGLE_TOL_DEG
+    else:
+        assert _angle_deg(leaving, prev_chord) < CORNER_ANGLE_TOL_DEG
+        assert _angle_deg(arriving, next_chord) < CORNER_ANGLE_TOL_DEG
+    assert abs(curve.continuity()[0].direction_angle_deg - 90.0) < CORNER_ANGLE_TOL_DEG  # the chords' angle
 
 
 def test_bezier_curve_is_one_bezier_over_the_span():
