@@ -1,4 +1,4 @@
-"""Bake every shipped preset (``presets/*.json`` but ``schema.json``) into --out-dir; with --library also one
+"""Bake every shipped preset (``presets/*.json`` but the JSON Schema) into --out-dir; with --library also one
 ``canned_animations.blend`` holding every preset's avatar and both actions as assets.
 
     python blender_scripts/bake_all.py --out-dir DIR [--library] [--presets-dir presets]
@@ -20,7 +20,6 @@ import bake_preset as bp  # noqa: E402
 
 PROG = "bake_all.py"
 LIBRARY_NAME = "canned_animations.blend"
-SKIP = {"schema.json"}
 
 
 def build_parser():
@@ -36,7 +35,7 @@ def build_parser():
 def preset_files(folder: Path) -> list[Path]:
     if not folder.is_dir():
         raise bp.BadInput(f"{folder}: --presets-dir: not a folder")
-    files = sorted(p for p in folder.glob("*.json") if p.name not in SKIP)
+    files = bp.submodule("core.animation").preset_files(folder)
     if not files:
         raise bp.BadInput(f"{folder}: --presets-dir: no preset (*.json) in it")
     return files

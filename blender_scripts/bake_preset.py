@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import importlib
 import importlib.util
-import json
 import sys
 import time
 import traceback
@@ -235,7 +234,7 @@ def load_presets(paths: Sequence[Path]) -> list[Job]:
     animation = submodule("core.animation")
     jobs, seen = [], {}
     for path in paths:
-        if _is_json_schema(path):  # `presets/*.json` also matches presets/schema.json: skip it, say so
+        if animation.is_json_schema(path):  # `presets/*.json` also matches presets/schema.json: skip it, say so
             log(f"{PROG}: skipping {path}: a JSON Schema, not a preset")
             continue
         try:
@@ -253,14 +252,6 @@ def load_presets(paths: Sequence[Path]) -> list[Job]:
     if not jobs:
         raise BadInput(f"{', '.join(map(str, paths))}: no preset among the files given")
     return jobs
-
-
-def _is_json_schema(path: Path) -> bool:
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return False  # the loader reports what is wrong with it
-    return isinstance(data, dict) and "$schema" in data and "format" not in data
 
 
 def plan(jobs: list[Job], out_dir: Path, formats: Sequence[str], *, force: bool, extra: Sequence[Path] = ()) -> None:

@@ -18,8 +18,8 @@ import bpy
 from ..core import animation as core_animation
 from . import compat, keys
 from .avatar import AVATAR_PROPERTY, create_avatar, find_avatar
+from .keys import KEY_MODES
 
-KEY_MODES = ("sampled", "exact")
 TRACK_PREFIX = "canim."
 VARIANT_PROPERTY = "canim_variant"
 

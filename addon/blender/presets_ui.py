@@ -19,7 +19,6 @@ from ..core import animation as core_animation
 from .properties import animation_from_settings, apply_animation
 
 PRESET_EXT = ".json"
-NOT_PRESETS = {"schema.json"}
 LEGACY_SUBDIR = "presets/canned_animations"
 
 
@@ -40,15 +39,7 @@ def shipped_presets_dir() -> Path:
     return core_animation.shipped_presets_dir()
 
 
-def preset_files(folder: Path) -> list[Path]:
-    """The preset files of ``folder`` (sorted by name; the JSON Schema is not a preset)."""
-    if not folder.is_dir():
-        return []
-    return sorted(p for p in folder.iterdir() if p.suffix.lower() == PRESET_EXT and p.name not in NOT_PRESETS)
-
-
-def _is_preset(filename: str) -> bool:
-    return filename not in NOT_PRESETS
+preset_files = core_animation.preset_files
 
 
 def load_into_scene(operator: bpy.types.Operator, context, filepath: str) -> set[str]:
@@ -87,7 +78,7 @@ class CANIM_MT_presets(bpy.types.Menu):
                 [str(shipped)],
                 "canim.preset_load",
                 filter_ext=lambda ext: ext.lower() == PRESET_EXT,
-                filter_path=_is_preset,
+                filter_path=lambda name: not core_animation.is_json_schema(shipped / name),
             )
         else:
             layout.label(text="No shipped presets found")

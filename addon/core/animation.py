@@ -580,6 +580,23 @@ def key_distances(animation: Animation) -> dict[str, np.ndarray]:
     }
 
 
+def is_json_schema(path: str | os.PathLike) -> bool:
+    """True for a JSON Schema document (``presets/schema.json``): it sits among the presets but is not one."""
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False  # not readable JSON: the loader says what is wrong with it
+    return isinstance(data, dict) and "$schema" in data and "format" not in data
+
+
+def preset_files(folder: str | os.PathLike) -> list[Path]:
+    """The preset files (``*.json`` but JSON Schemas) of ``folder``, sorted by name; none if it is not a folder."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        return []
+    return sorted(p for p in folder.iterdir() if p.suffix.lower() == ".json" and not is_json_schema(p))
+
+
 def shipped_presets_dir() -> Path:
     """The folder of shipped presets: inside the installed extension, or the repository's ``presets/``."""
     here = Path(__file__).resolve().parent.parent
