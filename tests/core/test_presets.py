@@ -34,7 +34,15 @@ HEADING_TOL_DEG = 2.0  # the bug faces its direction of travel
 KEY_HEADING_TOL_DEG = 1e-5  # ... exactly at the keys, up to the rounding of the yaw in degrees
 FD_STEP = 1e-5  # seconds, finite differences at a seam
 C1_TOL = 1e-3  # |velocity jump| across a seam, m/s (finite differences of a C1 curve differ by ~acceleration * step)
-STRAIGHT_TOL_DEG = 1e-6  # sums of per-frame slerp steps along one great circle
+SEAM_JUMP_RTOL = 1e-9  # the core's own seam junction: |velocity jump| / top speed (pure math, exact tangents)
+SEAM_APPROACH = 1e-12  # seconds before the seam: the end of the last piece, not the wrapped start
+KINK_FACTOR = 100  # a deliberate kink (TCB continuity 0.5) jumps by more than this many C1_TOL
+STRAIGHT_TOL_DEG = 1e-6  # sums of per-frame steps along one great circle (slerp, or a single-axis Euler change)
+DETOUR_MIN_DEG = 20  # the gimbal preset's Euler path turns at least this much more than the shortest (about 42)
+SMALL_ANGLE_RTOL = 1e-9  # the exact period at 1e-4 degrees vs 2 pi sqrt(L/g): the next term is theta^2/16 ~ 2e-13
+SERIES_RTOL = 1e-4  # ... at 35 degrees vs its series to theta^4: the dropped theta^6 term is ~1e-5 relative
+PERIOD_TOL_S = 1e-5  # the rod length in the file is rounded to 1e-6 m (dT/dL = T / 2L ~ 0.8 s/m): ~1e-6 s
+WHOLE_FRAMES_TOL = 1e-9  # duration * fps is a whole number up to rounding
 FLIP_RATIO = 2.5  # the gimbal preset's largest per-frame Euler step is at least this many times slerp's
 TURNING_SPEED_RATIO = 0.01  # at a pendulum's turning point, speed / top speed (and turn rate / top turn rate)
 FINE_FPS = 1000  # sampling rate for measurements between frames
@@ -270,7 +278,12 @@ def test_loops_repeat_their_first_key_and_are_c1_at_the_seam(name):
     for variant, curve in anim.position_curves(animation).items():
         jump, speed = seam_velocity_jump(curve, animation.times[0], animation.times[-1])
         assert jump <= C1_TOL, (variant, jump, speed)
-        before_seam = curve.position(animation.times[-1] - 1e-12)
+        seam = curve.continuity()[-1]  # the core's exact junction: end tangent of the last piece vs start of the first
+        assert seam.time == animation.times[-1]
+        # relative to the top speed: the pendulum's seam is a turning point, where the speed itself is 0
+        top_speed = float(np.linalg.norm(curve.velocity(np.linspace(*animation.times[[0, -1]], 1001)), axis=1).max())
+        assert seam.velocity_jump <= SEAM_JUMP_RTOL * top_speed, (variant, seam, top_speed)
+        before_seam = curve.position(animation.times[-1] - SEAM_APPROACH)
         assert np.linalg.norm(before_seam - curve.position(animation.times[0])) <= KEY_TOL  # closed
     samples = anim.sample(animation)["interpolating"]
     if float(animation.duration * animation.fps).is_integer():
@@ -281,8 +294,10 @@ def test_seam_check_notices_a_kink():
     data = examples.figure_eight()
     data["position"]["options"]["continuity"] = 0.5  # TCB continuity != 0 breaks C1 at every key, the seam too
     animation = anim.from_dict(data)
-    jump, _ = seam_velocity_jump(anim.position_curves(animation)["interpolating"], 0.0, animation.times[-1])
-    assert jump > 100 * C1_TOL
+    curve = anim.position_curves(animation)["interpolating"]
+    jump, _ = seam_velocity_jump(curve, 0.0, animation.times[-1])
+    assert jump > KINK_FACTOR * C1_TOL
+    assert curve.continuity()[-1].velocity_jump > KINK_FACTOR * C1_TOL  # the core's junction sees it too
 
 
 def test_bug_gait_bobs_and_sways():
@@ -326,7 +341,7 @@ def test_tumbling_cube_takes_the_short_way_under_slerp():
     assert np.all(slerped <= 180 + STRAIGHT_TOL_DEG)
     assert np.allclose(slerped, shortest, atol=STRAIGHT_TOL_DEG)  # one great-circle arc per segment
     long_way = turn_per_segment(animation, "euler")  # single-axis Euler changes: the typed angle, the long way
-    assert np.allclose(long_way, euler_change, atol=1e-6)
+    assert np.allclose(long_way, euler_change, atol=STRAIGHT_TOL_DEG)
     assert np.all(long_way[euler_change > 180] > 180)
 
 
@@ -340,8 +355,8 @@ def test_gimbal_preset_shows_the_flip_slerp_avoids():
     assert euler_steps.max() >= FLIP_RATIO * slerp_steps.max(), (euler_steps.max(), slerp_steps.max())
     q = key_array(animation, "rotation")
     shortest = np.degrees(rotations.angle_between(q[:-1], q[1:])).sum()
-    assert slerp_steps.sum() == pytest.approx(shortest, abs=1e-6)
-    assert euler_steps.sum() > shortest + 20  # the detour, degrees
+    assert slerp_steps.sum() == pytest.approx(shortest, abs=STRAIGHT_TOL_DEG)
+    assert euler_steps.sum() > shortest + DETOUR_MIN_DEG  # the detour
 
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -351,16 +366,18 @@ def test_gimbal_preset_shows_the_flip_slerp_avoids():
 def test_pendulum_period_is_the_exact_one():
     length = 1.5
     small = examples.pendulum_period(length, 1e-4)
-    assert small == pytest.approx(2 * math.pi * math.sqrt(length / examples.G), rel=1e-9)
+    assert small == pytest.approx(2 * math.pi * math.sqrt(length / examples.G), rel=SMALL_ANGLE_RTOL)
     theta = math.radians(35)
     series = 2 * math.pi * math.sqrt(length / examples.G) * (1 + theta**2 / 16 + 11 * theta**4 / 3072)
-    assert examples.pendulum_period(length, 35) == pytest.approx(series, rel=1e-4)
+    assert examples.pendulum_period(length, 35) == pytest.approx(series, rel=SERIES_RTOL)
     pendulum = load("pendulum")
     bottom = key_array(pendulum, "location")[1]
     rod = 2.0 - bottom[2]  # the pivot is 2 m up, the bottom key straight below it
-    assert pendulum.duration == pytest.approx(examples.pendulum_period(rod, 35), abs=1e-5)  # rod rounded to 1e-6 m
+    assert pendulum.duration == pytest.approx(examples.pendulum_period(rod, 35), abs=PERIOD_TOL_S)
     frames = pendulum.duration * pendulum.fps
-    assert frames == pytest.approx(round(frames), abs=1e-9)  # a whole number of frames: the loop repeats seamlessly
+    assert frames == pytest.approx(
+        round(frames), abs=WHOLE_FRAMES_TOL
+    )  # a whole number of frames: the loop repeats seamlessly
     with pytest.raises(ValueError, match="amplitude"):
         examples.pendulum_period(length, 180)
 
