@@ -18,6 +18,12 @@ BLENDER_TOL = 1e-6  # mathutils stores float32
 FD_STEP = 1e-5  # seconds, finite-difference step for angular velocity
 C1_TOL = 1e-7  # rad/s: O(FD_STEP^2) truncation (measured ~4e-9) of the one-sided estimates + ~1e-10 rounding
 KINK_MIN = 1e-2  # rad/s: a genuine C0 kink (slerp keys) must exceed this, proving the C1 check can fail
+# rad/s: velocity_jump's floor on a C2 curve at the RotationSpline test's keys (measured 1.2e-9 for scipy's
+# RotationSpline, 1.6e-9 .. 1.8e-9 for squad): a curve under it is as smooth as the C2 oracle as far as FD can tell
+FD_JUMP_FLOOR = 1e-8
+# squad's largest angle from RotationSpline is at most this fraction of piecewise slerp's (measured 0.11 vs 0.70 rad):
+# with the same keys, squad follows the smooth C2 path instead of cutting the corners at the keys
+SQUAD_VS_SLERP_DEVIATION = 0.5
 
 IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
 RNG_SEED = 20240501
@@ -548,12 +554,14 @@ def test_squad_smoothness_compares_with_scipy_rotation_spline():
     spline = RotationSpline(TIMES, to_scipy(keys))
     spline_fn = lambda t: from_scipy(spline(t))  # noqa: E731
     for tk in TIMES[1:-1]:
-        # the oracle (C2) passes the same check, so the check measures smoothness and not noise
-        assert velocity_jump(spline_fn, tk) < C1_TOL
-        assert velocity_jump(lambda t: R.squad_keys(TIMES, keys, t), tk) < C1_TOL
-    # both interpolate and stay close between the keys (different tangents, same keys)
+        # at the inner keys squad's angular-velocity jump is at the same finite-difference floor as the C2 oracle's
+        assert velocity_jump(spline_fn, tk) < FD_JUMP_FLOOR
+        assert velocity_jump(lambda t: R.squad_keys(TIMES, keys, t), tk) < FD_JUMP_FLOOR
+    # between the keys (same keys, different tangents) squad stays far nearer the C2 spline than slerp's polyline does
     tt = np.linspace(TIMES[0], TIMES[-1], 200)
-    assert R.angle_between(R.squad_keys(TIMES, keys, tt), spline_fn(tt)).max() < 0.5
+    squad_off = R.angle_between(R.squad_keys(TIMES, keys, tt), spline_fn(tt)).max()
+    slerp_off = R.angle_between(R.slerp_keys(TIMES, keys, tt), spline_fn(tt)).max()
+    assert squad_off < SQUAD_VS_SLERP_DEVIATION * slerp_off, (squad_off, slerp_off)
 
 
 def test_euler_keys_lerp_long_way_and_shortest():
