@@ -17,6 +17,8 @@ from math import comb
 
 import numpy as np
 
+from ._checks import SampleMessages, as_samples
+
 __all__ = [
     "bernstein_basis",
     "bezier",
@@ -32,20 +34,17 @@ __all__ = [
 # validation
 
 
+_T_MESSAGES = SampleMessages(
+    shape="{name} must be a scalar or a 1-D array, got shape {shape}",
+    empty="{name} is empty: need at least one parameter value",
+    nonfinite="{name} contains NaN or inf",
+    outside_unit="{name} outside [0, 1]: got values in [{lo:g}, {hi:g}]",
+)
+
+
 def _as_parameter(t) -> np.ndarray:
     """``t`` as a float64 ``(m,)`` array, checked: non-empty, finite, within [0, 1]."""
-    arr = np.asarray(t, dtype=np.float64)
-    if arr.ndim == 0:
-        arr = arr.reshape(1)
-    if arr.ndim != 1:
-        raise ValueError(f"t must be a scalar or a 1-D array, got shape {arr.shape}")
-    if arr.size == 0:
-        raise ValueError("t is empty: need at least one parameter value")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError("t contains NaN or inf")
-    if arr.min() < 0.0 or arr.max() > 1.0:
-        raise ValueError(f"t outside [0, 1]: got values in [{arr.min():g}, {arr.max():g}]")
-    return arr
+    return as_samples(t, _T_MESSAGES)
 
 
 def _as_control_points(control_points, *, min_rows: int = 2) -> np.ndarray:
@@ -74,23 +73,35 @@ def _as_count(value, name: str, *, minimum: int) -> int:
 # evaluation
 
 
-def _basis(n: int, t: np.ndarray) -> np.ndarray:
-    """Unchecked Bernstein matrix ``(m, n+1)``: column i is C(n,i) t^i (1-t)^(n-i).
+def _binomials(n: int) -> np.ndarray:
+    return np.array([comb(n, i) for i in range(n + 1)], dtype=np.float64)
+
+
+def _power_products(t: np.ndarray, tp: np.ndarray, sp: np.ndarray) -> None:
+    """Fill ``tp (n+1, k)`` with ``t^i (1-t)^(n-i)`` (row i, no binomial) for ``t (k,)``; ``sp`` is same-shape scratch.
 
     Powers are built by repeated multiplication (n cheap passes, no ``pow``); both factors are non-negative, so the
-    products carry only rounding error (no cancellation), unlike the monomial basis.
+    products carry only rounding error (no cancellation), unlike the monomial basis. Rows are contiguous, so each
+    pass streams memory.
     """
-    m = t.shape[0]
-    s = 1.0 - t
-    tp = np.empty((n + 1, m))  # row i: t^i; rows are contiguous, so each pass streams memory
-    sp = np.empty((n + 1, m))  # row j: (1-t)^j
-    tp[0] = 1.0
-    sp[0] = 1.0
-    for i in range(1, n + 1):
-        np.multiply(tp[i - 1], t, out=tp[i])
-        np.multiply(sp[i - 1], s, out=sp[i])
+    n = tp.shape[0] - 1
+    tp[0] = 1.0  # row i: t^i
+    sp[0] = 1.0  # row j: (1-t)^j
+    if n == 0:
+        return
+    tp[1] = t
+    np.subtract(1.0, t, out=sp[1])
+    for i in range(2, n + 1):
+        np.multiply(tp[i - 1], tp[1], out=tp[i])
+        np.multiply(sp[i - 1], sp[1], out=sp[i])
     tp *= sp[::-1]  # t^i (1-t)^(n-i)
-    tp *= np.array([comb(n, i) for i in range(n + 1)], dtype=np.float64)[:, None]
+
+
+def _basis(n: int, t: np.ndarray) -> np.ndarray:
+    """Unchecked Bernstein matrix ``(m, n+1)``: column i is C(n,i) t^i (1-t)^(n-i) (see ``_power_products``)."""
+    tp = np.empty((n + 1, t.shape[0]))
+    _power_products(t, tp, np.empty_like(tp))
+    tp *= _binomials(n)[:, None]
     return tp.T
 
 
@@ -107,26 +118,20 @@ _CHUNK = 8192  # samples per block: the basis rows of a block stay in cache (one
 
 
 def _bezier(cp: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Unchecked ``bezier``: Bernstein matrix times control points, block by block (a loop over blocks of samples)."""
+    """Unchecked ``bezier``: Bernstein matrix times control points, block by block (a loop over blocks of samples;
+    the blocks' power products share two scratch buffers, the binomials are folded into the control points)."""
     n = cp.shape[0] - 1
     m = t.shape[0]
     out = np.empty((m, cp.shape[1]))
-    weighted = np.array([comb(n, i) for i in range(n + 1)], dtype=np.float64)[:, None] * cp  # binomials folded in
+    weighted = _binomials(n)[:, None] * cp
     size = min(_CHUNK, m)
     tp = np.empty((n + 1, size))
     sp = np.empty((n + 1, size))
-    s = np.empty(size)
     for start in range(0, m, size):
         stop = min(start + size, m)
         k = stop - start
-        tc, sc, tk, sk = t[start:stop], s[:k], tp[:, :k], sp[:, :k]
-        np.subtract(1.0, tc, out=sc)
-        tk[0] = 1.0
-        sk[0] = 1.0
-        for i in range(1, n + 1):
-            np.multiply(tk[i - 1], tc, out=tk[i])
-            np.multiply(sk[i - 1], sc, out=sk[i])
-        tk *= sk[::-1]
+        tk = tp[:, :k]
+        _power_products(t[start:stop], tk, sp[:, :k])
         np.matmul(tk.T, weighted, out=out[start:stop])
     return out
 

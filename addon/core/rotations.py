@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._checks import SampleMessages, as_samples
+
 __all__ = [
     "EULER_ORDERS",
     "ROTATION_MODES",
@@ -457,16 +459,13 @@ def _unit_pair(q0, q1) -> tuple[np.ndarray, np.ndarray, float]:
     return q0, q1, float(phi)
 
 
+_UNIT_SHAPE = "{name}: expected a non-empty 1-D array, got shape {shape}"
+_UNIT_RANGE = "{name}: values must be finite and in [0, 1] (got min {lo}, max {hi})"
+_UNIT_MESSAGES = SampleMessages(shape=_UNIT_SHAPE, empty=_UNIT_SHAPE, nonfinite=_UNIT_RANGE, outside_unit=_UNIT_RANGE)
+
+
 def _as_unit_interval(t, name: str = "t") -> np.ndarray:
-    t = np.asarray(t, dtype=np.float64)
-    if t.ndim == 0:
-        t = t.reshape(1)
-    if t.ndim != 1 or t.size == 0:
-        raise ValueError(f"{name}: expected a non-empty 1-D array, got shape {t.shape}")
-    lo, hi = t.min(), t.max()  # NaN propagates through min/max, so this also rejects NaN and inf
-    if not (lo >= 0.0 and hi <= 1.0):
-        raise ValueError(f"{name}: values must be finite and in [0, 1] (got min {lo}, max {hi})")
-    return t
+    return as_samples(t, _UNIT_MESSAGES, name)
 
 
 def slerp(q0, q1, t) -> np.ndarray:
@@ -565,15 +564,15 @@ def _check_key_quats(times: np.ndarray, quats, *, closed: bool) -> np.ndarray:
     return quats
 
 
+_SAMPLE_SHAPE = "{name}: expected a non-empty 1-D array of sample times, got shape {shape}"
+_SAMPLE_MESSAGES = SampleMessages(
+    shape=_SAMPLE_SHAPE, empty=_SAMPLE_SHAPE, nonfinite="{name}: contains NaN or infinite values"
+)
+
+
 def _key_times(times: np.ndarray, t, *, closed: bool) -> np.ndarray:
     """Validate sample times; wrap (closed) into [t0, tN) or clamp (open, TIME_TOL slack)."""
-    t = np.asarray(t, dtype=np.float64)
-    if t.ndim == 0:
-        t = t.reshape(1)
-    if t.ndim != 1 or t.size == 0:
-        raise ValueError(f"t: expected a non-empty 1-D array of sample times, got shape {t.shape}")
-    if not np.all(np.isfinite(t)):
-        raise ValueError("t: contains NaN or infinite values")
+    t = as_samples(t, _SAMPLE_MESSAGES)
     t0, t1 = times[0], times[-1]
     if closed:
         return t0 + np.mod(t - t0, t1 - t0)

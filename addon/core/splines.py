@@ -25,6 +25,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ._checks import SampleMessages, as_samples
 from .bezier import _as_control_points, _bezier, elevate, hodograph
 
 __all__ = [
@@ -74,15 +75,15 @@ def _junction(time: float, p_left, p_right, v_left, v_right) -> Junction:
     )
 
 
+_T_MESSAGES = SampleMessages(
+    shape="{name} must be a scalar or a 1-D array of times, got shape {shape}",
+    empty="{name} is empty: need at least one time",
+    nonfinite=None,  # checked by _wrap_or_clamp together with the span, in the same min / max pass
+)
+
+
 def _as_times(t) -> np.ndarray:
-    arr = np.asarray(t, dtype=np.float64)
-    if arr.ndim == 0:
-        arr = arr.reshape(1)
-    if arr.ndim != 1:
-        raise ValueError(f"t must be a scalar or a 1-D array of times, got shape {arr.shape}")
-    if arr.size == 0:
-        raise ValueError("t is empty: need at least one time")
-    return arr
+    return as_samples(t, _T_MESSAGES)
 
 
 def _derivative_order(derivative) -> int:

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._checks import SampleMessages, as_samples
+
 __all__ = ["EASINGS", "arc_length", "constant_speed_times", "ease", "retime_segments"]
 
 EASINGS = ("linear", "ease_in", "ease_out", "ease_in_out", "smoothstep")
@@ -58,17 +60,15 @@ def ease(u, kind: str) -> np.ndarray:
     return np.asarray(_EASE[kind](u), dtype=np.float64)
 
 
+_TIMES_MESSAGES = SampleMessages(
+    shape="{name} must be a scalar or a 1-D array, got shape {shape}",
+    empty="{name} is empty",
+    nonfinite="{name} contains NaN or inf",
+)
+
+
 def _as_times(t, name: str = "t") -> np.ndarray:
-    arr = np.asarray(t, dtype=np.float64)
-    if arr.ndim == 0:
-        arr = arr.reshape(1)
-    if arr.ndim != 1:
-        raise ValueError(f"{name} must be a scalar or a 1-D array, got shape {arr.shape}")
-    if arr.size == 0:
-        raise ValueError(f"{name} is empty")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} contains NaN or inf")
-    return arr
+    return as_samples(t, _TIMES_MESSAGES, name)
 
 
 def _into_span(t: np.ndarray, start: float, end: float, closed: bool) -> np.ndarray:
