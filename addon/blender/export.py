@@ -263,13 +263,13 @@ def save_blend(path: str | os.PathLike, *, overwrite: bool = False, actions: Ite
         action.use_fake_user = True
         if action.asset_data is None:
             action.asset_mark()
-        _draw_preview(action, _action_locations(action))
+        _draw_preview(action, action_locations(action))
         action.asset_data.description = action.asset_data.description or f"Canned animation {action.name}"
     for obj in avatars:
         if obj.asset_data is None:
             obj.asset_mark()
         first = object_actions(obj)[0][0]
-        _draw_preview(obj, _action_locations(first))
+        _draw_preview(obj, action_locations(first))
     target = Path(path)
     with atomic_output(target, overwrite=overwrite) as tmp:
         # Blender would rename an existing file to .blend1 first; the empty placeholder must go.
@@ -282,14 +282,47 @@ def save_blend(path: str | os.PathLike, *, overwrite: bool = False, actions: Ite
     return target
 
 
-def _action_locations(action: bpy.types.Action) -> np.ndarray:
-    """The action's location at every frame of its range, ``(n, 3)`` (missing channels read as 0)."""
-    start, end = action.frame_range
-    frames = np.arange(math.floor(start), math.ceil(end) + 1, dtype=float)
-    out = np.zeros((len(frames), 3))
-    for fc in compat.action_fcurves(action):
+#: Keyframe.interpolation as ``foreach_get`` reads it (the enum's value).
+_LINEAR = bpy.types.Keyframe.bl_rna.properties["interpolation"].enum_items["LINEAR"].value
+
+
+def fcurve_values(fcurve: bpy.types.FCurve, frames) -> np.ndarray:
+    """``fcurve`` at ``frames``, ``(n,)``, as Blender evaluates it.
+
+    A sampled bake (LINEAR keys, constant extrapolation, no modifiers) is read in one ``foreach_get`` of the keys and
+    interpolated with numpy, which is what Blender's LINEAR evaluation is; anything else (exact Bezier keys, modifiers,
+    other interpolations) goes through Blender's own ``FCurve.evaluate``, one call per frame."""
+    frames = np.asarray(frames, dtype=float).reshape(-1)
+    points = fcurve.keyframe_points
+    n = len(points)
+    if n and not fcurve.modifiers and fcurve.extrapolation == "CONSTANT":
+        kinds = np.empty(n, dtype=np.int32)
+        points.foreach_get("interpolation", kinds)
+        if n == 1 or (kinds[:-1] == _LINEAR).all():  # a key's interpolation is that of the segment it starts
+            co = np.empty(2 * n, dtype=np.float32)
+            points.foreach_get("co", co)
+            co = co.reshape(n, 2).astype(float)
+            return np.interp(frames, co[:, 0], co[:, 1])  # holds the end values outside, like CONSTANT extrapolation
+    return np.array([fcurve.evaluate(f) for f in frames], dtype=float)
+
+
+def action_locations(
+    action: bpy.types.Action,
+    frames=None,
+    *,
+    obj: bpy.types.ID | None = None,
+    default=(0.0, 0.0, 0.0),
+) -> np.ndarray:
+    """The action's ``location`` at ``frames`` (default: every frame of its range), ``(n, 3)``, through
+    :func:`fcurve_values`; channels it does not animate read as ``default``. ``obj``: only the F-curves of its slot."""
+    if frames is None:
+        start, end = action.frame_range
+        frames = np.arange(math.floor(start), math.ceil(end) + 1, dtype=float)
+    frames = np.asarray(frames, dtype=float).reshape(-1)
+    out = np.tile(np.asarray(default, dtype=float), (len(frames), 1))
+    for fc in compat.action_fcurves(action, obj):
         if fc.data_path == "location" and 0 <= fc.array_index < 3:
-            out[:, fc.array_index] = [fc.evaluate(f) for f in frames]
+            out[:, fc.array_index] = fcurve_values(fc, frames)
     return out
 
 

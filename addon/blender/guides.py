@@ -8,7 +8,11 @@ they show in Solid mode with either colour type.
 
 - :func:`show_guides` draws (replacing any guides the scene had: never stacks).
 - :func:`remove_guides` removes the objects and the curve, mesh and material data they used (no orphans).
-- :func:`on_show_guides_changed` is the update callback of the panel's ``show_guides`` toggle.
+- :func:`on_show_guides_changed` is the update callback of the panel's ``show_guides`` toggle; keys the validator
+  refuses leave no guides and their reason in ``scene.canim.guides_error``, which the Guides panel shows.
+
+Each key marker shows its number (from 1, as the panel's key list) and time in the viewport: it is named
+``key I @ T s`` and draws its name (``show_name``), so no text geometry is needed and the label always faces the view.
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ import bpy
 import numpy as np
 
 from ..core import animation as core_animation
+from ..core.splines import control_polygon
 from ..viz import COLOURS
 from .avatar import find_avatar
 from .export import GUIDES_PREFIX
@@ -106,9 +111,10 @@ def show_guides(
     """Draw ``animation``'s guides into the scene's ``CANIM_guides`` collection, replacing what it held.
 
     Per variant a path (poly spline through the samples) and the control polygon of its Bezier pieces; one marker per
-    key, named ``key I @ T s``; with ``handles`` also each key's tangent handles (the segments from a piece's end
-    points to their inner control points). ``obj`` (default: the scene's avatar of this animation) only places the
-    guides: when the avatar has a parent, they sit in the parent's space, as the avatar's path does.
+    key, named and labelled in the viewport ``key I @ T s`` (I from 1); with ``handles`` also each key's tangent
+    handles (the segments from a piece's end points to their inner control points). ``obj`` (default: the scene's
+    avatar of this animation) only places the guides: when the avatar has a parent, they sit in the parent's space, as
+    the avatar's path does. Clears ``scene.canim.guides_error`` when the add-on is registered.
     """
     if isinstance(oversample, bool) or not isinstance(oversample, int) or oversample < 1:
         raise ValueError(f"oversample must be a positive integer, got {oversample!r}")
@@ -144,15 +150,10 @@ def show_guides(
         guide[GUIDE_PROPERTY] = animation.name
         if space is not None:
             guide.matrix_world = space @ guide.matrix_basis
+    settings = getattr(scene, "canim", None)  # the add-on's panel settings, when it is registered
+    if settings is not None and settings.guides_error:
+        settings.guides_error = ""  # guides are drawn: nothing to complain about any more
     return result
-
-
-def control_polygon(curve) -> np.ndarray:
-    """The control points of ``curve`` in order, ``(m, 3)``: for a chain each piece's four, shared ends once."""
-    cp = np.asarray(curve.control_points)
-    if cp.ndim == 2:  # one BezierCurve
-        return cp
-    return np.concatenate([cp[0, :1], cp[:, 1:].reshape(-1, cp.shape[2])])
 
 
 def handle_segments(curve) -> list[np.ndarray]:
@@ -203,8 +204,13 @@ def guide_material(colour: str) -> bpy.types.Material:
     return material
 
 
+def marker_name(index: int, key: core_animation.Key) -> str:
+    """The name, and viewport label, of the marker of key ``index`` (0-based): numbered from 1 like the panel's list."""
+    return f"key {index + 1} @ {key.time:.3f} s"
+
+
 def key_markers(animation: core_animation.Animation, collection, *, radius: float) -> list[bpy.types.Object]:
-    """One small sphere per key at its location, named ``key I @ T s``, sharing one mesh."""
+    """One small sphere per key at its location, sharing one mesh, showing its :func:`marker_name` in the viewport."""
     mesh = bpy.data.meshes.new(f"{GUIDES_PREFIX}.key_marker")
     mesh[GUIDE_PROPERTY] = True
     bm = bmesh.new()
@@ -216,7 +222,8 @@ def key_markers(animation: core_animation.Animation, collection, *, radius: floa
     mesh.materials.append(guide_material("keys"))
     markers = []
     for index, key in enumerate(animation.keys):
-        marker = bpy.data.objects.new(f"key {index} @ {key.time:.2f} s", mesh)
+        marker = bpy.data.objects.new(marker_name(index, key), mesh)
+        marker.show_name = True  # the number and time, drawn beside the marker (viewport only, never rendered)
         marker.location = key.location
         marker.color = (*COLOURS["keys"], 1.0)
         collection.objects.link(marker)
@@ -236,19 +243,23 @@ def _parent_space(obj: bpy.types.Object | None):
 
 
 def on_show_guides_changed(settings, context) -> None:
-    """Update callback of ``scene.canim.show_guides``: draw the guides of the panel's keys, or remove them.
+    """Update callback of ``scene.canim.show_guides`` (and ``show_handles``): draw the guides of the panel's keys, or
+    remove them.
 
-    Keys the validator refuses leave no guides (and print why); the bake operator reports such problems."""
+    Keys the validator refuses leave no guides and their reason in ``settings.guides_error`` (in the panel's words:
+    keys counted from 1), which the Guides panel shows; drawing or switching off clears it."""
     scene = settings.id_data
     if not settings.show_guides:
         remove_guides(scene)
+        settings.guides_error = ""
         return
-    from .properties import animation_from_settings  # the panel's module imports us; import it late
+    from . import properties  # the panel's module imports us; import it late
 
     try:
-        animation = animation_from_settings(settings)
+        animation = properties.animation_from_settings(settings)
     except ValueError as exc:
         remove_guides(scene)
-        print(f"Canned Animations: no guides: {exc}")
+        settings.guides_error = properties.panel_error(exc)
         return
     show_guides(scene, animation, handles=settings.show_handles)
+    settings.guides_error = ""

@@ -8,7 +8,6 @@ The bake goes through :func:`properties.animation_from_settings` (the preset val
 from __future__ import annotations
 
 import math
-import re
 import traceback
 
 import bpy
@@ -19,7 +18,15 @@ from ..core import animation as core_animation
 from ..core import rotations
 from . import bake, guides
 from .avatar import create_avatar
-from .properties import animation_from_settings, euler_degrees, quiet, scene_fps, sort_keys
+from .properties import (
+    animation_fps,
+    animation_from_settings,
+    euler_degrees,
+    frame_label,
+    key_words,
+    quiet,
+    sort_keys,
+)
 
 #: Two key times closer than this (seconds) are the same time.
 TIME_EPSILON = 1e-6
@@ -40,16 +47,6 @@ def _avatar(context):
     if context.scene.objects.get(obj.name) != obj:
         return None, f"the avatar {obj.name} is not in the scene {context.scene.name}"
     return obj, ""
-
-
-def _key_words(message: str) -> str:
-    # The validator's JSON paths count from 0; the key list shows 1, 2, 3...
-    return re.sub(r"keys\[(\d+)\]", lambda m: f"key {int(m.group(1)) + 1}", message)
-
-
-def _frame_text(time: float, fps: float) -> str:
-    frame = time * fps
-    return f"frame {round(frame)}" if abs(frame - round(frame)) < 1e-4 else f"frame {frame:.2f}"
 
 
 class CANIM_OT_avatar_create(bpy.types.Operator):
@@ -95,7 +92,7 @@ class CANIM_OT_avatar_use_active(bpy.types.Operator):
 
 
 class CANIM_OT_key_add(bpy.types.Operator):
-    """Add a key from the avatar's current transform at the current frame (time = frame / fps)"""
+    """Add a key from the avatar's current transform at the current frame (time = frame / the animation's FPS)"""
 
     bl_idname = "canim.key_add"
     bl_label = "Add Key"
@@ -107,7 +104,8 @@ class CANIM_OT_key_add(bpy.types.Operator):
         obj, why = _avatar(context)
         if obj is None:
             return _fail(self, f"cannot add a key: {why}")
-        fps = scene_fps(scene)
+        # The animation's rate, not the scene's: the bake plays the key at this same frame (it sets the scene's fps).
+        fps = animation_fps(settings)
         time = scene.frame_current / fps
         if time < 0:
             return _fail(self, f"frame {scene.frame_current} is before 0 s: keys start at frame 0")
@@ -115,7 +113,8 @@ class CANIM_OT_key_add(bpy.types.Operator):
             if abs(key.time - time) < TIME_EPSILON:
                 return _fail(
                     self,
-                    f"key {i + 1} is at {time:.3f} s ({_frame_text(time, fps)}) already: go to another frame first",
+                    f"key {i + 1} is at {time:.3f} s ({frame_label(time, fps)} at {fps:g} fps) already: "
+                    "go to another frame first",
                 )
         try:
             pose = _pose_of(obj, settings.euler_order)
@@ -129,9 +128,8 @@ class CANIM_OT_key_add(bpy.types.Operator):
         new = len(settings.keys) - 1
         sort_keys(settings, follow=new)
         settings.key_index = next(i for i, k in enumerate(settings.keys) if abs(k.time - time) < TIME_EPSILON)
-        self.report(
-            {"INFO"}, f"added key {settings.key_index + 1} at {time:.3f} s ({_frame_text(time, fps)}) from {obj.name}"
-        )
+        where = f"{time:.3f} s ({frame_label(time, fps)} at {fps:g} fps)"
+        self.report({"INFO"}, f"added key {settings.key_index + 1} at {where} from {obj.name}")
         return {"FINISHED"}
 
 
@@ -241,11 +239,11 @@ class CANIM_OT_bake(bpy.types.Operator):
         try:
             animation = animation_from_settings(settings)
         except core_animation.PresetError as exc:
-            return _fail(self, _key_words(f"cannot bake: {exc.path}: {exc.reason}"))
+            return _fail(self, key_words(f"cannot bake: {exc.path}: {exc.reason}"))
         try:
             result = bake.bake_animation(animation, scene=context.scene, obj=obj, key_mode=settings.key_mode)
         except ValueError as exc:
-            return _fail(self, _key_words(f"cannot bake: {exc}"))
+            return _fail(self, key_words(f"cannot bake: {exc}"))
         except Exception as exc:  # a bug, not an input error: keep the traceback for the console, report in the UI
             traceback.print_exc()
             return _fail(self, f"bake failed ({type(exc).__name__}: {exc}); see the console")

@@ -9,14 +9,19 @@ import bpy
 from ..core import animation as core_animation
 from ..core import splines
 from . import bake
-from .properties import OPTION_NAMES, scene_fps
+from .properties import OPTION_NAMES, animation_fps, frame_label, scene_fps
 
 _ROTATION_ICONS = {"EULER": "ORIENTATION_GIMBAL", "QUATERNION": "CON_ROTLIKE", "HOLD": "DOT"}
+#: Two frame rates closer than this (frames per second) are the same rate.
+FPS_TOL = 1e-6
 
 
-def _frame_label(time: float, fps: float) -> str:
-    frame = time * fps
-    return f"f {round(frame)}" if abs(frame - round(frame)) < 1e-4 else f"f {frame:.2f}"
+def _wrapped_labels(layout, context, text: str, icon: str) -> None:
+    """``text`` as labels wrapped to the sidebar's width (labels do not wrap), ``icon`` on the first line."""
+    chars = max(16, int(context.region.width / (7 * context.preferences.view.ui_scale)))
+    col = layout.column(align=True)
+    for i, line in enumerate(textwrap.wrap(text, chars)):
+        col.label(text=line, icon=icon if i == 0 else "BLANK1")
 
 
 def _duplicate_times(keys) -> list[int]:
@@ -25,14 +30,14 @@ def _duplicate_times(keys) -> list[int]:
 
 
 class CANIM_UL_keys(bpy.types.UIList):
-    """The key list: number, time (seconds, editable), frame at the scene's fps, how the orientation is given."""
+    """The key list: number, time (seconds, editable), frame at the animation's fps, how the orientation is given."""
 
-    def draw_item(self, context, layout, _data, item, _icon, _active_data, _active_propname, index):
+    def draw_item(self, context, layout, data, item, _icon, _active_data, _active_propname, index):
         if self.layout_type in {"DEFAULT", "COMPACT"}:
             row = layout.row(align=True)
             row.label(text=f"{index + 1}")
             row.label(text=f"{item.time:.3f} s")
-            row.label(text=_frame_label(item.time, scene_fps(context.scene)))
+            row.label(text=frame_label(item.time, animation_fps(data), prefix="f"))
             row.label(text="", icon=_ROTATION_ICONS.get(item.rotation_input, "DOT"))
             if item.use_scale:
                 row.label(text="", icon="FULLSCREEN_ENTER")
@@ -109,20 +114,25 @@ class VIEW3D_PT_canim_keys(_SubPanel, bpy.types.Panel):
         col.operator("canim.key_move", icon="TRIA_UP", text="").direction = "UP"
         col.operator("canim.key_move", icon="TRIA_DOWN", text="").direction = "DOWN"
 
+        fps = animation_fps(settings)
         if len(settings.keys) < 2:
             layout.label(text="Add at least 2 keys (Add uses the avatar at this frame)", icon="INFO")
+        if abs(scene_fps(context.scene) - fps) > FPS_TOL:
+            # Key times and frames count at the animation's rate; the scene only follows it at the bake.
+            layout.label(
+                text=f"Frames at the animation's {fps:g} fps (scene: {scene_fps(context.scene):g})", icon="INFO"
+            )
         for number in _duplicate_times(settings.keys):
             layout.label(text=f"Keys {number - 1} and {number} share a time", icon="ERROR")
         if not 0 <= settings.key_index < len(settings.keys):
             return
         key = settings.keys[settings.key_index]
-        fps = scene_fps(context.scene)
         box = layout.box()
         col = _split_column(box)
         col.prop(key, "time")
         sub = col.row()
         sub.alignment = "RIGHT"
-        sub.label(text=f"frame {key.time * fps:.2f} at {fps:g} fps")
+        sub.label(text=f"{frame_label(key.time, fps)} at {fps:g} fps (animation)")
         col.prop(key, "location")
         # Full width: the three choices do not fit beside a label in the sidebar.
         box.row().prop(key, "rotation_input", expand=True)
@@ -200,11 +210,7 @@ class VIEW3D_PT_canim_bake(_SubPanel, bpy.types.Panel):
             op = row.operator("canim.set_playing", text=variant.capitalize(), depress=playing == variant)
             op.variant = variant
         if settings.last_report:
-            # Labels do not wrap: the summary is wrapped to the sidebar's width by hand.
-            chars = max(16, int(context.region.width / (7 * context.preferences.view.ui_scale)))
-            col = layout.column(align=True)
-            for i, line in enumerate(textwrap.wrap(settings.last_report, chars)):
-                col.label(text=line, icon="CHECKMARK" if i == 0 else "BLANK1")
+            _wrapped_labels(layout, context, settings.last_report, "CHECKMARK")
 
 
 class VIEW3D_PT_canim_guides(_SubPanel, bpy.types.Panel):
@@ -212,13 +218,16 @@ class VIEW3D_PT_canim_guides(_SubPanel, bpy.types.Panel):
     bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
+        settings = context.scene.canim
         layout = self.layout
         row = layout.row(align=True)
-        row.prop(context.scene.canim, "show_guides", toggle=True, icon="CURVE_PATH")
+        row.prop(settings, "show_guides", toggle=True, icon="CURVE_PATH")
         row.operator("canim.remove_guides", text="", icon="TRASH")
         row = layout.row()
-        row.active = context.scene.canim.show_guides
-        row.prop(context.scene.canim, "show_handles")
+        row.active = settings.show_guides
+        row.prop(settings, "show_handles")
+        if settings.guides_error:  # why Show Guides drew nothing (set by its update callback)
+            _wrapped_labels(layout, context, f"No guides: {settings.guides_error}", "ERROR")
 
 
 CLASSES = (

@@ -3,12 +3,14 @@
 - :func:`render_contact_sheet` → ``NAME.preview.png``: one render in which copies of the avatar ("ghosts") stand at
   evenly spaced frames, fading in from the first to the last, with the avatar's path drawn in.
 - :func:`render_gif` → ``NAME.gif``: the avatar every ``step`` frames over the scene's frame range (path drawn in),
-  rendered with Workbench and assembled with PIL into a GIF that loops at the animation's speed.
+  rendered with Workbench and assembled with PIL into a GIF that loops at the animation's speed. When the last frame
+  repeats the first pose (a loop's seam) it is left out: the GIF starts over there, and would show that pose twice.
 
 Both frame the path with a temporary orthographic camera (and a sun, for engines that use lights), render with
 ``BLENDER_WORKBENCH`` and put the scene back as it was: render settings, camera, current frame, the avatar's colour
 and visibility; every temporary object and its data are removed. Files go through ``core.fileio.atomic_output``.
-The path is where the avatar *is* at each frame (its evaluated world location), so nothing is recomputed here.
+The path is where the avatar *is* at each frame (its world location): read from the active action's location
+F-curves in one go (:func:`export.action_locations`) when nothing else moves it, else by evaluating every frame.
 """
 
 from __future__ import annotations
@@ -25,7 +27,8 @@ import numpy as np
 from mathutils import Matrix, Vector
 
 from ..core.fileio import atomic_output
-from . import guides
+from . import compat, guides
+from .export import action_locations
 
 DEFAULT_SHEET_RESOLUTION = (640, 360)
 DEFAULT_GIF_RESOLUTION = (320, 180)
@@ -46,6 +49,9 @@ TEMP_COLLECTION = "CANIM_preview"
 #: A ghost is left out when its centre is closer than this share of the avatar's radius to an earlier ghost's.
 GHOST_SPACING = 0.3
 PATH_COLOUR = "interpolating"
+#: The last frame is a loop's seam when its world matrix differs from the first frame's by less than this (float32
+#: keys of the same pose; any real motion differs by far more).
+SEAM_TOL = 1e-5
 
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -85,10 +91,13 @@ def render_gif(
     step: int | None = None,
     resolution: tuple[int, int] = DEFAULT_GIF_RESOLUTION,
     overwrite: bool = False,
+    loop: bool | None = None,
 ) -> Path:
     """Render every ``step``-th frame of the scene's range and write a looping GIF to ``path`` (real-time speed).
 
-    ``step`` None: every second frame, fewer for long animations (at most :data:`MAX_GIF_FRAMES` frames)."""
+    ``step`` None: every second frame, fewer for long animations (at most :data:`MAX_GIF_FRAMES` frames).
+    ``loop``: the animation is a loop whose last frame (the seam) repeats the first, so the GIF leaves it out and
+    plays the period seamlessly; None (default) tells from the avatar: its pose at the last frame is its first's."""
     from PIL import Image  # deferred: the optional "plots" extra
 
     if step is None:
@@ -97,11 +106,14 @@ def render_gif(
         raise ValueError(f"step must be a positive integer, got {step!r}")
     width, height = _resolution(resolution)
     fps = scene.render.fps / scene.render.fps_base
+    if loop is None:
+        loop = repeats_first_pose(scene, obj)
+    last = scene.frame_end - 1 if loop and scene.frame_end > scene.frame_start else scene.frame_end
     target = Path(path)
     with atomic_output(target, overwrite=overwrite) as tmp, tempfile.TemporaryDirectory(prefix="canim_gif_") as work:
         with _stage(scene, obj, (width, height), antialias=GIF_ANTIALIAS):
             files = []
-            for frame in range(scene.frame_start, scene.frame_end + 1, step):
+            for frame in gif_frames(scene.frame_start, last, step):
                 scene.frame_set(frame)
                 files.append(Path(work) / f"{frame:06d}.png")
                 _render_still(scene, files[-1])
@@ -117,6 +129,27 @@ def render_gif(
             loop=0,
         )
     return target
+
+
+def gif_frames(first: int, last: int, step: int) -> range:
+    """The frames a GIF shows: every ``step``-th from ``first`` up to ``last`` (included)."""
+    return range(first, last + 1, step)
+
+
+def repeats_first_pose(scene: bpy.types.Scene, obj: bpy.types.Object) -> bool:
+    """Whether ``obj`` stands at the scene's last frame exactly as at its first (location, rotation and scale: its
+    world matrix within :data:`SEAM_TOL`), as a loop's seam does. The current frame is put back."""
+    if scene.frame_end <= scene.frame_start:
+        return False
+    frame = (scene.frame_current, scene.frame_subframe)
+    try:
+        scene.frame_set(scene.frame_start)
+        first = np.array(obj.matrix_world)
+        scene.frame_set(scene.frame_end)
+        last = np.array(obj.matrix_world)
+    finally:
+        scene.frame_set(frame[0], subframe=frame[1])
+    return bool(np.abs(last - first).max() <= SEAM_TOL)
 
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -224,12 +257,46 @@ def _render_still(scene: bpy.types.Scene, path: Path) -> None:
 
 
 def _evaluated_path(scene: bpy.types.Scene, obj: bpy.types.Object) -> np.ndarray:
-    """The avatar's world location at every frame of the scene's range, ``(n, 3)``."""
-    points = []
-    for frame in range(scene.frame_start, scene.frame_end + 1):
-        scene.frame_set(frame)
-        points.append(tuple(obj.matrix_world.translation))
-    return np.array(points if len(points) > 1 else points * 2)
+    """The avatar's world location at every frame of the scene's range, ``(n, 3)`` (at least 2 rows)."""
+    frames = np.arange(scene.frame_start, scene.frame_end + 1, dtype=float)
+    points = _fcurve_path(scene, obj, frames)
+    if points is None:  # something besides its action moves it: let Blender evaluate every frame
+        rows = []
+        for frame in frames.astype(int):
+            scene.frame_set(int(frame))
+            rows.append(tuple(obj.matrix_world.translation))
+        points = np.array(rows)
+    return points if len(points) > 1 else np.repeat(points, 2, axis=0)
+
+
+def _fcurve_path(scene: bpy.types.Scene, obj: bpy.types.Object, frames: np.ndarray) -> np.ndarray | None:
+    """The world location at ``frames`` from the active action's location F-curves alone (no per-frame scene update),
+    or None when anything else could move the object: NLA strips that play, drivers, constraints, delta-location
+    keys, an animated or constrained parent chain, a non-object parent, a blended active action."""
+    adt = obj.animation_data
+    if adt is None or adt.action is None or adt.use_tweak_mode:
+        return None
+    if adt.action_influence != 1.0 or adt.action_blend_type != "REPLACE" or adt.action_extrapolation != "HOLD":
+        return None
+    if adt.use_nla and any(not track.mute and len(track.strips) for track in adt.nla_tracks):
+        return None
+    if any(d.data_path in ("location", "delta_location") for d in adt.drivers) or len(obj.constraints):
+        return None
+    if obj.parent is not None and obj.parent_type != "OBJECT":
+        return None
+    ancestor = obj.parent
+    while ancestor is not None:
+        if ancestor.animation_data is not None or len(ancestor.constraints):
+            return None
+        ancestor = ancestor.parent
+    if any(fc.data_path == "delta_location" for fc in compat.action_fcurves(adt.action, obj)):
+        return None
+    scene.frame_set(scene.frame_current)  # the parent's matrix_world is evaluated and current
+    local = action_locations(adt.action, frames, obj=obj, default=tuple(obj.location)) + np.array(obj.delta_location)
+    if obj.parent is None:
+        return local
+    space = np.array(obj.parent.matrix_world @ obj.matrix_parent_inverse)
+    return local @ space[:3, :3].T + space[:3, 3]
 
 
 def _extent(points: np.ndarray, obj: bpy.types.Object) -> float:

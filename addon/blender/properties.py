@@ -8,6 +8,7 @@ display sync, and that goes through :mod:`canned_animations.core.rotations`.
 from __future__ import annotations
 
 import contextlib
+import re
 
 import bpy
 import numpy as np
@@ -243,6 +244,11 @@ class CANIM_PG_settings(bpy.types.PropertyGroup):
         default=False,
         update=_show_guides_changed,
     )
+    guides_error: StringProperty(
+        name="Guides Error",
+        description="Why Show Guides drew nothing (the keys the validator refuses); empty while guides are drawn",
+        default="",
+    )
 
 
 CLASSES = (CANIM_PG_key, CANIM_PG_settings)
@@ -251,8 +257,39 @@ CLASSES = (CANIM_PG_key, CANIM_PG_settings)
 # Helpers shared by the operators, the panel and the tests
 
 
+#: A frame number within this of a whole number is shown as that whole frame.
+WHOLE_FRAME_TOL = 1e-4
+
+
 def scene_fps(scene: bpy.types.Scene) -> float:
+    """The rate the scene plays at (the bake sets it to the animation's; until then it may differ)."""
     return scene.render.fps / scene.render.fps_base
+
+
+def animation_fps(settings: CANIM_PG_settings) -> float:
+    """The animation's frame rate as the bake reads it (``settings.fps``, float32 shortened: 29.97 stays 29.97). Key
+    times and frames convert with this, never with the scene's rate, which only follows it at the bake."""
+    return _f(settings.fps)
+
+
+def frame_label(time: float, fps: float, *, prefix: str = "frame") -> str:
+    """The frame ``time`` (s) falls on at ``fps`` (the animation's, ``settings.fps``): ``"frame 12"`` on a whole frame,
+    ``"frame 18.75"`` between frames. The panel's key list uses ``prefix="f"``."""
+    frame = time * fps
+    whole = round(frame)
+    return f"{prefix} {whole}" if abs(frame - whole) < WHOLE_FRAME_TOL else f"{prefix} {frame:.2f}"
+
+
+def key_words(message: str) -> str:
+    """A validator message in the panel's words: its JSON paths count keys from 0, the key list from 1."""
+    return re.sub(r"keys\[(\d+)\]", lambda m: f"key {int(m.group(1)) + 1}", message)
+
+
+def panel_error(exc: ValueError) -> str:
+    """What the panel says about keys the validator refuses: ``"key 3.time: times must strictly increase ..."``."""
+    if isinstance(exc, core_animation.PresetError):
+        return key_words(f"{exc.path}: {exc.reason}")
+    return key_words(str(exc))
 
 
 def key_index(key: CANIM_PG_key) -> int:
@@ -309,7 +346,7 @@ def settings_to_dict(settings: CANIM_PG_settings, *, name: str | None = None) ->
         if key.easing != "DEFAULT":
             entry["easing"] = key.easing
         keys.append(entry)
-    fps = _f(settings.fps)
+    fps = animation_fps(settings)
     return {
         "format": core_animation.FORMAT,
         "version": core_animation.VERSION,

@@ -20,6 +20,7 @@ import numpy as np
 from ..core import animation as core_animation
 from ..core import rotations
 from ..core.fileio import atomic_output
+from ..core.splines import control_polygon
 from . import hex_colour
 
 VARIANTS = core_animation.VARIANTS
@@ -91,14 +92,6 @@ def angular_speed(samples) -> tuple[np.ndarray, np.ndarray]:
     dt = np.diff(samples.time)
     omega = rotations.angular_velocity(samples.rotation, dt)
     return samples.time[:-1] + dt / 2, np.degrees(np.linalg.norm(omega, axis=1))
-
-
-def control_polygon(curve) -> np.ndarray:
-    """The control points of ``curve`` in order ``(m, d)``; for a chain each piece's four, shared ends once."""
-    cp = np.asarray(curve.control_points)
-    if cp.ndim == 2:
-        return cp
-    return np.concatenate([cp[0, :1], cp[:, 1:].reshape(-1, cp.shape[2])])
 
 
 def junctions(curve) -> tuple[list, list]:

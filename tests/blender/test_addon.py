@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import math
 import re
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -13,7 +14,7 @@ import pytest
 bpy = pytest.importorskip("bpy")
 
 import canned_animations  # noqa: E402
-from canned_animations.blender import bake, operators, presets_ui, properties  # noqa: E402
+from canned_animations.blender import bake, guides, operators, panel, presets_ui, properties  # noqa: E402
 from canned_animations.core import animation as core_animation  # noqa: E402
 
 PANELS = (
@@ -63,6 +64,9 @@ RICH = {
         {"time": 1.3, "location": [4, 0, 2], "rotation": {"euler": [0, 90, 0]}, "scale": [2, 2, 0.5]},
     ],
 }
+#: Where the baked avatar stands at a key's frame vs the key (float32 keys), metres.
+LOCATION_TOL = 1e-5
+
 LOOP = {
     "format": "canned-animation",
     "version": 1,
@@ -242,7 +246,7 @@ def test_use_active_object(canim):
 
 def test_add_keys_from_the_avatar(canim):
     scene = canim.id_data
-    scene.render.fps = 30
+    canim.fps = 30  # the animation's rate: key time = frame / 30
     assert "no avatar" in error_of("key_add")
     bpy.ops.canim.avatar_create()
     add_key(scene, 15, (1, 2, 3), euler=(10, 20, 30), mode="ZYX")
@@ -267,7 +271,7 @@ def test_duplicate_time_is_refused(canim):
     scene.frame_set(12)
     avatar.location = (9, 9, 9)
     message = error_of("key_add")
-    assert message == "key 2 is at 0.500 s (frame 12) already: go to another frame first"
+    assert message == "key 2 is at 0.500 s (frame 12 at 24 fps) already: go to another frame first"
     assert len(canim.keys) == 3 and tuple(canim.keys[1].location) == pytest.approx((1, 0, 2))
     result, reports = execute_directly(operators.CANIM_OT_key_add)
     assert result == {"CANCELLED"} and reports == [({"ERROR"}, message)]
@@ -483,3 +487,128 @@ def test_guides_follow_the_panel_and_rebakes_and_go_with_one_click(canim):
     assert bpy.data.collections.get("CANIM_guides") is None
     assert not scene.canim.show_guides
     assert {o.name for o in bpy.data.objects} == objects_before
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# The panel's drawing (draw() called with a recording layout: the bpy module has no window to draw into)
+
+
+class _Layout:
+    """Stands in for a UILayout: every container is itself; records the labels with their icons."""
+
+    def __init__(self):
+        self.labels = []
+
+    def row(self, *_args, **_kwargs):
+        return self
+
+    column = box = split = row
+
+    def label(self, *, text="", icon="NONE"):
+        self.labels.append((text, icon))
+
+    def prop(self, *_args, **_kwargs):
+        pass
+
+    def template_list(self, *_args, **_kwargs):
+        pass
+
+    def separator(self, *_args, **_kwargs):
+        pass
+
+    def operator(self, *_args, **_kwargs):
+        return SimpleNamespace()
+
+    def text(self, icon=None) -> str:
+        """The labels' texts joined (wrapped lines rejoined), only those whose first line has ``icon``."""
+        found, keep = [], False
+        for line, line_icon in self.labels:
+            keep = line_icon == icon if line_icon != "BLANK1" else keep
+            if keep:
+                found.append(line)
+        return " ".join(found)
+
+
+def draw(panel_class, scene=None) -> _Layout:
+    layout = _Layout()
+    context = SimpleNamespace(
+        scene=scene or bpy.context.scene,
+        region=SimpleNamespace(width=2000),
+        preferences=SimpleNamespace(view=SimpleNamespace(ui_scale=1.0)),
+    )
+    panel_class.draw(SimpleNamespace(layout=layout), context)
+    return layout
+
+
+def list_row(canim, index) -> list[str]:
+    layout = _Layout()
+    item = canim.keys[index]
+    ui_list = SimpleNamespace(layout_type="DEFAULT")
+    panel.CANIM_UL_keys.draw_item(ui_list, bpy.context, layout, canim, item, 0, canim, "key_index", index)
+    return [text for text, _icon in layout.labels]
+
+
+def test_keys_and_frames_count_at_the_animations_fps_not_the_scenes(canim, tmp_path):
+    """A 30 fps preset in a 24 fps scene: a key added at frame 15 is at 0.5 s, and the bake plays it at frame 15."""
+    scene = canim.id_data
+    scene.render.fps, scene.render.fps_base = 24, 1.0
+    assert bpy.ops.canim.preset_load(filepath=str(write_preset(tmp_path, RICH))) == {"FINISHED"}
+    assert canim.fps == 30 and properties.scene_fps(scene) == 24
+    assert bpy.ops.canim.avatar_create() == {"FINISHED"}
+    add_key(scene, 15, (7, 7, 7))
+    added = next(k for k in canim.keys if tuple(k.location) == pytest.approx((7, 7, 7)))
+    assert added.time == pytest.approx(0.5)  # 15 / 30, not 15 / 24 = 0.625 (frame 18.75 after the bake)
+    number = canim.key_index + 1
+    # The list, the key's box and the reports all count frames at 30 fps and say so.
+    assert list_row(canim, canim.key_index)[:3] == [f"{number}", "0.500 s", "f 15"]  # then the orientation's icon
+    assert list_row(canim, 3)[:3] == ["4", "0.750 s", "f 22.50"]
+    labels = draw(panel.VIEW3D_PT_canim_keys)
+    assert "frame 15 at 30 fps (animation)" in [text for text, _ in labels.labels]
+    assert "Frames at the animation's 30 fps (scene: 24)" in labels.text("INFO")
+    scene.frame_set(3)  # 0.1 s at 30 fps: the second key's time (at 24 fps it would be 0.125 s)
+    assert error_of("key_add") == "key 2 is at 0.100 s (frame 3 at 30 fps) already: go to another frame first"
+    assert bpy.ops.canim.bake() == {"FINISHED"}
+    assert properties.scene_fps(scene) == 30
+    scene.frame_set(15)
+    assert np.abs(np.array(canim.avatar.location) - 7).max() < LOCATION_TOL
+    assert "Frames at the animation's" not in draw(panel.VIEW3D_PT_canim_keys).text("INFO")
+
+
+def test_frame_labels_are_one_helper():
+    assert properties.frame_label(0.5, 24) == "frame 12"
+    assert properties.frame_label(0.625, 30, prefix="f") == "f 18.75"
+    assert properties.frame_label(1 / 3, 30) == "frame 10"  # within WHOLE_FRAME_TOL of a whole frame
+    assert not hasattr(panel, "_frame_label") and not hasattr(operators, "_frame_text")
+
+
+def test_show_guides_with_bad_keys_says_why_in_the_guides_panel(canim):
+    scene = canim.id_data
+    assert bpy.ops.canim.avatar_create() == {"FINISHED"}
+    add_key(scene, 0, (0, 0, 0))
+    canim.show_guides = True
+    assert guides.guides_collection(scene) is None
+    assert canim.guides_error == "keys: at least 2 keys are needed, got 1"
+    assert draw(panel.VIEW3D_PT_canim_guides).text("ERROR") == "No guides: keys: at least 2 keys are needed, got 1"
+    add_key(scene, 10, (1, 0, 0))
+    add_key(scene, 20, (2, 0, 1))
+    canim.keys[2].time = canim.keys[1].time  # edited into a duplicate: the error names key 3, as the list does
+    canim.show_handles = True  # redraws the guides (same update callback)
+    assert "key 3.time" in canim.guides_error and "strictly increase" in canim.guides_error
+    assert guides.guides_collection(scene) is None
+    canim.keys[2].time = 1.0
+    canim.show_handles = False  # valid keys: the guides draw and the error goes
+    assert guides.guides_collection(scene) is not None
+    assert canim.guides_error == ""
+    assert draw(panel.VIEW3D_PT_canim_guides).text("ERROR") == ""
+    # Switching off clears it too; so does a bake that redraws the guides.
+    canim.name = "Bad Name"
+    canim.show_guides = False
+    canim.show_guides = True
+    assert canim.guides_error.startswith("name: ")
+    canim.show_guides = False
+    assert canim.guides_error == ""
+    canim.show_guides = True
+    canim.name = "ok"
+    assert canim.guides_error.startswith("name: ")
+    assert bpy.ops.canim.bake() == {"FINISHED"}
+    assert guides.guides_collection(scene) is not None and canim.guides_error == ""

@@ -8,6 +8,7 @@ alone; the CSV is the core's writer, read back here with numpy.
 from __future__ import annotations
 
 import json
+import math
 import struct
 import sys
 from pathlib import Path
@@ -31,6 +32,8 @@ BLEND_TOL = 1e-5
 FILE_TOL = 1e-4
 #: Key times vs the CSV's times, seconds.
 TIME_TOL = 1e-5
+#: F-curves read with one foreach_get and numpy vs Blender's own FCurve.evaluate (float32 keys).
+FCURVE_TOL = 1e-6
 NAME = "demo"
 NODE = NAME  # the fixture's avatar object; a real bake names it NAME_avatar
 #: The fixture starts at frame 6, not 0, so that time offsets in the files show.
@@ -314,3 +317,53 @@ def test_solo_and_tweak_state_survive_an_fbx_export(scene, tmp_path):
     export.export_fbx(tmp_path / "solo.fbx", [scene])
     assert _scene_state(scene) == before
     assert adt.nla_tracks["user.track"].is_solo
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Reading F-curves for the asset previews
+
+
+def _evaluated(fcurve, frames) -> np.ndarray:
+    return np.array([fcurve.evaluate(f) for f in frames])
+
+
+def test_action_locations_of_a_sampled_bake_are_blenders_evaluation(scene):
+    for variant in VARIANTS:
+        action = bpy.data.actions[f"{NAME}.{variant}"]
+        start, end = action.frame_range
+        frames = np.arange(math.floor(start), math.ceil(end) + 1, dtype=float)
+        locations = export.action_locations(action)
+        assert locations.shape == (len(frames), 3)
+        fcurves = {fc.array_index: fc for fc in compat.action_fcurves(action) if fc.data_path == "location"}
+        assert sorted(fcurves) == [0, 1, 2]
+        between = np.linspace(start - 2.0, end + 2.0, 41)  # between the keys and beyond both ends too
+        for index, fc in fcurves.items():
+            np.testing.assert_allclose(locations[:, index], _evaluated(fc, frames), atol=FCURVE_TOL)
+            np.testing.assert_allclose(export.fcurve_values(fc, between), _evaluated(fc, between), atol=FCURVE_TOL)
+
+
+def test_fcurve_values_follow_blender_for_every_kind_of_curve(scene):
+    target = bpy.data.objects.new("keyed", None)
+    bpy.context.scene.collection.objects.link(target)
+    for frame, x in ((1, 0.0), (4, 2.0), (9, -1.0), (12, 0.5)):
+        target.location.x = x
+        target.keyframe_insert("location", index=0, frame=frame)
+    (fc,) = [f for f in compat.action_fcurves(target.animation_data.action, target) if f.data_path == "location"]
+    frames = np.linspace(-1.0, 14.0, 61)
+    points = fc.keyframe_points
+    for kinds in (
+        ["BEZIER"] * 4,
+        ["LINEAR"] * 4,
+        ["LINEAR", "CONSTANT", "LINEAR", "BEZIER"],
+        ["LINEAR"] * 3 + ["BEZIER"],
+    ):
+        for point, kind in zip(points, kinds, strict=True):
+            point.interpolation = kind
+        np.testing.assert_allclose(export.fcurve_values(fc, frames), _evaluated(fc, frames), atol=FCURVE_TOL)
+    fc.extrapolation = "LINEAR"
+    np.testing.assert_allclose(export.fcurve_values(fc, frames), _evaluated(fc, frames), atol=FCURVE_TOL)
+    fc.extrapolation = "CONSTANT"
+    fc.modifiers.new("NOISE")
+    np.testing.assert_allclose(export.fcurve_values(fc, frames), _evaluated(fc, frames), atol=FCURVE_TOL)
+    missing = export.action_locations(target.animation_data.action, frames, default=(5.0, 6.0, 7.0))
+    np.testing.assert_array_equal(missing[:, 1:], np.tile([6.0, 7.0], (len(frames), 1)))

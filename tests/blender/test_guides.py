@@ -69,7 +69,11 @@ def test_guides_are_drawn_from_the_samples_and_curves(baked):
         assert g.paths[variant].active_material.name.endswith(variant)
     assert tuple(g.paths["interpolating"].color) != tuple(g.paths["approximating"].color)
     keys = baked.animation.keys
-    assert [m.name for m in g.markers] == [f"key {i} @ {k.time:.2f} s" for i, k in enumerate(keys)]
+    # Numbered from 1 like the panel's key list, and the time shown in the viewport (the name, drawn by Blender).
+    assert g.markers[0].name == "key 1 @ 0.000 s"
+    assert [m.name for m in g.markers] == [f"key {i + 1} @ {k.time:.3f} s" for i, k in enumerate(keys)]
+    assert all(m.show_name for m in g.markers)
+    assert not any(o.show_name for o in g.objects if o not in g.markers)
     for marker, key in zip(g.markers, keys, strict=True):
         np.testing.assert_allclose(marker.location, key.location, atol=POINT_TOL)
     assert all(export.is_guide(o) for o in g.objects)
@@ -180,27 +184,38 @@ def test_the_panel_toggle_draws_and_removes(baked, monkeypatch):
     from canned_animations.blender import properties
 
     monkeypatch.setattr(properties, "animation_from_settings", lambda settings: baked.animation)
-    settings = SimpleNamespace(id_data=baked.scene, show_guides=True, show_handles=False)
+    settings = SimpleNamespace(id_data=baked.scene, show_guides=True, show_handles=False, guides_error="old")
     guides.on_show_guides_changed(settings, bpy.context)
     assert guides.guides_collection(baked.scene) is not None
+    assert settings.guides_error == "", "drawn guides clear the error"
     settings.show_guides = False
     guides.on_show_guides_changed(settings, bpy.context)
     assert guides.guides_collection(baked.scene) is None
     assert _data_counts() == baked.counts
 
 
-def test_the_panel_toggle_with_bad_keys_draws_nothing(baked, monkeypatch):
+@pytest.mark.parametrize(
+    ("path", "reason", "shown"),
+    [
+        ("keys", "at least 2 keys are needed, got 1", "keys: at least 2 keys are needed, got 1"),
+        ("keys[2].time", "times must strictly increase", "key 3.time: times must strictly increase"),
+    ],
+)
+def test_the_panel_toggle_with_bad_keys_draws_nothing_and_says_why(baked, monkeypatch, path, reason, shown):
     from canned_animations.blender import properties
 
     def refuse(settings):
-        raise core_animation.PresetError("panel", "keys", "at least 2 keys are needed, got 1")
+        raise core_animation.PresetError("panel", path, reason)
 
     monkeypatch.setattr(properties, "animation_from_settings", refuse)
     guides.show_guides(baked.scene, baked.animation)
-    guides.on_show_guides_changed(
-        SimpleNamespace(id_data=baked.scene, show_guides=True, show_handles=False), bpy.context
-    )
+    settings = SimpleNamespace(id_data=baked.scene, show_guides=True, show_handles=False, guides_error="")
+    guides.on_show_guides_changed(settings, bpy.context)
     assert guides.guides_collection(baked.scene) is None
+    assert settings.guides_error == shown  # in the panel's words: keys counted from 1, as in its list
+    settings.show_guides = False  # switching off: no guides, nothing to explain
+    guides.on_show_guides_changed(settings, bpy.context)
+    assert settings.guides_error == ""
 
 
 def test_oversample_must_be_a_positive_integer(baked):

@@ -12,6 +12,7 @@ import shutil
 import subprocess
 import sys
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pytest
@@ -154,20 +155,38 @@ def test_fbx_files_read_by_assimp_match_the_csv(baked, tmp_path):
         )
 
 
-def test_fbx_reimported_into_blender_has_both_takes(baked):
+@pytest.mark.parametrize("name", list(PRESETS))
+def test_fbx_reimported_into_blender_has_both_takes_matching_the_csv(baked, name):
+    """Blender's own FBX importer reads both takes; every frame of each matches the CSV (location, rotation, scale)."""
     bpy.ops.wm.read_factory_settings(use_empty=True)
-    bpy.ops.import_scene.fbx(filepath=str(baked["out"] / "hop.fbx"), bake_space_transform=True, anim_offset=0.0)
-    assert [o.name for o in bpy.data.objects] == ["hop_avatar"]
-    assert sorted(a.name for a in bpy.data.actions) == ["hop_avatar|hop.approximating", "hop_avatar|hop.interpolating"]
-    obj = bpy.data.objects["hop_avatar"]
-    csv = baked["csv"]["hop"]["approximating"]
-    action = bpy.data.actions["hop_avatar|hop.approximating"]
-    # 4.4+: the importer makes one slot per take; 4.5 names it "OBobject|take", which Blender does not pick itself
-    (slot,) = compat.action_slots(action) or (None,)
-    compat.assign_action(obj, action, slot=slot)
-    last = int(csv["frame"][-1] - csv["frame"][0])
-    bpy.context.scene.frame_set(last)
-    assert np.abs(np.array(obj.matrix_basis.translation) - csv["location"][-1]).max() < FILE_TOL
+    bpy.ops.import_scene.fbx(filepath=str(baked["out"] / f"{name}.fbx"), bake_space_transform=True, anim_offset=0.0)
+    avatar = f"{name}_avatar"
+    assert [o.name for o in bpy.data.objects] == [avatar]
+    assert sorted(a.name for a in bpy.data.actions) == sorted(f"{avatar}|{name}.{v}" for v in VARIANTS)
+    obj = bpy.data.objects[avatar]
+    scene = bpy.context.scene
+    scene.render.fps, scene.render.fps_base = PRESETS[name]["fps"], 1.0  # the take's key times are at this rate
+    for variant in VARIANTS:
+        csv = baked["csv"][name][variant]
+        action = bpy.data.actions[f"{avatar}|{name}.{variant}"]
+        # 4.4+: the importer makes one slot per take; 4.5 names it "OBobject|take", which Blender does not pick itself
+        (slot,) = compat.action_slots(action) or (None,)
+        compat.assign_action(obj, action, slot=slot)
+        got = {"location": [], "rotation": [], "scale": []}
+        for frame in csv["frame"].astype(int):
+            scene.frame_set(int(frame - csv["frame"][0]))  # an FBX take starts at time 0
+            location, rotation, scale = obj.matrix_basis.decompose()
+            got["location"].append(tuple(location))
+            got["rotation"].append(tuple(rotation))
+            got["scale"].append(tuple(scale))
+        errors = {
+            "location": float(np.abs(np.array(got["location"]) - csv["location"]).max()),
+            "rotation": readers.quat_error(np.array(got["rotation"]), csv["rotation"]),
+            "scale": float(np.abs(np.array(got["scale"]) - csv["scale"]).max()),
+        }
+        assert len(got["location"]) == len(csv["frame"]) > 1
+        bad = {k: v for k, v in errors.items() if not v < FILE_TOL}
+        assert not bad, f"{name}.fbx {variant}: errors over {FILE_TOL} on some frame: {bad}"
 
 
 def test_glb_files_validate_and_match_the_csv(baked):
@@ -217,43 +236,138 @@ def test_exact_keys_evaluate_to_the_csv(tmp_path):
 # Refusals: exit 2, one message naming file, field and reason, nothing written
 
 
-def _bad_cases():
-    few = copy.deepcopy(HOP)
-    few["keys"] = few["keys"][:1]
-    unknown = copy.deepcopy(HOP)
-    unknown["colour"] = "red"
-    bad_name = copy.deepcopy(HOP)
-    bad_name["name"] = "../Hop Hop"
-    bad_key = copy.deepcopy(HOP)
-    bad_key["keys"][2]["time"] = 0.25
-    return {
-        "invalid json": ('{"format": "canned-animation", "version": 1,', [], ["invalid JSON"]),
-        "fewer than 2 keys": (few, [], ["keys", "at least 2"]),
-        "unknown field": (unknown, [], ["colour"]),
-        "bad name": (bad_name, [], ["name", "[a-z0-9_]+"]),
-        "times out of order": (bad_key, [], ["keys[2].time", "strictly increase"]),
-        "unknown option": (HOP, ["--bogus"], ["--bogus"]),
-        "unknown format": (HOP, ["--formats", "blend,obj"], ["--formats", "obj"]),
-        "unknown avatar": (HOP, ["--avatar", "teapot"], ["--avatar", "teapot"]),
-    }
+def _edit(change) -> dict:
+    """HOP with ``change(preset)`` applied (a copy)."""
+    data = copy.deepcopy(HOP)
+    change(data)
+    return data
 
 
-@pytest.mark.parametrize("case", list(_bad_cases()))
+def _set(path: str, value):
+    """A change that sets ``preset[a][b]...`` for ``path`` ``"a.b..."`` (list indices as numbers)."""
+    *parents, last = [int(p) if p.isdigit() else p for p in path.split(".")]
+
+    def change(data):
+        for part in parents:
+            data = data[part]
+        data[last] = value
+
+    return change
+
+
+def _loop_of_two(data):
+    data["loop"] = True
+    data["keys"] = [{"time": 0, "location": [0, 0, 0]}, {"time": 1, "location": [0, 0, 0]}]
+
+
+class Bad(NamedTuple):
+    """A refused run: the preset (a dict, or the file's text), extra CLI arguments, the field the message must name
+    (after the file, as ``FILE: FIELD: reason``; for a CLI option just the option), and words of the reason."""
+
+    preset: dict | str
+    field: str
+    words: tuple[str, ...] = ()
+    extra: tuple[str, ...] = ()
+
+
+TOP = "(top level)"
+BAD_CASES = {
+    # The file as a whole
+    "empty file": Bad("", TOP, ("empty",)),
+    "blank file": Bad("  \n", TOP, ("empty",)),
+    "invalid json": Bad('{"format": "canned-animation", "version": 1,', TOP, ("invalid JSON", "line 1 column")),
+    "not an object": Bad("[1, 2]", TOP, ("object",)),
+    # NaN / Infinity are refused while the JSON is parsed, before any field is read: the message names the top level.
+    "nan": Bad(json.dumps(_edit(_set("keys.1.location", [1, float("nan"), 0]))), TOP, ("NaN", "finite")),
+    "infinity": Bad(json.dumps(_edit(_set("keys.2.scale", [1, float("inf"), 1]))), TOP, ("Infinity", "finite")),
+    # Header fields
+    "wrong version": Bad(_edit(_set("version", 2)), "version", ("unsupported version 2",)),
+    "wrong format": Bad(_edit(_set("format", "animation")), "format", ("canned-animation",)),
+    "bad name": Bad(_edit(_set("name", "../Hop Hop")), "name", ("[a-z0-9_]+",)),
+    "unknown field": Bad(_edit(_set("colour", "red")), "colour", ("unknown field",)),
+    "fps zero": Bad(_edit(_set("fps", 0)), "fps", ("greater than 0", "got 0")),
+    "fps negative": Bad(_edit(_set("fps", -24)), "fps", ("greater than 0", "got -24")),
+    "fps not a number": Bad(_edit(_set("fps", "24")), "fps", ("number",)),
+    "unknown avatar shape": Bad(_edit(_set("avatar.shape", "teapot")), "avatar.shape", ("teapot", "sphere, cube")),
+    "unknown curve family": Bad(_edit(_set("position", {"interpolating": "spline9"})), "position.interpolating"),
+    "unknown near family": Bad(_edit(_set("position", {"approximating": "nurbs"})), "position.approximating"),
+    "unknown rotation mode": Bad(_edit(_set("rotation", {"interpolation": "lerp"})), "rotation.interpolation"),
+    "unknown easing": Bad(_edit(_set("timing", {"easing": "wobbly"})), "timing.easing", ("wobbly",)),
+    # Keys
+    "no keys": Bad(_edit(_set("keys", [])), "keys", ("at least 2",)),
+    "fewer than 2 keys": Bad(_edit(lambda d: d.__setitem__("keys", d["keys"][:1])), "keys", ("at least 2", "got 1")),
+    "duplicate time": Bad(_edit(_set("keys.2.time", 0.5)), "keys[2].time", ("duplicates", "strictly increase")),
+    "times not increasing": Bad(_edit(_set("keys.2.time", 0.25)), "keys[2].time", ("strictly increase",)),
+    "negative time": Bad(_edit(_set("keys.0.time", -1)), "keys[0].time"),
+    "time not a number": Bad(_edit(_set("keys.1.time", "soon")), "keys[1].time", ("must be a number",)),
+    "time missing": Bad(_edit(lambda d: d["keys"][1].pop("time")), "keys[1].time", ("missing",)),
+    "location too short": Bad(_edit(_set("keys.1.location", [1, 0])), "keys[1].location", ("3 numbers", "got 2")),
+    "location too long": Bad(_edit(_set("keys.1.location", [1, 0, 0, 0])), "keys[1].location", ("3 numbers",)),
+    "scale too short": Bad(_edit(_set("keys.2.scale", [1, 2])), "keys[2].scale", ("3 numbers",)),
+    "euler too short": Bad(_edit(_set("keys.1.rotation.euler", [0, 90])), "keys[1].rotation.euler", ("3 numbers",)),
+    "quaternion too short": Bad(
+        _edit(_set("keys.3.rotation.quaternion", [0, 1, 0])), "keys[3].rotation.quaternion", ("4 numbers",)
+    ),
+    "zero quaternion": Bad(
+        _edit(_set("keys.3.rotation.quaternion", [0, 0, 0, 0])), "keys[3].rotation.quaternion", ("zero quaternion",)
+    ),
+    "unknown euler order": Bad(_edit(_set("keys.1.rotation.order", "XXY")), "keys[1].rotation.order", ("XXY",)),
+    "unknown key field": Bad(_edit(_set("keys.1.colour", "red")), "keys[1].colour", ("unknown field",)),
+    # Loops: the last key is the seam
+    "loop of 2 keys": Bad(_edit(_loop_of_two), "keys", ("loop",)),
+    "loop not closed": Bad(_edit(_set("loop", True)), "keys[3].location", ("seam", "keys[0]")),
+    # Command line
+    "unknown option": Bad(HOP, "--bogus", extra=("--bogus",)),
+    "unknown format": Bad(HOP, "--formats", ("obj",), extra=("--formats", "blend,obj")),
+    "unknown avatar option": Bad(HOP, "--avatar", ("teapot",), extra=("--avatar", "teapot")),
+    "unknown key mode": Bad(HOP, "--key-mode", ("fuzzy",), extra=("--key-mode", "fuzzy")),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_CASES))
 def test_bad_input_exits_2_with_one_message_and_writes_nothing(tmp_path, case):
-    data, extra, expected = _bad_cases()[case]
-    preset = write_preset(tmp_path, data, name="hop")
+    bad = BAD_CASES[case]
+    preset = write_preset(tmp_path, bad.preset, name="hop")
     good = write_preset(tmp_path, SPIN)  # a good preset first: it must not be baked either
     out = tmp_path / "out"
-    proc = run(BAKE_PRESET, good, preset, "--out-dir", out, *extra)
+    proc = run(BAKE_PRESET, good, preset, "--out-dir", out, *bad.extra)
     assert proc.returncode == 2, proc.stderr[-3000:]
     msg = message(proc)
     assert msg.startswith("bake_preset.py: error: "), msg
-    for word in expected:
+    if bad.extra:  # a command-line problem names the option
+        assert bad.field in msg, f"{bad.field!r} not in {msg!r}"
+    else:  # a preset problem names the file, then the field: FILE: FIELD: reason
+        assert f"{preset}: {bad.field}: " in msg, msg
+    for word in bad.words:
         assert word in msg, f"{word!r} not in {msg!r}"
-    if not extra:  # a preset problem names the file
-        assert str(preset) in msg, msg
     assert "Traceback" not in proc.stderr
     assert not out.exists() or list(out.iterdir()) == []
+
+
+def test_an_existing_output_without_force_exits_2_and_writes_nothing(tmp_path):
+    preset = write_preset(tmp_path, HOP)
+    good = write_preset(tmp_path, SPIN)
+    out = tmp_path / "out"
+    out.mkdir()
+    target = out / "hop.interpolating.csv"
+    target.write_text("mine")
+    before = snapshot(out)
+    proc = run(BAKE_PRESET, good, preset, "--out-dir", out)
+    assert proc.returncode == 2, proc.stderr[-3000:]
+    msg = message(proc)
+    assert msg.startswith("bake_preset.py: error: ") and f"{target}: output: " in msg and "--force" in msg, msg
+    assert "Traceback" not in proc.stderr
+    assert snapshot(out) == before, "only the file that was there, untouched"
+
+
+def test_an_out_dir_that_is_a_file_exits_2(tmp_path):
+    preset = write_preset(tmp_path, HOP)
+    out = tmp_path / "out"
+    out.write_text("a file")
+    proc = run(BAKE_PRESET, preset, "--out-dir", out)
+    assert proc.returncode == 2, proc.stderr[-3000:]
+    assert f"{out}: --out-dir: " in message(proc)
+    assert out.read_text() == "a file"
 
 
 def test_a_missing_preset_file_exits_2(tmp_path):

@@ -13,7 +13,7 @@ pytest.importorskip("matplotlib", reason="needs matplotlib (the 'plots' extra)")
 Image = pytest.importorskip("PIL.Image", reason="needs pillow (the 'plots' extra)")
 
 from canned_animations.core import animation as core_animation  # noqa: E402
-from canned_animations.core import examples  # noqa: E402
+from canned_animations.core import examples, splines  # noqa: E402
 from canned_animations.viz import plots  # noqa: E402
 
 #: A blank (one-colour) sheet has no variance; axes, lines and text give far more (0–1 grey values).
@@ -115,8 +115,20 @@ def test_junctions_tell_c0_from_c1():
 
 
 def test_control_polygon_shares_piece_ends():
+    assert plots.control_polygon is splines.control_polygon  # one implementation, shared with the viewport guides
     curve = core_animation.position_curves(_animation("figure_eight"))["interpolating"]
-    polygon = plots.control_polygon(curve)
+    polygon = splines.control_polygon(curve)
     cp = curve.control_points
     assert polygon.shape == (3 * cp.shape[0] + 1, 3)
     np.testing.assert_array_equal(polygon[::3], np.concatenate([cp[:, 0], cp[-1:, 3]]))
+    np.testing.assert_array_equal(polygon[1::3], cp[:, 1])
+    np.testing.assert_array_equal(polygon[2::3], cp[:, 2])
+
+
+def test_control_polygon_of_one_bezier_is_its_control_points():
+    keys = [{"time": float(i), "location": [float(i), float(i % 2), 0.0]} for i in range(5)]
+    data = {"format": "canned-animation", "version": 1, "name": "one_bezier", "keys": keys}
+    data["position"] = {"approximating": "bezier"}
+    curve = core_animation.position_curves(core_animation.from_dict(data))["approximating"]
+    assert isinstance(curve, splines.BezierCurve)
+    np.testing.assert_array_equal(splines.control_polygon(curve), curve.control_points)
