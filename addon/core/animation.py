@@ -144,22 +144,14 @@ def loads(text: str, *, source: str = "<string>") -> Animation:
     if not text.strip():
         raise PresetError(source, "", "the file is empty (expected a JSON object)")
     try:
-        data = json.loads(text, parse_constant=_refuse_constant)
-    except _NonFinite as exc:
-        raise PresetError(source, "", f"{exc.args[0]} is not allowed: every number must be finite") from None
+        # NaN / Infinity (not JSON, but Python writes them) parse to floats, so the validator refuses them at their
+        # field: "keys[1].location[1]: must be finite".
+        data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise PresetError(source, "", f"invalid JSON at line {exc.lineno} column {exc.colno}: {exc.msg}") from None
     except RecursionError:
         raise PresetError(source, "", "invalid JSON: nested too deeply") from None
     return from_dict(data, source=source)
-
-
-class _NonFinite(Exception):
-    pass
-
-
-def _refuse_constant(name: str):
-    raise _NonFinite(name)
 
 
 def from_dict(data: Any, *, source: str = "<memory>") -> Animation:

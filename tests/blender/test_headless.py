@@ -277,9 +277,9 @@ BAD_CASES = {
     "blank file": Bad("  \n", TOP, ("empty",)),
     "invalid json": Bad('{"format": "canned-animation", "version": 1,', TOP, ("invalid JSON", "line 1 column")),
     "not an object": Bad("[1, 2]", TOP, ("object",)),
-    # NaN / Infinity are refused while the JSON is parsed, before any field is read: the message names the top level.
-    "nan": Bad(json.dumps(_edit(_set("keys.1.location", [1, float("nan"), 0]))), TOP, ("NaN", "finite")),
-    "infinity": Bad(json.dumps(_edit(_set("keys.2.scale", [1, float("inf"), 1]))), TOP, ("Infinity", "finite")),
+    # NaN / Infinity (which Python's json writes) are refused at their field.
+    "nan": Bad(json.dumps(_edit(_set("keys.1.location", [1, float("nan"), 0]))), "keys[1].location[1]", ("finite",)),
+    "infinity": Bad(json.dumps(_edit(_set("keys.2.scale", [1, float("inf"), 1]))), "keys[2].scale[1]", ("finite",)),
     # Header fields
     "wrong version": Bad(_edit(_set("version", 2)), "version", ("unsupported version 2",)),
     "wrong format": Bad(_edit(_set("format", "animation")), "format", ("canned-animation",)),

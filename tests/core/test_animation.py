@@ -184,8 +184,6 @@ def test_constant_speed_and_easing_do_not_mix():
         ("", "empty"),
         ("   \n", "empty"),
         ("{", "invalid JSON at line 1"),
-        ('{"format": NaN}', "NaN is not allowed"),
-        ('{"a": Infinity}', "Infinity is not allowed"),
     ],
 )
 def test_text_refusals(text, reason):
@@ -193,11 +191,20 @@ def test_text_refusals(text, reason):
         anim.loads(text, source="t.json")
 
 
-def test_nan_in_a_vector_is_refused():
-    text = json.dumps(BASE).replace('"location": [1, 0, 0]', '"location": [1, NaN, 0]')
+@pytest.mark.parametrize(
+    ("old", "new", "path"),
+    [
+        ('"location": [1, 0, 0]', '"location": [1, NaN, 0]', "keys[1].location[1]"),
+        ('"fps": 24', '"fps": Infinity', "fps"),
+        ('"time": 0.5', '"time": -Infinity', "keys[1].time"),
+    ],
+)
+def test_nan_and_infinity_are_refused_at_their_field(old, new, path):
+    text = json.dumps(BASE).replace(old, new)
+    assert new in text
     with pytest.raises(anim.PresetError) as info:
         anim.loads(text, source="n.json")
-    assert "NaN" in info.value.reason
+    assert info.value.path == path and "finite" in info.value.reason and "NaN" in info.value.reason
 
 
 def test_load_names_the_file(tmp_path):
