@@ -162,8 +162,21 @@ def _horner(out: np.ndarray, coeffs, s: np.ndarray) -> None:
 # curve types
 
 
+class _Derivatives:
+    """``position`` / ``velocity`` / ``acceleration`` of a curve in time, from its ``evaluate(t, derivative=k)``."""
+
+    def position(self, t) -> np.ndarray:
+        return self.evaluate(t)
+
+    def velocity(self, t) -> np.ndarray:
+        return self.evaluate(t, derivative=1)
+
+    def acceleration(self, t) -> np.ndarray:
+        return self.evaluate(t, derivative=2)
+
+
 @dataclass(frozen=True, eq=False)
-class CubicBezierChain:
+class CubicBezierChain(_Derivatives):
     """K cubic Bezier pieces; piece k spans ``[times[k], times[k+1]]`` with control points ``control_points[k]``.
 
     In local time ``s = t - times[k]`` (``u = s / h_k``) piece k is ``sum_i B_i^3(u) C[k, i]``; evaluated in power
@@ -258,15 +271,6 @@ class CubicBezierChain:
             _horner(out[:, a : a + _BLOCK], c, s)
         return out.T
 
-    def position(self, t) -> np.ndarray:
-        return self.evaluate(t)
-
-    def velocity(self, t) -> np.ndarray:
-        return self.evaluate(t, derivative=1)
-
-    def acceleration(self, t) -> np.ndarray:
-        return self.evaluate(t, derivative=2)
-
     def continuity(self) -> list[Junction]:
         """One ``Junction`` per inner key time (and one at the seam, time ``times[-1]``, when closed)."""
         cp, h = self.control_points, np.diff(self.times)
@@ -281,7 +285,7 @@ class CubicBezierChain:
 
 
 @dataclass(frozen=True, eq=False)
-class BezierCurve:
+class BezierCurve(_Derivatives):
     """One Bezier curve of order n over ``[t0, t1]``: ``P(t) = sum_i B_i^n(u) P_i`` with ``u = (t - t0) / (t1 - t0)``.
 
     C-infinity inside; passes through the first and last control points only. Derivatives in units per second^k:
@@ -335,15 +339,6 @@ class BezierCurve:
         if q.shape[0] == 1:
             return np.repeat(q, u.shape[0], axis=0)
         return _bezier(q, u)
-
-    def position(self, t) -> np.ndarray:
-        return self.evaluate(t)
-
-    def velocity(self, t) -> np.ndarray:
-        return self.evaluate(t, derivative=1)
-
-    def acceleration(self, t) -> np.ndarray:
-        return self.evaluate(t, derivative=2)
 
     def continuity(self) -> list[Junction]:
         """No inner junctions; the seam junction when closed."""
