@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import importlib.util
+import re
 import sys
 import time
 import traceback
@@ -73,29 +74,29 @@ def submodule(name: str):
 class Output:
     name: str
     suffixes: tuple[str, ...]  # one file per suffix: NAME + suffix
-    write: Callable  # write(baked, targets: dict[suffix, Path], overwrite: bool) -> str (a detail for the log)
+    write: Callable  # write(baked, targets: dict[suffix, Path], overwrite: bool, args) -> str (a detail for the log)
 
 
-def _write_blend(baked, targets, overwrite):
+def _write_blend(baked, targets, overwrite, _args):
     export = submodule("blender.export")
     (path,) = targets.values()
     export.save_blend(path, overwrite=overwrite, actions=list(baked.actions.values()))
     return f"{path.name} ({len(baked.actions)} action assets)"
 
 
-def _write_fbx(baked, targets, overwrite):
+def _write_fbx(baked, targets, overwrite, _args):
     (path,) = targets.values()
     submodule("blender.export").export_fbx(path, [baked.object], overwrite=overwrite)
     return path.name
 
 
-def _write_glb(baked, targets, overwrite):
+def _write_glb(baked, targets, overwrite, _args):
     (path,) = targets.values()
     submodule("blender.export").export_glb(path, [baked.object], overwrite=overwrite)
     return path.name
 
 
-def _write_csv(baked, targets, overwrite):
+def _write_csv(baked, targets, overwrite, _args):
     write_csv = submodule("core.samples_csv").write_csv
     for variant in VARIANTS:
         write_csv(baked.samples[variant], targets[f".{variant}.csv"], overwrite=overwrite)
@@ -111,17 +112,21 @@ OUTPUTS: dict[str, Output] = {
 DEFAULT_FORMATS = ("blend", "fbx", "glb", "csv")
 
 
-def _write_plots(baked, targets, overwrite):
+def _write_plots(baked, targets, overwrite, _args):
     (path,) = targets.values()
     submodule("viz.plots").plot_sheet(baked.animation, path, overwrite=overwrite)
     return path.name
 
 
-def _write_preview(baked, targets, overwrite):
+def _write_preview(baked, targets, overwrite, args):
     preview = submodule("blender.preview")
     scene = baked.object.users_scene[0]
-    preview.render_contact_sheet(scene, baked.object, targets[".preview.png"], overwrite=overwrite)
-    preview.render_gif(scene, baked.object, targets[".gif"], overwrite=overwrite)
+    sheet = {"resolution": args.preview_size} if args.preview_size else {}
+    gif = {"resolution": args.gif_size} if args.gif_size else {}
+    preview.render_contact_sheet(
+        scene, baked.object, targets[".preview.png"], frames=args.preview_frames, overwrite=overwrite, **sheet
+    )
+    preview.render_gif(scene, baked.object, targets[".gif"], step=args.gif_step, overwrite=overwrite, **gif)
     return ", ".join(p.name for p in targets.values())
 
 
@@ -129,6 +134,23 @@ def _write_preview(baked, targets, overwrite):
 EXTRA_OUTPUTS = {"plots": ("matplotlib", "PIL"), "preview": ("PIL",)}
 OUTPUTS["plots"] = Output("plots", (".plots.png",), _write_plots)
 OUTPUTS["preview"] = Output("preview", (".preview.png", ".gif"), _write_preview)
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value} must be at least 1")
+    return value
+
+
+def _size(text: str) -> tuple[int, int]:
+    match = re.fullmatch(r"(\d+)x(\d+)", text.strip().lower())
+    if not match or not (16 <= int(match[1]) <= 4096 and 16 <= int(match[2]) <= 4096):
+        raise argparse.ArgumentTypeError(f"{text!r} must be WIDTHxHEIGHT, each 16 to 4096 pixels (e.g. 640x360)")
+    return int(match[1]), int(match[2])
 
 
 class _AddOutput(argparse.Action):
@@ -184,6 +206,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.set_defaults(extra_outputs=())
     parser.add_argument("--plots", action=_AddOutput, help="also write NAME.plots.png (matplotlib)")
     parser.add_argument("--preview", action=_AddOutput, help="also write NAME.preview.png and NAME.gif (Workbench)")
+    parser.add_argument("--preview-frames", type=_positive_int, default=8, help="avatars on the contact sheet (8)")
+    parser.add_argument("--preview-size", type=_size, help="contact sheet WIDTHxHEIGHT in pixels (640x360)")
+    parser.add_argument("--gif-size", type=_size, help="GIF WIDTHxHEIGHT in pixels (320x180)")
+    parser.add_argument("--gif-step", type=_positive_int, help="render every N-th frame into the GIF (auto: 2 or more)")
     parser.add_argument("--avatar", choices=("cube", "sphere"), help="avatar shape (default: the preset's)")
     parser.add_argument("--key-mode", choices=("sampled", "exact"), default="sampled", help="how keys are written")
     parser.add_argument("--force", action="store_true", help="replace existing output files")
@@ -308,18 +334,18 @@ def fresh_file() -> None:
     bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
 
 
-def run_job(job: Job, index: int, progress: Progress, *, key_mode: str, avatar: str | None, force: bool) -> int:
+def run_job(job: Job, index: int, progress: Progress, args) -> int:
     """Bake and write every output of one job; returns the number of files written."""
     t = time.perf_counter()
     fresh_file()
     progress.stage(index, job.name, "reset", time.perf_counter() - t, "empty file")
     t = time.perf_counter()
-    baked = bake_job(job, key_mode=key_mode, avatar=avatar)
+    baked = bake_job(job, key_mode=args.key_mode, avatar=args.avatar)
     progress.stage(index, job.name, "bake", time.perf_counter() - t, baked.summary())
     written = 0
     for name, targets in job.targets.items():
         t = time.perf_counter()
-        detail = OUTPUTS[name].write(baked, targets, force)
+        detail = OUTPUTS[name].write(baked, targets, args.force, args)
         progress.stage(index, job.name, name, time.perf_counter() - t, detail)
         written += len(targets)
     return written
@@ -330,7 +356,7 @@ def run_jobs(jobs: list[Job], args) -> int:
     start_blender()
     files = 0
     for index, job in enumerate(jobs, 1):
-        files += run_job(job, index, progress, key_mode=args.key_mode, avatar=args.avatar, force=args.force)
+        files += run_job(job, index, progress, args)
     return files
 
 

@@ -150,6 +150,17 @@ def test_bake_preset_flags_write_plots_and_previews_with_the_usual_rules(tmp_pat
     assert (out / "pendulum.gif").read_bytes() == b"mine"
     assert [p.name for p in out.iterdir()] == ["pendulum.gif"], "nothing may be written when a target exists"
 
+    # Resolution, avatars on the sheet and the GIF's frame step are options of the script too.
+    sized = run("--preview", "--force", "--preview-size", "400x240", "--gif-size", "160x96", "--gif-step", "6")
+    assert sized.returncode == 0, sized.stderr[-3000:]
+    from PIL import Image
+
+    with Image.open(out / "pendulum.preview.png") as sheet, Image.open(out / "pendulum.gif") as gif:
+        assert sheet.size == (400, 240) and gif.size == (160, 96)
+        assert gif.n_frames <= math.ceil(60 / 6)  # the 2.5 s loop is 60 frames + the seam, every 6th
+    bad = run("--preview", "--gif-size", "10x10")
+    assert bad.returncode == 2 and "--gif-size" in bad.stderr and "WIDTHxHEIGHT" in bad.stderr
+
 
 def test_gif_of_a_loop_leaves_out_the_seam_frame(scene, tmp_path):
     """A loop's last frame repeats its first pose: the GIF, which starts over there, shows the pose only once."""
