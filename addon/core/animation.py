@@ -11,6 +11,7 @@ axes). Every validation error is a :class:`PresetError` naming the file, the JSO
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -240,6 +241,7 @@ def from_dict(data: Any, *, source: str = "<memory>") -> Animation:
         if len(keys) < 3:
             v.fail("keys", f"a loop needs at least 3 keys (the last one is the seam), got {len(keys)}")
         _check_seam(v, keys)
+        keys[-1] = _seam_key(keys[0], keys[-1])
         _check_whole_frames(v, keys, fps)
     return Animation(
         name=name,
@@ -268,6 +270,8 @@ def _key(v: _Validator, raw: Any, path: str, previous: Key | None, default_order
     euler = euler_order = None
     if "rotation" in key:
         spec = v.mapping(key["rotation"], f"{path}.rotation")
+        if "quaternion" in spec and "euler" in spec:
+            v.fail(f"{path}.rotation", "give either quaternion or euler, not both")
         if "quaternion" in spec:
             v.allowed(spec, f"{path}.rotation", required={"quaternion"})
             q = np.array(v.vector(spec["quaternion"], f"{path}.rotation.quaternion", 4))
@@ -326,6 +330,19 @@ def _check_seam(v: _Validator, keys: list[Key]) -> None:
     gap = float(np.max(np.abs(np.subtract(first.scale, last.scale))))
     if gap > SEAM_TOLERANCE:
         v.fail(f"{path}.scale", f"in a loop the last key must repeat keys[0]'s scale (differs by {gap:g})")
+
+
+def _seam_key(first: Key, last: Key) -> Key:
+    """The seam key as exactly the first key's pose (it was checked to within SEAM_TOLERANCE): values typed with a
+    few decimals, or stored as float32 by Blender's UI, must not leave a gap the closed curves would refuse. The
+    quaternion keeps the seam's own sign (q and −q are one rotation); Euler angles stay as typed (270° vs −90°)."""
+    sign = 1.0 if np.dot(first.rotation, last.rotation) >= 0 else -1.0
+    return dataclasses.replace(
+        last,
+        location=first.location,
+        rotation=tuple(sign * c for c in first.rotation),
+        scale=first.scale,
+    )
 
 
 def _check_whole_frames(v: _Validator, keys: list[Key], fps: float) -> None:
@@ -463,17 +480,21 @@ def dump(animation: Animation, path: str | os.PathLike, *, overwrite: bool = Fal
 
 
 def frames_of(animation: Animation, fps: float | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """The integer frames covering the keys' time span at ``fps`` and their times (``frame / fps``)."""
+    """The integer frames that cover every key at ``fps`` and their times (``frame / fps``, the player's clock).
+
+    A first or last key between two frames is covered by the frame before / after it, which shows that key's pose
+    (``sample`` holds the first and last poses outside the keys' span), so a clip always starts at the first key's
+    pose and comes to rest at the last one's.
+    """
     fps = float(animation.fps if fps is None else fps)
     if not (math.isfinite(fps) and fps > 0):
         raise ValueError(f"fps must be a positive number, got {fps!r}")
     times = animation.times
     # A small slack so that a key time that is a whole frame in decimal (0.1 s at 30 fps) is not lost to rounding.
-    first = math.ceil(times[0] * fps - 1e-9)
-    last = math.floor(times[-1] * fps + 1e-9)
+    first = math.floor(times[0] * fps + 1e-9)
+    last = math.ceil(times[-1] * fps - 1e-9)
     frame = np.arange(first, last + 1)
-    time = np.clip(frame / fps, times[0], times[-1])
-    return frame, time
+    return frame, frame / fps
 
 
 def position_curves(animation: Animation) -> dict[str, Any]:
@@ -512,8 +533,9 @@ def sample(animation: Animation, fps: float | None = None) -> dict[str, Samples]
     frame, time = frames_of(animation, fps)
     fps = float(animation.fps if fps is None else fps)
     key_times = animation.times
+    held = np.clip(time, key_times[0], key_times[-1])  # frames just outside the keys hold the first / last pose
     easings = [k.easing or animation.easing for k in animation.keys[:-1]]
-    eased = time if all(e == "linear" for e in easings) else timing.retime_segments(time, key_times, easings)
+    eased = held if all(e == "linear" for e in easings) else timing.retime_segments(held, key_times, easings)
     points = np.array([k.location for k in animation.keys])
     scales = np.array([k.scale for k in animation.keys])
     shared_rotation = None if animation.constant_speed else _rotation_at(animation, eased)
@@ -521,7 +543,7 @@ def sample(animation: Animation, fps: float | None = None) -> dict[str, Samples]
     for variant in VARIANTS:
         family = animation.family(variant)
         path = _curve(animation, family, key_times, points)
-        warped = timing.constant_speed_times(path, time) if animation.constant_speed else eased
+        warped = timing.constant_speed_times(path, held) if animation.constant_speed else eased
         if np.ptp(scales, axis=0).max() == 0:  # constant scale: no curve needed (and no overshoot possible)
             scale = np.broadcast_to(scales[0], (len(time), 3)).copy()
         else:

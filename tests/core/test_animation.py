@@ -89,7 +89,7 @@ def test_base_preset_loads_and_normalises():
         (with_key(0, rotation={"quaternion": [1, 0, 0]}), "keys[0].rotation.quaternion", "must have 4 numbers"),
         (with_key(1, rotation={"euler": [0, 0, 90], "order": "XYX"}), "keys[1].rotation.order", "unknown value"),
         (with_key(1, rotation={"angles": [0, 0, 90]}), "keys[1].rotation", "either"),
-        (with_key(1, rotation={"euler": [0, 0, 90], "quaternion": [1, 0, 0, 0]}), "keys[1].rotation.euler", "unknown"),
+        (with_key(1, rotation={"euler": [0, 0, 90], "quaternion": [1, 0, 0, 0]}), "keys[1].rotation", "not both"),
         (with_key(1, scale=[1, 0, 1]), "keys[1].scale", "zero scale"),
         (with_key(1, easing="bouncy"), "keys[1].easing", "unknown value 'bouncy'"),
         (with_key(1, tme=1.0), "keys[1].tme", "unknown field"),
@@ -303,8 +303,30 @@ def test_sample_fps_override_and_fractional_start():
     data["keys"][0]["time"] = 0.01
     a = anim.from_dict(data, source="x.json")
     s = anim.sample(a, fps=10)["interpolating"]
-    assert s.frame[0] == 1 and s.frame[-1] == 20 and s.fps == 10
+    # The first key (0.01 s) lies between frames 0 and 1: frame 0 covers it and shows its pose.
+    assert s.frame[0] == 0 and s.frame[-1] == 20 and s.fps == 10
     assert np.allclose(s.time, s.frame / 10)
+    assert np.allclose(s.location[0], a.keys[0].location, atol=THROUGH_KEYS_TOL)
+
+
+def test_a_clip_comes_to_rest_on_its_last_key_between_frames():
+    data = preset()
+    data["keys"][-1]["time"] = 2.01  # frame 48.24 at 24 fps
+    a = anim.from_dict(data, source="x.json")
+    for s in anim.sample(a).values():
+        assert s.frame[-1] == 49 and s.time[-1] == pytest.approx(49 / 24)
+        assert np.allclose(s.location[-1], a.keys[-1].location, atol=THROUGH_KEYS_TOL)  # held, not cut short
+
+
+def test_a_loop_seam_typed_with_few_decimals_is_the_first_pose_exactly():
+    data = preset(loop=True)
+    data["keys"][3] = dict(data["keys"][0], time=2.0)
+    data["keys"][3]["location"] = [0, 0, 2 + 4e-7]  # within the seam tolerance, e.g. float32 from Blender's UI
+    data["keys"][3]["rotation"] = {"quaternion": [-1, 0, 0, 1e-7]}  # the other sign, and a hair off
+    a = anim.from_dict(data, source="loop.json")
+    assert a.keys[-1].location == a.keys[0].location
+    assert np.array_equal(np.negative(a.keys[-1].rotation), a.keys[0].rotation)
+    assert set(anim.sample(a)) == {"interpolating", "approximating"}  # the closed curves accept the seam
 
 
 def test_exact_chains_only_for_cubic_pieces_without_retiming():
