@@ -19,6 +19,7 @@ import importlib
 import importlib.util
 import re
 import sys
+import tempfile
 import time
 import traceback
 from collections.abc import Callable, Sequence
@@ -270,9 +271,15 @@ def load_presets(paths: Sequence[Path]) -> list[Job]:
         except (ValueError, OSError) as exc:  # anything else the loader lets through is still bad input
             raise BadInput(f"{path}: {exc}") from None
         if anim.name in seen:
+            if Path(path).resolve() == Path(seen[anim.name]).resolve():
+                raise BadInput(f"{path}: given twice")
             raise BadInput(
                 f"{path}: name: {anim.name!r} is also the name of {seen[anim.name]}; their files would clash"
             )
+        try:  # sample now, so that nothing is written for a run whose later preset cannot be baked
+            animation.sample(anim)
+        except ValueError as exc:
+            raise BadInput(f"{path}: keys: cannot be sampled: {exc}") from None
         seen[anim.name] = path
         jobs.append(Job(path, anim))
     if not jobs:
@@ -284,6 +291,7 @@ def plan(jobs: list[Job], out_dir: Path, formats: Sequence[str], *, force: bool,
     """Fill each job's targets and refuse (BadInput) an out-dir that is not a folder or an existing target."""
     if out_dir.exists() and not out_dir.is_dir():
         raise BadInput(f"{out_dir}: --out-dir: exists and is not a folder")
+    _check_writable(out_dir)
     for job in jobs:
         job.targets = {f: {s: out_dir / f"{job.name}{s}" for s in OUTPUTS[f].suffixes} for f in formats}
     if force:
@@ -291,6 +299,16 @@ def plan(jobs: list[Job], out_dir: Path, formats: Sequence[str], *, force: bool,
     for path in [p for job in jobs for p in job.paths()] + list(extra):
         if path.exists():
             raise BadInput(f"{path}: output: exists; pass --force to replace it")
+
+
+def _check_writable(out_dir: Path) -> None:
+    """Create ``out_dir`` if needed and make sure a file can be written in it, before any bake starts."""
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        probe = tempfile.NamedTemporaryFile(dir=out_dir, prefix=".canim-probe-", delete=True)  # noqa: SIM115
+        probe.close()
+    except OSError as exc:
+        raise BadInput(f"{out_dir}: --out-dir: cannot write there ({exc.strerror or exc})") from None
 
 
 # --------------------------------------------------------------------------------------------------------------------

@@ -1,0 +1,67 @@
+"""The headless script refuses, before writing anything, what cannot work: a preset given twice, an out-dir that
+cannot be written, a preset that loads but cannot be sampled."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("bpy")
+
+REPO = Path(__file__).resolve().parents[2]
+BAKE_PRESET = REPO / "blender_scripts" / "bake_preset.py"
+RUN_TIMEOUT = 300  # seconds one script run may take
+EXIT_BAD_INPUT = 2
+
+
+def run(*args) -> subprocess.CompletedProcess:
+    command = [sys.executable, str(BAKE_PRESET), *map(str, args)]
+    return subprocess.run(command, capture_output=True, text=True, timeout=RUN_TIMEOUT, cwd=REPO)
+
+
+def last_line(proc: subprocess.CompletedProcess) -> str:
+    return [line for line in proc.stderr.splitlines() if line.strip()][-1]
+
+
+def test_a_preset_given_twice(tmp_path):
+    preset = REPO / "presets" / "pendulum.json"
+    out = tmp_path / "out"
+    proc = run(preset, preset, "--out-dir", out)
+    assert proc.returncode == EXIT_BAD_INPUT
+    assert last_line(proc).endswith(f"{preset}: given twice")
+    assert not out.exists() or not list(out.iterdir())
+
+
+def test_an_out_dir_that_cannot_be_written(tmp_path):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+    proc = run(REPO / "presets" / "pendulum.json", "--out-dir", blocker / "sub")
+    assert proc.returncode == EXIT_BAD_INPUT
+    assert f"{blocker / 'sub'}: --out-dir: cannot write there" in last_line(proc)
+    assert "Traceback" not in proc.stderr
+
+
+def test_every_preset_is_sampled_before_anything_is_written(tmp_path, monkeypatch):
+    """A second preset that the sampler refuses stops the run before the first one's files are written."""
+    good = REPO / "presets" / "pendulum.json"
+    bad = tmp_path / "broken_sampler.json"
+    # A valid preset the loader accepts, made unsampleable by a module the script imports first (sitecustomize).
+    bad.write_text(good.read_text().replace('"name": "pendulum"', '"name": "broken_sampler"'))
+    hook = tmp_path / "hook"
+    hook.mkdir()
+    (hook / "sitecustomize.py").write_text(
+        "import canned_animations.core.animation as a\n"
+        "_sample = a.sample\n"
+        "def sample(animation, fps=None):\n"
+        "    if animation.name == 'broken_sampler':\n"
+        "        raise ValueError('a closed curve needs at least 3 keys')\n"
+        "    return _sample(animation, fps)\n"
+        "a.sample = sample\n"
+    )
+    monkeypatch.setenv("PYTHONPATH", str(hook))
+    out = tmp_path / "out"
+    proc = run(good, bad, "--out-dir", out, "--formats", "csv")
+    assert proc.returncode == EXIT_BAD_INPUT, proc.stderr[-2000:]
+    assert last_line(proc).endswith(f"{bad}: keys: cannot be sampled: a closed curve needs at least 3 keys")
+    assert not out.exists() or not list(out.iterdir())
