@@ -4,7 +4,8 @@
     python blender_scripts/demo.py --out-dir out [--no-pictures]
 
 It replaces its own previous output (the demo folder is disposable) and ends by listing what it wrote. Blender's own
-chatter (exporter and render logs on stdout) goes to OUT/bake.log; the progress lines stay on the terminal.
+chatter (exporter and render logs, software-GL warnings) goes to OUT/bake.log; the progress lines stay on the
+terminal.
 """
 
 from __future__ import annotations
@@ -74,7 +75,11 @@ def main(argv=None) -> int:
     command = [sys.executable, str(HERE / "bake_all.py"), "--out-dir", str(args.out_dir), "--library", "--force"]
     log_path = args.out_dir / "bake.log"
     with log_path.open("w", encoding="utf-8") as log:
-        code = subprocess.run(command + flags, stdout=log, check=False).returncode
+        # Progress lines (stderr) stay on the terminal; the software GL's harmless "EGL Error" lines join the log.
+        with subprocess.Popen(command + flags, stdout=log, stderr=subprocess.PIPE, text=True) as proc:
+            for line in proc.stderr:
+                (log if line.startswith("EGL Error") else sys.stderr).write(line)
+        code = proc.returncode
     if code != 0:
         print(f"demo: bake_all.py failed (exit {code}); Blender's output is in {log_path}", file=sys.stderr)
         return code
