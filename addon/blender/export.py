@@ -20,7 +20,7 @@ import bpy
 import numpy as np
 
 from ..core.fileio import atomic_output
-from . import compat
+from . import compat, gltf_fixups
 
 GUIDES_PREFIX = "CANIM_guides"
 #: Side of the square preview drawn for each action asset, pixels.
@@ -399,7 +399,8 @@ def export_fbx(path: str | os.PathLike, objects: Iterable[bpy.types.Object], *, 
 
 def export_glb(path: str | os.PathLike, objects: Iterable[bpy.types.Object], *, overwrite: bool = False) -> Path:
     """Export ``objects`` (meshes; guides skipped) to a binary glTF: one animation per action, named by the action,
-    sampled every frame with LINEAR interpolation, rotations as quaternions."""
+    sampled every frame with LINEAR interpolation, rotations as sign-continuous quaternions, each preset's
+    ``NAME.interpolating`` clip before its ``NAME.approximating`` one (see :mod:`.gltf_fixups`)."""
     objects = _exportable(objects)
     target = Path(path)
     with atomic_output(target, overwrite=overwrite) as tmp:
@@ -419,4 +420,7 @@ def export_glb(path: str | os.PathLike, objects: Iterable[bpy.types.Object], *, 
             )
         if "FINISHED" not in result:
             raise RuntimeError(f"{target}: the glTF exporter failed ({result})")
+        # Before the rename: rotations made sign-continuous (the exporter canonicalises each sample on its own, so
+        # q and -q alternate), and the interpolating clip put first (the one engines and three.js play by default).
+        gltf_fixups.fix_glb(tmp)
     return target

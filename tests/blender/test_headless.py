@@ -204,6 +204,9 @@ def test_glb_files_validate_and_match_the_csv(baked):
             tol=FILE_TOL,
             time_tol=TIME_TOL,
         )
+        assert [a["name"] for a in doc["animations"]] == [f"{name}.{v}" for v in VARIANTS], "interpolating first"
+        for key, dots in readers.rotation_dots(readers.animations(doc, binary)).items():
+            assert dots.min() >= 0.0, f"{name}.glb {key}: q -> -q after samples {np.flatnonzero(dots < 0).tolist()}"
         if have_validator:
             issues = readers.validate_gltf(path)["issues"]
             assert issues["numErrors"] == 0, issues["messages"][:10]
@@ -514,6 +517,27 @@ def test_bake_all_shipped_presets_to_every_format(tmp_path):
     names = [json.loads(p.read_text())["name"] for p in SHIPPED]
     expected = {"canned_animations.blend"} | {f"{n}{s}" for n in names for s in SUFFIXES}
     assert {p.name for p in out.iterdir()} == expected
+    for name in names:
+        # every rotation channel sign-continuous (the exporter flips crawling_bug, figure_eight, tumbling_cube), the
+        # through-the-keys clip first, and the channels still the CSV's
+        doc, binary = readers.load_glb(out / f"{name}.glb")
+        assert [a["name"] for a in doc["animations"]] == [f"{name}.{v}" for v in VARIANTS]
+        anims = readers.animations(doc, binary)
+        dots = readers.rotation_dots(anims)
+        assert sorted(dots) == sorted((f"{name}.{v}", f"{name}_avatar") for v in VARIANTS)
+        for key, d in dots.items():
+            assert len(d) > 0 and d.min() >= 0.0, f"{name}.glb {key}: q -> -q after samples {np.flatnonzero(d < 0)}"
+        csv = {v: readers.read_samples_csv(out / f"{name}.{v}.csv") for v in VARIANTS}
+        readers.check_y_up_channels(
+            anims,
+            csv,
+            f"{name}.glb",
+            name=name,
+            node=f"{name}_avatar",
+            zero_start=False,
+            tol=FILE_TOL,
+            time_tol=TIME_TOL,
+        )
     if readers.gltf_validator_dir() is not None:
         for name in names:
             issues = readers.validate_gltf(out / f"{name}.glb")["issues"]
