@@ -146,17 +146,24 @@ def euler_zxz(dpi: int):
 @figure("gimbal_lock")
 def gimbal_lock(dpi: int):
     fig = plots.new_figure((12.0, 4.4), dpi=dpi)
-    ax = fig.add_subplot(1, 2, 1, projection="3d")
+    grid = fig.add_gridspec(2, 2, height_ratios=(1.0, 0.16))
+    ax = fig.add_subplot(grid[0, 0], projection="3d")
     pairs = ((60.0, 0.0), (20.0, 40.0), (-10.0, 70.0))
     frames = [rotations.from_zxz(math.radians(a), 0.0, math.radians(g)) for a, g in pairs]
     for q in frames:
         plots.draw_frame(ax, q, labels=("X", "Y", "Z"), lw=1.5)
     spread = max(math.degrees(float(rotations.angle_between(frames[0], q))) for q in frames)
-    lines = "\n".join(f"α = {a:g}°, β = 0°, γ = {g:g}°" for a, g in pairs)
-    ax.text2D(0.02, 0.02, f"{lines}\n→ one and the same frame (differ by {spread:.0e}°)", transform=ax.transAxes)
     _axes3d(ax, "ZXZ at β = 0: the first and last turns are about the same axis;\nonly α + γ matters: one axis is lost")
+    # the numbers under the box, in an axes of their own (constrained layout keeps them clear of the 3-D box)
+    caption = fig.add_subplot(grid[1, 0])
+    caption.set_axis_off()
+    angles = ", ".join(f"({a:g}°, {g:g}°)".replace("-", "−") for a, g in pairs)
+    (total,) = {a + g for a, g in pairs}
+    text = f"β = 0° and (α, γ) = {angles}: α + γ = {total:g}° each time"
+    text += f"\n→ one and the same frame (they differ by {spread:.0e}°)"
+    caption.text(0.5, 0.5, text, ha="center", va="center", transform=caption.transAxes)
     data = plots.plot_data(_preset("gimbal_lock"))
-    right = fig.add_subplot(1, 2, 2)
+    right = fig.add_subplot(grid[:, 1])
     plots.draw_angular_speed(right, data, compare="slerp")
     right.set_title(
         "gimbal_lock preset (XYZ, pitch through 90°):\nEuler keys spin up near the lock; slerp turns evenly"
@@ -206,7 +213,8 @@ def long_way_round(dpi: int):
 @figure("quaternion_sphere")
 def quaternion_sphere(dpi: int):
     fig = plots.new_figure((12.0, 5.0), dpi=dpi)
-    left = fig.add_subplot(1, 2, 1)
+    grid = fig.add_gridspec(1, 2, width_ratios=(1.0, 1.3))
+    left = fig.add_subplot(grid[0, 0])
     theta = np.radians(np.linspace(0.0, 720.0, 361))
     q = rotations.from_axis_angle(np.array([0.0, 0.0, 1.0]), theta)
     left.plot(q[:, 0], q[:, 3], color="0.6")
@@ -223,7 +231,7 @@ def quaternion_sphere(dpi: int):
     left.set_title("turns about z: one full turn is half the circle;\nθ and θ + 360° are q and −q, the same rotation")
     left.grid(alpha=0.3)
 
-    right = fig.add_subplot(1, 2, 2, projection="3d")
+    right = fig.add_subplot(grid[0, 1], projection="3d")
     u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 40), np.linspace(0, np.pi, 20))
     right.plot_wireframe(np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v), color="0.85", lw=0.5)
     q0 = rotations.from_axis_angle(np.array([1.0, 0.0, 0.0]), math.radians(20.0))
@@ -233,9 +241,20 @@ def quaternion_sphere(dpi: int):
     short = rotations.slerp(q0, q1, t)
     # the power form q0 (q0⁻¹ q)^t never flips: towards −q1 it takes the long way round the sphere
     long = rotations.multiply(q0, rotations.power(rotations.multiply(rotations.inverse(q0), -q1), t))
+    # the arcs' true lengths: angles on the 4-D sphere (half the turns they make); the 3-D projection distorts them
+    arc_short = math.degrees(math.acos(float(rotations.dot(q0, q1))))
+    arc_long = math.degrees(math.acos(float(rotations.dot(q0, -q1))))
     w, x, z = 0, 1, 3  # the y component of these rotations is small: draw the (w, x, z) sphere
-    right.plot(short[:, w], short[:, x], short[:, z], color=hex_colour("handles"), lw=2.5, label="slerp: short arc")
-    right.plot(long[:, w], long[:, x], long[:, z], "--", color="black", lw=1.5, label="towards −q1: the long arc")
+    arcs = (
+        (short, "-", hex_colour("handles"), 2.5, "slerp q0 → q1: the short arc", arc_short),
+        (long, "--", "black", 1.5, "q0 → −q1: the long arc", arc_long),
+    )
+    for arc, style, colour, lw, label, angle in arcs:
+        words = f"{label}: {angle:.0f}°\n(a {2 * angle:.0f}° turn of the body)"
+        right.plot(arc[:, w], arc[:, x], arc[:, z], style, color=colour, lw=lw, label=words)
+        mid = arc[len(arc) // 2]
+        box = dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.85)
+        right.text(*mid[[w, x, z]], f"{angle:.0f}°", color=colour, fontsize=10, fontweight="bold", bbox=box, zorder=10)
     for p, name in ((q0, "q0"), (q1, "q1"), (-q1, "−q1")):
         right.scatter(p[w], p[x], p[z], color="black", s=20)
         right.text(p[w], p[x], p[z], f" {name}", fontsize=9)
@@ -250,7 +269,14 @@ def quaternion_sphere(dpi: int):
     right.set_title(
         "unit quaternions lie on a sphere (here 3 of its 4 dimensions);\nslerp follows the shorter great arc"
     )
-    right.legend(fontsize=8, loc="lower left")
+    # beside the sphere, not over the axis labels under it
+    right.legend(
+        fontsize=8,
+        loc="center left",
+        bbox_to_anchor=(1.02, 0.5),
+        title="arc lengths on the 4-D sphere",
+        title_fontsize=9,
+    )
     return fig
 
 

@@ -37,6 +37,16 @@ DENSE_KEYS = 40
 SHEET_SIZE = (12.0, 14.0)  # inches; the PNG is SHEET_SIZE * dpi pixels
 DEFAULT_DPI = 90
 PLANES = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}
+VIEW_NAMES = {"xy": "from above (x–y)", "xz": "from the side (x–z)", "yz": "from the front (y–z)"}
+#: An axis along which the path spans less than this share of its largest extent is flat: a view showing it would be
+#: (almost) a line, so the sheet shows the path's own plane instead (see :func:`sheet_views`).
+FLAT_SHARE = 0.02
+#: Keys whose labels would land closer than this share of the view's extent are labelled together ("0 = 8, 4").
+LABEL_MERGE_SHARE = 0.02
+#: Keys closer than this (metres) are the same point ("0 = 8": a loop's seam); farther apart only their views meet.
+SAME_POINT = 1e-6
+#: Where a key's label may sit, in points from the key, in order of preference (up-right first).
+LABEL_OFFSETS = ((4, 4), (0, 8), (-4, 4), (4, -4), (0, -8), (-4, -4), (8, 0), (-8, 0))
 COMPONENT_STYLES = ("-", "--", ":")  # x, y, z
 
 
@@ -147,17 +157,18 @@ def plot_sheet(
 ) -> Path:
     """Write the sheet ``NAME.plots.png`` of ``animation`` to ``path`` (``SHEET_SIZE * dpi`` pixels).
 
-    Rows: the path from above (x–y) and from the side (x–z) with keys and control polygons of both variants;
-    position against time; speed against time with the key times and C0 / C1 junctions; angular speed of the
-    chosen rotation interpolation (against a contrasting one) and each key's distance from both curves.
+    Rows: the path from above (x–y) and from the side (x–z) with keys and control polygons of both variants (for a
+    flat path, its own plane once per variant instead: :func:`sheet_views`); position against time; speed against
+    time with the key times and C0 / C1 junctions; angular speed of the chosen rotation interpolation (against a
+    contrasting one) and each key's distance from both curves.
     """
     if isinstance(dpi, bool) or not isinstance(dpi, int) or not 20 <= dpi <= 600:
         raise ValueError(f"dpi must be an integer between 20 and 600, got {dpi!r}")
     data = plot_data(animation, oversample=oversample)
     fig = new_figure(SHEET_SIZE, dpi=dpi)
     grid = fig.add_gridspec(4, 2, height_ratios=(1.5, 1.0, 1.0, 1.0))
-    draw_path(fig.add_subplot(grid[0, 0]), data, "xy")
-    draw_path(fig.add_subplot(grid[0, 1]), data, "xz", legend=False)
+    for column, view in enumerate(sheet_views(data)):
+        draw_path(fig.add_subplot(grid[0, column]), data, view.plane, variants=view.variants, **view.options)
     draw_position(fig.add_subplot(grid[1, :]), data)
     draw_speed(fig.add_subplot(grid[2, :]), data)
     draw_angular_speed(fig.add_subplot(grid[3, 0]), data)
@@ -175,12 +186,130 @@ def _title(animation: core_animation.Animation) -> str:
     )
 
 
+@dataclasses.dataclass(frozen=True)
+class PathView:
+    """One path panel of the sheet: a plane, the variants drawn in colour and the rest of :func:`draw_path`'s
+    keywords (title, reference, legend)."""
+
+    plane: str
+    variants: tuple
+    options: dict
+
+
+def path_extents(data: PlotData) -> np.ndarray:
+    """``(3,)`` metres the path spans along x, y, z (both variants' samples and the keys)."""
+    points = np.concatenate([data.keys] + [s.location for s in data.samples.values()])
+    return np.ptp(points, axis=0)
+
+
+def flat_axes(data: PlotData) -> list[int]:
+    """The axes (0, 1, 2) along which the path spans less than :data:`FLAT_SHARE` of its largest extent."""
+    extents = path_extents(data)
+    return [axis for axis in range(3) if extents[axis] <= FLAT_SHARE * max(float(extents.max()), 1e-12)]
+
+
+def sheet_views(data: PlotData) -> list[PathView]:
+    """The sheet's two path panels.
+
+    A path with extent along all three axes: from above (x–y) and from the side (x–z), both variants in each. A flat
+    path (:func:`flat_axes`; the bouncing ball has y = 0 throughout) would leave a view showing the flat axis a bare
+    line, so both panels show the path's own plane (its two widest axes), one variant in colour each with the other
+    thin grey behind: the curves and their control polygons apart, and the flat axis named in the titles.
+    """
+    flat = flat_axes(data)
+    if not flat:
+        return [
+            PathView("xy", VARIANTS, {"legend": True}),
+            PathView("xz", VARIANTS, {"legend": False}),
+        ]
+    extents = path_extents(data)
+    widest = sorted(sorted(range(3), key=lambda axis: -extents[axis])[:2])
+    plane = "".join("xyz"[axis] for axis in widest)
+    note = _flat_note(data, flat)
+    views = []
+    for k, variant in enumerate(VARIANTS):
+        other = tuple(v for v in VARIANTS if v != variant)
+        title = f"{VIEW_NAMES[plane]}: {variant} ({data.animation.family(variant)})"
+        title += f"\n{note}" if k == 0 else "\n(thin grey: the other curve, for comparison)"
+        views.append(PathView(plane, (variant,), {"reference": other, "title": title, "legend": True}))
+    return views
+
+
+def _flat_note(data: PlotData, flat: list[int]) -> str:
+    """ "(y = 0 m throughout: from above or from the front, the path is a line)" and the like (first panel's title)."""
+    extents = path_extents(data)
+    exact = all(extents[axis] < SAME_POINT for axis in flat)
+    if exact:
+        what = " and ".join(f"{'xyz'[axis]} = {float(data.keys[0, axis]) + 0.0:.3g} m" for axis in flat) + " throughout"
+    else:
+        what = " and ".join(f"{'xyz'[axis]} varies by only {extents[axis]:.2g} m" for axis in flat)
+    line = "a line" if exact else "almost a line"
+    if len(flat) > 1:
+        return f"({what}: the path is {'a straight line' if exact else 'almost a straight line'})"
+    hidden = [VIEW_NAMES[other].split(" (")[0] for other in ("xy", "xz") if flat[0] in PLANES[other]]
+    return f"({what}: {' or '.join(hidden)}, the path is {line})"
+
+
+def key_labels(data: PlotData, plane: str = "xy", *, variants=VARIANTS) -> list[tuple[float, float, str, tuple]]:
+    """``(x, y, text, offset)`` of the key labels of a path view on ``plane``; none beyond :data:`MAX_KEY_LABELS`.
+
+    Keys that meet in the view share one label: "=" joins keys at the same point (a loop's seam: "0 = 8"), "," keys
+    only one behind the other ("0 = 8, 4": the figure-eight's crossing from above, 1 m apart in z). Each label sits on
+    the side of its key (:data:`LABEL_OFFSETS`) farthest from the drawn curves.
+    """
+    keys = data.keys
+    if len(keys) > MAX_KEY_LABELS:
+        return []
+    i, j = PLANES[plane]
+    flat = keys[:, [i, j]]
+    curves = np.concatenate([data.samples[v].location[:, [i, j]] for v in variants] + [flat])
+    extent = max(float(np.ptp(curves, axis=0).max()), 1e-9)
+    groups: list[list[int]] = []
+    for index, point in enumerate(flat):
+        for group in groups:
+            if np.linalg.norm(flat[group[0]] - point) <= LABEL_MERGE_SHARE * extent:
+                group.append(index)
+                break
+        else:
+            groups.append([index])
+    labels = []
+    for group in groups:
+        same: list[list[int]] = []
+        for index in group:
+            for points in same:
+                if np.linalg.norm(keys[points[0]] - keys[index]) <= SAME_POINT:
+                    points.append(index)
+                    break
+            else:
+                same.append([index])
+        text = ", ".join(" = ".join(str(index) for index in points) for points in same)
+        x, y = (float(c) for c in flat[group[0]])
+        labels.append((x, y, text, _label_offset(np.array([x, y]), curves, extent)))
+    return labels
+
+
+def _label_offset(point: np.ndarray, curves: np.ndarray, extent: float) -> tuple:
+    """The first of :data:`LABEL_OFFSETS` (read as data directions) whose spot is clearest of the curves."""
+    reach = 0.05 * extent
+    best, clearance = LABEL_OFFSETS[0], -1.0
+    for offset in LABEL_OFFSETS:
+        direction = np.array(offset, dtype=float) / np.hypot(*offset)
+        spot = point + reach * direction
+        gap = float(np.min(np.linalg.norm(curves - spot, axis=1)))
+        if gap > clearance + 0.01 * extent:  # a clearly better spot; near-ties keep the earlier (preferred) one
+            best, clearance = offset, gap
+    return best
+
+
 # --------------------------------------------------------------------------------------------------------------------
 # Axes helpers (shared with blender_scripts/make_figures.py)
 
 
-def draw_path(ax, data: PlotData, plane: str = "xy", *, variants=VARIANTS, control=True, legend=True) -> None:
-    """Both paths projected on ``plane`` ("xy", "xz", "yz"), their control polygons and the keys."""
+def draw_path(
+    ax, data: PlotData, plane: str = "xy", *, variants=VARIANTS, reference=(), control=True, legend=True, title=None
+) -> None:
+    """The paths of ``variants`` projected on ``plane`` ("xy", "xz", "yz"), their control polygons and the keys
+    (labelled by :func:`key_labels`); the ``reference`` variants thin grey behind them."""
     if plane not in PLANES:
         raise ValueError(f"plane must be one of {', '.join(PLANES)}, got {plane!r}")
     i, j = PLANES[plane]
@@ -192,15 +321,24 @@ def draw_path(ax, data: PlotData, plane: str = "xy", *, variants=VARIANTS, contr
             cp = control_polygon(data.curves[variant])
             ax.plot(cp[:, i], cp[:, j], color=hex_colour(variant), lw=0.8, ls="--", alpha=0.55, zorder=2)
             ax.plot(cp[:, i], cp[:, j], "s", color=hex_colour(variant), ms=3.0, alpha=0.55, zorder=2)
+    for variant in reference:  # after the coloured curves in the legend, behind them in the picture
+        loc = data.samples[variant].location
+        ax.plot(loc[:, i], loc[:, j], color="0.6", lw=1.0, label=f"{variant} (for comparison)", zorder=1)
     keys = data.keys
     ax.plot(keys[:, i], keys[:, j], "o", color=hex_colour("keys"), ms=2 if data.dense else 5, label="keys", zorder=4)
-    if len(keys) <= MAX_KEY_LABELS:
-        for index, key in enumerate(keys[: -1 if data.animation.loop else None]):
-            ax.annotate(str(index), (key[i], key[j]), xytext=(4, 4), textcoords="offset points", fontsize=8)
+    for x, y, text, (dx, dy) in key_labels(data, plane, variants=tuple(variants) + tuple(reference)):
+        if dx == 0:  # straight above or below: a long label ("0 = 8, 4") goes higher to clear curves beside the key
+            dy = float(np.copysign(max(abs(dy), 2.0 * len(text)), dy))
+        ha = "left" if dx > 0 else "right" if dx < 0 else "center"
+        va = "bottom" if dy > 0 else "top" if dy < 0 else "center"
+        box = dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.75) if "," in text else None
+        ax.annotate(
+            text, (x, y), xytext=(dx, dy), textcoords="offset points", fontsize=8, ha=ha, va=va, bbox=box, zorder=5
+        )
     ax.set_xlabel(f"{'xyz'[i]} (m)")
     ax.set_ylabel(f"{'xyz'[j]} (m)")
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set_title({"xy": "from above (x–y)", "xz": "from the side (x–z)", "yz": "from the front (y–z)"}[plane])
+    ax.set_title(VIEW_NAMES[plane] if title is None else title)
     ax.grid(alpha=0.3)
     if legend:
         ax.plot([], [], "s--", color=hex_colour("control"), ms=3, lw=0.8, label="control polygons")

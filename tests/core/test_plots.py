@@ -132,3 +132,38 @@ def test_control_polygon_of_one_bezier_is_its_control_points():
     curve = core_animation.position_curves(core_animation.from_dict(data))["approximating"]
     assert isinstance(curve, splines.BezierCurve)
     np.testing.assert_array_equal(splines.control_polygon(curve), curve.control_points)
+
+
+def test_a_flat_path_is_shown_in_its_own_plane_once_per_variant():
+    """The bouncing ball has y = 0 throughout: no panel looks at it from above (a bare line); both show x–z."""
+    data = plots.plot_data(_animation("bouncing_ball"))
+    assert plots.flat_axes(data) == [1]
+    views = plots.sheet_views(data)
+    assert [v.plane for v in views] == ["xz", "xz"]
+    assert [v.variants for v in views] == [("interpolating",), ("approximating",)]
+    assert [v.options["reference"] for v in views] == [("approximating",), ("interpolating",)]
+    assert "y = 0 m throughout" in views[0].options["title"]
+
+
+def test_a_path_with_depth_keeps_the_views_from_above_and_the_side():
+    data = plots.plot_data(_animation("figure_eight"))
+    assert plots.flat_axes(data) == []
+    assert [(v.plane, v.variants) for v in plots.sheet_views(data)] == [("xy", plots.VARIANTS), ("xz", plots.VARIANTS)]
+
+
+def test_keys_that_meet_in_a_view_share_one_label():
+    """The figure-eight's seam (key 8 = key 0) and key 4 are all at the crossing from above, 1 m apart in z."""
+    data = plots.plot_data(_animation("figure_eight"))
+    above = {text: (x, y) for x, y, text, _ in plots.key_labels(data, "xy")}
+    assert sorted(above) == ["0 = 8, 4", "1", "2", "3", "5", "6", "7"]
+    np.testing.assert_allclose(above["0 = 8, 4"], (0.0, 0.0), atol=1e-9)
+    side = [text for _, _, text, _ in plots.key_labels(data, "xz")]
+    assert "0 = 8" in side and "4" in side
+    crossing = next(offset for _, _, text, offset in plots.key_labels(data, "xy") if text == "0 = 8, 4")
+    assert crossing[0] == 0  # straight above or below the crossing, between the arms of the eight
+
+
+def test_the_sheet_of_a_flat_path_keeps_its_size(tmp_path):
+    path = plots.plot_sheet(_animation("bouncing_ball"), tmp_path / "b.plots.png", dpi=DPI)
+    with Image.open(path) as im:
+        assert im.size == (round(plots.SHEET_SIZE[0] * DPI), round(plots.SHEET_SIZE[1] * DPI))
