@@ -404,13 +404,23 @@ def test_one_existing_target_blocks_the_whole_run(tmp_path):
     assert sorted(p.name for p in out.iterdir()) == ["hop.approximating.csv", "hop.glb", "hop.interpolating.csv"]
 
 
-def test_any_other_failure_exits_1(tmp_path):
+def test_any_other_failure_exits_1(tmp_path, monkeypatch):
+    """A failure that is not the input's fault (here a CSV writer that breaks mid-run) exits 1, leaves no file."""
     preset = write_preset(tmp_path, HOP)
-    blocker = tmp_path / "a_file"
-    blocker.write_text("not a folder")
-    proc = run(BAKE_PRESET, preset, "--out-dir", blocker / "sub", "--formats", "csv")
+    hook = tmp_path / "hook"
+    hook.mkdir()
+    (hook / "sitecustomize.py").write_text(
+        "import canned_animations.core.samples_csv as m\n"
+        "def write_csv(*args, **kwargs):\n"
+        "    raise RuntimeError('disk controller on fire')\n"
+        "m.write_csv = write_csv\n"
+    )
+    monkeypatch.setenv("PYTHONPATH", str(hook))
+    out = tmp_path / "out"
+    proc = run(BAKE_PRESET, preset, "--out-dir", out, "--formats", "csv")
     assert proc.returncode == 1, proc.stderr[-3000:]
-    assert message(proc).startswith("bake_preset.py: failed: ")
+    assert message(proc) == "bake_preset.py: failed: RuntimeError: disk controller on fire"
+    assert not [p for p in out.iterdir()]
 
 
 # --------------------------------------------------------------------------------------------------------------------
