@@ -4,14 +4,17 @@ sidebar drawing without errors on the "Canned" tab; and the README screenshot (`
 Run inside the real Blender with a virtual screen (the project is bound at /project), from the project root:
 
     /work/shared/tools/real-blender shot out/ui_check.png 40 --python /project/blender_scripts/ui_check.py
-    CLICKS="1371,782 1369,208" /work/shared/tools/real-blender shot docs/panel.png 15 \
-        --python /project/blender_scripts/ui_check.py -- --shot
+    CLICKS="1371,731 1369,156 1371,668" /work/shared/tools/real-blender shot docs/panel.png 15 \
+        --python /project/blender_scripts/ui_check.py -- --shot --guides
 
-(the clicks fold the Curves and Avatar sub-panels so that Bake and its report fit the 1600x900 screen).
+(the clicks fold the Curves, Avatar and Guides sub-panels so that Bake, its Key Mode and its report fit the 1600x900
+screen; ``--guides`` shows the viewport guides of the baked ball instead of Blender's motion path).
 
 The checks write ``out/ui_check.json`` (``{"passed": bool, "checks": [...]}``) and quit Blender; ``--shot`` leaves
 the window open on a baked bouncing ball with the sidebar showing the Canned tab. ``--zip PATH`` installs a built
-extension zip (as a user does) instead of loading the add-on from ``addon/``.
+extension zip (as a user does) instead of loading the add-on from ``addon/``. ``--preset NAME`` bakes another shipped
+preset for the shot (``--shot --preset crawling_bug --guides``: the dense case), ``--guides`` draws its viewport
+guides (``--handles``: with the tangent handles) and frames the whole path.
 """
 
 from __future__ import annotations
@@ -28,12 +31,14 @@ from mathutils import Euler
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULT = ROOT / "out" / "ui_check.json"
-PRESET = ROOT / "presets" / "bouncing_ball.json"
 TAB = "Canned"
 
 argv = sys.argv[sys.argv.index("--") + 1 :] if "--" in sys.argv else []
 SHOT = "--shot" in argv
 ZIP = argv[argv.index("--zip") + 1] if "--zip" in argv else None
+PRESET = ROOT / "presets" / f"{argv[argv.index('--preset') + 1] if '--preset' in argv else 'bouncing_ball'}.json"
+GUIDES = "--guides" in argv or "--handles" in argv
+HANDLES = "--handles" in argv
 
 draw_errors: list[str] = []
 draws: dict[str, int] = {}
@@ -231,9 +236,12 @@ def prepare_shot():
         bpy.ops.canim.bake()
         scene = bpy.context.scene
         scene.canim.key_index = 1
-        # The baked path as a motion path (the interpolating animation, through every key).
-        bpy.ops.object.paths_calculate(display_type="RANGE", range="SCENE")
-        scene.frame_set(round(scene.canim.keys[4].time * scene.render.fps))
+        if GUIDES:
+            scene.canim.show_handles = HANDLES
+            scene.canim.show_guides = True
+        else:  # the baked path as a motion path (the interpolating animation, through every key)
+            bpy.ops.object.paths_calculate(display_type="RANGE", range="SCENE")
+        scene.frame_set(round(scene.canim.keys[min(4, len(scene.canim.keys) - 1)].time * scene.render.fps))
         # The 3D view alone in the window: the whole sidebar height for the panel.
         bpy.ops.screen.screen_full_area()
     bpy.app.timers.register(frame_view, first_interval=1.0)
@@ -243,12 +251,25 @@ def prepare_shot():
 def frame_view():
     _window, area, _region = view3d()
     open_sidebar(area)
+    # The whole height for the sidebar: no view header, tool settings or status bar above and below it.
+    area.spaces.active.show_region_header = False
+    area.spaces.active.show_region_tool_header = False
+    bpy.context.window_manager.windows[0].screen.show_statusbar = False
     view = area.spaces.active.region_3d
     view.view_perspective = "PERSP"
-    # From the front, a little from above; the path sits left of the sidebar.
-    view.view_rotation = Euler((math.radians(82), 0, 0)).to_quaternion()
-    view.view_location = (2.3, 0, 1.0)
-    view.view_distance = 5.0
+    if GUIDES:  # from above at an angle, the whole path left of the sidebar
+        canim = bpy.context.scene.canim
+        points = [tuple(k.location) for k in canim.keys]
+        lo = [min(p[i] for p in points) for i in range(3)]
+        hi = [max(p[i] for p in points) for i in range(3)]
+        size = max(h - low for h, low in zip(hi, lo, strict=True))
+        view.view_rotation = Euler((math.radians(50), 0, 0)).to_quaternion()
+        view.view_location = ((lo[0] + hi[0]) / 2 + 0.35 * size, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2)
+        view.view_distance = 1.6 * size + 1.0
+    else:  # from the front, a little from above; the path sits left of the sidebar
+        view.view_rotation = Euler((math.radians(82), 0, 0)).to_quaternion()
+        view.view_location = (2.3, 0, 1.0)
+        view.view_distance = 5.0
     area.spaces.active.overlay.show_floor = True
     bpy.app.timers.register(finish_shot, first_interval=1.0)
     return None

@@ -11,8 +11,12 @@ they show in Solid mode with either colour type.
 - :func:`on_show_guides_changed` is the update callback of the panel's ``show_guides`` toggle; keys the validator
   refuses leave no guides and their reason in ``scene.canim.guides_error``, which the Guides panel shows.
 
-Each key marker shows its number (from 1, as the panel's key list) and time in the viewport: it is named
-``key I @ T s`` and draws its name (``show_name``), so no text geometry is needed and the label always faces the view.
+Each key marker is named ``key I @ T s`` (I from 1, as the panel's key list) and draws its name (``show_name``), so no
+text geometry is needed and the label always faces the view. Dense presets stay readable: each marker is no bigger
+than a share of the steps to its neighbouring keys and of the avatar (:func:`marker_radii`), the lines are thinner
+than most markers, and only a subset of at most :data:`MAX_LABELS` markers shows its label (:func:`labelled_keys`:
+the first and the last key and every k-th, one per cluster); the others keep their name with ``show_name`` off.
+Tangent handles are thinner than the paths, with a small dot at each free end.
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ from dataclasses import dataclass, field
 import bmesh
 import bpy
 import numpy as np
+from mathutils import Matrix
 
 from ..core import animation as core_animation
 from ..core.splines import control_polygon
@@ -34,9 +39,23 @@ COLLECTION_NAME = GUIDES_PREFIX
 GUIDE_PROPERTY = "canim_guide"
 #: The paths are sampled this many times per frame (smooth lines also where the avatar moves fast).
 OVERSAMPLE = 4
-#: Line thickness (bevel radius) and key marker radius, as fractions of the path's largest extent.
+#: Line thickness (bevel radius) and key marker radius, as fractions of the path's largest extent (before the caps).
 LINE_FRACTION = 0.004
 MARKER_FRACTION = 0.015
+#: Marker radius caps: this share of the distance to the previous and to the next key (markers never merge, the path
+#: shows between them) and of the avatar's size (a marker never hides the avatar).
+MARKER_SPACING_FRACTION = 0.3
+MARKER_AVATAR_FRACTION = 0.25
+#: The paths are at most this share of the median marker radius thick (the markers stand out of the line).
+LINE_MARKER_FRACTION = 0.5
+#: Thickness of the control polygon and of the tangent handles, and radius of the handles' end dots, per path thickness.
+POLYGON_LINE_FRACTION = 0.5
+HANDLE_LINE_FRACTION = 0.3
+HANDLE_DOT_FRACTION = 1.0
+#: At most this many key markers show their label in the viewport (more pile up into an unreadable block), and no two
+#: labelled keys closer than this share of the keys' largest extent (a cluster of keys gets one label).
+MAX_LABELS = 16
+LABEL_SPACING_FRACTION = 0.12
 
 
 @dataclass
@@ -47,11 +66,20 @@ class Guides:
     paths: dict = field(default_factory=dict)  # variant -> curve object
     polygons: dict = field(default_factory=dict)  # variant -> curve object (control polygon)
     handles: dict = field(default_factory=dict)  # variant -> curve object (tangent handles), when asked for
+    handle_dots: dict = field(default_factory=dict)  # variant -> mesh object (a dot at each handle's free end)
     markers: list = field(default_factory=list)  # key markers, in key order
+    marker_radii: list = field(default_factory=list)  # per key, in key order
+    line: float = 0.0  # the paths' bevel radius
 
     @property
     def objects(self) -> list[bpy.types.Object]:
-        return [*self.paths.values(), *self.polygons.values(), *self.handles.values(), *self.markers]
+        return [
+            *self.paths.values(),
+            *self.polygons.values(),
+            *self.handles.values(),
+            *self.handle_dots.values(),
+            *self.markers,
+        ]
 
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -111,8 +139,9 @@ def show_guides(
     """Draw ``animation``'s guides into the scene's ``CANIM_guides`` collection, replacing what it held.
 
     Per variant a path (poly spline through the samples) and the control polygon of its Bezier pieces; one marker per
-    key, named and labelled in the viewport ``key I @ T s`` (I from 1); with ``handles`` also each key's tangent
-    handles (the segments from a piece's end points to their inner control points). ``obj`` (default: the scene's
+    key, named ``key I @ T s`` (I from 1), of :func:`marker_radii`, the :func:`labelled_keys` showing that label in
+    the viewport; with ``handles`` also each key's tangent handles (the segments from a piece's end points to their
+    inner control points, thinner than the paths) with a dot at each inner control point. ``obj`` (default: the scene's
     avatar of this animation) only places the guides: when the avatar has a parent, they sit in the parent's space, as
     the avatar's path does. Clears ``scene.canim.guides_error`` when the add-on is registered.
     """
@@ -124,27 +153,40 @@ def show_guides(
     curves = core_animation.position_curves(animation)
     key_points = np.array([k.location for k in animation.keys])
     extent = max(float(np.ptp(key_points, axis=0).max()), animation.avatar_size, 1e-3)
+    radii = marker_radii(animation)
+    line = min(LINE_FRACTION * extent, LINE_MARKER_FRACTION * float(np.median(radii)))
 
     collection = bpy.data.collections.new(COLLECTION_NAME)
     collection[GUIDE_PROPERTY] = animation.name
     collection.hide_render = True
     collection.hide_select = True  # a click in the viewport picks the avatar, not a guide
     scene.collection.children.link(collection)
-    result = Guides(collection)
-    line = LINE_FRACTION * extent
+    result = Guides(collection, marker_radii=radii.tolist(), line=line)
     for variant in core_animation.VARIANTS:
         tag = f"{animation.name}.{variant}"
         result.paths[variant] = poly_curve(
             f"{GUIDES_PREFIX}.path.{tag}", [samples[variant].location], variant, collection, bevel=line
         )
         result.polygons[variant] = poly_curve(
-            f"{GUIDES_PREFIX}.control.{tag}", [control_polygon(curves[variant])], "control", collection, bevel=line / 2
+            f"{GUIDES_PREFIX}.control.{tag}",
+            [control_polygon(curves[variant])],
+            "control",
+            collection,
+            bevel=POLYGON_LINE_FRACTION * line,
         )
         if handles:
+            segments = handle_segments(curves[variant])
             result.handles[variant] = poly_curve(
-                f"{GUIDES_PREFIX}.handles.{tag}", handle_segments(curves[variant]), "handles", collection, bevel=line
+                f"{GUIDES_PREFIX}.handles.{tag}", segments, "handles", collection, bevel=HANDLE_LINE_FRACTION * line
             )
-    result.markers = key_markers(animation, collection, radius=MARKER_FRACTION * extent)
+            result.handle_dots[variant] = dots(
+                f"{GUIDES_PREFIX}.handle_ends.{tag}",
+                np.array([seg[-1] for seg in segments]),
+                "handles",
+                collection,
+                radius=HANDLE_DOT_FRACTION * line,
+            )
+    result.markers = key_markers(animation, collection, radii=radii)
     space = _parent_space(obj)
     for guide in result.objects:
         guide[GUIDE_PROPERTY] = animation.name
@@ -154,6 +196,64 @@ def show_guides(
     if settings is not None and settings.guides_error:
         settings.guides_error = ""  # guides are drawn: nothing to complain about any more
     return result
+
+
+def marker_radii(animation: core_animation.Animation) -> np.ndarray:
+    """Each key marker's radius ``(n,)``: :data:`MARKER_FRACTION` of the keys' largest extent, but at most
+    :data:`MARKER_SPACING_FRACTION` of the distance to the previous and to the next key (where that key is at another
+    place) and :data:`MARKER_AVATAR_FRACTION` of the avatar's size. Dense stretches get small markers, sparse ones
+    keep readable ones."""
+    points = np.array([k.location for k in animation.keys], dtype=np.float64)
+    extent = max(float(np.ptp(points, axis=0).max()), animation.avatar_size, 1e-3)
+    steps = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    steps[steps <= 1e-9 * extent] = np.inf  # a key that holds the previous one's place shares its marker's spot
+    nearest = np.full(len(points), np.inf)
+    nearest[:-1] = steps
+    nearest[1:] = np.minimum(nearest[1:], steps)
+    radius = np.minimum(MARKER_FRACTION * extent, MARKER_SPACING_FRACTION * nearest)
+    return np.minimum(radius, MARKER_AVATAR_FRACTION * animation.avatar_size)
+
+
+def labelled_keys(points, *, limit: int = MAX_LABELS, spacing: float | None = None) -> list[int]:
+    """The 0-based keys whose marker shows its label, sorted: the first, the last and every k-th key (k = 1 up to
+    ``limit`` keys, else the smallest k that keeps the count within ``limit``), but none within ``spacing`` (default
+    :data:`LABEL_SPACING_FRACTION` of the points' largest extent) of a key labelled before it, the first and the last
+    taking precedence: a cluster of keys (a bounce's contact, a loop's seam on its first key) gets one label, as two
+    labels in one spot are unreadable."""
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    n = len(points)
+    if isinstance(limit, bool) or not isinstance(limit, int) or limit < 2:
+        raise ValueError(f"limit must be an integer of at least 2 (the first and the last key), got {limit!r}")
+    if n == 0:
+        return []
+    if spacing is None:
+        spacing = LABEL_SPACING_FRACTION * float(np.ptp(points, axis=0).max())
+    step = 1 if n <= limit else -(-(n - 1) // (limit - 2))  # ceil: multiples of step in [0, n-1], plus n-1
+    shown: list[int] = []
+    for i in dict.fromkeys([0, n - 1, *range(step, n - 1, step)]):
+        if all(np.linalg.norm(points[i] - points[j]) > spacing for j in shown):
+            shown.append(i)
+    return sorted(shown)
+
+
+def dots(
+    name: str, centres: np.ndarray, colour: str, collection: bpy.types.Collection, *, radius: float
+) -> bpy.types.Object:
+    """One mesh object with a small sphere of ``radius`` at each of ``centres`` ``(m, 3)``, coloured like a guide."""
+    mesh = bpy.data.meshes.new(name)
+    mesh[GUIDE_PROPERTY] = True
+    bm = bmesh.new()
+    try:
+        for centre in np.asarray(centres, dtype=np.float64).reshape(-1, 3):
+            bmesh.ops.create_icosphere(bm, subdivisions=1, radius=radius, matrix=Matrix.Translation(centre.tolist()))
+        bm.to_mesh(mesh)
+    finally:
+        bm.free()
+    mesh.materials.append(guide_material(colour))
+    obj = bpy.data.objects.new(name, mesh)
+    obj.color = (*COLOURS[colour], 1.0)
+    collection.objects.link(obj)
+    return obj
 
 
 def handle_segments(curve) -> list[np.ndarray]:
@@ -209,22 +309,26 @@ def marker_name(index: int, key: core_animation.Key) -> str:
     return f"key {index + 1} @ {key.time:.3f} s"
 
 
-def key_markers(animation: core_animation.Animation, collection, *, radius: float) -> list[bpy.types.Object]:
-    """One small sphere per key at its location, sharing one mesh, showing its :func:`marker_name` in the viewport."""
+def key_markers(animation: core_animation.Animation, collection, *, radii) -> list[bpy.types.Object]:
+    """One small sphere per key at its location, of its radius in ``radii`` (a shared unit sphere, scaled), named
+    :func:`marker_name`; the markers of :func:`labelled_keys` show that name in the viewport."""
     mesh = bpy.data.meshes.new(f"{GUIDES_PREFIX}.key_marker")
     mesh[GUIDE_PROPERTY] = True
     bm = bmesh.new()
     try:
-        bmesh.ops.create_icosphere(bm, subdivisions=2, radius=radius)
+        bmesh.ops.create_icosphere(bm, subdivisions=2, radius=1.0)
         bm.to_mesh(mesh)
     finally:
         bm.free()
     mesh.materials.append(guide_material("keys"))
+    labelled = set(labelled_keys([k.location for k in animation.keys]))
     markers = []
     for index, key in enumerate(animation.keys):
         marker = bpy.data.objects.new(marker_name(index, key), mesh)
-        marker.show_name = True  # the number and time, drawn beside the marker (viewport only, never rendered)
+        # The number and time, drawn beside the marker (viewport only, never rendered), for a readable subset.
+        marker.show_name = index in labelled
         marker.location = key.location
+        marker.scale = (float(radii[index]),) * 3
         marker.color = (*COLOURS["keys"], 1.0)
         collection.objects.link(marker)
         markers.append(marker)
@@ -257,9 +361,9 @@ def on_show_guides_changed(settings, context) -> None:
 
     try:
         animation = properties.animation_from_settings(settings)
-    except ValueError as exc:
+        show_guides(scene, animation, handles=settings.show_handles)
+    except ValueError as exc:  # the validator's refusal, or one from the core's curves that it let through
         remove_guides(scene)
         settings.guides_error = properties.panel_error(exc)
         return
-    show_guides(scene, animation, handles=settings.show_handles)
     settings.guides_error = ""

@@ -23,7 +23,7 @@ from .properties import (
     animation_from_settings,
     euler_degrees,
     frame_label,
-    key_words,
+    panel_error,
     quiet,
     sort_keys,
 )
@@ -236,14 +236,16 @@ class CANIM_OT_bake(bpy.types.Operator):
         obj, why = _avatar(context)
         if obj is None:
             return _fail(self, f"cannot bake: {why}")
+        # Every refusal in the panel's words (keys from 1, fields by name): the validator's, and the core's for keys
+        # the validator let through.
         try:
             animation = animation_from_settings(settings)
-        except core_animation.PresetError as exc:
-            return _fail(self, key_words(f"cannot bake: {exc.path}: {exc.reason}"))
+        except ValueError as exc:
+            return _fail(self, f"cannot bake: {panel_error(exc)}")
         try:
             result = bake.bake_animation(animation, scene=context.scene, obj=obj, key_mode=settings.key_mode)
         except ValueError as exc:
-            return _fail(self, key_words(f"cannot bake: {exc}"))
+            return _fail(self, f"cannot bake: {panel_error(exc)}")
         except Exception as exc:  # a bug, not an input error: keep the traceback for the console, report in the UI
             traceback.print_exc()
             return _fail(self, f"bake failed ({type(exc).__name__}: {exc}); see the console")

@@ -17,8 +17,12 @@ FPS_TOL = 1e-6
 
 
 def _wrapped_labels(layout, context, text: str, icon: str) -> None:
-    """``text`` as labels wrapped to the sidebar's width (labels do not wrap), ``icon`` on the first line."""
-    chars = max(16, int(context.region.width / (7 * context.preferences.view.ui_scale)))
+    """``text`` as labels wrapped to the sidebar's width (labels do not wrap), ``icon`` on the first line.
+
+    About 7 pixels a character, less the icon column, the panel's margins and the tab strip (a line that does not fit
+    is cut with an ellipsis)."""
+    scale = context.preferences.view.ui_scale
+    chars = max(16, int((context.region.width - 48 * scale) / (7 * scale)))
     col = layout.column(align=True)
     for i, line in enumerate(textwrap.wrap(text, chars)):
         col.label(text=line, icon=icon if i == 0 else "BLANK1")
@@ -76,11 +80,25 @@ class VIEW3D_PT_canim_main(_CannedPanel, bpy.types.Panel):
         col.prop(settings, "name")
         if not core_animation.NAME_PATTERN.fullmatch(settings.name):
             col.label(text="Name: use a-z, 0-9 and _ only", icon="ERROR")
-        col.prop(settings, "description", text="About")
 
 
 class _SubPanel(_CannedPanel):
     bl_parent_id = "VIEW3D_PT_canim_main"
+
+
+class VIEW3D_PT_canim_about(_SubPanel, bpy.types.Panel):
+    """The animation's description: read in full (wrapped over label lines, as a text field cuts it), edited below.
+    Closed by default: a preset's description runs to a dozen lines, which would push the working panels down."""
+
+    bl_label = "About"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        settings = context.scene.canim
+        layout = self.layout
+        if settings.description:
+            _wrapped_labels(layout, context, settings.description, "INFO")
+        layout.prop(settings, "description", text="", icon="GREASEPENCIL")
 
 
 class VIEW3D_PT_canim_avatar(_SubPanel, bpy.types.Panel):
@@ -189,7 +207,6 @@ class VIEW3D_PT_canim_curves(_SubPanel, bpy.types.Panel):
         col.prop(settings, "euler_order")
         col.separator()
         col.prop(settings, "fps")
-        col.row().prop(settings, "key_mode", expand=True)
 
 
 class VIEW3D_PT_canim_bake(_SubPanel, bpy.types.Panel):
@@ -198,6 +215,8 @@ class VIEW3D_PT_canim_bake(_SubPanel, bpy.types.Panel):
     def draw(self, context):
         settings = context.scene.canim
         layout = self.layout
+        col = _split_column(layout)
+        col.row().prop(settings, "key_mode", expand=True)  # a bake choice: how the actions' keys are written
         row = layout.row()
         row.scale_y = 1.4
         row.operator("canim.bake", icon="RENDER_ANIMATION")
@@ -214,8 +233,9 @@ class VIEW3D_PT_canim_bake(_SubPanel, bpy.types.Panel):
 
 
 class VIEW3D_PT_canim_guides(_SubPanel, bpy.types.Panel):
+    """Open, and above Bake (the panels stack in :data:`CLASSES` order): a view aid while the keys are edited."""
+
     bl_label = "Guides"
-    bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
         settings = context.scene.canim
@@ -233,9 +253,10 @@ class VIEW3D_PT_canim_guides(_SubPanel, bpy.types.Panel):
 CLASSES = (
     CANIM_UL_keys,
     VIEW3D_PT_canim_main,
+    VIEW3D_PT_canim_about,
     VIEW3D_PT_canim_avatar,
     VIEW3D_PT_canim_keys,
     VIEW3D_PT_canim_curves,
-    VIEW3D_PT_canim_bake,
     VIEW3D_PT_canim_guides,
+    VIEW3D_PT_canim_bake,
 )

@@ -154,19 +154,21 @@ class CANIM_PG_key(bpy.types.PropertyGroup):
         name="Time (s)",
         description="Time of the key in seconds (the list stays sorted by time)",
         min=0.0,
-        precision=3,
+        precision=4,
         step=10,
         update=_time_changed,
     )
-    location: FloatVectorProperty(name="Location", size=3, subtype="TRANSLATION", unit="LENGTH")
+    # With a unit Blender reads the precision as significant digits: 6 shows 4 decimals up to 99.9999 m (trailing zeros
+    # dropped), so a keyed 1.1234 m reads 1.1234 m, not 1.12 m.
+    location: FloatVectorProperty(name="Location", size=3, subtype="TRANSLATION", unit="LENGTH", precision=6)
     rotation_input: EnumProperty(name="Orientation", items=ROTATION_INPUT_ITEMS, default="EULER")
     # Degrees, not radians: what the user and the preset typed is kept exactly (359 stays 359).
     euler: FloatVectorProperty(
-        name="Euler (degrees)",
-        description="Euler angles in degrees, Blender's convention",
+        name="Euler °",
+        description="Euler angles in degrees (°), Blender's convention",
         size=3,
         subtype="XYZ",
-        precision=2,
+        precision=3,
         step=100,
         update=_euler_changed,
     )
@@ -183,7 +185,7 @@ class CANIM_PG_key(bpy.types.PropertyGroup):
     use_scale: BoolProperty(
         name="Scale", description="The key sets a scale (otherwise it holds the previous key's)", default=False
     )
-    scale: FloatVectorProperty(name="Scale", size=3, subtype="XYZ", default=(1.0, 1.0, 1.0))
+    scale: FloatVectorProperty(name="Scale", size=3, subtype="XYZ", default=(1.0, 1.0, 1.0), precision=4)
     easing: EnumProperty(
         name="Easing", description="Easing of the segment that starts at this key", items=KEY_EASING_ITEMS
     )
@@ -228,7 +230,12 @@ class CANIM_PG_settings(bpy.types.PropertyGroup):
         default="XYZ",
     )
     fps: FloatProperty(name="FPS", default=24.0, min=0.01, max=1000.0, precision=3, step=100)
-    key_mode: EnumProperty(name="Keys", items=KEY_MODE_ITEMS, default="sampled")
+    key_mode: EnumProperty(
+        name="Key Mode",
+        description="How the bake writes the actions' keys",
+        items=KEY_MODE_ITEMS,
+        default="sampled",
+    )
 
     last_preset: StringProperty(name="Preset", description="The preset loaded last", default="")
     last_report: StringProperty(name="Last Bake", default="")
@@ -285,11 +292,61 @@ def key_words(message: str) -> str:
     return re.sub(r"keys\[(\d+)\]", lambda m: f"key {int(m.group(1)) + 1}", message)
 
 
+#: The core's ValueError messages that keys the validator let through can raise (arrays ``quats[-1]``, keys counted
+#: from 0), in the panel's words: ``(pattern, replacement)``, the whole message matched.
+_CORE_MESSAGES = (
+    (
+        r"quats: closed=True needs quats\[-1\] == quats\[0\].*",
+        "key orientations: in a loop the last key (the seam) must have the first key's orientation",
+    ),
+    (
+        r"euler_keys: closed=True needs the last key to equal the first.*",
+        "key Euler angles: in a loop the last key (the seam) must have the first key's orientation",
+    ),
+    (
+        r"closed curve: the last key \(the seam\) must equal the first.*",
+        "key locations or scales: in a loop the last key (the seam) must repeat the first key's location and scale",
+    ),
+    (
+        r"a closed curve needs at least (\d+) keys.*, got (\d+)",
+        r"keys: a loop needs at least \1 keys (the last repeats the first), got \2",
+    ),
+    (
+        r"quats: zero quaternion at key (\d+)",
+        lambda m: f"key {int(m[1]) + 1}.rotation: the quaternion is zero (it gives no orientation)",
+    ),
+    (
+        r"times must be strictly increasing \(key (\d+): (\S+) after (\S+)\)",
+        lambda m: f"key {int(m[1]) + 1}.time: times must strictly increase ({m[2]} s after {m[3]} s)",
+    ),
+)
+#: The core's argument names, for its other messages.
+_CORE_NAMES = {
+    "quats": "key orientations",
+    "euler_keys": "key Euler angles",
+    "eulers": "key Euler angles",
+    "points": "key locations",
+    "times": "key times",
+}
+
+
+def core_words(message: str) -> str:
+    """A message of the core's in the panel's words: its arrays named as the panel's fields, keys counted from 1."""
+    for pattern, replacement in _CORE_MESSAGES:
+        match = re.fullmatch(pattern, message)
+        if match:
+            return match.expand(replacement) if isinstance(replacement, str) else replacement(match)
+    message = re.sub(r"\bclosed=True\b", "a loop", key_words(message))
+    return re.sub(r"^(" + "|".join(_CORE_NAMES) + r")\b", lambda m: _CORE_NAMES[m[1]], message)  # the subject
+
+
 def panel_error(exc: ValueError) -> str:
-    """What the panel says about keys the validator refuses: ``"key 3.time: times must strictly increase ..."``."""
+    """What the panel says about keys it cannot use, for the bake and the guides alike: the validator's refusal
+    (``"key 3.time: times must strictly increase ..."``) or, for keys it let through, the core's
+    (:func:`core_words`)."""
     if isinstance(exc, core_animation.PresetError):
         return key_words(f"{exc.path}: {exc.reason}")
-    return key_words(str(exc))
+    return core_words(str(exc))
 
 
 def key_index(key: CANIM_PG_key) -> int:

@@ -17,13 +17,15 @@ import canned_animations  # noqa: E402
 from canned_animations.blender import bake, guides, operators, panel, presets_ui, properties  # noqa: E402
 from canned_animations.core import animation as core_animation  # noqa: E402
 
+#: The panels, in the order they stack in the sidebar.
 PANELS = (
     "VIEW3D_PT_canim_main",
+    "VIEW3D_PT_canim_about",
     "VIEW3D_PT_canim_avatar",
     "VIEW3D_PT_canim_keys",
     "VIEW3D_PT_canim_curves",
-    "VIEW3D_PT_canim_bake",
     "VIEW3D_PT_canim_guides",
+    "VIEW3D_PT_canim_bake",
 )
 OPERATORS = (
     "avatar_create",
@@ -498,6 +500,7 @@ class _Layout:
 
     def __init__(self):
         self.labels = []
+        self.props = []  # (property name, its text or None)
 
     def row(self, *_args, **_kwargs):
         return self
@@ -507,8 +510,8 @@ class _Layout:
     def label(self, *, text="", icon="NONE"):
         self.labels.append((text, icon))
 
-    def prop(self, *_args, **_kwargs):
-        pass
+    def prop(self, _data, name, *_args, text=None, **_kwargs):
+        self.props.append((name, text))
 
     def template_list(self, *_args, **_kwargs):
         pass
@@ -518,6 +521,9 @@ class _Layout:
 
     def operator(self, *_args, **_kwargs):
         return SimpleNamespace()
+
+    def menu(self, *_args, **_kwargs):
+        pass
 
     def text(self, icon=None) -> str:
         """The labels' texts joined (wrapped lines rejoined), only those whose first line has ``icon``."""
@@ -529,11 +535,11 @@ class _Layout:
         return " ".join(found)
 
 
-def draw(panel_class, scene=None) -> _Layout:
+def draw(panel_class, scene=None, *, width=2000) -> _Layout:
     layout = _Layout()
     context = SimpleNamespace(
         scene=scene or bpy.context.scene,
-        region=SimpleNamespace(width=2000),
+        region=SimpleNamespace(width=width),
         preferences=SimpleNamespace(view=SimpleNamespace(ui_scale=1.0)),
     )
     panel_class.draw(SimpleNamespace(layout=layout), context)
@@ -612,3 +618,102 @@ def test_show_guides_with_bad_keys_says_why_in_the_guides_panel(canim):
     assert canim.guides_error.startswith("name: ")
     assert bpy.ops.canim.bake() == {"FINISHED"}
     assert guides.guides_collection(scene) is not None and canim.guides_error == ""
+
+
+def test_the_sidebar_layout(canim):
+    """Guides open and above Bake; the key mode is a bake choice, in Bake as "Key Mode"; labels fit the sidebar."""
+    assert [cls.__name__ for cls in panel.CLASSES if issubclass(cls, bpy.types.Panel)] == list(PANELS)
+    assert "DEFAULT_CLOSED" not in getattr(panel.VIEW3D_PT_canim_guides, "bl_options", set())
+    assert "key_mode" in [name for name, _ in draw(panel.VIEW3D_PT_canim_bake).props]
+    assert "key_mode" not in [name for name, _ in draw(panel.VIEW3D_PT_canim_curves).props]
+    rna = properties.CANIM_PG_settings.bl_rna.properties
+    assert rna["key_mode"].name == "Key Mode"
+    key_rna = properties.CANIM_PG_key.bl_rna.properties
+    assert key_rna["euler"].name == "Euler °" and "degrees" in key_rna["euler"].description
+    # Enough digits for keyed values: 4 decimals of location (read as significant digits with a unit: 6 gives 4
+    # decimals up to 99.9999 m) and scale, 3 of degrees, 4 of seconds.
+    assert key_rna["location"].precision == 6 and key_rna["location"].unit == "LENGTH"
+    assert (key_rna["scale"].precision, key_rna["euler"].precision, key_rna["time"].precision) == (4, 3, 4)
+
+
+def test_the_description_reads_in_full_wrapped(canim, tmp_path):
+    assert bpy.ops.canim.preset_load(filepath=str(core_animation.shipped_presets_dir() / "crawling_bug.json"))
+    text = canim.description
+    assert len(text) > 200
+    layout = draw(panel.VIEW3D_PT_canim_about, width=280)
+    lines = [line for line, _ in layout.labels]
+    assert len(lines) > 3 and max(map(len, lines)) <= 40
+    assert layout.text("INFO") == " ".join(text.split())  # every word, none cut
+    assert ("description", "") in layout.props  # and edited in the same panel
+    assert "description" not in [name for name, _ in draw(panel.VIEW3D_PT_canim_main).props]
+    canim.description = ""
+    assert draw(panel.VIEW3D_PT_canim_about).labels == []
+
+
+def _core_error(call) -> str:
+    with pytest.raises(ValueError) as info:
+        call()
+    assert not isinstance(info.value, core_animation.PresetError)
+    return str(info.value)
+
+
+def _core_refusals():
+    """Real core messages for keys (key 3 is the bad one, counted from 1) and what the panel says about them."""
+    from canned_animations.core import rotations, splines
+
+    t, one = [0.5], [1, 0, 0, 0]
+    seam = "in a loop the last key (the seam) must"
+    return [
+        (
+            lambda: rotations.interpolate_keys([0, 1, 2], [one, one, [0, 1, 0, 0]], t, mode="slerp", closed=True),
+            f"key orientations: {seam} have the first key's orientation",
+        ),
+        (
+            lambda: rotations.interpolate_keys(
+                [0, 1, 2], None, t, mode="euler", closed=True, euler_keys=[[0, 0, 0], [0, 0, 1], [0, 0, 2]]
+            ),
+            f"key Euler angles: {seam} have the first key's orientation",
+        ),
+        (
+            lambda: splines.make_curve("catmull_rom", [0, 1, 2], [[0, 0, 0], [1, 0, 0], [2, 0, 0]], closed=True),
+            f"key locations or scales: {seam} repeat the first key's location and scale",
+        ),
+        (
+            lambda: splines.make_curve("linear", [0, 1], [[0, 0, 0], [0, 0, 0]], closed=True),
+            "keys: a loop needs at least 3 keys (the last repeats the first), got 2",
+        ),
+        (
+            lambda: rotations.interpolate_keys([0, 1, 2], [one, one, [0, 0, 0, 0]], t, mode="slerp"),
+            "key 3.rotation: the quaternion is zero (it gives no orientation)",
+        ),
+        (
+            lambda: splines.make_curve("linear", [0, 1, 1, 2], np.zeros((4, 3))),
+            "key 3.time: times must strictly increase (1 s after 1 s)",
+        ),
+    ]
+
+
+#: What the core says that the panel must not: array names and indexes, Python comparisons, argument names.
+JARGON = re.compile(r"\[|\]|==|!=|closed=|\bquats\b|\beuler_keys\b|\bpoints\b")
+
+
+@pytest.mark.parametrize("index", range(6))
+def test_core_refusals_reach_the_bake_report_in_the_panels_words(canim, monkeypatch, index):
+    call, shown = _core_refusals()[index]
+    message = _core_error(call)
+    assert properties.panel_error(ValueError(message)) == shown
+    assert not JARGON.search(shown)
+    three_keys(canim)
+
+    def refuse(*_args, **_kwargs):
+        raise ValueError(message)
+
+    monkeypatch.setattr(bake, "bake_animation", refuse)
+    assert error_of("bake") == f"cannot bake: {shown}"
+
+
+def test_other_core_messages_get_the_panels_names():
+    assert properties.core_words("times: key times must be strictly increasing") == (
+        "key times: key times must be strictly increasing"
+    )
+    assert properties.core_words("keys[4].scale: must be positive") == "key 5.scale: must be positive"

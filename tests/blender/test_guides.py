@@ -72,11 +72,118 @@ def test_guides_are_drawn_from_the_samples_and_curves(baked):
     # Numbered from 1 like the panel's key list, and the time shown in the viewport (the name, drawn by Blender).
     assert g.markers[0].name == "key 1 @ 0.000 s"
     assert [m.name for m in g.markers] == [f"key {i + 1} @ {k.time:.3f} s" for i, k in enumerate(keys)]
-    assert all(m.show_name for m in g.markers)
+    # A loop's last key is its seam, at the first key's place: one label there, the first key's.
+    assert baked.animation.loop and len(keys) <= guides.MAX_LABELS
+    assert [m.show_name for m in g.markers] == [True] * (len(keys) - 1) + [False]
     assert not any(o.show_name for o in g.objects if o not in g.markers)
     for marker, key in zip(g.markers, keys, strict=True):
         np.testing.assert_allclose(marker.location, key.location, atol=POINT_TOL)
     assert all(export.is_guide(o) for o in g.objects)
+
+
+def _radius(obj) -> float:
+    """The largest distance of a mesh object's vertices from its origin, in world units (a marker's radius)."""
+    co = np.empty(len(obj.data.vertices) * 3)
+    obj.data.vertices.foreach_get("co", co)
+    return float(np.linalg.norm(co.reshape(-1, 3), axis=1).max() * max(obj.scale))
+
+
+def _dense(scene, name="crawling_bug", **changes):
+    data = examples.EXAMPLES[name]()
+    data.update(changes)
+    animation = core_animation.from_dict(data, source=name)
+    return animation, guides.show_guides(scene, animation, handles=True)
+
+
+@pytest.mark.parametrize("name", ["crawling_bug", "bouncing_ball"])
+def test_markers_are_capped_by_the_key_spacing_and_the_avatar(scene, name):
+    """The crawling bug (97 keys 6 cm apart at the least, a 20 cm avatar) and the bouncing ball (contacts 3 cm apart):
+    each marker stays smaller than the steps to its neighbours, so the path and the polygon show between the markers,
+    and the lines are thinner than the smallest marker."""
+    animation, g = _dense(scene, name)
+    points = np.array([k.location for k in animation.keys])
+    steps = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    extent = np.ptp(points, axis=0).max()
+    radii = np.array([_radius(m) for m in g.markers])
+    np.testing.assert_allclose(radii, g.marker_radii, rtol=1e-3)
+    tol = 1 + 1e-3
+    assert (radii[:-1] <= guides.MARKER_SPACING_FRACTION * steps * tol).all()
+    assert (radii[1:] <= guides.MARKER_SPACING_FRACTION * steps * tol).all()
+    assert radii.max() <= guides.MARKER_AVATAR_FRACTION * animation.avatar_size * tol
+    assert radii.min() < 0.5 * guides.MARKER_FRACTION * extent, "the uncapped size (8 cm across) hid the path"
+    path = g.paths["interpolating"].data.bevel_depth
+    assert path <= guides.LINE_MARKER_FRACTION * np.median(radii) * (1 + 1e-6)
+    assert g.polygons["interpolating"].data.bevel_depth < path
+    assert len({m.data.name for m in g.markers}) == 1, "one shared mesh"
+
+
+def test_sparse_markers_keep_their_size_and_a_small_avatar_caps_them(scene):
+    sparse, g = _dense(scene, "figure_eight")
+    extent = np.ptp([k.location for k in sparse.keys], axis=0).max()
+    np.testing.assert_allclose([_radius(m) for m in g.markers], guides.MARKER_FRACTION * extent, rtol=1e-3)
+    _small, g = _dense(scene, "figure_eight", avatar={"shape": "sphere", "size": 0.02})
+    np.testing.assert_allclose([_radius(m) for m in g.markers], guides.MARKER_AVATAR_FRACTION * 0.02, rtol=1e-3)
+
+
+def test_dense_presets_label_a_readable_subset(scene):
+    animation, g = _dense(scene)
+    labelled = [i for i, m in enumerate(g.markers) if m.show_name]
+    assert len(g.markers) == len(animation.keys) == 97
+    assert 8 <= len(labelled) <= guides.MAX_LABELS
+    assert labelled[0] == 0
+    step = labelled[1] - labelled[0]
+    assert labelled == list(range(0, 97, step)), "every k-th key (the last is the seam, on key 1's label)"
+    # Every marker keeps its name (the outliner shows it), only the label is off.
+    assert [m.name for m in g.markers] == [guides.marker_name(i, k) for i, k in enumerate(animation.keys)]
+    assert g.collection.hide_select  # a click picks the avatar, not a guide
+    # Not a loop: the first and the last key are labelled, and each contact (3 keys within 3 cm) once.
+    ball, g = _dense(scene, "bouncing_ball")
+    labelled = [i for i, m in enumerate(g.markers) if m.show_name]
+    assert len(ball.keys) == 29 and labelled[0] == 0 and labelled[-1] == 28
+    points = np.array([k.location for k in ball.keys])
+    spacing = guides.LABEL_SPACING_FRACTION * np.ptp(points, axis=0).max()
+    apart = np.linalg.norm(points[labelled][:, None] - points[labelled][None], axis=2)
+    assert (apart[~np.eye(len(labelled), dtype=bool)] > spacing).all()
+    assert 8 <= len(labelled) <= guides.MAX_LABELS
+
+
+@pytest.mark.parametrize("n", [2, 15, 16, 17, 29, 30, 97, 1000])
+def test_labelled_keys_every_kth_plus_the_first_and_last(n):
+    points = np.column_stack([np.arange(n), np.zeros(n), np.zeros(n)]).astype(float)
+    shown = guides.labelled_keys(points, spacing=0.0)  # the count rule alone (test_a_cluster...: the spacing)
+    assert shown[0] == 0 and shown[-1] == n - 1
+    if n <= guides.MAX_LABELS:
+        assert shown == list(range(n))
+    assert guides.MAX_LABELS // 2 <= len(shown) <= guides.MAX_LABELS or len(shown) == n
+    inner = np.diff(shown[:-1])
+    assert inner.size == 0 or (inner == inner[0]).all(), "evenly spread"
+    with pytest.raises(ValueError, match="limit"):
+        guides.labelled_keys(points, limit=1)
+
+
+def test_a_cluster_of_keys_gets_one_label():
+    # Three clusters of three keys 1 cm apart, 1 m between the clusters; the last key repeats the first (a seam).
+    points = [[c + d, 0.0, 0.0] for c in (0.0, 1.0, 2.0) for d in (0.0, 0.01, 0.02)] + [[0.0, 0.0, 0.0]]
+    assert guides.labelled_keys(points) == [0, 3, 6]  # the seam (last) sits on the first key's label
+    assert guides.labelled_keys(points[:-1]) == [0, 3, 8]  # the last key takes precedence in its cluster
+
+
+def test_handles_are_thinner_than_the_paths_with_dots_at_their_free_ends(scene):
+    animation, g = _dense(scene, "figure_eight")
+    curves = core_animation.position_curves(animation)
+    for variant in core_animation.VARIANTS:
+        assert g.handles[variant].data.bevel_depth < g.paths[variant].data.bevel_depth
+        segments = guides.handle_segments(curves[variant])
+        dots = g.handle_dots[variant]
+        assert dots.data.materials[0].name.endswith("handles")
+        co = np.empty(len(dots.data.vertices) * 3)
+        dots.data.vertices.foreach_get("co", co)
+        co = co.reshape(len(segments), -1, 3)  # one small icosphere per handle, in handle order
+        np.testing.assert_allclose(co.mean(axis=1), [seg[-1] for seg in segments], atol=POINT_TOL)
+        dot = np.linalg.norm(co - co.mean(axis=1, keepdims=True), axis=2).max()
+        assert g.handles[variant].data.bevel_depth < dot <= g.paths[variant].data.bevel_depth * (1 + 1e-3)
+        assert dot < np.median(g.marker_radii)
+    assert all(export.is_guide(o) for o in g.handle_dots.values())
 
 
 def test_showing_again_replaces_and_remove_leaves_no_orphans(baked):
@@ -216,6 +323,29 @@ def test_the_panel_toggle_with_bad_keys_draws_nothing_and_says_why(baked, monkey
     settings.show_guides = False  # switching off: no guides, nothing to explain
     guides.on_show_guides_changed(settings, bpy.context)
     assert settings.guides_error == ""
+
+
+def test_the_panel_toggle_says_why_when_the_core_refuses_keys_the_validator_let_through(baked, monkeypatch):
+    """A core refusal (here a loop whose seam orientation differs) reaches the Guides panel in the panel's words."""
+    from canned_animations.blender import properties
+    from canned_animations.core import rotations
+
+    with pytest.raises(ValueError) as info:
+        rotations.interpolate_keys(
+            [0, 1, 2], [[1, 0, 0, 0], [1, 0, 0, 0], [0, 1, 0, 0]], [0.5], mode="slerp", closed=True
+        )
+
+    def refuse(animation, fps=None):
+        raise info.value
+
+    monkeypatch.setattr(properties, "animation_from_settings", lambda settings: baked.animation)
+    monkeypatch.setattr(guides.core_animation, "sample", refuse)
+    settings = SimpleNamespace(id_data=baked.scene, show_guides=True, show_handles=False, guides_error="")
+    guides.on_show_guides_changed(settings, bpy.context)
+    assert guides.guides_collection(baked.scene) is None
+    assert settings.guides_error == (
+        "key orientations: in a loop the last key (the seam) must have the first key's orientation"
+    )
 
 
 def test_oversample_must_be_a_positive_integer(baked):
