@@ -127,7 +127,9 @@ def _write_preview(baked, targets, overwrite, args):
     preview.render_contact_sheet(
         scene, baked.object, targets[".preview.png"], frames=args.preview_frames, overwrite=overwrite, **sheet
     )
-    preview.render_gif(scene, baked.object, targets[".gif"], step=args.gif_step, overwrite=overwrite, **gif)
+    preview.render_gif(
+        scene, baked.object, targets[".gif"], step=args.gif_step, loop=baked.animation.loop, overwrite=overwrite, **gif
+    )
     return ", ".join(p.name for p in targets.values())
 
 

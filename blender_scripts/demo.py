@@ -52,16 +52,17 @@ def report(out_dir: Path) -> Path:
 
 
 def picture_flags() -> list[str]:
-    """--plots needs matplotlib and PIL, --preview PIL: use what is installed, say what is not."""
+    """The picture flags whose libraries are installed (bake_preset.EXTRA_OUTPUTS says which need what)."""
     flags = []
-    for flag, modules in (("--plots", ("matplotlib", "PIL")), ("--preview", ("PIL",))):
+    for output, modules in bp.EXTRA_OUTPUTS.items():
         missing = [m for m in modules if importlib.util.find_spec(m) is None]
         if missing:
             print(
-                f"demo: skipping {flag}: {', '.join(missing)} not installed (pip install '.[plots]')", file=sys.stderr
+                f"demo: skipping --{output}: {', '.join(missing)} not installed (pip install '.[plots]')",
+                file=sys.stderr,
             )
         else:
-            flags.append(flag)
+            flags.append(f"--{output}")
     return flags
 
 

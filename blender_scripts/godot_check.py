@@ -248,7 +248,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--formats", default="glb,fbx")
     parser.add_argument("--bake", action="store_true", help="run bake_preset.py --formats glb,fbx,csv --force first")
     args = parser.parse_args(argv)
-    paths = args.presets or sorted(p for p in (REPO / "presets").glob("*.json") if p.name != "schema.json")
+    paths = args.presets or _preset_files()
     formats = [f.strip() for f in args.formats.split(",") if f.strip()]
     if not set(formats) <= {"glb", "fbx"}:
         parser.error(f"--formats: only glb and fbx (got {args.formats})")
@@ -274,6 +274,17 @@ def main(argv: list[str] | None = None) -> int:
             ok &= check_file(preset, fmt, out_dir, json_dir)
     print("all within tolerance" if ok else "FAILED: see the lines above")
     return 0 if ok else 1
+
+
+def _preset_files() -> list[Path]:
+    """The shipped presets (the JSON Schema beside them is not one), found the way the scripts find them."""
+    sys.path.insert(0, str(REPO / "blender_scripts"))
+    import bake_preset
+
+    bake_preset.package()
+    from canned_animations.core.animation import preset_files
+
+    return preset_files(REPO / "presets")
 
 
 if __name__ == "__main__":

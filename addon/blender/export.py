@@ -216,9 +216,10 @@ def _takes_as_strips(objects: list[bpy.types.Object]) -> list[str]:
         actions = object_actions(obj)
         wanted = {a.name for a, _ in actions}
         for track in adt.nla_tracks:
-            for strip in track.strips:
+            for number, strip in enumerate(track.strips):
                 if strip.name in wanted:  # strip names are unique per object: free the action names for the takes
-                    strip.name = f"{strip.name}~"
+                    # short, so a 63-byte action name is never cut (the restore puts the name back)
+                    strip.name = f"canim~{number}"
             track.mute = True
             if track.is_solo:  # a solo track would silence the take tracks
                 track.is_solo = False

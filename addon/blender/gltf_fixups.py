@@ -23,6 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core.rotations import sign_continuity_flips
+
 GLB_MAGIC = 0x46546C67  # "glTF"
 CHUNK_JSON = 0x4E4F534A  # "JSON"
 CHUNK_BIN = 0x004E4942  # "BIN\0"
@@ -102,18 +104,6 @@ def join_glb(doc: dict, binary: bytes | bytearray | None, rest: list = ()) -> by
 
 # --------------------------------------------------------------------------------------------------------------------
 # Rotations
-
-
-def sign_continuous_signs(q: np.ndarray) -> np.ndarray:
-    """``(n,)`` of ±1: multiplying sample ``i`` by entry ``i`` gives consecutive dot products ≥ 0 (first sample kept).
-
-    Sample ``i`` is flipped relative to the corrected sample ``i-1`` exactly when the original dot is negative, so the
-    signs are the running product of the original dots' signs."""
-    q = np.asarray(q, dtype=np.float64)
-    if len(q) < 2:
-        return np.ones(len(q))
-    steps = np.where(np.einsum("ij,ij->i", q[1:], q[:-1]) < 0.0, -1.0, 1.0)
-    return np.concatenate([[1.0], np.cumprod(steps)])
 
 
 def _refuse(source: str, what: str, reason: str):
@@ -225,7 +215,7 @@ def _fix_rotations(doc: dict, binary: bytearray | None, *, source: str) -> tuple
         if len(values) > 1:
             q = values.astype(np.float64)
             min_dot = min(min_dot, float(np.einsum("ij,ij->i", q[1:], q[:-1]).min()))
-        signs = sign_continuous_signs(values)
+        signs = sign_continuity_flips(values)
         negative = signs < 0
         if negative.any():
             values[negative] *= np.float32(-1.0)  # exact; writes through the strided view into the BIN chunk

@@ -109,6 +109,7 @@ def render_gif(
     if loop is None:
         loop = repeats_first_pose(scene, obj)
     last = scene.frame_end - 1 if loop and scene.frame_end > scene.frame_start else scene.frame_end
+    step = min(step, max(1, last - scene.frame_start))  # a step past the end would leave one frame: keep two
     target = Path(path)
     with atomic_output(target, overwrite=overwrite) as tmp, tempfile.TemporaryDirectory(prefix="canim_gif_") as work:
         with _stage(scene, obj, (width, height), antialias=GIF_ANTIALIAS):

@@ -337,10 +337,18 @@ def _seam_key(first: Key, last: Key) -> Key:
     few decimals, or stored as float32 by Blender's UI, must not leave a gap the closed curves would refuse. The
     quaternion keeps the seam's own sign (q and −q are one rotation); Euler angles stay as typed (270° vs −90°)."""
     sign = 1.0 if np.dot(first.rotation, last.rotation) >= 0 else -1.0
+    euler = last.euler
+    if euler is not None and first.euler is not None and last.euler_order == first.euler_order:
+        # The same angles up to whole turns (413.346° for 53.346°, a float32 hair off): exactly those turns.
+        turns = np.round(np.subtract(euler, first.euler) / 360.0)
+        snapped = np.add(first.euler, 360.0 * turns)
+        if np.max(np.abs(snapped - euler)) <= math.degrees(SEAM_TOLERANCE):
+            euler = tuple(float(a) for a in snapped)
     return dataclasses.replace(
         last,
         location=first.location,
         rotation=tuple(sign * c for c in first.rotation),
+        euler=euler,
         scale=first.scale,
     )
 

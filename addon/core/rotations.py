@@ -531,13 +531,19 @@ def make_sign_continuous(qs) -> np.ndarray:
     Row k is multiplied by ``prod_{j<=k} sign(q_j · q_{j-1})`` (sign 0 counts as +), so ``q_k · q_{k-1} >= 0``.
     """
     qs = _as_quat(qs, "qs")
-    if qs.ndim != 2:
+    return qs * sign_continuity_flips(qs)[:, None]
+
+
+def sign_continuity_flips(qs) -> np.ndarray:
+    """``(n,)`` of ±1 that make a series ``(n, 4)`` sign-continuous (see :func:`make_sign_continuous`); the component
+    order does not matter (wxyz or glTF's xyzw), only the dot products do."""
+    qs = np.asarray(qs, dtype=np.float64)
+    if qs.ndim != 2 or qs.shape[1] != 4:
         raise ValueError(f"qs: expected shape (n, 4), got {qs.shape}")
     if qs.shape[0] < 2:
-        return qs.copy()
+        return np.ones(qs.shape[0])
     d = np.einsum("ij,ij->i", qs[1:], qs[:-1])
-    flips = np.concatenate(([1.0], np.cumprod(np.where(d < 0.0, -1.0, 1.0))))
-    return qs * flips[:, None]
+    return np.concatenate(([1.0], np.cumprod(np.where(d < 0.0, -1.0, 1.0))))
 
 
 def _check_times(times, n_name: str = "times") -> np.ndarray:

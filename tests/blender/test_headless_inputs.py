@@ -65,3 +65,17 @@ def test_every_preset_is_sampled_before_anything_is_written(tmp_path, monkeypatc
     assert proc.returncode == EXIT_BAD_INPUT, proc.stderr[-2000:]
     assert last_line(proc).endswith(f"{bad}: keys: cannot be sampled: a closed curve needs at least 3 keys")
     assert not out.exists() or not list(out.iterdir())
+
+
+def test_the_longest_name_exports_with_its_takes_named_in_full(tmp_path):
+    """49 characters is the longest name (NAME.approximating fills Blender's 63 bytes); the FBX takes keep it."""
+    name = "n" * 49
+    preset = tmp_path / f"{name}.json"
+    preset.write_text(
+        (REPO / "presets" / "pendulum.json").read_text().replace('"name": "pendulum"', f'"name": "{name}"')
+    )
+    out = tmp_path / "out"
+    proc = run(preset, "--out-dir", out, "--formats", "fbx,glb")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    fbx = (out / f"{name}.fbx").read_bytes()
+    assert f"{name}.approximating".encode() in fbx and f"{name}.interpolating".encode() in fbx

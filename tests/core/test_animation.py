@@ -318,6 +318,30 @@ def test_a_clip_comes_to_rest_on_its_last_key_between_frames():
         assert np.allclose(s.location[-1], a.keys[-1].location, atol=THROUGH_KEYS_TOL)  # held, not cut short
 
 
+@pytest.mark.parametrize("mode", ["euler", "euler_shortest", "slerp", "squad"])
+def test_a_float32_loop_samples_in_every_rotation_mode(mode):
+    """What the panel sends: every number rounded to float32 (413.346334° → 413.34634°); the seam still closes."""
+    data = json.loads((anim.shipped_presets_dir() / "crawling_bug.json").read_text())
+
+    def float32(value):
+        if isinstance(value, float):
+            return float(np.float32(value))
+        if isinstance(value, list):
+            return [float32(v) for v in value]
+        if isinstance(value, dict):
+            return {k: float32(v) for k, v in value.items()}
+        return value
+
+    data["keys"] = float32(data["keys"])
+    data["rotation"] = {"interpolation": mode}
+    a = anim.from_dict(data, source="float32.json")
+    assert a.keys[-1].euler is None or np.allclose(
+        np.mod(np.subtract(a.keys[-1].euler, a.keys[0].euler), 360), 0, atol=0
+    )
+    both = anim.sample(a)
+    assert all(np.isfinite(s.rotation).all() for s in both.values())
+
+
 def test_a_loop_seam_typed_with_few_decimals_is_the_first_pose_exactly():
     data = preset(loop=True)
     data["keys"][3] = dict(data["keys"][0], time=2.0)
