@@ -249,6 +249,7 @@ def _inside_blender_binary() -> bool:
 class Job:
     source: Path
     animation: object
+    samples: dict  # variant -> core Samples, made while checking the preset and used by the bake
     targets: dict[str, dict[str, Path]] = field(default_factory=dict)  # output name -> suffix -> path
 
     @property
@@ -279,11 +280,11 @@ def load_presets(paths: Sequence[Path]) -> list[Job]:
                 f"{path}: name: {anim.name!r} is also the name of {seen[anim.name]}; their files would clash"
             )
         try:  # sample now, so that nothing is written for a run whose later preset cannot be baked
-            animation.sample(anim)
+            samples = animation.sample(anim)
         except ValueError as exc:
             raise BadInput(f"{path}: keys: cannot be sampled: {exc}") from None
         seen[anim.name] = path
-        jobs.append(Job(path, anim))
+        jobs.append(Job(path, anim, samples))
     if not jobs:
         raise BadInput(f"{', '.join(map(str, paths))}: no preset among the files given")
     return jobs
@@ -339,7 +340,8 @@ def start_blender():
 
 def bake_job(job: Job, *, key_mode: str, avatar: str | None):
     """Bake one preset into the current file (run_job starts each preset in a fresh one)."""
-    return submodule("blender.bake").bake_animation(job.animation, key_mode=key_mode, avatar_shape=avatar)
+    bake = submodule("blender.bake")
+    return bake.bake_animation(job.animation, key_mode=key_mode, avatar_shape=avatar, samples=job.samples)
 
 
 def fresh_file() -> None:

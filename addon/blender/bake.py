@@ -49,13 +49,15 @@ def bake_animation(
     obj: bpy.types.Object | None = None,
     key_mode: str = "sampled",
     avatar_shape: str | None = None,
+    samples: dict | None = None,
 ) -> BakeResult:
     """Make (or replace) both actions of ``animation`` on ``obj`` (default: the scene's avatar of this animation,
-    created if missing) and set the scene's fps and frame range. Returns what was made."""
+    created if missing) and set the scene's fps and frame range; ``samples``: `core.animation.sample(animation)`
+    when the caller has it already. Returns what was made."""
     if key_mode not in KEY_MODES:
         raise ValueError(f"key mode must be one of {', '.join(KEY_MODES)}, got {key_mode!r}")
     scene = scene or bpy.context.scene
-    samples = core_animation.sample(animation)
+    samples = samples if samples is not None else core_animation.sample(animation)
     chains = core_animation.exact_location_chains(animation) if key_mode == "exact" else {}
 
     if obj is None:
