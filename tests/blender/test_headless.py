@@ -21,6 +21,7 @@ bpy = pytest.importorskip("bpy", reason="needs the bpy module (real Blender)")
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fixtures"))
 import readers  # noqa: E402
+import script_hooks  # noqa: E402
 
 from canned_animations.blender import compat  # noqa: E402
 
@@ -407,15 +408,14 @@ def test_one_existing_target_blocks_the_whole_run(tmp_path):
 def test_any_other_failure_exits_1(tmp_path, monkeypatch):
     """A failure that is not the input's fault (here a CSV writer that breaks mid-run) exits 1, leaves no file."""
     preset = write_preset(tmp_path, HOP)
-    hook = tmp_path / "hook"
-    hook.mkdir()
-    (hook / "sitecustomize.py").write_text(
+    script_hooks.patch_child_python(
+        tmp_path,
+        monkeypatch,
         "import canned_animations.core.samples_csv as m\n"
         "def write_csv(*args, **kwargs):\n"
         "    raise RuntimeError('disk controller on fire')\n"
-        "m.write_csv = write_csv\n"
+        "m.write_csv = write_csv\n",
     )
-    monkeypatch.setenv("PYTHONPATH", str(hook))
     out = tmp_path / "out"
     proc = run(BAKE_PRESET, preset, "--out-dir", out, "--formats", "csv")
     assert proc.returncode == 1, proc.stderr[-3000:]

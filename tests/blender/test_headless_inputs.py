@@ -9,6 +9,9 @@ import pytest
 
 pytest.importorskip("bpy")
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fixtures"))
+import script_hooks  # noqa: E402
+
 REPO = Path(__file__).resolve().parents[2]
 BAKE_PRESET = REPO / "blender_scripts" / "bake_preset.py"
 RUN_TIMEOUT = 300  # seconds one script run may take
@@ -48,18 +51,17 @@ def test_every_preset_is_sampled_before_anything_is_written(tmp_path, monkeypatc
     bad = tmp_path / "broken_sampler.json"
     # A valid preset the loader accepts, made unsampleable by a module the script imports first (sitecustomize).
     bad.write_text(good.read_text().replace('"name": "pendulum"', '"name": "broken_sampler"'))
-    hook = tmp_path / "hook"
-    hook.mkdir()
-    (hook / "sitecustomize.py").write_text(
+    script_hooks.patch_child_python(
+        tmp_path,
+        monkeypatch,
         "import canned_animations.core.animation as a\n"
         "_sample = a.sample\n"
         "def sample(animation, fps=None):\n"
         "    if animation.name == 'broken_sampler':\n"
         "        raise ValueError('a closed curve needs at least 3 keys')\n"
         "    return _sample(animation, fps)\n"
-        "a.sample = sample\n"
+        "a.sample = sample\n",
     )
-    monkeypatch.setenv("PYTHONPATH", str(hook))
     out = tmp_path / "out"
     proc = run(good, bad, "--out-dir", out, "--formats", "csv")
     assert proc.returncode == EXIT_BAD_INPUT, proc.stderr[-2000:]
