@@ -16,13 +16,14 @@ import json
 import math
 import os
 import re
+import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from . import rotations, splines, timing
+from . import limits, rotations, splines, timing
 from .fileio import write_text_atomic
 
 FORMAT = "canned-animation"
@@ -129,10 +130,10 @@ class Samples:
 
 
 def load(path: str | os.PathLike) -> Animation:
-    """Read and validate a preset file."""
+    """Read and validate a preset file (a regular file of at most ``limits.MAX_FILE_BYTES``)."""
     source = str(path)
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        text = _read_regular_file(Path(path)).decode("utf-8")
     except UnicodeDecodeError as exc:
         raise PresetError(source, "", f"not UTF-8 text ({exc.reason})") from None
     except OSError as exc:
@@ -140,19 +141,77 @@ def load(path: str | os.PathLike) -> Animation:
     return loads(text, source=source)
 
 
+def _read_regular_file(path: Path) -> bytes:
+    """The bytes of ``path``; a FIFO, a device or a folder is refused before it is opened (reading one could block
+    forever or never end), and so is a file over the size cap (read with a bound, in case it grows meanwhile)."""
+    info = path.stat()
+    if not stat.S_ISREG(info.st_mode):
+        raise PresetError(str(path), "", f"not a regular file ({_file_kind(info.st_mode)}); give a preset .json file")
+    limit = limits.MAX_FILE_BYTES
+    with path.open("rb") as handle:
+        data = handle.read(limit + 1)
+    if len(data) > limit:
+        raise PresetError(str(path), "", f"the file is larger than {limit // 2**20} MiB, the cap for a preset")
+    return data
+
+
+def _file_kind(mode: int) -> str:
+    kinds = {stat.S_ISDIR: "a folder", stat.S_ISFIFO: "a FIFO", stat.S_ISCHR: "a character device"}
+    kinds |= {stat.S_ISBLK: "a block device", stat.S_ISSOCK: "a socket"}
+    return next((name for test, name in kinds.items() if test(mode)), "not a regular file")
+
+
 def loads(text: str, *, source: str = "<string>") -> Animation:
     """Parse and validate preset JSON text."""
     if not text.strip():
         raise PresetError(source, "", "the file is empty (expected a JSON object)")
+    if len(text) > limits.MAX_FILE_BYTES:
+        raise PresetError(source, "", f"the text is larger than {limits.MAX_FILE_BYTES // 2**20} MiB, the cap")
+    depth = _nesting_depth(text)
+    if depth > limits.MAX_NESTING:
+        raise PresetError(
+            source, "", f"JSON nested {depth} levels deep; a preset needs few (at most {limits.MAX_NESTING})"
+        )
     try:
         # NaN / Infinity (not JSON, but Python writes them) parse to floats, so the validator refuses them at their
-        # field: "keys[1].location[1]: must be finite".
-        data = json.loads(text)
+        # field: "keys[1].location[1]: must be finite". Huge integers and duplicate fields are kept as markers for
+        # the validator, which refuses them at their path.
+        data = json.loads(text, object_pairs_hook=_JsonObject.from_pairs, parse_int=_parse_int)
     except json.JSONDecodeError as exc:
         raise PresetError(source, "", f"invalid JSON at line {exc.lineno} column {exc.colno}: {exc.msg}") from None
-    except RecursionError:
-        raise PresetError(source, "", "invalid JSON: nested too deeply") from None
     return from_dict(data, source=source)
+
+
+_JSON_STRING = re.compile(r'"(?:[^"\\]|\\.)*"')
+
+
+def _nesting_depth(text: str) -> int:
+    """The deepest nesting of ``[`` / ``{`` outside strings, counted in bulk (no recursion, no per-character loop)."""
+    codes = np.frombuffer(_JSON_STRING.sub("", text).encode("utf-8", "replace"), dtype=np.uint8)
+    steps = np.isin(codes, (ord("["), ord("{"))).astype(np.int32) - np.isin(codes, (ord("]"), ord("}")))
+    return int(np.cumsum(steps).max(initial=0))
+
+
+class _JsonObject(dict):
+    """A parsed JSON object that remembers the fields given more than once (``json`` keeps the last silently)."""
+
+    duplicates: tuple[str, ...] = ()
+
+    @classmethod
+    def from_pairs(cls, pairs):
+        obj = cls(pairs)
+        if len(obj) != len(pairs):
+            seen: set[str] = set()
+            obj.duplicates = tuple(k for k, _ in pairs if k in seen or seen.add(k))
+        return obj
+
+
+class _HugeInt(str):
+    """The digits of a JSON integer too long to be a number we store (refused at its field)."""
+
+
+def _parse_int(digits: str):
+    return _HugeInt(digits) if len(digits.lstrip("-")) > limits.MAX_INT_DIGITS else int(digits)
 
 
 def from_dict(data: Any, *, source: str = "<memory>") -> Animation:
@@ -174,16 +233,18 @@ def from_dict(data: Any, *, source: str = "<memory>") -> Animation:
         v.fail("name", f"{name!r} must match [a-z0-9_]+ (it is a file stem and an action name: no paths, no spaces)")
     if len(name) > NAME_MAX:
         v.fail("name", f"{len(name)} characters is too long: at most {NAME_MAX} (Blender names hold 63 bytes)")
+    if name in limits.WINDOWS_RESERVED:
+        v.fail("name", f"{name!r} is a device name on Windows, which cannot hold a file {name}.fbx; choose another")
     description = v.string(top.get("description", ""), "description")
+    if len(description) > limits.MAX_DESCRIPTION:
+        v.fail("description", f"{len(description)} characters is too long: at most {limits.MAX_DESCRIPTION}")
 
     avatar = v.mapping(top.get("avatar", DEFAULTS["avatar"]), "avatar")
     v.allowed(avatar, "avatar", optional={"shape", "size"})
     shape = v.choice(avatar.get("shape", "sphere"), "avatar.shape", AVATAR_SHAPES)
-    size = v.number(avatar.get("size", 1.0), "avatar.size", positive=True)
+    size = v.within(avatar.get("size", 1.0), "avatar.size", limits.MIN_AVATAR_SIZE, limits.MAX_AVATAR_SIZE, " m")
 
-    fps = v.number(top.get("fps", DEFAULTS["fps"]), "fps", positive=True)
-    if fps > 1000:
-        v.fail("fps", f"{fps:g} frames per second is beyond what Blender plays (at most 1000)")
+    fps = v.within(top.get("fps", DEFAULTS["fps"]), "fps", limits.MIN_FPS, limits.MAX_FPS, " fps")
     loop = v.boolean(top.get("loop", False), "loop")
 
     position = v.mapping(top.get("position", {}), "position")
@@ -205,7 +266,7 @@ def from_dict(data: Any, *, source: str = "<memory>") -> Animation:
                 f"position.options.{option}",
                 f"unknown option for {interpolating} / {approximating} (valid: {valid})",
             )
-        v.number(value, f"position.options.{option}")
+        v.number(value, f"position.options.{option}", limit=limits.MAX_OPTION)
     options = {k: float(val) for k, val in options.items()}
     constant_speed = v.boolean(position.get("constant_speed", False), "position.constant_speed")
 
@@ -223,17 +284,19 @@ def from_dict(data: Any, *, source: str = "<memory>") -> Animation:
         v.fail("keys", f"must be a list of key objects, got {_kind(raw_keys)}")
     if len(raw_keys) < 2:
         v.fail("keys", f"at least 2 keys are needed, got {len(raw_keys)}")
+    if len(raw_keys) > limits.MAX_KEYS:
+        v.fail("keys", f"{len(raw_keys)} keys is more than the cap of {limits.MAX_KEYS:,}")
+    if approximating == "bezier" and len(raw_keys) - 1 > limits.MAX_BEZIER_ORDER:
+        v.fail(
+            "position.approximating",
+            f"bezier with {len(raw_keys)} keys is one curve of order {len(raw_keys) - 1}; at most order "
+            f"{limits.MAX_BEZIER_ORDER} (use bspline for long key lists)",
+        )
     keys: list[Key] = []
     for i, raw in enumerate(raw_keys):
         keys.append(_key(v, raw, f"keys[{i}]", keys[-1] if keys else None, euler_order))
-        if i == 0 and keys[0].time < 0:
-            v.fail("keys[0].time", f"{keys[0].time:g} is negative; Blender's timeline starts at frame 0")
-        if i and keys[i].time <= keys[i - 1].time:
-            relation = "duplicates" if keys[i].time == keys[i - 1].time else "comes before"
-            v.fail(
-                f"keys[{i}].time",
-                f"{keys[i].time:g} {relation} keys[{i - 1}].time = {keys[i - 1].time:g}; times must strictly increase",
-            )
+        _check_time(v, keys, fps)
+    _check_frame_count(v, keys, fps)
 
     if constant_speed and (easing != "linear" or any(k.easing not in (None, "linear") for k in keys[:-1])):
         v.fail("position.constant_speed", "constant speed re-times the whole path and cannot be combined with easing")
@@ -266,7 +329,7 @@ def _key(v: _Validator, raw: Any, path: str, previous: Key | None, default_order
     key = v.mapping(raw, path)
     v.allowed(key, path, required={"time", "location"}, optional={"rotation", "scale", "easing"})
     time = v.number(key["time"], f"{path}.time")
-    location = v.vector(key["location"], f"{path}.location", 3)
+    location = v.vector(key["location"], f"{path}.location", 3, limit=limits.MAX_COORDINATE)
     euler = euler_order = None
     if "rotation" in key:
         spec = v.mapping(key["rotation"], f"{path}.rotation")
@@ -275,13 +338,14 @@ def _key(v: _Validator, raw: Any, path: str, previous: Key | None, default_order
         if "quaternion" in spec:
             v.allowed(spec, f"{path}.rotation", required={"quaternion"})
             q = np.array(v.vector(spec["quaternion"], f"{path}.rotation.quaternion", 4))
-            length = float(np.sqrt(q @ q))
-            if not length > 1e-12 or not math.isfinite(length):
+            biggest = float(np.abs(q).max())
+            if biggest == 0:
                 v.fail(f"{path}.rotation.quaternion", "a zero quaternion is not a rotation")
-            quat = tuple(float(c) for c in q / length)
+            q = q / biggest  # scaled first: components of 1e200 or 1e-200 normalise without overflow
+            quat = tuple(float(c) for c in q / math.sqrt(q @ q))
         elif "euler" in spec:
             v.allowed(spec, f"{path}.rotation", required={"euler"}, optional={"order"})
-            euler = v.vector(spec["euler"], f"{path}.rotation.euler", 3)
+            euler = v.vector(spec["euler"], f"{path}.rotation.euler", 3, limit=limits.MAX_EULER_DEGREES)
             euler_order = v.choice(spec.get("order", default_order), f"{path}.rotation.order", EULER_ORDERS)
             q = rotations.from_euler(np.radians(euler), order=euler_order)
             quat = tuple(float(c) for c in q)
@@ -294,9 +358,12 @@ def _key(v: _Validator, raw: Any, path: str, previous: Key | None, default_order
             euler, euler_order = previous.euler, previous.euler_order
         rotation_given = False
     if "scale" in key:
-        scale = v.vector(key["scale"], f"{path}.scale", 3)
-        if any(s == 0 for s in scale):
-            v.fail(f"{path}.scale", "a zero scale factor collapses the avatar")
+        scale = v.vector(key["scale"], f"{path}.scale", 3, limit=limits.MAX_SCALE)
+        for axis, factor in enumerate(scale):
+            if factor == 0:
+                v.fail(f"{path}.scale[{axis}]", "a zero scale factor collapses the avatar")
+            if abs(factor) < limits.MIN_SCALE:
+                v.fail(f"{path}.scale[{axis}]", f"{factor:g} is too small: at least {limits.MIN_SCALE:g} in magnitude")
         scale_given = True
     else:
         scale = previous.scale if previous else (1.0, 1.0, 1.0)
@@ -313,6 +380,45 @@ def _key(v: _Validator, raw: Any, path: str, previous: Key | None, default_order
         rotation_given=rotation_given,
         scale_given=scale_given,
     )
+
+
+def _check_time(v: _Validator, keys: list[Key], fps: float) -> None:
+    """The newest key's time: on Blender's timeline (frames 0 to MAXFRAME) and far enough after the previous key."""
+    i, time = len(keys) - 1, keys[-1].time
+    path = f"keys[{i}].time"
+    if time < 0:
+        v.fail(path, f"{time:g} is negative; Blender's timeline starts at frame 0")
+    if time * fps > limits.MAX_FRAME:
+        v.fail(path, f"{time:g} s is past Blender's last frame {limits.MAX_FRAME:,} at {fps:g} fps")
+    if not i:
+        return
+    previous = keys[-2].time
+    if time <= previous:
+        relation = "duplicates" if time == previous else "comes before"
+        v.fail(path, f"{time:g} {relation} keys[{i - 1}].time = {previous:g}; times must strictly increase")
+    spacing = max(limits.MIN_KEY_SPACING, limits.MIN_KEY_SPACING_FRAMES / fps)
+    if time - previous < spacing:
+        v.fail(
+            path,
+            f"{time - previous:.3g} s after keys[{i - 1}].time; keys must be at least {spacing:.3g} s apart "
+            f"({limits.MIN_KEY_SPACING:g} s and {limits.MIN_KEY_SPACING_FRAMES:g} frame at {fps:g} fps)",
+        )
+
+
+def _check_frame_count(v: _Validator, keys: list[Key], fps: float) -> None:
+    first, last = _frame_span(keys[0].time, keys[-1].time, fps)
+    count = last - first + 1
+    if count > limits.MAX_FRAMES:
+        v.fail(
+            f"keys[{len(keys) - 1}].time",
+            f"the animation spans {count:,} frames at {fps:g} fps; at most {limits.MAX_FRAMES:,} "
+            f"({limits.MAX_FRAMES / fps:.6g} s at this rate)",
+        )
+
+
+def _frame_span(first_time: float, last_time: float, fps: float) -> tuple[int, int]:
+    # A small slack so that a key time that is a whole frame in decimal (0.1 s at 30 fps) is not lost to rounding.
+    return math.floor(first_time * fps + 1e-9), math.ceil(last_time * fps - 1e-9)
 
 
 def _check_seam(v: _Validator, keys: list[Key]) -> None:
@@ -385,6 +491,9 @@ class _Validator:
     def mapping(self, value: Any, path: str) -> dict:
         if not isinstance(value, dict):
             self.fail(path, f"must be a JSON object, got {_kind(value)}")
+        for name in getattr(value, "duplicates", ()):
+            prefix = f"{path}." if path else ""
+            self.fail(f"{prefix}{name}", "given more than once in this object (which one is meant?)")
         return value
 
     def allowed(self, value: dict, path: str, *, required=frozenset(), optional=frozenset()) -> None:
@@ -397,7 +506,10 @@ class _Validator:
             if name not in value:
                 self.fail(f"{prefix}{name}", "required field is missing")
 
-    def number(self, value: Any, path: str, *, positive: bool = False) -> float:
+    def number(self, value: Any, path: str, *, positive: bool = False, limit: float | None = None) -> float:
+        """A finite number; ``limit``: its magnitude at most that."""
+        if isinstance(value, _HugeInt):
+            self.fail(path, f"an integer of {len(value.lstrip('-'))} digits is far too large")
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             self.fail(path, f"must be a number, got {_kind(value)}")
         try:
@@ -408,14 +520,23 @@ class _Validator:
             self.fail(path, "must be finite (no NaN or infinity)")
         if positive and number <= 0:
             self.fail(path, f"must be greater than 0, got {number:g}")
+        if limit is not None and abs(number) > limit:
+            self.fail(path, f"{number:g} is out of range: at most {limit:g} in magnitude")
         return number
 
-    def vector(self, value: Any, path: str, length: int) -> tuple[float, ...]:
+    def within(self, value: Any, path: str, lo: float, hi: float, unit: str = "") -> float:
+        """A finite number in [lo, hi]."""
+        number = self.number(value, path)
+        if not lo <= number <= hi:
+            self.fail(path, f"{number:g}{unit} is out of range: must be from {lo:g}{unit} to {hi:g}{unit}")
+        return number
+
+    def vector(self, value: Any, path: str, length: int, *, limit: float | None = None) -> tuple[float, ...]:
         if not isinstance(value, list):
             self.fail(path, f"must be a list of {length} numbers, got {_kind(value)}")
         if len(value) != length:
             self.fail(path, f"must have {length} numbers, got {len(value)}")
-        return tuple(self.number(c, f"{path}[{i}]") for i, c in enumerate(value))
+        return tuple(self.number(c, f"{path}[{i}]", limit=limit) for i, c in enumerate(value))
 
     def string(self, value: Any, path: str) -> str:
         if not isinstance(value, str):
@@ -498,9 +619,7 @@ def frames_of(animation: Animation, fps: float | None = None) -> tuple[np.ndarra
     if not (math.isfinite(fps) and fps > 0):
         raise ValueError(f"fps must be a positive number, got {fps!r}")
     times = animation.times
-    # A small slack so that a key time that is a whole frame in decimal (0.1 s at 30 fps) is not lost to rounding.
-    first = math.floor(times[0] * fps + 1e-9)
-    last = math.ceil(times[-1] * fps - 1e-9)
+    first, last = _frame_span(times[0], times[-1], fps)
     frame = np.arange(first, last + 1)
     return frame, frame / fps
 
