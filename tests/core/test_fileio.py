@@ -1,11 +1,15 @@
 """Atomic output: a file is complete at its final name or absent; an existing file is kept unless overwrite."""
 
 import os
+import signal
 import stat
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
-from canned_animations.core.fileio import atomic_output, write_text_atomic
+from canned_animations.core.fileio import IncompleteFile, atomic_output, remove_stale_temporaries, write_text_atomic
 
 
 def leftovers(folder):
@@ -49,3 +53,61 @@ def test_permissions_follow_the_umask(tmp_path):
     os.umask(mask)
     path = write_text_atomic(tmp_path / "e.txt", "x")
     assert stat.S_IMODE(path.stat().st_mode) == 0o666 & ~mask
+
+
+def test_a_file_that_fails_its_check_never_replaces_the_earlier_one(tmp_path):
+    target = tmp_path / "f.glb"
+    target.write_bytes(b"the good one")
+
+    def refuse(_tmp):
+        raise ValueError("header says 100 bytes; the file has 4")
+
+    with pytest.raises(IncompleteFile, match=r"f.glb: the written file is incomplete \(header says 100"):
+        with atomic_output(target, overwrite=True, verify=refuse) as tmp:
+            tmp.write_bytes(b"half")
+    assert target.read_bytes() == b"the good one" and not leftovers(tmp_path)
+
+
+def test_a_dangling_symlink_is_an_existing_name(tmp_path):
+    (tmp_path / "g.csv").symlink_to(tmp_path / "nowhere")
+    with pytest.raises(FileExistsError):
+        write_text_atomic(tmp_path / "g.csv", "x")
+    assert (tmp_path / "g.csv").is_symlink() and not (tmp_path / "nowhere").exists()
+
+
+# A child that starts writing into a folder and waits; killed with SIGKILL it leaves its temporaries behind.
+WRITER = """
+import sys, time
+from canned_animations.core.fileio import atomic_output
+with atomic_output(sys.argv[1]) as tmp:
+    tmp.write_text("partial")
+    print(tmp, flush=True)
+    time.sleep(60)
+"""
+
+
+def start_writer(target):
+    child = subprocess.Popen([sys.executable, "-c", WRITER, str(target)], stdout=subprocess.PIPE, text=True)
+    return child, Path(child.stdout.readline().strip())
+
+
+def test_temporaries_of_killed_runs_are_removed_by_the_next_run_but_never_a_live_runs(tmp_path):
+    live, live_tmp = start_writer(tmp_path / "b.fbx")
+    dead, dead_tmp = start_writer(tmp_path / "a.fbx")  # starts beside the live one and removes none of its files
+    dead.send_signal(signal.SIGKILL)
+    dead.wait()
+    stranger = tmp_path / ".canim-notes.txt"  # not one of ours: never touched
+    stranger.write_text("mine")
+    try:
+        assert dead_tmp.exists() and live_tmp.exists()
+        write_text_atomic(tmp_path / "c.csv", "next run")
+        assert not dead_tmp.exists() and not (tmp_path / f".canim-{dead.pid}.lock").exists()
+        assert live_tmp.exists() and (tmp_path / f".canim-{live.pid}.lock").exists()
+        assert stranger.read_text() == "mine"
+    finally:
+        live.kill()
+        live.wait()
+    assert remove_stale_temporaries(tmp_path) == sorted(
+        [live_tmp, tmp_path / f".canim-{live.pid}.lock"], key=lambda p: p.name.endswith(".lock")
+    )
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".canim-notes.txt", "c.csv"]
