@@ -70,7 +70,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             files += write_library(jobs, library, key_mode=args.key_mode, avatar=args.avatar, force=args.force)
         return f"{len(jobs)} preset(s), {files} file(s) in {args.out_dir}"
 
-    return bp.guarded(body)
+    return bp.guarded(body, argv)
 
 
 if __name__ == "__main__":

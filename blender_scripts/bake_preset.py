@@ -9,19 +9,24 @@ validated and every target path checked before anything is written, so bad input
 Progress goes to stderr, one line per preset and stage: ``[i/n] NAME STAGE SECONDS s: detail`` (benchmarks parse it).
 
 Exit codes: 0 done; 2 bad input (invalid preset, unknown option, an output exists without --force), with one message
-naming file, field and reason; 1 any other failure.
+naming file, field and reason; 1 any other failure (a full disk, a writer that broke), with one line naming what failed
+and the log file that holds the traceback (``--debug`` prints it instead). Every file is checked whole before it gets
+its final name, so a failed run never replaces a good file with a worse one.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import importlib.util
+import os
 import re
 import sys
 import tempfile
 import time
 import traceback
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -196,9 +201,30 @@ def _formats(text: str) -> tuple[str, ...]:
     return tuple(dict.fromkeys(words))
 
 
+#: Blender's longest file path (FILE_MAX is 1024 bytes with the terminating zero); a file name's longest part.
+MAX_PATH_BYTES, MAX_NAME_BYTES = 1023, 255
+#: The longest name we write in --out-dir: a temporary (".canim-PID-" stem[:40] ".XXXXXXXX.tmp" suffix) and Blender's
+#: own temporary beside it ("@").
+LONGEST_OUTPUT_NAME = len(".canim-4194304-") + 40 + len(".xxxxxxxx.tmp.approximating.csv@")
+
+
+def _out_dir(text: str) -> Path:
+    if not text.strip():
+        raise argparse.ArgumentTypeError("is empty; give a folder (use . for the current one)")
+    path = Path(text)
+    longest = len(os.fsencode(os.path.abspath(path))) + 1 + LONGEST_OUTPUT_NAME
+    if longest > MAX_PATH_BYTES:
+        raise argparse.ArgumentTypeError(
+            f"{text[:60]}…: too long: its files' paths would be {longest} bytes, Blender holds {MAX_PATH_BYTES}"
+        )
+    if any(len(os.fsencode(part)) > MAX_NAME_BYTES for part in path.parts):
+        raise argparse.ArgumentTypeError(f"{text[:60]}…: a folder name is longer than {MAX_NAME_BYTES} bytes")
+    return path
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options both scripts share."""
-    parser.add_argument("--out-dir", required=True, type=Path, help="folder for the files (created if missing)")
+    parser.add_argument("--out-dir", required=True, type=_out_dir, help="folder for the files (created if missing)")
     parser.add_argument(
         "--formats",
         type=_formats,
@@ -216,6 +242,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--avatar", choices=("cube", "sphere"), help="avatar shape (default: the preset's)")
     parser.add_argument("--key-mode", choices=("sampled", "exact"), default="sampled", help="how keys are written")
     parser.add_argument("--force", action="store_true", help="replace existing output files")
+    parser.add_argument("--debug", action="store_true", help="on a failure, print the traceback (else: to a log)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -297,10 +324,10 @@ def plan(jobs: list[Job], out_dir: Path, formats: Sequence[str], *, force: bool,
     _check_writable(out_dir)
     for job in jobs:
         job.targets = {f: {s: out_dir / f"{job.name}{s}" for s in OUTPUTS[f].suffixes} for f in formats}
-    if force:
-        return
     for path in [p for job in jobs for p in job.paths()] + list(extra):
-        if path.exists():
+        if path.is_dir():  # a folder (or a link to one) is never replaced, --force or not
+            raise BadInput(f"{path}: output: a folder has this name; remove or rename it")
+        if os.path.lexists(path) and not force:  # lexists: a dangling symlink is an existing name too
             raise BadInput(f"{path}: output: exists; pass --force to replace it")
 
 
@@ -308,7 +335,7 @@ def _check_writable(out_dir: Path) -> None:
     """Create ``out_dir`` if needed and make sure a file can be written in it, before any bake starts."""
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
-        probe = tempfile.NamedTemporaryFile(dir=out_dir, prefix=".canim-probe-", delete=True)  # noqa: SIM115
+        probe = tempfile.NamedTemporaryFile(dir=out_dir, prefix=f".canim-{os.getpid()}-probe.", delete=True)  # noqa: SIM115
         probe.close()
     except OSError as exc:
         raise BadInput(f"{out_dir}: --out-dir: cannot write there ({exc.strerror or exc})") from None
@@ -382,19 +409,47 @@ def run_jobs(jobs: list[Job], args) -> int:
     return files
 
 
-def guarded(body: Callable[[], str]) -> int:
-    """Run ``body`` (returns the summary line) and map its outcome to the exit code, with one message on stderr."""
-    try:
-        summary = body()
-    except (BadInput, FileExistsError) as exc:  # FileExistsError: a target appeared while we worked
-        log(f"{PROG}: error: {exc}")
-        return EXIT_BAD_INPUT
-    except Exception as exc:
-        traceback.print_exc()
-        log(f"{PROG}: failed: {type(exc).__name__}: {exc}")
-        return EXIT_FAILED
+def guarded(body: Callable[[], str], argv: Sequence[str] | None = None) -> int:
+    """Run ``body`` (returns the summary line) and map its outcome to the exit code, with one message on stderr.
+
+    Warnings (numpy's RuntimeWarning, Blender's deprecations) never reach stderr around that message: they go to the
+    log kept for a failure."""
+    debug = "--debug" in script_argv(argv)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            summary = body()
+        except (BadInput, FileExistsError) as exc:  # FileExistsError: a target appeared while we worked
+            log(f"{PROG}: error: {exc}")
+            return EXIT_BAD_INPUT
+        except Exception as exc:
+            log(f"{PROG}: failed: {_one_line(exc)}{_traceback_note(debug, caught)}")
+            return EXIT_FAILED
     log(f"{PROG}: done: {summary} ({time.perf_counter() - T0:.2f} s)")
     return EXIT_OK
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    return text if isinstance(exc, OSError) else f"{type(exc).__name__}: {text}"
+
+
+def _traceback_note(debug: bool, caught: list) -> str:
+    """The traceback of the exception being handled: printed with --debug, else written to a log file outside the
+    output folder (whose path the message gives)."""
+    details = traceback.format_exc() + "".join(
+        warnings.formatwarning(w.message, w.category, w.filename, w.lineno) for w in caught
+    )
+    if debug:
+        log(details.rstrip())
+        return ""
+    with contextlib.suppress(OSError):
+        folder = Path(tempfile.gettempdir()) / "canned_animations"
+        folder.mkdir(exist_ok=True)
+        path = folder / f"{PROG.removesuffix('.py')}-{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}.log"
+        path.write_text(details, encoding="utf-8")
+        return f" (traceback in {path}; --debug prints it)"
+    return " (--debug prints the traceback)"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -405,7 +460,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         files = run_jobs(jobs, args)
         return f"{len(jobs)} preset(s), {files} file(s) in {args.out_dir}"
 
-    return guarded(body)
+    return guarded(body, argv)
 
 
 def exit_with(code: int) -> None:

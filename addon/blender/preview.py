@@ -27,6 +27,7 @@ import numpy as np
 from mathutils import Matrix, Vector
 
 from ..core.fileio import atomic_output
+from ..formats import integrity
 from . import compat, guides
 from .export import action_locations
 
@@ -72,7 +73,7 @@ def render_contact_sheet(
         raise ValueError(f"frames must be a positive integer, got {frames!r}")
     width, height = _resolution(resolution)
     target = Path(path)
-    with atomic_output(target, overwrite=overwrite) as tmp:
+    with atomic_output(target, overwrite=overwrite, verify=integrity.check_png) as tmp:
         with _stage(scene, obj, (width, height)) as stage:
             picks = _distinct_poses(scene, obj, np.linspace(scene.frame_start, scene.frame_end, frames))
             alphas = np.linspace(*GHOST_ALPHA, len(picks)) if len(picks) > 1 else [1.0]
@@ -111,7 +112,10 @@ def render_gif(
     last = scene.frame_end - 1 if loop and scene.frame_end > scene.frame_start else scene.frame_end
     step = min(step, max(1, last - scene.frame_start))  # a step past the end would leave one frame: keep two
     target = Path(path)
-    with atomic_output(target, overwrite=overwrite) as tmp, tempfile.TemporaryDirectory(prefix="canim_gif_") as work:
+    with (
+        atomic_output(target, overwrite=overwrite, verify=integrity.check_gif) as tmp,
+        tempfile.TemporaryDirectory(prefix="canim_gif_") as work,
+    ):
         with _stage(scene, obj, (width, height), antialias=GIF_ANTIALIAS):
             files = []
             for frame in gif_frames(scene.frame_start, last, step):

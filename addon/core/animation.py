@@ -724,9 +724,9 @@ def key_distances(animation: Animation) -> dict[str, np.ndarray]:
 def is_json_schema(path: str | os.PathLike) -> bool:
     """True for a JSON Schema document (``presets/schema.json``): it sits among the presets but is not one."""
     try:
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return False  # not readable JSON: the loader says what is wrong with it
+        data = json.loads(_read_regular_file(Path(path)))
+    except (OSError, ValueError, RecursionError):  # PresetError is a ValueError (a FIFO is never opened)
+        return False  # not a readable JSON file: the loader says what is wrong with it
     return isinstance(data, dict) and "$schema" in data and "format" not in data
 
 

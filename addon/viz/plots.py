@@ -21,6 +21,7 @@ from ..core import animation as core_animation
 from ..core import rotations
 from ..core.fileio import atomic_output
 from ..core.splines import control_polygon
+from ..formats import integrity
 from . import hex_colour
 
 VARIANTS = core_animation.VARIANTS
@@ -142,7 +143,7 @@ def new_figure(size: tuple[float, float], *, dpi: int = DEFAULT_DPI):
 def save_figure(fig, path: str | os.PathLike, *, overwrite: bool = False) -> Path:
     """Write ``fig`` as PNG at its own size and dpi, atomically."""
     target = Path(path)
-    with atomic_output(target, overwrite=overwrite) as tmp:
+    with atomic_output(target, overwrite=overwrite, verify=integrity.check_png) as tmp:
         fig.savefig(tmp, format="png", dpi=fig.dpi, facecolor="white")
     return target
 

@@ -289,8 +289,8 @@ BAD_CASES = {
     "wrong format": Bad(_edit(_set("format", "animation")), "format", ("canned-animation",)),
     "bad name": Bad(_edit(_set("name", "../Hop Hop")), "name", ("[a-z0-9_]+",)),
     "unknown field": Bad(_edit(_set("colour", "red")), "colour", ("unknown field",)),
-    "fps zero": Bad(_edit(_set("fps", 0)), "fps", ("greater than 0", "got 0")),
-    "fps negative": Bad(_edit(_set("fps", -24)), "fps", ("greater than 0", "got -24")),
+    "fps zero": Bad(_edit(_set("fps", 0)), "fps", ("out of range", "0 fps")),
+    "fps negative": Bad(_edit(_set("fps", -24)), "fps", ("out of range", "-24 fps")),
     "fps not a number": Bad(_edit(_set("fps", "24")), "fps", ("number",)),
     "unknown avatar shape": Bad(_edit(_set("avatar.shape", "teapot")), "avatar.shape", ("teapot", "sphere, cube")),
     "unknown curve family": Bad(_edit(_set("position", {"interpolating": "spline9"})), "position.interpolating"),
@@ -419,8 +419,15 @@ def test_any_other_failure_exits_1(tmp_path, monkeypatch):
     out = tmp_path / "out"
     proc = run(BAKE_PRESET, preset, "--out-dir", out, "--formats", "csv")
     assert proc.returncode == 1, proc.stderr[-3000:]
-    assert message(proc) == "bake_preset.py: failed: RuntimeError: disk controller on fire"
+    line = message(proc)
+    assert line.startswith("bake_preset.py: failed: RuntimeError: disk controller on fire (traceback in "), line
+    assert "Traceback" not in proc.stderr and "Warning" not in proc.stderr
+    log = Path(line.split("(traceback in ")[1].split(";")[0])
+    assert out not in log.parents and "disk controller on fire" in log.read_text() and "Traceback" in log.read_text()
     assert not [p for p in out.iterdir()]
+    debug = run(BAKE_PRESET, preset, "--out-dir", out, "--formats", "csv", "--debug")
+    assert debug.returncode == 1 and "Traceback" in debug.stderr
+    assert message(debug) == "bake_preset.py: failed: RuntimeError: disk controller on fire"
 
 
 # --------------------------------------------------------------------------------------------------------------------

@@ -1,6 +1,7 @@
 """The headless script refuses, before writing anything, what cannot work: a preset given twice, an out-dir that
 cannot be written, a preset that loads but cannot be sampled."""
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -81,3 +82,64 @@ def test_the_longest_name_exports_with_its_takes_named_in_full(tmp_path):
     assert proc.returncode == 0, proc.stderr[-3000:]
     fbx = (out / f"{name}.fbx").read_bytes()
     assert f"{name}.approximating".encode() in fbx and f"{name}.interpolating".encode() in fbx
+
+
+PENDULUM = REPO / "presets" / "pendulum.json"
+
+
+@pytest.mark.parametrize("kind", ["dangling symlink", "symlink", "folder", "file"])
+def test_any_existing_path_at_an_output_name_is_refused_before_anything_is_written(tmp_path, kind):
+    out = tmp_path / "out"
+    out.mkdir()
+    existing = out / "pendulum.glb"  # the third output: .blend and .fbx come first and must not be written
+    {
+        "dangling symlink": lambda: existing.symlink_to(tmp_path / "nowhere"),
+        "symlink": lambda: existing.symlink_to(PENDULUM),
+        "folder": existing.mkdir,
+        "file": lambda: existing.write_text("keep me"),
+    }[kind]()
+    proc = run(PENDULUM, "--out-dir", out)
+    assert proc.returncode == EXIT_BAD_INPUT, proc.stderr[-2000:]
+    assert last_line(proc).endswith(f"{existing}: output: exists; pass --force to replace it") or kind == "folder"
+    assert sorted(p.name for p in out.iterdir()) == ["pendulum.glb"]
+
+
+def test_a_folder_at_an_output_name_is_refused_even_with_force(tmp_path):
+    out = tmp_path / "out"
+    (out / "pendulum.fbx").mkdir(parents=True)
+    proc = run(PENDULUM, "--out-dir", out, "--force")
+    assert proc.returncode == EXIT_BAD_INPUT
+    assert last_line(proc).endswith(f"{out / 'pendulum.fbx'}: output: a folder has this name; remove or rename it")
+    assert sorted(p.name for p in out.iterdir()) == ["pendulum.fbx"]
+
+
+@pytest.mark.parametrize(("out_dir", "reason"), [("", "is empty"), (" ", "is empty"), ("d" * 300, "longer than 255")])
+def test_an_empty_or_too_long_out_dir_is_refused(tmp_path, out_dir, reason):
+    proc = subprocess.run(
+        [sys.executable, str(BAKE_PRESET), str(PENDULUM), "--out-dir", out_dir],
+        capture_output=True,
+        text=True,
+        timeout=RUN_TIMEOUT,
+        cwd=tmp_path,
+    )
+    assert proc.returncode == EXIT_BAD_INPUT and reason in last_line(proc), proc.stderr[-2000:]
+    assert not list(tmp_path.iterdir())
+
+
+def test_an_out_dir_whose_files_blender_could_not_name_is_refused(tmp_path):
+    deep = tmp_path.joinpath(*["f" * 200] * 5)  # each part fits, the whole path does not (Blender holds 1023 bytes)
+    proc = run(PENDULUM, "--out-dir", deep)
+    assert proc.returncode == EXIT_BAD_INPUT and "too long" in last_line(proc) and "1023" in last_line(proc)
+    assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("kind", ["fifo", "device"])
+def test_a_preset_that_is_a_fifo_or_a_device_is_refused_without_reading_it(tmp_path, kind):
+    path = tmp_path / "pipe.json"
+    if kind == "fifo":
+        os.mkfifo(path)  # reading would wait forever for a writer
+    else:
+        path = Path("/dev/zero")  # reading would never end
+    proc = run(path, "--out-dir", tmp_path / "out")
+    assert proc.returncode == EXIT_BAD_INPUT and "not a regular file" in last_line(proc), proc.stderr[-2000:]
+    assert not (tmp_path / "out").exists()
