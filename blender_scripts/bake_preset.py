@@ -98,7 +98,7 @@ def _write_fbx(baked, targets, overwrite, _args):
 
 def _write_glb(baked, targets, overwrite, _args):
     (path,) = targets.values()
-    submodule("blender.export").export_glb(path, [baked.object], overwrite=overwrite)
+    submodule("blender.export").export_glb(path, [baked.object], overwrite=overwrite, fps=baked.animation.fps)
     return path.name
 
 

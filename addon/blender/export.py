@@ -20,6 +20,7 @@ import bpy
 import numpy as np
 
 from ..core.fileio import atomic_output
+from ..formats import integrity
 from . import compat, gltf_fixups
 
 GUIDES_PREFIX = "CANIM_guides"
@@ -272,7 +273,7 @@ def save_blend(path: str | os.PathLike, *, overwrite: bool = False, actions: Ite
         first = object_actions(obj)[0][0]
         _draw_preview(obj, action_locations(first))
     target = Path(path)
-    with atomic_output(target, overwrite=overwrite) as tmp:
+    with atomic_output(target, overwrite=overwrite, verify=integrity.check_blend) as tmp:
         # Blender would rename an existing file to .blend1 first; the empty placeholder must go.
         tmp.unlink()
         result = bpy.ops.wm.save_as_mainfile(filepath=str(tmp), copy=True, check_existing=False, compress=True)
@@ -385,7 +386,7 @@ def export_fbx(path: str | os.PathLike, objects: Iterable[bpy.types.Object], *, 
     """Export ``objects`` (meshes; guides skipped) to a Unity-ready FBX: one take per action, named by the action."""
     objects = _exportable(objects)
     target = Path(path)
-    with atomic_output(target, overwrite=overwrite) as tmp:
+    with atomic_output(target, overwrite=overwrite, verify=integrity.check_fbx) as tmp:
         with _animation_state(objects), _selected(objects):
             takes = _takes_as_strips(objects)
             if not takes:
@@ -398,13 +399,27 @@ def export_fbx(path: str | os.PathLike, objects: Iterable[bpy.types.Object], *, 
     return target
 
 
-def export_glb(path: str | os.PathLike, objects: Iterable[bpy.types.Object], *, overwrite: bool = False) -> Path:
+def export_glb(
+    path: str | os.PathLike,
+    objects: Iterable[bpy.types.Object],
+    *,
+    overwrite: bool = False,
+    fps: float | None = None,
+) -> Path:
     """Export ``objects`` (meshes; guides skipped) to a binary glTF: one animation per action, named by the action,
-    sampled every frame with LINEAR interpolation, rotations as sign-continuous quaternions, each preset's
-    ``NAME.interpolating`` clip before its ``NAME.approximating`` one (see :mod:`.gltf_fixups`)."""
+    sampled every frame with LINEAR interpolation, key times ``frame / fps``, rotations as sign-continuous
+    quaternions, each preset's ``NAME.interpolating`` clip before its ``NAME.approximating`` one (see
+    :mod:`.gltf_fixups`).
+
+    ``fps``: the clips' frame rate; default the scene's, ``render.fps / render.fps_base`` (what Blender plays and the
+    FBX exporter writes). A bake's own ``animation.fps`` differs from it by float32 rounding of the base only."""
     objects = _exportable(objects)
     target = Path(path)
-    with atomic_output(target, overwrite=overwrite) as tmp:
+    render = bpy.context.scene.render
+    written_rates = gltf_fixups.exporter_rates(render.fps, render.fps_base)
+    if fps is None:
+        fps = render.fps / render.fps_base
+    with atomic_output(target, overwrite=overwrite, verify=integrity.check_glb) as tmp:
         with _animation_state(objects), _selected(objects):
             # 4.2's exporter (no export_merge_animation) merges NLA animations by track name and names them after
             # the track; a track named after its action makes that the same as 4.4+'s merge by action.
@@ -421,7 +436,9 @@ def export_glb(path: str | os.PathLike, objects: Iterable[bpy.types.Object], *, 
             )
         if "FINISHED" not in result:
             raise RuntimeError(f"{target}: the glTF exporter failed ({result})")
-        # Before the rename: rotations made sign-continuous (the exporter canonicalises each sample on its own, so
-        # q and -q alternate), and the interpolating clip put first (the one engines and three.js play by default).
+        # Before the rename: key times made frame / fps (the exporter divides by fps * fps_base, wrong whenever the
+        # base is not 1: 12.5 fps played at 11.52), rotations made sign-continuous (it canonicalises each sample on
+        # its own, so q and -q alternate), and the interpolating clip put first (the one engines play by default).
+        gltf_fixups.retime_glb(tmp, fps, written_rates=written_rates)
         gltf_fixups.fix_glb(tmp)
     return target

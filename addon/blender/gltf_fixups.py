@@ -7,9 +7,16 @@
   rotation: the pose at every key is unchanged).
 - **Clip order.** ``NAME.interpolating`` comes first (three.js' ``gltf.animations[0]``, engines' default clip), then
   ``NAME.approximating``; the JSON chunk is re-serialised (space padded) and the header lengths fixed.
+- **Exact clock** (:func:`retime_glb`, a pass of its own). Blender's scene rate is an integer ``render.fps`` over a
+  float ``render.fps_base`` (12.5 fps is 12 / 0.96), and the glTF exporter (4.1 and later) turns frames into seconds
+  with ``frame / (fps * fps_base)`` instead of ``frame / (fps / fps_base)``: every rate whose base is not 1 plays at
+  the wrong speed. Each sampler's input accessor is rewritten in place as ``frame / true fps``: the integer frames
+  are recovered from the written times at the rate the exporter used (the slowest of the candidate rates at which
+  every time is a whole frame, so a file already right is only re-rounded), and the accessors' min/max set to match.
 
 Pure ``struct`` / ``json`` / numpy (no bpy), so it can be tested on hand-made files. Anything it does not understand
-(sparse or quantised rotations, CUBICSPLINE samplers, external buffers, compressed views) is refused with a
+(sparse or quantised rotations or times, CUBICSPLINE samplers, external buffers, compressed views, times that are not
+whole frames at any candidate rate) is refused with a
 :class:`GlbFixupError` naming the file and the accessor, never half-fixed.
 """
 
@@ -18,6 +25,7 @@ from __future__ import annotations
 import json
 import os
 import struct
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -53,6 +61,22 @@ class FixupReport:
     min_dot_before: float
     #: The animations' names in the order written.
     animation_order: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class RetimeReport:
+    """What :func:`retime_glb` changed."""
+
+    #: Sampler input accessors rewritten (each once, however many samplers share it).
+    input_accessors: int
+    #: The frame rate the times were written at (one of the candidates), or None when there were no samples.
+    written_fps: float | None
+    #: The rate the times are now written at.
+    fps: float
+    #: Largest change of a sample time, seconds.
+    max_shift: float
+    #: The last sample's time now (the longest clip's end), seconds; 0.0 when there were no samples.
+    end_time: float
 
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -138,7 +162,14 @@ def _byte_mask(length: int, start: int, stride: int, size: int, count: int) -> n
 
 def _rotation_view(doc: dict, binary: bytearray | None, index: int, *, source: str) -> np.ndarray:
     """A writable ``(count, 4)`` float32 view into ``binary`` of rotation output accessor ``index`` (checked)."""
-    what = f"rotation output accessors[{index}]"
+    return _float_view(doc, binary, index, "VEC4", what=f"rotation output accessors[{index}]", source=source)
+
+
+def _float_view(doc: dict, binary: bytearray | None, index: int, shape: str, *, what: str, source: str) -> np.ndarray:
+    """A writable ``(count, width)`` float32 view into ``binary`` of accessor ``index`` of type ``shape`` (checked:
+    plain float32 in the BIN chunk, inside its buffer view, 4-aligned elements that do not overlap)."""
+    width = _WIDTH[shape]
+    size = 4 * width
     accessors = doc.get("accessors", [])
     if not 0 <= index < len(accessors):
         _refuse(source, what, "no such accessor")
@@ -148,8 +179,8 @@ def _rotation_view(doc: dict, binary: bytearray | None, index: int, *, source: s
     if acc.get("componentType") != FLOAT or acc.get("normalized", False):
         kind = _COMPONENT_NAMES.get(acc.get("componentType"), acc.get("componentType"))
         _refuse(source, what, f"componentType {kind}{' normalized' if acc.get('normalized') else ''}, not float32")
-    if acc.get("type") != "VEC4":
-        _refuse(source, what, f"type {acc.get('type')}, not VEC4")
+    if acc.get("type") != shape:
+        _refuse(source, what, f"type {acc.get('type')}, not {shape}")
     view_index = acc.get("bufferView")
     if view_index is None or not 0 <= view_index < len(doc.get("bufferViews", [])):
         _refuse(source, what, "no bufferView to rewrite")
@@ -161,20 +192,23 @@ def _rotation_view(doc: dict, binary: bytearray | None, index: int, *, source: s
     if buffer_index != 0 or not buffers or "uri" in buffers[0] or binary is None:
         _refuse(source, what, f"data in buffers[{buffer_index}], not in the GLB's BIN chunk")
     count = int(acc.get("count", 0))
-    stride = int(view.get("byteStride") or 16)
+    stride = int(view.get("byteStride") or size)
     start = int(view.get("byteOffset", 0)) + int(acc.get("byteOffset", 0))
-    if stride < 16 or stride % 4 or start % 4:
+    if stride < size or stride % 4 or start % 4:
         _refuse(source, what, f"byteStride {stride} / offset {start} (elements must be 4-aligned and not overlap)")
-    end = start + (count - 1) * stride + 16 if count else start
+    end = start + (count - 1) * stride + size if count else start
     view_end = int(view.get("byteOffset", 0)) + int(view["byteLength"])
     if end > view_end or view_end > min(int(buffers[0].get("byteLength", 0)), len(binary)):
         _refuse(source, what, f"its elements end at byte {end}, past its buffer view or the BIN chunk")
-    return np.ndarray((count, 4), dtype="<f4", buffer=binary, offset=start, strides=(stride, 4))
+    return np.ndarray((count, width), dtype="<f4", buffer=binary, offset=start, strides=(stride, 4))
 
 
-def _check_not_aliased(doc: dict, binary: bytearray, rotations: list[int], *, source: str) -> None:
-    """Refuse when another accessor reads any byte a rotation accessor is about to rewrite (interleaved views are
-    fine: only the bytes themselves count). Byte masks are built only where the accessors' extents meet."""
+def _check_not_aliased(
+    doc: dict, binary: bytearray, rotations: list[int], *, source: str, role: str = "a rotation output accessor"
+) -> None:
+    """Refuse when another accessor reads any byte one of ``rotations`` (the accessors about to be rewritten, ``role``)
+    holds (interleaved views are fine: only the bytes themselves count). Byte masks are built only where the
+    accessors' extents meet."""
     spans = [_accessor_span(doc, index, source=source) for index in rotations]
     if not spans:
         return
@@ -193,7 +227,7 @@ def _check_not_aliased(doc: dict, binary: bytearray, rotations: list[int], *, so
             for s in spans:
                 mine |= _byte_mask(len(binary), s[1], s[2], s[3], s[4])
         if (mine & _byte_mask(len(binary), start, stride, size, count)).any():
-            _refuse(source, f"accessors[{index}]", "shares bytes with a rotation output accessor")
+            _refuse(source, f"accessors[{index}]", f"shares bytes with {role}")
 
 
 def _fix_rotations(doc: dict, binary: bytearray | None, *, source: str) -> tuple[int, int, float]:
@@ -225,6 +259,76 @@ def _fix_rotations(doc: dict, binary: bytearray | None, *, source: str) -> tuple
                 acc["min"] = [float(v) for v in values.min(axis=0)]
                 acc["max"] = [float(v) for v in values.max(axis=0)]
     return len(rotations), flipped, min_dot
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Sample times
+
+
+def exporter_rates(fps: int, fps_base: float) -> tuple[float, ...]:
+    """The rates Blender's glTF exporters have divided frames by for a scene playing ``fps / fps_base``:
+    ``fps * fps_base`` (4.1 to 5.0 at least, ``io_scene_gltf2/blender/exp/animation/keyframes.py``), ``fps`` (before
+    4.1, which ignored the base) and ``fps / fps_base`` (right)."""
+    fps, fps_base = float(fps), float(fps_base)
+    return (fps * fps_base, fps, fps / fps_base)
+
+
+def _whole_frames(times: np.ndarray, rate: float) -> tuple[np.ndarray, float] | None:
+    """``(frames, worst residual in units of the tolerance)`` when every time is a whole frame at ``rate`` up to the
+    float32 rounding of the time (twice its half-ulp); None when one is not."""
+    frames = times.astype(np.float64) * rate
+    whole = np.rint(frames)
+    tolerance = np.maximum(np.spacing(np.abs(times)).astype(np.float64) * rate, 1e-6)
+    if (tolerance > 0.25).any():  # float32 cannot tell neighbouring frames apart any more
+        return None
+    worst = float((np.abs(frames - whole) / tolerance).max()) if len(times) else 0.0
+    return (whole, worst) if worst <= 1.0 else None
+
+
+def _fix_times(
+    doc: dict, binary: bytearray | None, fps: float, written_rates: Iterable[float], *, source: str
+) -> RetimeReport:
+    fps = float(fps)
+    if not (np.isfinite(fps) and fps > 0):
+        raise ValueError(f"{source}: fps must be a positive number, got {fps!r}")
+    inputs: list[int] = []
+    for anim in doc.get("animations", []):
+        for sampler in anim.get("samplers", []):
+            if sampler["input"] not in inputs:
+                inputs.append(sampler["input"])
+    views = {
+        index: _float_view(doc, binary, index, "SCALAR", what=f"sampler input accessors[{index}]", source=source)
+        for index in inputs
+    }
+    _check_not_aliased(doc, binary, inputs, source=source, role="a sampler input accessor")
+    times = {index: view[:, 0].copy() for index, view in views.items()}
+    if not any(len(t) for t in times.values()):
+        return RetimeReport(len(inputs), None, fps, 0.0, 0.0)
+    candidates = sorted({float(r) for r in (*written_rates, fps) if np.isfinite(r) and r > 0})
+    # The slowest rate at which every time is a whole frame: a faster one fits only frames that are all multiples of
+    # some step, never the consecutive frames the exporter samples.
+    for rate in candidates:
+        fits = {index: _whole_frames(t, rate) for index, t in times.items()}
+        if all(f is not None for f in fits.values()):
+            break
+    else:
+        tried = ", ".join(f"{r:.9g}" for r in candidates)
+        _refuse(
+            source, "sampler input accessors", f"sample times are not whole frames (to float32) at any rate of {tried}"
+        )
+    new = {index: (fits[index][0] / fps).astype(np.float32) for index in views}
+    for index, values in new.items():
+        if len(values) > 1 and not (np.diff(values) > 0).all():
+            _refuse(source, f"sampler input accessors[{index}]", "frames do not strictly increase")
+    shift, end = 0.0, 0.0
+    for index, values in new.items():
+        if len(values):
+            shift = max(shift, float(np.abs(values.astype(np.float64) - times[index]).max()))
+            end = max(end, float(values.max()))
+            views[index][:, 0] = values  # writes through the strided view into the BIN chunk
+            acc = doc["accessors"][index]
+            acc["min"], acc["max"] = [float(values.min())], [float(values.max())]
+    return RetimeReport(len(inputs), rate, fps, shift, end)
 
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -269,5 +373,26 @@ def fix_glb(path: str | os.PathLike) -> FixupReport:
     interpolating clip first."""
     path = Path(path)
     fixed, report = fix_glb_bytes(path.read_bytes(), source=str(path))
+    path.write_bytes(fixed)
+    return report
+
+
+def retime_glb_bytes(
+    data: bytes | bytearray, fps: float, *, written_rates: Iterable[float] = (), source: str = "GLB"
+) -> tuple[bytes, RetimeReport]:
+    """The file's bytes with every sampler input time ``frame / fps`` exactly (float32), and what changed.
+
+    ``written_rates``: the rates the exporter may have divided frames by (:func:`exporter_rates`); ``fps`` itself is
+    always a candidate. Raises :class:`GlbFixupError` before changing anything it cannot."""
+    doc, binary, rest = split_glb(data, source=source)
+    report = _fix_times(doc, binary, fps, written_rates, source=source)
+    return join_glb(doc, binary, rest), report
+
+
+def retime_glb(path: str | os.PathLike, fps: float, *, written_rates: Iterable[float] = ()) -> RetimeReport:
+    """Rewrite the GLB at ``path`` (a temporary file of :func:`export.export_glb`) so that its clips play at ``fps``
+    (see :func:`retime_glb_bytes`)."""
+    path = Path(path)
+    fixed, report = retime_glb_bytes(path.read_bytes(), fps, written_rates=written_rates, source=str(path))
     path.write_bytes(fixed)
     return report
