@@ -1,7 +1,9 @@
 """Canned Animations: key frames in, smooth animations out.
 
-The package has two halves: ``core`` (numpy only, importable anywhere) and ``blender`` (everything that touches bpy).
-The Blender half is imported lazily inside :func:`register`, so ``import canned_animations.core`` never needs bpy.
+Layers, each importing only those before it: ``core`` (numpy: math, the animation model and its loader, the compiled
+motion) ← ``formats`` (file formats without bpy) ← ``viz`` (matplotlib plots) ← ``blender`` (the scene: bake, keys,
+export, guides, preview) ← ``ui`` (the sidebar). The Blender layers are imported inside :func:`register` only, so
+``import canned_animations.core`` never needs bpy.
 """
 
 bl_info = {
@@ -18,12 +20,12 @@ __version__ = "0.1.0"
 
 
 def register():
-    from . import blender
+    from . import ui
 
-    blender.register()
+    ui.register()
 
 
 def unregister():
-    from . import blender
+    from . import ui
 
-    blender.unregister()
+    ui.unregister()

@@ -3,20 +3,22 @@
 
     python blender_scripts/bake_all.py --out-dir DIR [--library] [--presets-dir presets]
         [--formats blend,fbx,glb,csv] [--avatar cube|sphere] [--key-mode sampled|exact] [--force]
-    blender --background --python blender_scripts/bake_all.py -- --out-dir DIR --library
+    blender --background --python blender_scripts/bootstrap.py --python blender_scripts/bake_all.py -- \
+        --out-dir DIR --library
 
 Same checks, progress lines and exit codes as bake_preset.py, whose code this is.
 """
 
 from __future__ import annotations
 
-import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import bake_preset as bp  # noqa: E402
+import bake_preset as bp
+import bootstrap  # noqa: F401, I001  (first: `import canned_animations` finds addon/, also under the blender binary)
+
+from canned_animations.core.animation import preset_files as presets_in
 
 PROG = "bake_all.py"
 LIBRARY_NAME = "canned_animations.blend"
@@ -35,7 +37,7 @@ def build_parser():
 def preset_files(folder: Path) -> list[Path]:
     if not folder.is_dir():
         raise bp.BadInput(f"{folder}: --presets-dir: not a folder")
-    files = bp.submodule("core.animation").preset_files(folder)
+    files = presets_in(folder)
     if not files:
         raise bp.BadInput(f"{folder}: --presets-dir: no preset (*.json) in it")
     return files
@@ -43,7 +45,8 @@ def preset_files(folder: Path) -> list[Path]:
 
 def write_library(jobs: list[bp.Job], path: Path, *, key_mode: str, avatar: str | None, force: bool) -> int:
     """Bake every preset side by side into one fresh file and save it with all actions marked as assets."""
-    export = bp.submodule("blender.export")
+    from canned_animations.blender import export  # bpy: imported once the presets are checked
+
     t = time.perf_counter()
     bp.fresh_file()
     actions = []

@@ -2,7 +2,8 @@
 
     python blender_scripts/bake_preset.py PRESET.json [PRESET.json ...] --out-dir DIR
         [--formats blend,fbx,glb,csv] [--avatar cube|sphere] [--key-mode sampled|exact] [--force]
-    blender --background --python blender_scripts/bake_preset.py -- PRESET.json ... --out-dir DIR
+    blender --background --python blender_scripts/bootstrap.py --python blender_scripts/bake_preset.py -- \
+        PRESET.json ... --out-dir DIR
 
 Per preset NAME: NAME.blend, NAME.fbx, NAME.glb, NAME.interpolating.csv, NAME.approximating.csv. Every preset is
 validated and every target path checked before anything is written, so bad input leaves the output folder as it was.
@@ -18,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import importlib
 import importlib.util
 import os
 import re
@@ -31,6 +31,12 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import bootstrap  # noqa: F401, I001  (first: `import canned_animations` finds addon/, also under the blender binary)
+
+from canned_animations.core import animation as core_animation
+from canned_animations.core import motion as core_motion
+from canned_animations.formats.samples_csv import write_csv
+
 T0 = time.perf_counter()
 REPO = Path(__file__).resolve().parents[1]
 PROG = "bake_preset.py"
@@ -40,35 +46,6 @@ VARIANTS = ("interpolating", "approximating")
 
 class BadInput(Exception):
     """Refused input: the message names file, field and reason; exit code 2."""
-
-
-# --------------------------------------------------------------------------------------------------------------------
-# The package, also when the blender binary runs this file (the add-on is then usually not installed)
-
-
-def package():
-    """``canned_animations``: the installed one if it is this repository's ``addon/``, else loaded from there."""
-    if "canned_animations" in sys.modules:
-        return sys.modules["canned_animations"]
-    addon = REPO / "addon"
-    try:
-        spec = importlib.util.find_spec("canned_animations")
-    except (ImportError, ValueError):
-        spec = None
-    if spec is not None and spec.origin and Path(spec.origin).resolve().parent == addon.resolve():
-        return importlib.import_module("canned_animations")
-    spec = importlib.util.spec_from_file_location(
-        "canned_animations", addon / "__init__.py", submodule_search_locations=[str(addon)]
-    )
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["canned_animations"] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-def submodule(name: str):
-    package()
-    return importlib.import_module(f"canned_animations.{name}")
 
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -83,27 +60,35 @@ class Output:
     write: Callable  # write(baked, targets: dict[suffix, Path], overwrite: bool, args) -> str (a detail for the log)
 
 
+# The Blender layers are imported where they are used: importing bpy takes most of a second, and bad input is refused
+# before that (start_blender logs when Blender is ready).
+
+
 def _write_blend(baked, targets, overwrite, _args):
-    export = submodule("blender.export")
+    from canned_animations.blender import export
+
     (path,) = targets.values()
     export.save_blend(path, overwrite=overwrite, actions=list(baked.actions.values()))
     return f"{path.name} ({len(baked.actions)} action assets)"
 
 
 def _write_fbx(baked, targets, overwrite, _args):
+    from canned_animations.blender import export
+
     (path,) = targets.values()
-    submodule("blender.export").export_fbx(path, [baked.object], overwrite=overwrite)
+    export.export_fbx(path, [baked.object], overwrite=overwrite)
     return path.name
 
 
 def _write_glb(baked, targets, overwrite, _args):
+    from canned_animations.blender import export
+
     (path,) = targets.values()
-    submodule("blender.export").export_glb(path, [baked.object], overwrite=overwrite, fps=baked.animation.fps)
+    export.export_glb(path, [baked.object], overwrite=overwrite, fps=baked.animation.fps)
     return path.name
 
 
 def _write_csv(baked, targets, overwrite, _args):
-    write_csv = submodule("core.samples_csv").write_csv
     for variant in VARIANTS:
         write_csv(baked.samples[variant], targets[f".{variant}.csv"], overwrite=overwrite)
     return ", ".join(p.name for p in targets.values())
@@ -119,13 +104,16 @@ DEFAULT_FORMATS = ("blend", "fbx", "glb", "csv")
 
 
 def _write_plots(baked, targets, overwrite, _args):
+    from canned_animations.viz import plots
+
     (path,) = targets.values()
-    submodule("viz.plots").plot_sheet(baked.animation, path, overwrite=overwrite)
+    plots.plot_sheet(baked.motion, path, overwrite=overwrite)
     return path.name
 
 
 def _write_preview(baked, targets, overwrite, args):
-    preview = submodule("blender.preview")
+    from canned_animations.blender import preview
+
     scene = baked.object.users_scene[0]
     sheet = {"resolution": args.preview_size} if args.preview_size else {}
     gif = {"resolution": args.gif_size} if args.gif_size else {}
@@ -275,9 +263,13 @@ def _inside_blender_binary() -> bool:
 @dataclass
 class Job:
     source: Path
-    animation: object
+    motion: core_motion.Motion  # compiled while checking the preset; the bake and every writer use it
     samples: dict  # variant -> core Samples, made while checking the preset and used by the bake
     targets: dict[str, dict[str, Path]] = field(default_factory=dict)  # output name -> suffix -> path
+
+    @property
+    def animation(self) -> core_animation.Animation:
+        return self.motion.animation
 
     @property
     def name(self) -> str:
@@ -288,15 +280,14 @@ class Job:
 
 
 def load_presets(paths: Sequence[Path]) -> list[Job]:
-    animation = submodule("core.animation")
     jobs, seen = [], {}
     for path in paths:
-        if animation.is_json_schema(path):  # `presets/*.json` also matches presets/schema.json: skip it, say so
+        if core_animation.is_json_schema(path):  # `presets/*.json` also matches presets/schema.json: skip it, say so
             log(f"{PROG}: skipping {path}: a JSON Schema, not a preset")
             continue
         try:
-            anim = animation.load(path)
-        except animation.PresetError as exc:
+            anim = core_animation.load(path)
+        except core_animation.PresetError as exc:
             raise BadInput(str(exc)) from None
         except (ValueError, OSError) as exc:  # anything else the loader lets through is still bad input
             raise BadInput(f"{path}: {exc}") from None
@@ -307,11 +298,12 @@ def load_presets(paths: Sequence[Path]) -> list[Job]:
                 f"{path}: name: {anim.name!r} is also the name of {seen[anim.name]}; their files would clash"
             )
         try:  # sample now, so that nothing is written for a run whose later preset cannot be baked
-            samples = animation.sample(anim)
+            motion = core_motion.compile(anim)
+            samples = motion.sample_frames()
         except ValueError as exc:
             raise BadInput(f"{path}: keys: cannot be sampled: {exc}") from None
         seen[anim.name] = path
-        jobs.append(Job(path, anim, samples))
+        jobs.append(Job(path, motion, samples))
     if not jobs:
         raise BadInput(f"{', '.join(map(str, paths))}: no preset among the files given")
     return jobs
@@ -367,8 +359,9 @@ def start_blender():
 
 def bake_job(job: Job, *, key_mode: str, avatar: str | None):
     """Bake one preset into the current file (run_job starts each preset in a fresh one)."""
-    bake = submodule("blender.bake")
-    return bake.bake_animation(job.animation, key_mode=key_mode, avatar_shape=avatar, samples=job.samples)
+    from canned_animations.blender import bake
+
+    return bake.bake_animation(job.motion, key_mode=key_mode, avatar_shape=avatar, samples=job.samples)
 
 
 def fresh_file() -> None:

@@ -16,18 +16,19 @@ import subprocess
 import sys
 from pathlib import Path
 
+import bake_all
+import bake_preset as bp
+import bootstrap  # noqa: F401, I001  (first: `import canned_animations` finds addon/, also under the blender binary)
+
+from canned_animations.core import animation as anim
+from canned_animations.core import motion
+from canned_animations.core.fileio import write_text_atomic
+
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE))
-import bake_all  # noqa: E402
-import bake_preset as bp  # noqa: E402
 
 
 def report(out_dir: Path) -> Path:
     """A markdown table per preset: keys, length, and how far each animation passes from its keys."""
-    bp.package()
-    from canned_animations.core import animation as anim
-    from canned_animations.core.fileio import write_text_atomic
-
     lines = [
         "# Canned Animations demo report",
         "",
@@ -37,10 +38,11 @@ def report(out_dir: Path) -> Path:
     ]
     for path in bake_all.preset_files(bp.REPO / "presets"):
         a = anim.load(path)
-        distances = anim.key_distances(a)
-        continuity = anim.position_curves(a)["interpolating"].continuity()
+        compiled = motion.compile(a)
+        distances = compiled.key_distances()
+        continuity = compiled.curves["interpolating"].continuity()
         c1 = sum(1 for j in continuity if j.velocity_jump < 1e-6)
-        frames = len(anim.frames_of(a)[0])
+        frames = len(motion.frames_of(a)[0])
         lines.append(
             f"| {a.name} | {len(a.keys)} | {a.duration:.3f} | {frames} | {'yes' if a.loop else 'no'} | "
             f"{a.interpolating} | {a.approximating} | {distances['interpolating'].max():.2e} / "

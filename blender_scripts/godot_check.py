@@ -30,7 +30,10 @@ import sys
 import time
 from pathlib import Path
 
+import bootstrap  # noqa: F401, I001  (first: `import canned_animations` finds addon/, also under the blender binary)
 import numpy as np
+
+from canned_animations.core.animation import preset_files
 
 REPO = Path(__file__).resolve().parents[1]
 GD = REPO / "blender_scripts" / "godot_check.gd"
@@ -278,12 +281,6 @@ def main(argv: list[str] | None = None) -> int:
 
 def _preset_files() -> list[Path]:
     """The shipped presets (the JSON Schema beside them is not one), found the way the scripts find them."""
-    sys.path.insert(0, str(REPO / "blender_scripts"))
-    import bake_preset
-
-    bake_preset.package()
-    from canned_animations.core.animation import preset_files
-
     return preset_files(REPO / "presets")
 
 

@@ -16,16 +16,14 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+import bootstrap  # noqa: F401, I001  (first: `import canned_animations` finds addon/, also under the blender binary)
 import numpy as np
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import bake_preset  # noqa: E402  (finds the package, installed or not)
+from canned_animations.core import animation as core_animation
+from canned_animations.core import examples, rotations
+from canned_animations.viz import hex_colour, plots
 
-bake_preset.package()
-from canned_animations.core import animation as core_animation  # noqa: E402
-from canned_animations.core import examples, rotations  # noqa: E402
-from canned_animations.viz import hex_colour, plots  # noqa: E402
+REPO = Path(__file__).resolve().parents[1]
 
 DEFAULT_DPI = 110
 FIGURES: dict[str, Callable] = {}

@@ -13,6 +13,8 @@ import argparse
 import sys
 from pathlib import Path
 
+import bootstrap  # noqa: F401, I001  (first: `import canned_animations` finds addon/, also under the blender binary)
+
 from canned_animations.core import animation, examples
 from canned_animations.core.fileio import write_text_atomic
 

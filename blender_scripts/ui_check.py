@@ -3,9 +3,10 @@ sidebar drawing without errors on the "Canned" tab; and the README screenshot (`
 
 Run inside the real Blender with a virtual screen (the project is bound at /project), from the project root:
 
-    /work/shared/tools/real-blender shot out/ui_check.png 40 --python /project/blender_scripts/ui_check.py
+    /work/shared/tools/real-blender shot out/ui_check.png 40 --python /project/blender_scripts/bootstrap.py \
+        --python /project/blender_scripts/ui_check.py
     CLICKS="1371,731 1369,156 1371,668" /work/shared/tools/real-blender shot docs/panel.png 15 \
-        --python /project/blender_scripts/ui_check.py -- --shot --guides
+        --python /project/blender_scripts/bootstrap.py --python /project/blender_scripts/ui_check.py -- --shot --guides
 
 (the clicks fold the Curves, Avatar and Guides sub-panels so that Bake, its Key Mode and its report fit the 1600x900
 screen; ``--guides`` shows the viewport guides of the baked ball instead of Blender's motion path).
@@ -19,13 +20,14 @@ guides (``--handles``: with the tangent handles) and frames the whole path.
 
 from __future__ import annotations
 
-import importlib.util
+import importlib
 import json
 import math
 import sys
 import traceback
 from pathlib import Path
 
+import bootstrap  # noqa: F401, I001  (first: `import canned_animations` finds addon/, also under the blender binary)
 import bpy
 from mathutils import Euler
 
@@ -50,14 +52,10 @@ def load_addon():
     if ZIP:
         bpy.ops.extensions.package_install_files(filepath=ZIP, repo="user_default", enable_on_install=True)
         return sys.modules["bl_ext.user_default.canned_animations"]
-    spec = importlib.util.spec_from_file_location(
-        "canned_animations", ROOT / "addon" / "__init__.py", submodule_search_locations=[str(ROOT / "addon")]
-    )
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["canned_animations"] = module
-    spec.loader.exec_module(module)
-    module.register()
-    return module
+    import canned_animations
+
+    canned_animations.register()
+    return canned_animations
 
 
 def watch_draws(module):
@@ -65,7 +63,7 @@ def watch_draws(module):
 
     The wrappers keep the original argument counts: Blender checks them when it calls a registered ``draw``.
     """
-    blender = sys.modules[module.__name__ + ".blender"]
+    ui = importlib.import_module(module.__name__ + ".ui")
 
     def guarded(where, call):
         try:
@@ -89,7 +87,7 @@ def watch_draws(module):
 
         return draw_item
 
-    for cls in blender.classes:
+    for cls in ui.classes:
         if "draw" in cls.__dict__:
             cls.draw = wrap_draw(cls.__dict__["draw"], cls.__name__)
         if "draw_item" in cls.__dict__:

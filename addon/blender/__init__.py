@@ -1,25 +1,5 @@
-"""Everything that touches bpy: baking, export and the sidebar UI (3D Viewport > Sidebar > Canned).
+"""The scene layer: everything that works on Blender data (bake, keys, compat, avatar, export, guides, preview).
 
-``register()`` registers one tuple of classes and attaches the panel's settings as ``bpy.types.Scene.canim``.
+Functions with explicit arguments (a scene, an object, a compiled motion); nothing here reads the panel's state or
+words messages for it (that is ``canned_animations.ui``).
 """
-
-from __future__ import annotations
-
-import bpy
-
-from . import operators, panel, presets_ui, properties
-
-# Property groups first (the settings hold a collection of keys), the panels last (they draw the rest).
-classes = properties.CLASSES + presets_ui.CLASSES + operators.CLASSES + panel.CLASSES
-
-_register_classes, _unregister_classes = bpy.utils.register_classes_factory(classes)
-
-
-def register():
-    _register_classes()
-    bpy.types.Scene.canim = bpy.props.PointerProperty(type=properties.CANIM_PG_settings)
-
-
-def unregister():
-    del bpy.types.Scene.canim
-    _unregister_classes()

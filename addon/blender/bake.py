@@ -1,4 +1,4 @@
-"""Bake an :class:`~canned_animations.core.animation.Animation` into Blender: both actions on the avatar.
+"""Bake a compiled :class:`~canned_animations.core.motion.Motion` into Blender: both actions on the avatar.
 
 The one code path shared by the panel's operator and the headless scripts. Nothing about curves or rotations is
 computed here: the core samples, this module writes keys.
@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import bpy
 
 from ..core import animation as core_animation
+from ..core import motion as core_motion
 from . import compat, keys
 from .avatar import AVATAR_PROPERTY, create_avatar, find_avatar
 from .keys import KEY_MODES
@@ -32,7 +33,8 @@ class BakeResult:
     keys_written: int
     frame_range: tuple[int, int]
     key_mode: str
-    animation: core_animation.Animation | None = None  # what was baked (plots and guides draw its keys and curves)
+    animation: core_animation.Animation | None = None  # what was baked
+    motion: core_motion.Motion | None = None  # its curves (plots and guides draw them)
     sampled_fallback: tuple[str, ...] = ()  # variants written sampled although exact keys were asked for
 
     def summary(self) -> str:
@@ -43,7 +45,7 @@ class BakeResult:
 
 
 def bake_animation(
-    animation: core_animation.Animation,
+    motion: core_motion.Motion | core_animation.Animation,
     *,
     scene: bpy.types.Scene | None = None,
     obj: bpy.types.Object | None = None,
@@ -51,14 +53,16 @@ def bake_animation(
     avatar_shape: str | None = None,
     samples: dict | None = None,
 ) -> BakeResult:
-    """Make (or replace) both actions of ``animation`` on ``obj`` (default: the scene's avatar of this animation,
-    created if missing) and set the scene's fps and frame range; ``samples``: `core.animation.sample(animation)`
-    when the caller has it already. Returns what was made."""
+    """Make (or replace) both actions of ``motion`` (an animation is compiled here) on ``obj`` (default: the scene's
+    avatar of this animation, created if missing) and set the scene's fps and frame range; ``samples``:
+    ``motion.sample_frames()`` when the caller has it already. Returns what was made."""
     if key_mode not in KEY_MODES:
         raise ValueError(f"key mode must be one of {', '.join(KEY_MODES)}, got {key_mode!r}")
     scene = scene or bpy.context.scene
-    samples = samples if samples is not None else core_animation.sample(animation)
-    chains = core_animation.exact_location_chains(animation) if key_mode == "exact" else {}
+    motion = core_motion.of(motion)
+    animation = motion.animation
+    samples = samples if samples is not None else motion.sample_frames()
+    chains = motion.exact_location_chains() if key_mode == "exact" else {}
 
     if obj is None:
         obj = find_avatar(scene, animation.name)
@@ -109,6 +113,7 @@ def bake_animation(
         frame_range=(first, last),
         key_mode=key_mode,
         animation=animation,
+        motion=motion,
         sampled_fallback=tuple(fallback),
     )
 
@@ -124,7 +129,7 @@ def _ensure_action(name: str, variant: str, animation) -> bpy.types.Action:
     action["canim_animation"] = animation.name
     action["canim_description"] = animation.description
     # Blender's own frame range of the action (exporters that export per action read it).
-    first, last = core_animation.frames_of(animation)[0][[0, -1]]
+    first, last = core_motion.frames_of(animation)[0][[0, -1]]
     action.use_frame_range = True
     action.frame_range = (float(first), float(max(last, first + 1)))
     return action

@@ -11,8 +11,6 @@ The channelbag is reached through ``layer.strips[0].channelbag(slot, ensure=True
 
 from __future__ import annotations
 
-import atexit
-import typing
 from collections.abc import Iterator
 
 import bpy
@@ -167,22 +165,3 @@ def clear_action(action: bpy.types.Action, obj: bpy.types.ID | None = None) -> N
         bag.fcurves.clear()
         for group in list(bag.groups):
             bag.groups.remove(group)
-
-
-# --------------------------------------------------------------------------------------------------------------------
-# Shutdown of the bpy module on 4.2 LTS
-
-
-def _clear_typing_caches() -> None:
-    for clear in getattr(typing, "_cleanups", ()):
-        clear()
-
-
-# The bpy *module* (pip wheel) shuts Blender down only when the ``bpy`` module object is freed while Python
-# finalizes. On 4.2 LTS, anything still holding it at that point (typing's parameterisation caches do, through the
-# classes in them: ``typing.List[Keyframe]`` in the glTF exporter, imported on its first export) means Blender never
-# shuts down; its static space-type list then frees the UI's Python classes after Python is gone and the process
-# dies with SIGSEGV (exit status 139) after all its work succeeded. Emptying those caches at exit lets bpy be freed.
-# 4.5 LTS does not crash; the Blender binary (binary_path set) shuts down itself.
-if bpy.app.version < (4, 5, 0) and not bpy.app.binary_path:
-    atexit.register(_clear_typing_caches)

@@ -13,6 +13,8 @@ from __future__ import annotations
 import contextlib
 import math
 import os
+import sys
+import tempfile
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
@@ -20,10 +22,10 @@ import bpy
 import numpy as np
 
 from ..core.fileio import atomic_output
-from ..formats import integrity
-from . import compat, gltf_fixups
+from ..formats import gltf_fixups, integrity
+from . import compat
+from .guides import GUIDES_PREFIX
 
-GUIDES_PREFIX = "CANIM_guides"
 #: Side of the square preview drawn for each action asset, pixels.
 PREVIEW_SIZE = 128
 #: Names of the temporary NLA tracks the FBX export adds (one take per strip); removed again afterwards.
@@ -86,6 +88,36 @@ def _known(operator, options: dict) -> dict:
     LINEAR)."""
     known = set(operator.get_rna_type().properties.keys())
     return {name: value for name, value in options.items() if name in known}
+
+
+@contextlib.contextmanager
+def _operator_stderr() -> Iterator[None]:
+    """Run an operator with stderr (fd 2) captured: Blender prints the traceback of a Python operator that fails (the
+    exporters on a full disk) itself. On failure the captured text becomes a note of the exception (logs and
+    ``--debug`` show it); on success it is let through as it was."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as captured:
+        os.dup2(captured.fileno(), 2)
+        try:
+            yield
+        except Exception as exc:
+            exc.add_note(_read_back(captured, saved))
+            raise
+        else:
+            text = _read_back(captured, saved)
+            if text:
+                sys.stderr.write(text)
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+
+
+def _read_back(captured, saved: int) -> str:
+    sys.stderr.flush()
+    os.dup2(saved, 2)
+    captured.seek(0)
+    return captured.read().decode("utf-8", "replace")
 
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -276,7 +308,8 @@ def save_blend(path: str | os.PathLike, *, overwrite: bool = False, actions: Ite
     with atomic_output(target, overwrite=overwrite, verify=integrity.check_blend) as tmp:
         # Blender would rename an existing file to .blend1 first; the empty placeholder must go.
         tmp.unlink()
-        result = bpy.ops.wm.save_as_mainfile(filepath=str(tmp), copy=True, check_existing=False, compress=True)
+        with _operator_stderr():
+            result = bpy.ops.wm.save_as_mainfile(filepath=str(tmp), copy=True, check_existing=False, compress=True)
         if "FINISHED" not in result:
             raise RuntimeError(f"{target}: Blender did not save the file ({result})")
         with contextlib.suppress(FileNotFoundError):
@@ -391,9 +424,10 @@ def export_fbx(path: str | os.PathLike, objects: Iterable[bpy.types.Object], *, 
             takes = _takes_as_strips(objects)
             if not takes:
                 raise ValueError(f"{target}: the objects have no action to export")
-            result = bpy.ops.export_scene.fbx(
-                filepath=str(tmp), use_selection=True, **_known(bpy.ops.export_scene.fbx, FBX_OPTIONS)
-            )
+            with _operator_stderr():
+                result = bpy.ops.export_scene.fbx(
+                    filepath=str(tmp), use_selection=True, **_known(bpy.ops.export_scene.fbx, FBX_OPTIONS)
+                )
         if "FINISHED" not in result:
             raise RuntimeError(f"{target}: the FBX exporter failed ({result})")
     return target
@@ -409,7 +443,7 @@ def export_glb(
     """Export ``objects`` (meshes; guides skipped) to a binary glTF: one animation per action, named by the action,
     sampled every frame with LINEAR interpolation, key times ``frame / fps``, rotations as sign-continuous
     quaternions, each preset's ``NAME.interpolating`` clip before its ``NAME.approximating`` one (see
-    :mod:`.gltf_fixups`).
+    :mod:`canned_animations.formats.gltf_fixups`).
 
     ``fps``: the clips' frame rate; default the scene's, ``render.fps / render.fps_base`` (what Blender plays and the
     FBX exporter writes). A bake's own ``animation.fps`` differs from it by float32 rounding of the base only."""
@@ -431,9 +465,10 @@ def export_glb(
                         strip.mute = False  # ACTIONS mode skips muted strips (not muted tracks)
                     if by_track and len(track.strips) > 0 and track.strips[0].action is not None:
                         track.name = track.strips[0].action.name  # _animation_state puts the name back
-            result = bpy.ops.export_scene.gltf(
-                filepath=str(tmp), use_selection=True, **_known(bpy.ops.export_scene.gltf, GLB_OPTIONS)
-            )
+            with _operator_stderr():
+                result = bpy.ops.export_scene.gltf(
+                    filepath=str(tmp), use_selection=True, **_known(bpy.ops.export_scene.gltf, GLB_OPTIONS)
+                )
         if "FINISHED" not in result:
             raise RuntimeError(f"{target}: the glTF exporter failed ({result})")
         # Before the rename: key times made frame / fps (the exporter divides by fps * fps_base, wrong whenever the

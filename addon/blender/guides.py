@@ -8,8 +8,6 @@ they show in Solid mode with either colour type.
 
 - :func:`show_guides` draws (replacing any guides the scene had: never stacks).
 - :func:`remove_guides` removes the objects and the curve, mesh and material data they used (no orphans).
-- :func:`on_show_guides_changed` is the update callback of the panel's ``show_guides`` toggle; keys the validator
-  refuses leave no guides and their reason in ``scene.canim.guides_error``, which the Guides panel shows.
 
 Each key marker is named ``key I @ T s`` (I from 1, as the panel's key list) and draws its name (``show_name``), so no
 text geometry is needed and the label always faces the view. Dense presets stay readable: each marker is no bigger
@@ -29,11 +27,12 @@ import numpy as np
 from mathutils import Matrix
 
 from ..core import animation as core_animation
-from ..core.splines import control_polygon
+from ..core import motion as core_motion
 from ..viz import COLOURS
 from .avatar import find_avatar
-from .export import GUIDES_PREFIX
 
+#: What is named (or collected under a collection named) so is helper geometry: never exported, never rendered.
+GUIDES_PREFIX = "CANIM_guides"
 COLLECTION_NAME = GUIDES_PREFIX
 #: Custom property on the guides' collection, objects and data: the animation's name. What carries it is ours to delete.
 GUIDE_PROPERTY = "canim_guide"
@@ -130,27 +129,30 @@ def _remove_if_ours(block: bpy.types.ID) -> None:
 
 def show_guides(
     scene: bpy.types.Scene,
-    animation: core_animation.Animation,
+    motion: core_motion.Motion | core_animation.Animation,
     obj: bpy.types.Object | None = None,
     *,
     handles: bool = False,
     oversample: int = OVERSAMPLE,
 ) -> Guides:
-    """Draw ``animation``'s guides into the scene's ``CANIM_guides`` collection, replacing what it held.
+    """Draw the guides of ``motion`` (an animation is compiled here) into the scene's ``CANIM_guides`` collection,
+    replacing what it held.
 
     Per variant a path (poly spline through the samples) and the control polygon of its Bezier pieces; one marker per
     key, named ``key I @ T s`` (I from 1), of :func:`marker_radii`, the :func:`labelled_keys` showing that label in
     the viewport; with ``handles`` also each key's tangent handles (the segments from a piece's end points to their
     inner control points, thinner than the paths) with a dot at each inner control point. ``obj`` (default: the scene's
     avatar of this animation) only places the guides: when the avatar has a parent, they sit in the parent's space, as
-    the avatar's path does. Clears ``scene.canim.guides_error`` when the add-on is registered.
+    the avatar's path does.
     """
     if isinstance(oversample, bool) or not isinstance(oversample, int) or oversample < 1:
         raise ValueError(f"oversample must be a positive integer, got {oversample!r}")
+    motion = core_motion.of(motion)
+    animation = motion.animation
     remove_guides(scene)
     obj = obj if obj is not None else find_avatar(scene, animation.name)
-    samples = core_animation.sample(animation, fps=animation.fps * oversample)
-    curves = core_animation.position_curves(animation)
+    samples = motion.sample_frames(fps=animation.fps * oversample)
+    curves, polygons = motion.curves, motion.control_polygons()
     key_points = np.array([k.location for k in animation.keys])
     extent = max(float(np.ptp(key_points, axis=0).max()), animation.avatar_size, 1e-3)
     radii = marker_radii(animation)
@@ -169,7 +171,7 @@ def show_guides(
         )
         result.polygons[variant] = poly_curve(
             f"{GUIDES_PREFIX}.control.{tag}",
-            [control_polygon(curves[variant])],
+            [polygons[variant]],
             "control",
             collection,
             bevel=POLYGON_LINE_FRACTION * line,
@@ -192,9 +194,6 @@ def show_guides(
         guide[GUIDE_PROPERTY] = animation.name
         if space is not None:
             guide.matrix_world = space @ guide.matrix_basis
-    settings = getattr(scene, "canim", None)  # the add-on's panel settings, when it is registered
-    if settings is not None and settings.guides_error:
-        settings.guides_error = ""  # guides are drawn: nothing to complain about any more
     return result
 
 
@@ -340,30 +339,3 @@ def _parent_space(obj: bpy.types.Object | None):
     if obj is None or obj.parent is None:
         return None
     return obj.parent.matrix_world @ obj.matrix_parent_inverse
-
-
-# --------------------------------------------------------------------------------------------------------------------
-# The panel's toggle
-
-
-def on_show_guides_changed(settings, context) -> None:
-    """Update callback of ``scene.canim.show_guides`` (and ``show_handles``): draw the guides of the panel's keys, or
-    remove them.
-
-    Keys the validator refuses leave no guides and their reason in ``settings.guides_error`` (in the panel's words:
-    keys counted from 1), which the Guides panel shows; drawing or switching off clears it."""
-    scene = settings.id_data
-    if not settings.show_guides:
-        remove_guides(scene)
-        settings.guides_error = ""
-        return
-    from . import properties  # the panel's module imports us; import it late
-
-    try:
-        animation = properties.animation_from_settings(settings)
-        show_guides(scene, animation, handles=settings.show_handles)
-    except ValueError as exc:  # the validator's refusal, or one from the core's curves that it let through
-        remove_guides(scene)
-        settings.guides_error = properties.panel_error(exc)
-        return
-    settings.guides_error = ""

@@ -9,8 +9,7 @@
 Both frame the path with a temporary orthographic camera (and a sun, for engines that use lights), render with
 ``BLENDER_WORKBENCH`` and put the scene back as it was: render settings, camera, current frame, the avatar's colour
 and visibility; every temporary object and its data are removed. Files go through ``core.fileio.atomic_output``.
-The path is where the avatar *is* at each frame (its world location): read from the active action's location
-F-curves in one go (:func:`export.action_locations`) when nothing else moves it, else by evaluating every frame.
+The path is where the avatar *is* at each frame (its world location), as Blender evaluates it frame by frame.
 """
 
 from __future__ import annotations
@@ -28,8 +27,7 @@ from mathutils import Matrix, Vector
 
 from ..core.fileio import atomic_output
 from ..formats import integrity
-from . import compat, guides
-from .export import action_locations
+from . import guides
 
 DEFAULT_SHEET_RESOLUTION = (640, 360)
 DEFAULT_GIF_RESOLUTION = (320, 180)
@@ -262,46 +260,14 @@ def _render_still(scene: bpy.types.Scene, path: Path) -> None:
 
 
 def _evaluated_path(scene: bpy.types.Scene, obj: bpy.types.Object) -> np.ndarray:
-    """The avatar's world location at every frame of the scene's range, ``(n, 3)`` (at least 2 rows)."""
-    frames = np.arange(scene.frame_start, scene.frame_end + 1, dtype=float)
-    points = _fcurve_path(scene, obj, frames)
-    if points is None:  # something besides its action moves it: let Blender evaluate every frame
-        rows = []
-        for frame in frames.astype(int):
-            scene.frame_set(int(frame))
-            rows.append(tuple(obj.matrix_world.translation))
-        points = np.array(rows)
+    """The avatar's world location at every frame of the scene's range, ``(n, 3)`` (at least 2 rows), as Blender
+    evaluates it (NLA, drivers, constraints and parents included): 0.05 ms a frame here, 15 ms for a 289-frame loop."""
+    rows = []
+    for frame in range(scene.frame_start, scene.frame_end + 1):
+        scene.frame_set(frame)
+        rows.append(tuple(obj.matrix_world.translation))
+    points = np.array(rows)
     return points if len(points) > 1 else np.repeat(points, 2, axis=0)
-
-
-def _fcurve_path(scene: bpy.types.Scene, obj: bpy.types.Object, frames: np.ndarray) -> np.ndarray | None:
-    """The world location at ``frames`` from the active action's location F-curves alone (no per-frame scene update),
-    or None when anything else could move the object: NLA strips that play, drivers, constraints, delta-location
-    keys, an animated or constrained parent chain, a non-object parent, a blended active action."""
-    adt = obj.animation_data
-    if adt is None or adt.action is None or adt.use_tweak_mode:
-        return None
-    if adt.action_influence != 1.0 or adt.action_blend_type != "REPLACE" or adt.action_extrapolation != "HOLD":
-        return None
-    if adt.use_nla and any(not track.mute and len(track.strips) for track in adt.nla_tracks):
-        return None
-    if any(d.data_path in ("location", "delta_location") for d in adt.drivers) or len(obj.constraints):
-        return None
-    if obj.parent is not None and obj.parent_type != "OBJECT":
-        return None
-    ancestor = obj.parent
-    while ancestor is not None:
-        if ancestor.animation_data is not None or len(ancestor.constraints):
-            return None
-        ancestor = ancestor.parent
-    if any(fc.data_path == "delta_location" for fc in compat.action_fcurves(adt.action, obj)):
-        return None
-    scene.frame_set(scene.frame_current)  # the parent's matrix_world is evaluated and current
-    local = action_locations(adt.action, frames, obj=obj, default=tuple(obj.location)) + np.array(obj.delta_location)
-    if obj.parent is None:
-        return local
-    space = np.array(obj.parent.matrix_world @ obj.matrix_parent_inverse)
-    return local @ space[:3, :3].T + space[:3, 3]
 
 
 def _extent(points: np.ndarray, obj: bpy.types.Object) -> float:

@@ -1,5 +1,6 @@
-"""The core's shared check of sample arrays (``t`` of bezier, splines, timing, rotations): a scalar or a 1-D array,
-non-empty, finite, optionally within [0, 1].
+"""The core's shared checks: conversion of numeric input to float64 (``as_real_array``: non-numeric input is a
+TypeError, numbers beyond float64 a ValueError, never an OverflowError) and of sample arrays (``t`` of bezier,
+splines, timing, rotations): a scalar or a 1-D array, non-empty, finite, optionally within [0, 1].
 
 Each module keeps its own wording (the messages name the argument and the problem, and callers match on them): it
 passes a ``SampleMessages`` whose templates may use the fields ``{name}``, ``{shape}``, ``{lo}`` and ``{hi}``.
@@ -23,9 +24,51 @@ class SampleMessages(NamedTuple):
     outside_unit: str | None = None  # finite but outside [0, 1]; fields {name}, {lo}, {hi}
 
 
+_REAL_KINDS = "biuf"  # numpy dtype kinds converted to float64: bool, signed / unsigned integer, floating point
+
+
+def _first_non_real(arr: np.ndarray) -> str:
+    """What the first element of an object array that is no real number is, for the TypeError message."""
+    for item in arr.flat:  # only on the error path, and it stops at the first offender
+        try:
+            float(item)
+        except (TypeError, ValueError):
+            return type(item).__name__
+    return "object"
+
+
+def as_real_array(value, name: str) -> np.ndarray:
+    """``value`` (array-like of real numbers) as a float64 array; NaN / inf are left to the caller's checks.
+
+    Strings, None, complex numbers and other objects raise ``TypeError``; an integer beyond the float64 range (a
+    huge Python int) and ragged nestings raise ``ValueError``. No ``OverflowError`` escapes.
+    """
+    if isinstance(value, np.ndarray) and value.dtype.kind in _REAL_KINDS:
+        return value.astype(np.float64, copy=False)
+    try:
+        arr = np.asarray(value)
+    except ValueError as exc:  # ragged nesting (numpy's message names the shapes)
+        raise ValueError(f"{name} must be a regular array of numbers: {exc}") from None
+    kind = arr.dtype.kind
+    if kind in _REAL_KINDS:
+        return arr.astype(np.float64, copy=False)
+    if kind == "O":  # Python ints beyond int64, Fractions, Decimals, None, arbitrary objects
+        if np.equal(arr, None).any():  # numpy would make None a NaN
+            raise TypeError(f"{name} must hold real numbers, got None")
+        try:
+            return arr.astype(np.float64)
+        except OverflowError:
+            raise ValueError(f"{name} holds a number too large for float64 (beyond ±1.8e308)") from None
+        except (TypeError, ValueError):
+            raise TypeError(f"{name} must hold real numbers, got {_first_non_real(arr)}") from None
+    what = {"U": "strings", "S": "bytes", "c": "complex numbers"}.get(kind, f"dtype {arr.dtype}")
+    raise TypeError(f"{name} must hold real numbers, got {what}")
+
+
 def as_samples(t, messages: SampleMessages, name: str = "t") -> np.ndarray:
-    """``t`` as a float64 ``(m,)`` array (a scalar becomes shape (1,)), checked as ``messages`` asks."""
-    arr = np.asarray(t, dtype=np.float64)
+    """``t`` as a float64 ``(m,)`` array (a scalar becomes shape (1,)), checked as ``messages`` asks (and as
+    ``as_real_array`` does: TypeError for non-numeric input)."""
+    arr = as_real_array(t, name)
     if arr.ndim == 0:
         arr = arr.reshape(1)
     if arr.ndim != 1:

@@ -108,23 +108,6 @@ class Animation:
         return f"{self.name}.{variant}"
 
 
-@dataclass(frozen=True)
-class Samples:
-    """One animation sampled once per frame. ``rotation`` is unit and sign-continuous (wxyz)."""
-
-    name: str  # the action name, ``<animation>.<variant>``
-    variant: str
-    fps: float
-    frame: np.ndarray  # (N,) int
-    time: np.ndarray  # (N,) seconds, frame / fps
-    location: np.ndarray  # (N, 3)
-    rotation: np.ndarray  # (N, 4) wxyz
-    scale: np.ndarray  # (N, 3)
-
-    def __len__(self) -> int:
-        return len(self.frame)
-
-
 # --------------------------------------------------------------------------------------------------------------------
 # Loading and validation
 
@@ -406,7 +389,7 @@ def _check_time(v: _Validator, keys: list[Key], fps: float) -> None:
 
 
 def _check_frame_count(v: _Validator, keys: list[Key], fps: float) -> None:
-    first, last = _frame_span(keys[0].time, keys[-1].time, fps)
+    first, last = frame_span(keys[0].time, keys[-1].time, fps)
     count = last - first + 1
     if count > limits.MAX_FRAMES:
         v.fail(
@@ -416,7 +399,8 @@ def _check_frame_count(v: _Validator, keys: list[Key], fps: float) -> None:
         )
 
 
-def _frame_span(first_time: float, last_time: float, fps: float) -> tuple[int, int]:
+def frame_span(first_time: float, last_time: float, fps: float) -> tuple[int, int]:
+    """The first and last whole frame that cover key times ``first_time`` to ``last_time`` at ``fps``."""
     # A small slack so that a key time that is a whole frame in decimal (0.1 s at 30 fps) is not lost to rounding.
     return math.floor(first_time * fps + 1e-9), math.ceil(last_time * fps - 1e-9)
 
@@ -602,123 +586,6 @@ def dumps(animation: Animation) -> str:
 def dump(animation: Animation, path: str | os.PathLike, *, overwrite: bool = False) -> Path:
     """Write ``animation`` as a preset file, atomically; refuses to replace an existing file unless ``overwrite``."""
     return write_text_atomic(path, dumps(animation), overwrite=overwrite)
-
-
-# --------------------------------------------------------------------------------------------------------------------
-# Sampling
-
-
-def frames_of(animation: Animation, fps: float | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """The integer frames that cover every key at ``fps`` and their times (``frame / fps``, the player's clock).
-
-    A first or last key between two frames is covered by the frame before / after it, which shows that key's pose
-    (``sample`` holds the first and last poses outside the keys' span), so a clip always starts at the first key's
-    pose and comes to rest at the last one's.
-    """
-    fps = float(animation.fps if fps is None else fps)
-    if not (math.isfinite(fps) and fps > 0):
-        raise ValueError(f"fps must be a positive number, got {fps!r}")
-    times = animation.times
-    first, last = _frame_span(times[0], times[-1], fps)
-    frame = np.arange(first, last + 1)
-    return frame, frame / fps
-
-
-def position_curves(animation: Animation) -> dict[str, Any]:
-    """The location curve of each variant (a ``CubicBezierChain`` or a ``BezierCurve``), over the key times."""
-    points = np.array([k.location for k in animation.keys])
-    return {variant: _curve(animation, animation.family(variant), animation.times, points) for variant in VARIANTS}
-
-
-def exact_location_chains(animation: Animation) -> dict[str, Any]:
-    """Per variant, the location chain that Blender can hold exactly as Bezier keys, or ``None`` when the motion must
-    be sampled (a single high-order Bezier, easing or constant-speed re-timing change the curve's time law)."""
-    retimed = (
-        animation.constant_speed
-        or animation.easing != "linear"
-        or any(k.easing not in (None, "linear") for k in animation.keys[:-1])
-    )
-    result = {}
-    for variant, curve in position_curves(animation).items():
-        exact = isinstance(curve, splines.CubicBezierChain) and not retimed
-        result[variant] = curve if exact else None
-    return result
-
-
-def _curve(animation: Animation, family: str, times: np.ndarray, points: np.ndarray):
-    options = {k: v for k, v in animation.options.items() if k in splines.FAMILY_OPTIONS.get(family, ())}
-    return splines.make_curve(family, times, points, closed=animation.loop, **options)
-
-
-def sample(animation: Animation, fps: float | None = None) -> dict[str, Samples]:
-    """Sample both animations once per frame: ``{"interpolating": Samples, "approximating": Samples}``.
-
-    Easing re-times each segment (position, rotation and scale alike). Constant speed re-times each variant by its
-    path's arc length, and the rotation and scale follow the same re-timing, so every key's pose stays at its place on
-    the path (a heading keyed along the path still faces along it); only when things happen changes.
-    """
-    frame, time = frames_of(animation, fps)
-    fps = float(animation.fps if fps is None else fps)
-    key_times = animation.times
-    held = np.clip(time, key_times[0], key_times[-1])  # frames just outside the keys hold the first / last pose
-    easings = [k.easing or animation.easing for k in animation.keys[:-1]]
-    eased = held if all(e == "linear" for e in easings) else timing.retime_segments(held, key_times, easings)
-    points = np.array([k.location for k in animation.keys])
-    scales = np.array([k.scale for k in animation.keys])
-    shared_rotation = None if animation.constant_speed else _rotation_at(animation, eased)
-    result = {}
-    for variant in VARIANTS:
-        family = animation.family(variant)
-        path = _curve(animation, family, key_times, points)
-        warped = timing.constant_speed_times(path, held) if animation.constant_speed else eased
-        if np.ptp(scales, axis=0).max() == 0:  # constant scale: no curve needed (and no overshoot possible)
-            scale = np.broadcast_to(scales[0], (len(time), 3)).copy()
-        else:
-            scale = _curve(animation, family, key_times, scales).position(warped)
-        result[variant] = Samples(
-            name=animation.action_name(variant),
-            variant=variant,
-            fps=fps,
-            frame=frame,
-            time=time,
-            location=path.position(warped),
-            rotation=shared_rotation if shared_rotation is not None else _rotation_at(animation, warped),
-            scale=scale,
-        )
-    return result
-
-
-def _rotation_at(animation: Animation, t: np.ndarray) -> np.ndarray:
-    """The keys' orientations interpolated at (re-timed) times ``t`` with the animation's rotation mode."""
-    euler_keys = None
-    if animation.rotation_mode in ("euler", "euler_shortest"):
-        euler_keys = np.array([_euler_key(k, animation.euler_order) for k in animation.keys])
-    return rotations.interpolate_keys(
-        animation.times,
-        np.array([k.rotation for k in animation.keys]),
-        t,
-        mode=animation.rotation_mode,
-        closed=animation.loop,
-        euler_keys=euler_keys,
-        order=animation.euler_order,
-    )
-
-
-def _euler_key(key: Key, order: str) -> np.ndarray:
-    """A key's Euler angles in radians for ``order``: the preset's own angles when it gave them in that order (so the
-    naive interpolation shows exactly what the user typed, 359° included), else converted from the quaternion."""
-    if key.euler is not None and key.euler_order == order:
-        return np.radians(key.euler)
-    return rotations.to_euler(np.array(key.rotation), order=order)
-
-
-def key_distances(animation: Animation) -> dict[str, np.ndarray]:
-    """Each key's distance from each variant's location curve at the key's time (0 where the curve passes through)."""
-    points = np.array([k.location for k in animation.keys])
-    return {
-        variant: splines.key_distances(curve, animation.times, points)
-        for variant, curve in position_curves(animation).items()
-    }
 
 
 def is_json_schema(path: str | os.PathLike) -> bool:

@@ -8,16 +8,17 @@ It is a polynomial (C-infinity in t), passes through ``P_0`` (t = 0) and ``P_n``
 control points; it lies in their convex hull because the basis is non-negative and sums to 1.
 
 All functions take ``t`` as a 1-D non-empty array of finite values in [0, 1] (a scalar is treated as shape (1,)) and
-return ``(m, d)`` arrays. Bad input raises ``ValueError`` naming the problem.
+return ``(m, d)`` arrays. Bad input raises ``ValueError`` naming the problem (``TypeError`` for non-numeric input);
+finite input never gives NaN / inf, at any order (a derivative too large for float64 raises ValueError).
 """
 
 from __future__ import annotations
 
-from math import comb
+from math import comb, log
 
 import numpy as np
 
-from ._checks import SampleMessages, as_samples
+from ._checks import SampleMessages, as_real_array, as_samples
 
 __all__ = [
     "bernstein_basis",
@@ -49,7 +50,7 @@ def _as_parameter(t) -> np.ndarray:
 
 def _as_control_points(control_points, *, min_rows: int = 2) -> np.ndarray:
     """Control points as a float64 ``(n+1, d)`` array, checked: 2-D, at least ``min_rows`` rows, finite."""
-    cp = np.asarray(control_points, dtype=np.float64)
+    cp = as_real_array(control_points, "control points")
     if cp.ndim != 2:
         raise ValueError(f"control points must be a 2-D (n+1, d) array, got shape {cp.shape}")
     if cp.shape[0] < min_rows:
@@ -73,8 +74,31 @@ def _as_count(value, name: str, *, minimum: int) -> int:
 # evaluation
 
 
+# Up to this order the basis is built from binomials and power products (exact binomials up to n = 56, no
+# underflow that matters: a term's product is >= B_i 2^-n, normal for B_i >= 2^-500); above it in log space.
+DIRECT_MAX_ORDER = 128
+_CHUNK = 8192  # samples per block: the basis rows of a block stay in cache (one big array costs page faults)
+# Samples x basis columns per block: two float64 scratch arrays of this many entries (8 MiB each), whatever n.
+_BLOCK_ENTRIES = 1 << 20
+# Stands in for log(0) in the log-space basis: i * _LOG_ZERO is 0 for i = 0 and makes exp underflow to 0 for i >= 1
+# (no 0 * inf = NaN); finite down to n ~ 1e8.
+_LOG_ZERO = -1e300
+# The direct path folds binomials into the control points; above this it scales them by a power of two first.
+_FOLD_MAX = 2.0**1000
+
+
 def _binomials(n: int) -> np.ndarray:
     return np.array([comb(n, i) for i in range(n + 1)], dtype=np.float64)
+
+
+def _log_binomials(n: int) -> np.ndarray:
+    """``ln C(n, i)``, i = 0..n, each correctly rounded from the exact integer (no overflow at any n)."""
+    return np.array([log(comb(n, i)) for i in range(n + 1)])
+
+
+def _block_size(n: int, m: int) -> int:
+    """Samples per block: ``_CHUNK`` for low orders (as before), fewer as n grows, so ``block x (n+1)`` is bounded."""
+    return max(1, min(_CHUNK, _BLOCK_ENTRIES // (n + 1), m))
 
 
 def _power_products(t: np.ndarray, tp: np.ndarray, sp: np.ndarray) -> None:
@@ -97,12 +121,49 @@ def _power_products(t: np.ndarray, tp: np.ndarray, sp: np.ndarray) -> None:
     tp *= sp[::-1]  # t^i (1-t)^(n-i)
 
 
+def _log_basis(t: np.ndarray, log_binom: np.ndarray, out: np.ndarray, scratch: np.ndarray) -> None:
+    """Fill ``out (n+1, k)`` with the Bernstein basis at ``t (k,)`` in log space (any order, no overflow):
+    ``B_i = exp(ln C(n,i) + i ln t + (n-i) ln(1-t))``, ``ln(1-t)`` by log1p (exact 1-t). Each entry's relative error is
+    about eps times the size of its exponent (<= ~n), so ~1e-13 at n = 1000; terms below 1e-308 underflow to 0."""
+    n = out.shape[0] - 1
+    with np.errstate(divide="ignore"):
+        lt, ls = np.log(t), np.log1p(-t)
+    lt[t == 0.0] = _LOG_ZERO
+    ls[t == 1.0] = _LOG_ZERO
+    i = np.arange(n + 1.0)[:, None]
+    np.multiply(i, lt, out=out)
+    np.multiply(n - i, ls, out=scratch)
+    out += scratch
+    out += log_binom[:, None]
+    np.exp(out, out=out)
+
+
+def _basis_blocks(n: int, t: np.ndarray):
+    """Yield ``(start, stop, basis (n+1, k))`` over blocks of ``t``; the two buffers are reused (consume each block
+    before asking for the next). Direct power products up to ``DIRECT_MAX_ORDER``, log space above."""
+    m = t.shape[0]
+    size = _block_size(n, m)
+    buf, scratch = np.empty((n + 1, size)), np.empty((n + 1, size))
+    log_binom = _log_binomials(n) if n > DIRECT_MAX_ORDER else None
+    for start in range(0, m, size):  # a loop over blocks of samples, each vectorised
+        stop = min(start + size, m)
+        k = stop - start
+        if log_binom is None:
+            _power_products(t[start:stop], buf[:, :k], scratch[:, :k])
+        else:
+            _log_basis(t[start:stop], log_binom, buf[:, :k], scratch[:, :k])
+        yield start, stop, buf[:, :k]
+
+
 def _basis(n: int, t: np.ndarray) -> np.ndarray:
-    """Unchecked Bernstein matrix ``(m, n+1)``: column i is C(n,i) t^i (1-t)^(n-i) (see ``_power_products``)."""
-    tp = np.empty((n + 1, t.shape[0]))
-    _power_products(t, tp, np.empty_like(tp))
-    tp *= _binomials(n)[:, None]
-    return tp.T
+    """Unchecked Bernstein matrix ``(m, n+1)``: column i is C(n,i) t^i (1-t)^(n-i), built block by block."""
+    out = np.empty((t.shape[0], n + 1))
+    binom = _binomials(n)[:, None] if n <= DIRECT_MAX_ORDER else None
+    for start, stop, block in _basis_blocks(n, t):
+        if binom is not None:
+            block *= binom
+        out[start:stop] = block.T
+    return out
 
 
 def bernstein_basis(n: int, t) -> np.ndarray:
@@ -111,29 +172,28 @@ def bernstein_basis(n: int, t) -> np.ndarray:
     Each row is non-negative and sums to 1 (partition of unity).
     """
     n = _as_count(n, "order n", minimum=1)
-    return np.ascontiguousarray(_basis(n, _as_parameter(t)))
-
-
-_CHUNK = 8192  # samples per block: the basis rows of a block stay in cache (one big array costs page faults)
+    return _basis(n, _as_parameter(t))
 
 
 def _bezier(cp: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Unchecked ``bezier``: Bernstein matrix times control points, block by block (a loop over blocks of samples;
-    the blocks' power products share two scratch buffers, the binomials are folded into the control points)."""
+    """Unchecked ``bezier``: Bernstein matrix times control points, block by block (see ``_basis_blocks``).
+
+    Direct path: the binomials are folded into the control points; where that product could overflow the control
+    points are first divided by a power of two 2^e (exact) and the result multiplied back, so results are bit for
+    bit those of the unscaled sum wherever it did not overflow. Log path: the basis is <= 1, nothing to fold."""
     n = cp.shape[0] - 1
-    m = t.shape[0]
-    out = np.empty((m, cp.shape[1]))
-    weighted = _binomials(n)[:, None] * cp
-    size = min(_CHUNK, m)
-    tp = np.empty((n + 1, size))
-    sp = np.empty((n + 1, size))
-    for start in range(0, m, size):
-        stop = min(start + size, m)
-        k = stop - start
-        tk = tp[:, :k]
-        _power_products(t[start:stop], tk, sp[:, :k])
-        np.matmul(tk.T, weighted, out=out[start:stop])
-    return out
+    out = np.empty((t.shape[0], cp.shape[1]))
+    e = 0
+    if n <= DIRECT_MAX_ORDER:
+        binom = _binomials(n)
+        big = float(np.abs(cp).max())
+        if big * binom.max() > _FOLD_MAX:
+            e = int(np.frexp(big)[1])
+            cp = np.ldexp(cp, -e)
+        cp = binom[:, None] * cp
+    for start, stop, block in _basis_blocks(n, t):
+        np.matmul(block.T, cp, out=out[start:stop])
+    return np.ldexp(out, e) if e else out
 
 
 def bezier(control_points, t) -> np.ndarray:
@@ -181,11 +241,14 @@ def hodograph(control_points, *, order: int = 1) -> np.ndarray:
     cp = _as_control_points(control_points)
     order = _as_count(order, "derivative order", minimum=0)
     q = cp.copy()
-    for _ in range(order):
-        n = q.shape[0] - 1
-        if n == 0:
-            return np.zeros((1, cp.shape[1]))
-        q = n * np.diff(q, axis=0)
+    with np.errstate(over="ignore", invalid="ignore"):  # reported below, as a ValueError
+        for _ in range(order):
+            n = q.shape[0] - 1
+            if n == 0:
+                return np.zeros((1, cp.shape[1]))
+            q = n * np.diff(q, axis=0)
+    if not np.all(np.isfinite(q)):
+        raise ValueError(f"derivative of order {order} overflows float64 (control points or order too large)")
     return q
 
 

@@ -24,6 +24,8 @@ TEMP_PREFIX = ".canim-"
 _OURS = re.compile(rf"{re.escape(TEMP_PREFIX)}(\d+)[-.]")
 #: folder -> [the open, locked file descriptor of this process's lock file there, outputs in progress there]
 _LOCKS: dict[str, list[int]] = {}
+#: folders whose killed runs' temporaries this process has removed already (once per process and folder)
+_CLEANED: set[str] = set()
 
 
 class IncompleteFile(OSError):
@@ -59,7 +61,19 @@ def _write_through_temporary(target: Path, overwrite: bool, verify) -> Iterator[
     # mkstemp makes the file owner-only; give it the permissions a plain open() would (shared assets stay readable).
     os.chmod(tmp, 0o666 & ~_UMASK)
     try:
-        yield tmp
+        try:
+            yield tmp
+        except OSError as exc:  # a full disk or a vanished folder while writing: name the file
+            if isinstance(exc, FileExistsError):
+                raise
+            tmp.unlink(missing_ok=True)
+            raise IncompleteFile(f"{target}: not written ({exc.strerror or exc}){_disk_hint(target.parent)}") from exc
+        except Exception as exc:
+            hint = _disk_hint(target.parent, tmp)
+            if not hint:
+                raise
+            # A writer (Blender's exporters) that fails on a full disk says so in its own words: keep its last line.
+            raise IncompleteFile(f"{target}: not written ({_last_line(exc)}){hint}") from exc
         _check_whole(tmp, target, verify)
         _flush_to_disk(tmp)
         if overwrite:
@@ -75,23 +89,33 @@ def _write_through_temporary(target: Path, overwrite: bool, verify) -> Iterator[
 
 def _check_whole(tmp: Path, target: Path, verify: Callable[[Path], None] | None) -> None:
     if not tmp.exists() or tmp.stat().st_size == 0:
-        raise IncompleteFile(f"{target}: nothing was written{_disk_hint(target.parent)}")
+        raise IncompleteFile(f"{target}: nothing was written{_disk_hint(target.parent, tmp)}")
     if verify is None:
         return
     try:
         verify(tmp)
     except ValueError as exc:
-        raise IncompleteFile(f"{target}: the written file is incomplete ({exc}){_disk_hint(target.parent)}") from None
+        hint = _disk_hint(target.parent, tmp)
+        raise IncompleteFile(f"{target}: the written file is incomplete ({exc}){hint}") from None
 
 
-def _disk_hint(folder: Path) -> str:
-    """``"; no space left on device"`` when the folder's file system is (nearly) full: the usual cause."""
+def _disk_hint(folder: Path, tmp: Path | None = None) -> str:
+    """``"; no space left on device (N KiB free)"`` when the folder's file system is full, the usual cause of a short
+    write: asked with the failed temporary (and Blender's beside it) removed, which is what is free afterwards."""
+    for leftover in (tmp, Path(f"{tmp}@")) if tmp is not None else ():
+        leftover.unlink(missing_ok=True)
     try:
         info = os.statvfs(folder)
     except (OSError, AttributeError):
         return ""
     free = info.f_bavail * info.f_frsize
-    return f"; no space left on device ({free // 1024} KiB free)" if free < 1024 * 1024 else ""
+    full = info.f_bavail * info.f_frsize < 1024 * 1024 or (info.f_blocks and info.f_bavail / info.f_blocks < 0.001)
+    return f"; no space left on device ({free // 1024} KiB free)" if full else ""
+
+
+def _last_line(exc: BaseException) -> str:
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+    return lines[-1] if lines else type(exc).__name__
 
 
 def _publish_without_overwrite(tmp: Path, target: Path) -> None:
@@ -121,7 +145,9 @@ def _claimed(folder: Path) -> Iterator[None]:
         return
     if key not in _LOCKS:
         _LOCKS[key] = [_take_lock(folder), 0]
-        remove_stale_temporaries(folder)
+        if key not in _CLEANED:
+            _CLEANED.add(key)
+            remove_stale_temporaries(folder)
     _LOCKS[key][1] += 1
     try:
         yield
@@ -151,8 +177,9 @@ def _take_lock(folder: Path) -> int:
 
 
 def remove_stale_temporaries(folder: str | os.PathLike) -> list[Path]:
-    """Remove our temporaries (``.canim-<pid>-…``) in ``folder`` whose run is gone: its lock file is missing or no
-    process holds its lock. Other files, and the temporaries of live runs, are never touched."""
+    """Remove our temporaries (``.canim-<pid>-…``) in ``folder`` whose run is gone: no process holds its lock, or it
+    has no lock file and no process has its pid. Other files, and the temporaries of live runs (also one between
+    creating its lock file and taking the lock, or probing the folder), are never touched."""
     folder = Path(folder)
     by_pid: dict[int, list[Path]] = {}
     with contextlib.suppress(OSError):
@@ -172,6 +199,8 @@ def _remove_if_dead(folder: Path, pid: int, entries: list[Path]) -> list[Path]:
     try:
         fd = os.open(lock, os.O_RDONLY)
     except FileNotFoundError:
+        if _alive(pid):
+            return []  # about to take its lock, or probing: a live run's
         fd = None  # killed before it took its lock, or between releasing it and removing its files
     try:
         if fd is not None:
@@ -188,6 +217,16 @@ def _remove_if_dead(folder: Path, pid: int, entries: list[Path]) -> list[Path]:
     finally:
         if fd is not None:
             os.close(fd)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # it exists but is not ours to signal
+        return True
+    return True
 
 
 def _inode(path: Path) -> int | None:

@@ -8,14 +8,17 @@ Conventions (docs/architecture.md):
 - A unit quaternion ``(cos θ/2, sin θ/2 n)`` rotates vectors by ``θ`` about ``n`` (right hand): ``v' = q v q^-1``.
 - Euler angles are radians, always given as ``[x, y, z]``; the mode names the order in which the axes are applied
   about **fixed** (extrinsic) axes, Blender's convention: mode ``XYZ`` is ``R = Rz(z) @ Ry(y) @ Rx(x)``.
-- Bad input raises ``ValueError`` naming the argument and the problem. Options are keyword-only.
+- Bad input raises ``ValueError`` naming the argument and the problem (``TypeError`` for non-numeric input); finite
+  input never gives NaN / inf: quaternions and axes are scaled by a power of two near their largest component before
+  any norm is taken (exact, so results are unchanged where nothing overflowed), so components anywhere in float64's
+  range normalise, and a result that cannot be represented raises. Options are keyword-only.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ._checks import SampleMessages, as_samples
+from ._checks import SampleMessages, as_real_array, as_samples
 
 __all__ = [
     "EULER_ORDERS",
@@ -67,6 +70,10 @@ TIME_TOL = 1e-9
 SEAM_TOL = 1e-9
 
 _AXIS = {"X": 0, "Y": 1, "Z": 2}
+# Norms in this range are computed directly (no scaling); outside it the rows are scaled by a power of two first.
+_SAFE_NORM_MIN, _SAFE_NORM_MAX = 2.0**-500, 2.0**500
+# from_matrix refuses entries of 2^996 (6.7e299) and more: below, Shepperd's sums of four entries cannot overflow.
+_MATRIX_MAX_EXPONENT = 996
 
 
 # ----------------------------------------------------------------------------------------------------------------------
@@ -74,7 +81,7 @@ _AXIS = {"X": 0, "Y": 1, "Z": 2}
 
 
 def _as_float(a, name: str) -> np.ndarray:
-    arr = np.asarray(a, dtype=np.float64)
+    arr = as_real_array(a, name)
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name}: contains NaN or infinite values")
     return arr
@@ -100,11 +107,55 @@ def _check_order(order: str) -> tuple[int, int, int]:
     return _AXIS[order[0]], _AXIS[order[1]], _AXIS[order[2]]
 
 
-def _nonzero_norm(q: np.ndarray, name: str) -> np.ndarray:
-    n = np.linalg.norm(q, axis=-1)
-    if np.any(n == 0.0):
-        raise ValueError(f"{name}: zero quaternion (norm 0) has no direction / inverse")
-    return n
+def _pow2_scaled(a: np.ndarray, message: str) -> tuple[np.ndarray, np.ndarray]:
+    """``(a / 2^e, e)`` per row (last axis) with ``2^e`` the power of two just above the row's largest |component|,
+    so the scaled components are below 1 and the largest is at least 1/2: norms of it neither overflow nor underflow.
+    Exact (a power of two), so ``norm(scaled) * 2^e`` is the norm ``a`` would have without overflow, bit for bit. An
+    all-zero row raises ValueError(message). ``e`` has shape ``a.shape[:-1] + (1,)``."""
+    big = np.max(np.abs(a), axis=-1, keepdims=True)
+    if np.any(big == 0.0):
+        raise ValueError(message)
+    e = np.frexp(big)[1]
+    return np.ldexp(a, -e), e
+
+
+def _pow2_exponent(a: np.ndarray, axis=-1) -> np.ndarray:
+    """``e`` (keepdims) with ``max |a| < 2^e <= 2 max |a|`` over ``axis``; 0 for all-zero rows."""
+    return np.frexp(np.max(np.abs(a), axis=axis, keepdims=True))[1]
+
+
+def _norm(a: np.ndarray) -> np.ndarray:
+    """Euclidean norm over the last axis computed on the power-of-two-scaled rows: inf only where it exceeds float64;
+    bit for bit ``np.linalg.norm`` wherever that neither overflows nor underflows."""
+    e = _pow2_exponent(a)
+    return np.ldexp(np.linalg.norm(np.ldexp(a, -e), axis=-1, keepdims=True), e)[..., 0]
+
+
+def _zero_message(name: str) -> str:
+    return f"{name}: zero quaternion (norm 0) has no direction / inverse"
+
+
+def _unit(a: np.ndarray, message: str) -> np.ndarray:
+    """Rows (last axis) of ``a`` scaled to unit length, for any finite components (see ``_pow2_scaled``).
+
+    Fast path: when every norm lies in [2^-500, 2^500] the squares neither overflow nor lose anything that matters
+    to underflow, and ``a / |a|`` is what the scaled rows give, bit for bit; otherwise all rows are scaled first."""
+    with np.errstate(over="ignore", under="ignore"):
+        n = np.linalg.norm(a, axis=-1, keepdims=True)
+    if n.size and n.min() >= _SAFE_NORM_MIN and n.max() <= _SAFE_NORM_MAX:
+        return a / n
+    scaled, _ = _pow2_scaled(a, message)
+    return scaled / np.linalg.norm(scaled, axis=-1, keepdims=True)
+
+
+def _finite(message: str, fn, *args) -> np.ndarray:
+    """``fn(*args)``, or ValueError(message) where it overflowed (finite input whose result float64 cannot hold);
+    numpy's overflow warnings are silenced, the ValueError reports them."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        result = fn(*args)
+    if not np.all(np.isfinite(result)):
+        raise ValueError(message)
+    return result
 
 
 def _wrap_pi(a):
@@ -124,7 +175,7 @@ def multiply(a, b) -> np.ndarray:
     """
     a = _as_quat(a, "a")
     b = _as_quat(b, "b")
-    return _mul(a, b)
+    return _finite("a, b: the product overflows float64 (components too large)", _mul, a, b)
 
 
 def _mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -151,40 +202,42 @@ def conjugate(q) -> np.ndarray:
 
 
 def norm(q) -> np.ndarray:
-    """``|q| = sqrt(s^2 + x^2 + y^2 + z^2)``, shape ``q.shape[:-1]``."""
-    return np.linalg.norm(_as_quat(q), axis=-1)
+    """``|q| = sqrt(s^2 + x^2 + y^2 + z^2)``, shape ``q.shape[:-1]`` (0 for a zero quaternion); computed on the
+    power-of-two-scaled q, so it overflows only where |q| itself exceeds float64 (then ValueError)."""
+    return _finite("q: the norm exceeds float64 (components too large)", _norm, _as_quat(q))
 
 
 def normalize(q) -> np.ndarray:
-    """``q / |q|``; a zero quaternion raises ValueError."""
-    q = _as_quat(q)
-    return q / _nonzero_norm(q, "q")[..., None]
+    """``q / |q|`` for any finite components (scaled by a power of two first); a zero quaternion raises ValueError."""
+    return _unit(_as_quat(q), _zero_message("q"))
 
 
 def inverse(q) -> np.ndarray:
-    """``q^-1 = q* / |q|^2`` (also for non-unit q); a zero quaternion raises ValueError."""
-    q = _as_quat(q)
-    n = _nonzero_norm(q, "q")[..., None]
-    return _conj(q) / n / n  # two divisions: |q|^2 could underflow where |q| does not
+    """``q^-1 = q* / |q|^2`` (also for non-unit q); a zero quaternion raises ValueError, and so does a q so small that
+    its inverse overflows. With ``q = 2^e s`` (``_pow2_scaled``): ``q^-1 = 2^-e s* / |s|^2``."""
+    scaled, e = _pow2_scaled(_as_quat(q), _zero_message("q"))
+    n = np.linalg.norm(scaled, axis=-1, keepdims=True)
+    # two divisions: |s|^2 could underflow where |s| does not
+    return _finite("q: too small to invert in float64 (|q|^-1 overflows)", np.ldexp, _conj(scaled) / n / n, -e)
 
 
 def dot(a, b) -> np.ndarray:
     """4-D dot product ``s0 s1 + x0 x1 + y0 y1 + z0 z1``, shape of the broadcast leading axes."""
-    return np.sum(_as_quat(a, "a") * _as_quat(b, "b"), axis=-1)
+    a, b = _as_quat(a, "a"), _as_quat(b, "b")
+    return _finite("a, b: the dot product overflows float64 (components too large)", lambda: np.sum(a * b, axis=-1))
 
 
 def exp(q) -> np.ndarray:
-    """Quaternion exponential ``e^(s, v) = e^s (cos|v|, sin|v| v/|v|)``."""
-    q = _as_quat(q)
-    return _exp(q)
+    """Quaternion exponential ``e^(s, v) = e^s (cos|v|, sin|v| v/|v|)``; ValueError where ``e^s`` overflows."""
+    return _finite("q: exp overflows float64 (real part above ~709)", _exp, _as_quat(q))
 
 
 def _exp(q: np.ndarray) -> np.ndarray:
     v = q[..., 1:]
-    r = np.linalg.norm(v, axis=-1)
-    e = np.exp(q[..., 0])
+    r = _norm(v)
+    ex = np.exp(q[..., 0])
     sinc = np.sinc(r / np.pi)  # sin(r)/r, exact 1 at r = 0
-    return np.concatenate(((e * np.cos(r))[..., None], (e * sinc)[..., None] * v), axis=-1)
+    return np.concatenate(((ex * np.cos(r))[..., None], (ex * sinc)[..., None] * v), axis=-1)
 
 
 def log(q) -> np.ndarray:
@@ -192,11 +245,25 @@ def log(q) -> np.ndarray:
 
     For a negative real ``q = (s < 0, 0, 0, 0)`` the axis is undefined; we return ``(ln|q|, π, 0, 0)``. Zero raises.
     """
-    q = _as_quat(q)
-    return _log(q, _nonzero_norm(q, "q"))
+    return _log(*_log_args(_as_quat(q), "q"))
 
 
-def _log(q: np.ndarray, n: np.ndarray) -> np.ndarray:
+_LN2 = float(np.log(2.0))
+
+
+def _log_args(q: np.ndarray, name: str) -> tuple[np.ndarray, np.ndarray]:
+    """``(q / 2^e, ln|q|)`` for ``_log`` (the vector part is scale-invariant, so the scaled q serves): ``ln|q|`` is
+    ``log(|s| 2^e)`` where that norm is a normal float64 (bit for bit the unscaled value), else ``log|s| + e ln 2``."""
+    scaled, e = _pow2_scaled(q, _zero_message(name))
+    ns = np.linalg.norm(scaled, axis=-1)
+    e = e[..., 0]
+    n = np.ldexp(ns, e)
+    normal = (n >= np.finfo(np.float64).tiny) & (n < np.inf)
+    return scaled, np.where(normal, np.log(np.where(normal, n, 1.0)), np.log(ns) + e * _LN2)
+
+
+def _log(q: np.ndarray, log_n) -> np.ndarray:
+    """``ln q`` given ``log_n = ln|q|`` (0 for unit q); q's components must be of moderate size (unit or scaled)."""
     s = q[..., 0]
     v = q[..., 1:]
     r = np.linalg.norm(v, axis=-1)
@@ -204,7 +271,8 @@ def _log(q: np.ndarray, n: np.ndarray) -> np.ndarray:
     # α/|v|, with its r -> 0 limit 1/s for s > 0 (the 0/0 case); the s < 0, r = 0 branch is handled below.
     safe_r = np.where(r > 0.0, r, 1.0)
     scale = np.where(r > 0.0, alpha / safe_r, 1.0 / np.where(s > 0.0, s, 1.0))
-    out = np.concatenate((np.log(n)[..., None], scale[..., None] * v), axis=-1)
+    log_n = np.broadcast_to(log_n, s.shape)
+    out = np.concatenate((log_n[..., None], scale[..., None] * v), axis=-1)
     neg_real = (r == 0.0) & (s < 0.0)
     if np.any(neg_real):
         out[neg_real, 1] = np.pi
@@ -215,19 +283,16 @@ def power(q, t) -> np.ndarray:
     """``q^t = |q|^t e^(n α t) = exp(t ln q)`` (the seed's power form); ``t`` broadcasts against ``q.shape[:-1]``."""
     q = _as_quat(q)
     t = _as_float(t, "t")
-    lq = _log(q, _nonzero_norm(q, "q"))
-    return _exp(t[..., None] * lq)
+    lq = _log(*_log_args(q, "q"))
+    return _finite("q, t: q^t overflows float64 (|q|^t too large)", lambda: _exp(t[..., None] * lq))
 
 
 def from_axis_angle(axis, angle) -> np.ndarray:
     """``(cos θ/2, sin θ/2 n̂)`` for axis ``(..., 3)`` (normalised here; zero raises) and angle ``(...)`` radians."""
     axis = _as_vec3(axis, "axis")
     angle = _as_float(angle, "angle")
-    n = np.linalg.norm(axis, axis=-1)
-    if np.any(n == 0.0):
-        raise ValueError("axis: zero-length rotation axis")
+    unit = _unit(axis, "axis: zero-length rotation axis")
     half = 0.5 * angle
-    unit = axis / n[..., None]
     shape = np.broadcast_shapes(unit.shape[:-1], half.shape)
     w = np.broadcast_to(np.cos(half), shape)
     xyz = np.broadcast_to(np.sin(half)[..., None] * unit, (*shape, 3))
@@ -239,8 +304,7 @@ def to_axis_angle(q) -> tuple[np.ndarray, np.ndarray]:
 
     The identity has no axis; we return (0, 1, 0), Blender's default axis-angle axis.
     """
-    q = _as_quat(q)
-    _nonzero_norm(q, "q")
+    q, _ = _pow2_scaled(_as_quat(q), _zero_message("q"))  # the axis and angle are scale-invariant
     sgn = np.where(q[..., 0] < 0.0, -1.0, 1.0)
     v = sgn[..., None] * q[..., 1:]
     r = np.linalg.norm(v, axis=-1)
@@ -281,8 +345,17 @@ def from_matrix(m) -> np.ndarray:
     m = _as_float(m, "m")
     if m.ndim < 2 or m.shape[-2:] != (3, 3):
         raise ValueError(f"m: expected shape (..., 3, 3) rotation matrices, got shape {m.shape}")
-    if np.any(np.linalg.det(m) <= 0.0):
+    e = _pow2_exponent(m, axis=(-2, -1))
+    if np.any(e > _MATRIX_MAX_EXPONENT):
+        raise ValueError("m: entries above 1e299 in magnitude (a rotation matrix has entries in [-1, 1])")
+    if np.any(np.linalg.det(np.ldexp(m, -e)) <= 0.0):  # the sign of det, without overflow (det(2^-e m) = 2^-3e det m)
         raise ValueError("m: not a rotation matrix (determinant <= 0)")
+    q = _unit(_shepperd(m), "m: not a rotation matrix")
+    return np.where(q[..., :1] < 0.0, -q, q)
+
+
+def _shepperd(m: np.ndarray) -> np.ndarray:
+    """The un-normalised quaternion of ``from_matrix``: the candidate row of the largest of the four squares."""
     m00, m11, m22 = m[..., 0, 0], m[..., 1, 1], m[..., 2, 2]
     # Rows: candidates scaled by 4 * (chosen component); each row is a valid quaternion times a positive factor.
     d21, d02, d10 = m[..., 2, 1] - m[..., 1, 2], m[..., 0, 2] - m[..., 2, 0], m[..., 1, 0] - m[..., 0, 1]
@@ -299,9 +372,7 @@ def from_matrix(m) -> np.ndarray:
     diag = np.stack((m00 + m11 + m22, m00, m11, m22), axis=-1)  # argmax of the four squares
     diag[..., 1:] = 2.0 * diag[..., 1:] - diag[..., :1]
     pick = np.argmax(diag, axis=-1)
-    q = np.take_along_axis(cands, pick[..., None, None], axis=-2)[..., 0, :]
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    return np.where(q[..., :1] < 0.0, -q, q)
+    return np.take_along_axis(cands, pick[..., None, None], axis=-2)[..., 0, :]
 
 
 def rotate_vectors(q, v) -> np.ndarray:
@@ -313,7 +384,10 @@ def rotate_vectors(q, v) -> np.ndarray:
     v = _as_vec3(v, "v")
     u = q[..., 1:]
     uv = np.cross(u, v)
-    return v + 2.0 * (q[..., :1] * uv + np.cross(u, uv))
+    return _finite(
+        "v: components too large, the rotated vectors overflow float64",
+        lambda: v + 2.0 * (q[..., :1] * uv + np.cross(u, uv)),
+    )
 
 
 def angle_between(q0, q1) -> np.ndarray:
@@ -451,8 +525,8 @@ def _unit_pair(q0, q1) -> tuple[np.ndarray, np.ndarray, float]:
     q1 = _as_quat(q1, "q1")
     if q0.shape != (4,) or q1.shape != (4,):
         raise ValueError(f"q0, q1: expected two quaternions of shape (4,), got {q0.shape} and {q1.shape}")
-    q0 = q0 / _nonzero_norm(q0, "q0")
-    q1 = q1 / _nonzero_norm(q1, "q1")
+    q0 = _unit(q0, _zero_message("q0"))
+    q1 = _unit(q1, _zero_message("q1"))
     if q0 @ q1 < 0.0:  # q and -q are the same rotation: take the short arc
         q1 = -q1
     phi = 2.0 * np.arctan2(np.linalg.norm(q0 - q1), np.linalg.norm(q0 + q1))  # = arccos(q0·q1), accurate near 0
@@ -537,12 +611,18 @@ def make_sign_continuous(qs) -> np.ndarray:
 def sign_continuity_flips(qs) -> np.ndarray:
     """``(n,)`` of ±1 that make a series ``(n, 4)`` sign-continuous (see :func:`make_sign_continuous`); the component
     order does not matter (wxyz or glTF's xyzw), only the dot products do."""
-    qs = np.asarray(qs, dtype=np.float64)
+    qs = as_real_array(qs, "qs")
     if qs.ndim != 2 or qs.shape[1] != 4:
         raise ValueError(f"qs: expected shape (n, 4), got {qs.shape}")
     if qs.shape[0] < 2:
         return np.ones(qs.shape[0])
-    d = np.einsum("ij,ij->i", qs[1:], qs[:-1])
+    with np.errstate(over="ignore", invalid="ignore", under="ignore"):
+        d = np.einsum("ij,ij->i", qs[1:], qs[:-1])
+    unsure = ~np.isfinite(d) | (d == 0.0)  # overflow (inf, or NaN from inf - inf) or underflow: redo those scaled
+    if np.any(unsure):
+        rows = np.flatnonzero(unsure)
+        a, b = qs[rows + 1], qs[rows]
+        d[rows] = np.einsum("ij,ij->i", np.ldexp(a, -_pow2_exponent(a)), np.ldexp(b, -_pow2_exponent(b)))  # same signs
     return np.concatenate(([1.0], np.cumprod(np.where(d < 0.0, -1.0, 1.0))))
 
 
@@ -561,10 +641,10 @@ def _check_key_quats(times: np.ndarray, quats, *, closed: bool) -> np.ndarray:
     quats = _as_quat(quats, "quats")
     if quats.shape != (times.size, 4):
         raise ValueError(f"quats: expected shape ({times.size}, 4) (one per key time), got {quats.shape}")
-    n = np.linalg.norm(quats, axis=1)
-    if np.any(n == 0.0):
-        raise ValueError(f"quats: zero quaternion at key {int(np.argmax(n == 0.0))}")
-    quats = make_sign_continuous(quats / n[:, None])
+    zero = ~np.any(quats, axis=1)
+    if np.any(zero):
+        raise ValueError(f"quats: zero quaternion at key {int(np.argmax(zero))}")
+    quats = make_sign_continuous(_unit(quats, "quats: zero quaternion"))
     if closed and angle_between(quats[0], quats[-1]) > SEAM_TOL:
         raise ValueError("quats: closed=True needs quats[-1] == quats[0] as a rotation (the last key is the seam)")
     return quats
@@ -612,7 +692,7 @@ def _rel_log(qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
     """Vector part of ``ln(qa^-1 qb)`` on the short arc (half the rotation vector), rows of unit quaternions."""
     r = _mul(_conj(qa), qb)
     r = np.where(r[..., :1] < 0.0, -r, r)
-    return _log(r, np.ones(r.shape[:-1]))[..., 1:]
+    return _log(r, 0.0)[..., 1:]
 
 
 def _pure_exp(v: np.ndarray) -> np.ndarray:
@@ -666,10 +746,16 @@ def euler_keys_lerp(times, eulers, t, *, shortest: bool = False) -> np.ndarray:
     if eulers.shape != (times.size, 3):
         raise ValueError(f"eulers: expected shape ({times.size}, 3) (one per key time), got {eulers.shape}")
     t = _key_times(times, t, closed=False)
+    seg, u = _segments(times, t)
+    return _finite(
+        "eulers: angles too large, their differences overflow float64", _lerp_angles, eulers, seg, u, shortest
+    )
+
+
+def _lerp_angles(eulers: np.ndarray, seg: np.ndarray, u: np.ndarray, shortest: bool) -> np.ndarray:
     if shortest:
         steps = _wrap_pi(np.diff(eulers, axis=0))
         eulers = np.concatenate((eulers[:1], eulers[0] + np.cumsum(steps, axis=0)))
-    seg, u = _segments(times, t)
     return eulers[seg] + u[:, None] * (eulers[seg + 1] - eulers[seg])
 
 
@@ -720,14 +806,15 @@ def angular_velocity(q, dt) -> np.ndarray:
     q = _as_quat(q)
     if q.ndim != 2 or q.shape[0] < 2:
         raise ValueError(f"q: expected shape (m, 4) with m >= 2, got {q.shape}")
-    q = q / _nonzero_norm(q, "q")[:, None]
+    q = _unit(q, _zero_message("q"))
     dt = _as_float(dt, "dt")
     if dt.ndim > 1 or (dt.ndim == 1 and dt.shape[0] != q.shape[0] - 1) or np.any(dt <= 0.0):
         raise ValueError(f"dt: expected a positive scalar or ({q.shape[0] - 1},) array of positive spacings")
     r = _mul(q[1:], _conj(q[:-1]))
     r = np.where(r[:, :1] < 0.0, -r, r)
     dt = np.reshape(dt, (-1, 1)) if dt.ndim else dt
-    return 2.0 * _log(r, np.ones(r.shape[0]))[:, 1:] / dt
+    message = "dt: spacings too small, the angular velocity overflows float64"
+    return _finite(message, lambda: 2.0 * _log(r, 0.0)[:, 1:] / dt)
 
 
 def gimbal_proximity(eulers_rad, order: str) -> np.ndarray:
@@ -737,5 +824,5 @@ def gimbal_proximity(eulers_rad, order: str) -> np.ndarray:
     """
     _, j, _ = _check_order(order)
     eulers = _as_vec3(eulers_rad, "eulers_rad")
-    r = np.mod(np.degrees(eulers[..., j]) - 90.0, 180.0)
+    r = _finite("eulers_rad: angles too large for degrees", lambda: np.mod(np.degrees(eulers[..., j]) - 90.0, 180.0))
     return np.minimum(r, 180.0 - r)

@@ -18,9 +18,9 @@ from pathlib import Path
 import numpy as np
 
 from ..core import animation as core_animation
+from ..core import motion as core_motion
 from ..core import rotations
 from ..core.fileio import atomic_output
-from ..core.splines import control_polygon
 from ..formats import integrity
 from . import hex_colour
 
@@ -57,11 +57,13 @@ COMPONENT_STYLES = ("-", "--", ":")  # x, y, z
 
 @dataclasses.dataclass(frozen=True)
 class PlotData:
-    """What a sheet shows of one animation: fine samples, the two location curves and the key distances."""
+    """What a sheet shows of one animation: fine samples, the two location curves, their control polygons and the
+    key distances."""
 
     animation: core_animation.Animation
     samples: dict  # variant -> Samples at fps * oversample
     curves: dict  # variant -> CubicBezierChain | BezierCurve
+    polygons: dict  # variant -> (k, 3) control points
     distances: dict  # variant -> (n,) metres
 
     @property
@@ -74,15 +76,18 @@ class PlotData:
         return len(self.animation.keys) > DENSE_KEYS
 
 
-def plot_data(animation: core_animation.Animation, *, oversample: int = OVERSAMPLE) -> PlotData:
-    """Sample ``animation`` ``oversample`` times per frame and gather its curves and key distances."""
+def plot_data(motion: core_motion.Motion | core_animation.Animation, *, oversample: int = OVERSAMPLE) -> PlotData:
+    """Sample ``motion`` (an animation is compiled here) ``oversample`` times per frame and gather its curves,
+    control polygons and key distances."""
     if isinstance(oversample, bool) or not isinstance(oversample, int) or oversample < 1:
         raise ValueError(f"oversample must be a positive integer, got {oversample!r}")
+    motion = core_motion.of(motion)
     return PlotData(
-        animation=animation,
-        samples=core_animation.sample(animation, fps=animation.fps * oversample),
-        curves=core_animation.position_curves(animation),
-        distances=core_animation.key_distances(animation),
+        animation=motion.animation,
+        samples=motion.sample_frames(fps=motion.animation.fps * oversample),
+        curves=motion.curves,
+        polygons=motion.control_polygons(),
+        distances=motion.key_distances(),
     )
 
 
@@ -149,14 +154,15 @@ def save_figure(fig, path: str | os.PathLike, *, overwrite: bool = False) -> Pat
 
 
 def plot_sheet(
-    animation: core_animation.Animation,
+    motion: core_motion.Motion | core_animation.Animation,
     path: str | os.PathLike,
     *,
     dpi: int = DEFAULT_DPI,
     overwrite: bool = False,
     oversample: int = OVERSAMPLE,
 ) -> Path:
-    """Write the sheet ``NAME.plots.png`` of ``animation`` to ``path`` (``SHEET_SIZE * dpi`` pixels).
+    """Write the sheet ``NAME.plots.png`` of ``motion`` (an animation is compiled here) to ``path``
+    (``SHEET_SIZE * dpi`` pixels).
 
     Rows: the path from above (x–y) and from the side (x–z) with keys and control polygons of both variants (for a
     flat path, its own plane once per variant instead: :func:`sheet_views`); position against time; speed against
@@ -165,7 +171,7 @@ def plot_sheet(
     """
     if isinstance(dpi, bool) or not isinstance(dpi, int) or not 20 <= dpi <= 600:
         raise ValueError(f"dpi must be an integer between 20 and 600, got {dpi!r}")
-    data = plot_data(animation, oversample=oversample)
+    data = plot_data(motion, oversample=oversample)
     fig = new_figure(SHEET_SIZE, dpi=dpi)
     grid = fig.add_gridspec(4, 2, height_ratios=(1.5, 1.0, 1.0, 1.0))
     for column, view in enumerate(sheet_views(data)):
@@ -174,7 +180,7 @@ def plot_sheet(
     draw_speed(fig.add_subplot(grid[2, :]), data)
     draw_angular_speed(fig.add_subplot(grid[3, 0]), data)
     draw_key_distances(fig.add_subplot(grid[3, 1]), data)
-    fig.suptitle(_title(animation), fontsize=13)
+    fig.suptitle(_title(data.animation), fontsize=13)
     return save_figure(fig, path, overwrite=overwrite)
 
 
@@ -319,7 +325,7 @@ def draw_path(
         loc = data.samples[variant].location
         ax.plot(loc[:, i], loc[:, j], color=hex_colour(variant), lw=2.0, label=f"{variant} ({family})", zorder=3)
         if control:
-            cp = control_polygon(data.curves[variant])
+            cp = data.polygons[variant]
             ax.plot(cp[:, i], cp[:, j], color=hex_colour(variant), lw=0.8, ls="--", alpha=0.55, zorder=2)
             ax.plot(cp[:, i], cp[:, j], "s", color=hex_colour(variant), ms=3.0, alpha=0.55, zorder=2)
     for variant in reference:  # after the coloured curves in the legend, behind them in the picture
@@ -409,7 +415,7 @@ def draw_angular_speed(ax, data: PlotData, *, compare: str | None = "auto") -> N
     other = comparison_mode(mode) if compare == "auto" else compare
     if other and other != mode:
         fps = data.samples["interpolating"].fps
-        alt = core_animation.sample(with_rotation_mode(data.animation, other), fps=fps)["interpolating"]
+        alt = core_motion.sample(with_rotation_mode(data.animation, other), fps=fps)["interpolating"]
         ta, wa = angular_speed(alt)
         ax.plot(ta, wa, "--", color=hex_colour("handles"), lw=1.4, label=f"{other} (for comparison)")
     ax.set_xlabel("time (s)")

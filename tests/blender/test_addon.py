@@ -14,8 +14,10 @@ import pytest
 bpy = pytest.importorskip("bpy")
 
 import canned_animations  # noqa: E402
-from canned_animations.blender import bake, guides, operators, panel, presets_ui, properties  # noqa: E402
+from canned_animations.blender import bake, guides  # noqa: E402
 from canned_animations.core import animation as core_animation  # noqa: E402
+from canned_animations.core import motion  # noqa: E402
+from canned_animations.ui import operators, panel, presets_ui, properties  # noqa: E402
 
 #: The panels, in the order they stack in the sidebar.
 PANELS = (
@@ -193,9 +195,9 @@ def test_register_unregister_twice():
 
 
 def test_classes_follow_the_house_rules(canim):
-    from canned_animations import blender
+    from canned_animations import ui
 
-    for cls in blender.classes:
+    for cls in ui.classes:
         if issubclass(cls, bpy.types.Panel):
             assert re.fullmatch(r"VIEW3D_PT_canim_\w+", cls.__name__)
             assert (cls.bl_space_type, cls.bl_region_type, cls.bl_category) == ("VIEW_3D", "UI", "Canned")
@@ -391,8 +393,8 @@ def test_preset_load_save_round_trip(canim, user_presets, tmp_path, data):
     if data is RICH:  # short decimals survive float32 exactly
         assert saved == want
     # The panel bakes what the headless path bakes.
-    panel = core_animation.sample(properties.animation_from_settings(canim))
-    direct = core_animation.sample(core_animation.load(source))
+    panel = motion.sample(properties.animation_from_settings(canim))
+    direct = motion.sample(core_animation.load(source))
     for variant in core_animation.VARIANTS:
         np.testing.assert_allclose(panel[variant].location, direct[variant].location, atol=1e-5)
         np.testing.assert_allclose(panel[variant].rotation, direct[variant].rotation, atol=1e-5)
@@ -650,70 +652,16 @@ def test_the_description_reads_in_full_wrapped(canim, tmp_path):
     assert draw(panel.VIEW3D_PT_canim_about).labels == []
 
 
-def _core_error(call) -> str:
-    with pytest.raises(ValueError) as info:
-        call()
-    assert not isinstance(info.value, core_animation.PresetError)
-    return str(info.value)
-
-
-def _core_refusals():
-    """Real core messages for keys (key 3 is the bad one, counted from 1) and what the panel says about them."""
-    from canned_animations.core import rotations, splines
-
-    t, one = [0.5], [1, 0, 0, 0]
-    seam = "in a loop the last key (the seam) must"
-    return [
-        (
-            lambda: rotations.interpolate_keys([0, 1, 2], [one, one, [0, 1, 0, 0]], t, mode="slerp", closed=True),
-            f"key orientations: {seam} have the first key's orientation",
-        ),
-        (
-            lambda: rotations.interpolate_keys(
-                [0, 1, 2], None, t, mode="euler", closed=True, euler_keys=[[0, 0, 0], [0, 0, 1], [0, 0, 2]]
-            ),
-            f"key Euler angles: {seam} have the first key's orientation",
-        ),
-        (
-            lambda: splines.make_curve("catmull_rom", [0, 1, 2], [[0, 0, 0], [1, 0, 0], [2, 0, 0]], closed=True),
-            f"key locations or scales: {seam} repeat the first key's location and scale",
-        ),
-        (
-            lambda: splines.make_curve("linear", [0, 1], [[0, 0, 0], [0, 0, 0]], closed=True),
-            "keys: a loop needs at least 3 keys (the last repeats the first), got 2",
-        ),
-        (
-            lambda: rotations.interpolate_keys([0, 1, 2], [one, one, [0, 0, 0, 0]], t, mode="slerp"),
-            "key 3.rotation: the quaternion is zero (it gives no orientation)",
-        ),
-        (
-            lambda: splines.make_curve("linear", [0, 1, 1, 2], np.zeros((4, 3))),
-            "key 3.time: times must strictly increase (1 s after 1 s)",
-        ),
-    ]
-
-
-#: What the core says that the panel must not: array names and indexes, Python comparisons, argument names.
-JARGON = re.compile(r"\[|\]|==|!=|closed=|\bquats\b|\beuler_keys\b|\bpoints\b")
-
-
-@pytest.mark.parametrize("index", range(6))
-def test_core_refusals_reach_the_bake_report_in_the_panels_words(canim, monkeypatch, index):
-    call, shown = _core_refusals()[index]
-    message = _core_error(call)
-    assert properties.panel_error(ValueError(message)) == shown
-    assert not JARGON.search(shown)
+def test_an_unexpected_core_error_is_one_clear_bake_failed_report(canim, monkeypatch):
+    """What the validator accepts the core samples (a property test says so); should the core still refuse, the panel
+    says "bake failed" once, with the core's message, and bakes nothing."""
     three_keys(canim)
 
     def refuse(*_args, **_kwargs):
-        raise ValueError(message)
+        raise ValueError("a closed curve needs at least 3 keys (the last one is the seam), got 2")
 
     monkeypatch.setattr(bake, "bake_animation", refuse)
-    assert error_of("bake") == f"cannot bake: {shown}"
-
-
-def test_other_core_messages_get_the_panels_names():
-    assert properties.core_words("times: key times must be strictly increasing") == (
-        "key times: key times must be strictly increasing"
+    assert error_of("bake") == (
+        "bake failed (ValueError: a closed curve needs at least 3 keys (the last one is the seam), got 2); "
+        "see the console"
     )
-    assert properties.core_words("keys[4].scale: must be positive") == "key 5.scale: must be positive"

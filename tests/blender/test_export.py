@@ -10,7 +10,6 @@ from __future__ import annotations
 import json
 import math
 import struct
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -18,11 +17,10 @@ import pytest
 
 bpy = pytest.importorskip("bpy", reason="needs the bpy module (real Blender)")
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fixtures"))
-import baked_scene  # noqa: E402
-import readers  # noqa: E402
+from fixtures import baked_scene, readers  # noqa: E402
 
-from canned_animations.blender import compat, export, gltf_fixups  # noqa: E402
+from canned_animations.blender import compat, export  # noqa: E402
+from canned_animations.formats import gltf_fixups  # noqa: E402
 
 pytestmark = pytest.mark.blender
 
@@ -67,7 +65,7 @@ def _scene_state(obj) -> dict:
 @pytest.fixture(scope="module")
 def exported(tmp_path_factory):
     """Build the scene (with guides selected, to tempt the exporters), export all three formats and the CSVs."""
-    from canned_animations.core.samples_csv import write_csv
+    from canned_animations.formats.samples_csv import write_csv
 
     out = tmp_path_factory.mktemp("export")
     samples = baked_scene.fake_samples(NAME, first=FIRST_FRAME)

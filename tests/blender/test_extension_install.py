@@ -44,7 +44,7 @@ CHILD = textwrap.dedent(
     result["install"] = sorted(bpy.ops.extensions.package_install_files(
         filepath=zip_path, repo="user_default", enable_on_install=True))
     result["after_install"] = registered()
-    presets_ui = sys.modules[module + ".blender.presets_ui"]
+    presets_ui = sys.modules[module + ".ui.presets_ui"]
     result["module_file"] = sys.modules[module].__file__
     shipped = presets_ui.shipped_presets_dir()
     result["shipped_dir"] = str(shipped)
@@ -93,7 +93,7 @@ def built_zip(tmp_path_factory):
 
 def test_zip_holds_the_package_and_the_shipped_presets(built_zip):
     names = set(zipfile.ZipFile(built_zip).namelist())
-    assert {"blender_manifest.toml", "__init__.py", "core/animation.py", "blender/panel.py"} <= names
+    assert {"blender_manifest.toml", "__init__.py", "core/animation.py", "ui/panel.py", "formats/integrity.py"} <= names
     shipped = {p.name for p in (ROOT / "presets").glob("*.json")} - {"schema.json"}
     assert {f"presets/{name}" for name in shipped} <= names
     assert not any("__pycache__" in n or n.endswith(".pyc") for n in names)

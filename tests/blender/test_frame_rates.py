@@ -10,7 +10,6 @@ Khronos validator for the .glb, numpy for the CSV. All are compared with the cor
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -19,12 +18,13 @@ import pytest
 
 bpy = pytest.importorskip("bpy", reason="needs the bpy module (real Blender)")
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fixtures"))
-import readers  # noqa: E402
+from fixtures import readers  # noqa: E402
 
-from canned_animations.blender import bake, compat, export, gltf_fixups  # noqa: E402
+from canned_animations.blender import bake, compat, export  # noqa: E402
 from canned_animations.core import animation as core_animation  # noqa: E402
-from canned_animations.core.samples_csv import write_csv  # noqa: E402
+from canned_animations.core import motion  # noqa: E402
+from canned_animations.formats import gltf_fixups  # noqa: E402
+from canned_animations.formats.samples_csv import write_csv  # noqa: E402
 
 pytestmark = pytest.mark.blender
 
@@ -76,7 +76,7 @@ def baked(request, tmp_path_factory):
         out=out,
         paths=paths,
         scene_rate=(render.fps, render.fps_base),
-        want=core_animation.sample(animation),  # the truth, sampled afresh
+        want=motion.sample(animation),  # the truth, sampled afresh
     )
 
 

@@ -3,7 +3,6 @@ invisible in renders and absent from .fbx / .glb exports."""
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -12,12 +11,11 @@ import pytest
 
 bpy = pytest.importorskip("bpy", reason="needs the bpy module (real Blender)")
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fixtures"))
-import readers  # noqa: E402
+from fixtures import readers  # noqa: E402
 
 from canned_animations.blender import bake, export, guides  # noqa: E402
 from canned_animations.core import animation as core_animation  # noqa: E402
-from canned_animations.core import examples  # noqa: E402
+from canned_animations.core import examples, motion  # noqa: E402
 
 pytestmark = pytest.mark.blender
 
@@ -57,8 +55,8 @@ def _points(obj) -> np.ndarray:
 
 def test_guides_are_drawn_from_the_samples_and_curves(baked):
     g = guides.show_guides(baked.scene, baked.animation, baked.obj, handles=True)
-    samples = core_animation.sample(baked.animation, fps=baked.animation.fps * guides.OVERSAMPLE)
-    curves = core_animation.position_curves(baked.animation)
+    samples = motion.sample(baked.animation, fps=baked.animation.fps * guides.OVERSAMPLE)
+    curves = motion.compile(baked.animation).curves
     assert g.collection.name == guides.COLLECTION_NAME
     assert g.collection.name in baked.scene.collection.children
     for variant in core_animation.VARIANTS:
@@ -170,7 +168,7 @@ def test_a_cluster_of_keys_gets_one_label():
 
 def test_handles_are_thinner_than_the_paths_with_dots_at_their_free_ends(scene):
     animation, g = _dense(scene, "figure_eight")
-    curves = core_animation.position_curves(animation)
+    curves = motion.compile(animation).curves
     for variant in core_animation.VARIANTS:
         assert g.handles[variant].data.bevel_depth < g.paths[variant].data.bevel_depth
         segments = guides.handle_segments(curves[variant])
@@ -288,15 +286,15 @@ def test_fbx_holds_the_avatar_and_no_guide(exported):
 
 
 def test_the_panel_toggle_draws_and_removes(baked, monkeypatch):
-    from canned_animations.blender import properties
+    from canned_animations.ui import properties
 
     monkeypatch.setattr(properties, "animation_from_settings", lambda settings: baked.animation)
     settings = SimpleNamespace(id_data=baked.scene, show_guides=True, show_handles=False, guides_error="old")
-    guides.on_show_guides_changed(settings, bpy.context)
+    properties.on_show_guides_changed(settings, bpy.context)
     assert guides.guides_collection(baked.scene) is not None
     assert settings.guides_error == "", "drawn guides clear the error"
     settings.show_guides = False
-    guides.on_show_guides_changed(settings, bpy.context)
+    properties.on_show_guides_changed(settings, bpy.context)
     assert guides.guides_collection(baked.scene) is None
     assert _data_counts() == baked.counts
 
@@ -309,7 +307,7 @@ def test_the_panel_toggle_draws_and_removes(baked, monkeypatch):
     ],
 )
 def test_the_panel_toggle_with_bad_keys_draws_nothing_and_says_why(baked, monkeypatch, path, reason, shown):
-    from canned_animations.blender import properties
+    from canned_animations.ui import properties
 
     def refuse(settings):
         raise core_animation.PresetError("panel", path, reason)
@@ -317,35 +315,12 @@ def test_the_panel_toggle_with_bad_keys_draws_nothing_and_says_why(baked, monkey
     monkeypatch.setattr(properties, "animation_from_settings", refuse)
     guides.show_guides(baked.scene, baked.animation)
     settings = SimpleNamespace(id_data=baked.scene, show_guides=True, show_handles=False, guides_error="")
-    guides.on_show_guides_changed(settings, bpy.context)
+    properties.on_show_guides_changed(settings, bpy.context)
     assert guides.guides_collection(baked.scene) is None
     assert settings.guides_error == shown  # in the panel's words: keys counted from 1, as in its list
     settings.show_guides = False  # switching off: no guides, nothing to explain
-    guides.on_show_guides_changed(settings, bpy.context)
+    properties.on_show_guides_changed(settings, bpy.context)
     assert settings.guides_error == ""
-
-
-def test_the_panel_toggle_says_why_when_the_core_refuses_keys_the_validator_let_through(baked, monkeypatch):
-    """A core refusal (here a loop whose seam orientation differs) reaches the Guides panel in the panel's words."""
-    from canned_animations.blender import properties
-    from canned_animations.core import rotations
-
-    with pytest.raises(ValueError) as info:
-        rotations.interpolate_keys(
-            [0, 1, 2], [[1, 0, 0, 0], [1, 0, 0, 0], [0, 1, 0, 0]], [0.5], mode="slerp", closed=True
-        )
-
-    def refuse(animation, fps=None):
-        raise info.value
-
-    monkeypatch.setattr(properties, "animation_from_settings", lambda settings: baked.animation)
-    monkeypatch.setattr(guides.core_animation, "sample", refuse)
-    settings = SimpleNamespace(id_data=baked.scene, show_guides=True, show_handles=False, guides_error="")
-    guides.on_show_guides_changed(settings, bpy.context)
-    assert guides.guides_collection(baked.scene) is None
-    assert settings.guides_error == (
-        "key orientations: in a loop the last key (the seam) must have the first key's orientation"
-    )
 
 
 def test_oversample_must_be_a_positive_integer(baked):

@@ -19,9 +19,7 @@ import pytest
 
 bpy = pytest.importorskip("bpy", reason="needs the bpy module (real Blender)")
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fixtures"))
-import readers  # noqa: E402
-import script_hooks  # noqa: E402
+from fixtures import readers, script_hooks  # noqa: E402
 
 from canned_animations.blender import compat  # noqa: E402
 
@@ -411,7 +409,7 @@ def test_any_other_failure_exits_1(tmp_path, monkeypatch):
     script_hooks.patch_child_python(
         tmp_path,
         monkeypatch,
-        "import canned_animations.core.samples_csv as m\n"
+        "import canned_animations.formats.samples_csv as m\n"
         "def write_csv(*args, **kwargs):\n"
         "    raise RuntimeError('disk controller on fire')\n"
         "m.write_csv = write_csv\n",
@@ -440,8 +438,11 @@ import runpy, sys
 sys.meta_path[:] = [f for f in sys.meta_path if "__editable__" not in getattr(f, "__module__", "")]
 sys.path_hooks[:] = [h for h in sys.path_hooks if "__editable__" not in getattr(h, "__module__", "")]
 sys.path_importer_cache.clear()
-sys.argv = sys.argv[1:]  # [script, args...], as python would have set it
+sys.argv = sys.argv[1:]  # [bootstrap, script, args...]
+bootstrap = sys.argv.pop(0)
 try:
+    # as `blender --python bootstrap.py --python script.py`: neither folder is on sys.path, each file runs as __main__
+    runpy.run_path(bootstrap, run_name="__main__")
     runpy.run_path(sys.argv[0], run_name="__main__")
 finally:
     print("PACKAGE", sys.modules["canned_animations"].__file__)
@@ -451,6 +452,7 @@ finally:
 def test_the_script_loads_the_repository_package_when_it_is_not_installed(tmp_path):
     preset = write_preset(tmp_path, HOP)
     proc = run(
+        REPO / "blender_scripts" / "bootstrap.py",
         BAKE_PRESET,
         preset,
         "--out-dir",
@@ -472,7 +474,9 @@ def _blender_binary() -> str | None:
 def test_under_the_blender_binary(tmp_path, baked):
     preset = write_preset(tmp_path, HOP)
     out = tmp_path / "out"
-    cmd = [_blender_binary(), "--background", "--factory-startup", "--python", str(BAKE_PRESET), "--"]
+    bootstrap = REPO / "blender_scripts" / "bootstrap.py"
+    cmd = [_blender_binary(), "--background", "--factory-startup", "--python", str(bootstrap)]
+    cmd += ["--python", str(BAKE_PRESET), "--"]
     proc = subprocess.run(
         cmd + [str(preset), "--out-dir", str(out), "--formats", "csv,glb"], capture_output=True, text=True, timeout=600
     )

@@ -10,8 +10,7 @@ import pytest
 
 pytest.importorskip("bpy")
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fixtures"))
-import script_hooks  # noqa: E402
+from fixtures import script_hooks  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 BAKE_PRESET = REPO / "blender_scripts" / "bake_preset.py"
@@ -55,13 +54,13 @@ def test_every_preset_is_sampled_before_anything_is_written(tmp_path, monkeypatc
     script_hooks.patch_child_python(
         tmp_path,
         monkeypatch,
-        "import canned_animations.core.animation as a\n"
-        "_sample = a.sample\n"
-        "def sample(animation, fps=None):\n"
-        "    if animation.name == 'broken_sampler':\n"
+        "import canned_animations.core.motion as m\n"
+        "_sample_frames = m.Motion.sample_frames\n"
+        "def sample_frames(self, fps=None):\n"
+        "    if self.animation.name == 'broken_sampler':\n"
         "        raise ValueError('a closed curve needs at least 3 keys')\n"
-        "    return _sample(animation, fps)\n"
-        "a.sample = sample\n",
+        "    return _sample_frames(self, fps)\n"
+        "m.Motion.sample_frames = sample_frames\n",
     )
     out = tmp_path / "out"
     proc = run(good, bad, "--out-dir", out, "--formats", "csv")

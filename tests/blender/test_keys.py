@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,6 +14,8 @@ import pytest
 bpy = pytest.importorskip("bpy")
 
 from canned_animations.blender import compat, keys  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[2]
 
 # Blender stores keys as float32 and evaluates F-curves in float: this is what it reproduces of float64 input.
 BLENDER_TOL = 1e-5
@@ -322,8 +326,8 @@ def test_assign_action_plays_a_slot_made_for_another_id(scene, new_object):
 
 _EXIT_AFTER_GLTF = """
 import sys
+import bootstrap  # the scripts' setup: on the 4.2 bpy module, typing's caches are emptied at exit
 import bpy
-import canned_animations.blender.compat
 bpy.ops.wm.read_factory_settings(use_empty=True)
 assert "FINISHED" in bpy.ops.export_scene.gltf(filepath=sys.argv[1])
 print("exported")
@@ -331,9 +335,15 @@ print("exported")
 
 
 def test_the_bpy_module_exits_cleanly_after_a_gltf_export(tmp_path):
-    """On 4.2 the process died with SIGSEGV at exit once the glTF exporter had run (see compat's shutdown note)."""
+    """On 4.2 the process died with SIGSEGV at exit once the glTF exporter had run (see blender_scripts/bootstrap.py).
+    The scripts import that bootstrap, and the tests' conftest too."""
+    env = {**os.environ, "PYTHONPATH": str(REPO / "blender_scripts")}
     proc = subprocess.run(
-        [sys.executable, "-c", _EXIT_AFTER_GLTF, str(tmp_path / "x.glb")], capture_output=True, text=True, timeout=300
+        [sys.executable, "-c", _EXIT_AFTER_GLTF, str(tmp_path / "x.glb")],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
     )
     assert "exported" in proc.stdout, proc.stderr[-3000:]
     assert proc.returncode == 0, f"exit status {proc.returncode}"

@@ -10,7 +10,11 @@ bpy = pytest.importorskip("bpy")
 
 from canned_animations.blender import bake  # noqa: E402
 from canned_animations.core import animation as anim  # noqa: E402
-from canned_animations.core import examples, rotations  # noqa: E402
+from canned_animations.core import (  # noqa: E402
+    examples,
+    motion,  # noqa: E402
+    rotations,
+)
 
 pytestmark = pytest.mark.blender
 
@@ -47,7 +51,7 @@ def test_preset_bakes_and_blender_plays_the_core_samples(fresh_scene, name, key_
     obj = result.object
     assert set(result.actions) == set(anim.VARIANTS)
     assert {a.name for a in result.actions.values()} == {f"{name}.interpolating", f"{name}.approximating"}
-    expected = anim.sample(animation)
+    expected = motion.sample(animation)
     assert (fresh_scene.frame_start, fresh_scene.frame_end) == (
         expected["interpolating"].frame[0],
         result.frame_range[1],

@@ -26,7 +26,6 @@ GIF = (120, 72)
 
 
 #: The path read from the F-curves vs Blender's per-frame evaluation (float32 keys and matrices), metres.
-PATH_TOL = 1e-6
 
 
 def _bake(scene, name, **kwargs):
@@ -188,47 +187,3 @@ def test_a_non_loop_keeps_its_last_frame(scene):
     assert not result.animation.loop
     assert not preview.repeats_first_pose(scene, result.object)
     assert list(preview.gif_frames(0, 10, 4)) == [0, 4, 8]
-
-
-def _path_by_frames(scene, obj) -> np.ndarray:
-    """The reference: Blender evaluates the scene at every frame."""
-    points = []
-    for frame in range(scene.frame_start, scene.frame_end + 1):
-        scene.frame_set(frame)
-        points.append(tuple(obj.matrix_world.translation))
-    return np.array(points)
-
-
-@pytest.mark.parametrize("key_mode", ["sampled", "exact"])
-def test_the_path_from_the_fcurves_is_blenders_evaluation(scene, new_object, key_mode):
-    obj = _bake(scene, "bouncing_ball", key_mode=key_mode).object
-    frames = np.arange(scene.frame_start, scene.frame_end + 1, dtype=float)
-    assert preview._fcurve_path(scene, obj, frames) is not None  # the fast path is taken
-    np.testing.assert_allclose(preview._evaluated_path(scene, obj), _path_by_frames(scene, obj), atol=PATH_TOL)
-    rig = new_object("rig")  # a still parent: its space is applied
-    rig.location, rig.rotation_quaternion, rig.scale = (3.0, -2.0, 1.0), (0.8, 0.0, 0.6, 0.0), (2.0, 2.0, 2.0)
-    obj.parent = rig
-    obj.delta_location = (0.0, 0.5, 0.0)
-    scene.frame_set(scene.frame_start)
-    assert preview._fcurve_path(scene, obj, frames) is not None
-    np.testing.assert_allclose(preview._evaluated_path(scene, obj), _path_by_frames(scene, obj), atol=PATH_TOL)
-
-
-def test_the_path_falls_back_to_blender_when_more_than_the_action_moves_it(scene, new_object):
-    obj = _bake(scene, "bouncing_ball").object
-    frames = np.arange(scene.frame_start, scene.frame_end + 1, dtype=float)
-    constraint = obj.constraints.new("LIMIT_LOCATION")
-    constraint.use_max_z, constraint.max_z = True, 0.5
-    assert preview._fcurve_path(scene, obj, frames) is None
-    np.testing.assert_allclose(preview._evaluated_path(scene, obj), _path_by_frames(scene, obj), atol=PATH_TOL)
-    assert _path_by_frames(scene, obj)[:, 2].max() <= 0.5 + PATH_TOL  # the constraint is in the path
-    obj.constraints.remove(constraint)
-    rig = new_object("rig")  # an animated parent
-    rig.animation_data_create()
-    obj.parent = rig
-    assert preview._fcurve_path(scene, obj, frames) is None
-    obj.parent = None
-    bake.set_playing(obj, "approximating")
-    assert preview._fcurve_path(scene, obj, frames) is not None  # the other variant waits on a muted track
-    obj.animation_data.nla_tracks[0].mute = False  # an NLA track that plays: Blender must evaluate
-    assert preview._fcurve_path(scene, obj, frames) is None

@@ -11,8 +11,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from canned_animations.core import animation as anim
-from canned_animations.core import rotations
-from canned_animations.core.samples_csv import HEADER, read_csv, to_csv_text, write_csv
+from canned_animations.core import motion, rotations
+from canned_animations.formats.samples_csv import HEADER, read_csv, to_csv_text, write_csv
 
 THROUGH_KEYS_TOL = 1e-9  # interpolating curves hit their keys (pure math)
 HOLD_TOL = 1e-12  # a held orientation does not move (radians)
@@ -142,7 +142,7 @@ def test_a_held_orientation_holds_its_euler_angles():
     for mode in ("euler", "euler_shortest", "slerp"):
         a = anim.from_dict(preset(keys=keys, rotation={"interpolation": mode}), source="hold.json")
         assert a.keys[2].euler == (0, 0, 270) and not a.keys[2].rotation_given
-        s = anim.sample(a)["interpolating"]
+        s = motion.sample(a)["interpolating"]
         held = s.rotation[(s.time >= 1.0)]
         assert np.max(rotations.angle_between(held, held[0])) < HOLD_TOL, mode
     assert "rotation" not in anim.to_dict(a)["keys"][2]  # dumping gives the same JSON back
@@ -155,7 +155,7 @@ def test_constant_speed_keeps_each_pose_at_its_place_on_the_path():
         {"time": 2.0, "location": [5, 0, 0], "rotation": {"euler": [0, 0, 180]}},
     ]
     a = anim.from_dict(preset(keys=keys, position={"interpolating": "linear", "constant_speed": True}), source="c.json")
-    s = anim.sample(a, fps=1000)["interpolating"]
+    s = motion.sample(a, fps=1000)["interpolating"]
     speed = np.linalg.norm(np.diff(s.location, axis=0), axis=1) * 1000
     assert np.ptp(speed) < 1e-6 * speed.mean()  # constant speed: 5 m in 2 s
     at_key = np.argmin(np.abs(s.location[:, 0] - 4))  # where the path passes key 1 (at 1.6 s, not 0.2 s)
@@ -246,7 +246,7 @@ def test_arbitrary_field_values_give_a_clear_error_or_a_valid_animation(field_na
     except anim.PresetError as error:
         assert error.file == "fuzz.json" and error.reason
     else:
-        both = anim.sample(a)  # what the loader accepts, the sampler can sample
+        both = motion.sample(a)  # what the loader accepts, the sampler can sample
         assert all(np.isfinite(s.location).all() and np.isfinite(s.rotation).all() for s in both.values())
 
 
@@ -272,7 +272,7 @@ def test_dump_round_trip_gives_the_same_json(tmp_path):
 
 def test_sample_both_animations():
     a = anim.from_dict(BASE, source="x.json")
-    both = anim.sample(a)
+    both = motion.sample(a)
     assert set(both) == {"interpolating", "approximating"}
     inter, approx = both["interpolating"], both["approximating"]
     assert inter.name == "test_anim.interpolating" and approx.name == "test_anim.approximating"
@@ -293,7 +293,7 @@ def test_sample_both_animations():
     quats = np.array([k.rotation for k in a.keys])
     dots = np.abs(np.sum(inter.rotation[key_frames] * quats, axis=1))
     assert np.allclose(dots, 1, atol=SIGN_DOT_TOL)
-    distances = anim.key_distances(a)
+    distances = motion.compile(a).key_distances()
     assert np.all(distances["interpolating"] < THROUGH_KEYS_TOL)
     assert np.allclose(distances["approximating"], miss, atol=THROUGH_KEYS_TOL)
 
@@ -302,7 +302,7 @@ def test_sample_fps_override_and_fractional_start():
     data = preset(fps=30)
     data["keys"][0]["time"] = 0.01
     a = anim.from_dict(data, source="x.json")
-    s = anim.sample(a, fps=10)["interpolating"]
+    s = motion.sample(a, fps=10)["interpolating"]
     # The first key (0.01 s) lies between frames 0 and 1: frame 0 covers it and shows its pose.
     assert s.frame[0] == 0 and s.frame[-1] == 20 and s.fps == 10
     assert np.allclose(s.time, s.frame / 10)
@@ -313,7 +313,7 @@ def test_a_clip_comes_to_rest_on_its_last_key_between_frames():
     data = preset()
     data["keys"][-1]["time"] = 2.01  # frame 48.24 at 24 fps
     a = anim.from_dict(data, source="x.json")
-    for s in anim.sample(a).values():
+    for s in motion.sample(a).values():
         assert s.frame[-1] == 49 and s.time[-1] == pytest.approx(49 / 24)
         assert np.allclose(s.location[-1], a.keys[-1].location, atol=THROUGH_KEYS_TOL)  # held, not cut short
 
@@ -338,7 +338,7 @@ def test_a_float32_loop_samples_in_every_rotation_mode(mode):
     assert a.keys[-1].euler is None or np.allclose(
         np.mod(np.subtract(a.keys[-1].euler, a.keys[0].euler), 360), 0, atol=0
     )
-    both = anim.sample(a)
+    both = motion.sample(a)
     assert all(np.isfinite(s.rotation).all() for s in both.values())
 
 
@@ -350,22 +350,22 @@ def test_a_loop_seam_typed_with_few_decimals_is_the_first_pose_exactly():
     a = anim.from_dict(data, source="loop.json")
     assert a.keys[-1].location == a.keys[0].location
     assert np.array_equal(np.negative(a.keys[-1].rotation), a.keys[0].rotation)
-    assert set(anim.sample(a)) == {"interpolating", "approximating"}  # the closed curves accept the seam
+    assert set(motion.sample(a)) == {"interpolating", "approximating"}  # the closed curves accept the seam
 
 
 def test_exact_chains_only_for_cubic_pieces_without_retiming():
     a = anim.from_dict(BASE, source="x.json")
-    chains = anim.exact_location_chains(a)
+    chains = motion.compile(a).exact_location_chains()
     assert chains["interpolating"] is not None and chains["approximating"] is not None
     eased = anim.from_dict(preset(timing={"easing": "ease_in_out"}), source="x.json")
-    assert all(c is None for c in anim.exact_location_chains(eased).values())
+    assert all(c is None for c in motion.compile(eased).exact_location_chains().values())
     single = anim.from_dict(preset(position={"approximating": "bezier"}), source="x.json")
-    assert anim.exact_location_chains(single)["approximating"] is None
+    assert motion.compile(single).exact_location_chains()["approximating"] is None
 
 
 def test_easing_stops_at_every_key():
     a = anim.from_dict(preset(timing={"easing": "ease_in_out"}, fps=240), source="x.json")
-    s = anim.sample(a)["interpolating"]
+    s = motion.sample(a)["interpolating"]
     speed = np.linalg.norm(np.diff(s.location, axis=0), axis=1) * 240
     for key_time in a.times[1:-1]:
         i = int(round(key_time * 240))
@@ -377,7 +377,7 @@ def test_loop_is_continuous_across_the_seam():
     data["keys"][3] = dict(data["keys"][0], time=2.0)
     a = anim.from_dict(data, source="loop.json")
     fps = 24000  # one-sided differences at h = 1/fps: the error is about h * |acceleration| (~1e-3 here)
-    for s in anim.sample(a, fps=fps).values():
+    for s in motion.sample(a, fps=fps).values():
         assert np.allclose(s.location[0], s.location[-1], atol=THROUGH_KEYS_TOL)
         v_start = (s.location[1] - s.location[0]) * fps
         v_end = (s.location[-1] - s.location[-2]) * fps
@@ -387,7 +387,7 @@ def test_loop_is_continuous_across_the_seam():
 @pytest.mark.parametrize("mode", ["slerp", "squad", "euler", "euler_shortest"])
 def test_every_rotation_mode_samples_unit_quaternions_through_the_keys(mode):
     a = anim.from_dict(preset(rotation={"interpolation": mode}), source="x.json")
-    s = anim.sample(a)["interpolating"]
+    s = motion.sample(a)["interpolating"]
     assert np.allclose(np.linalg.norm(s.rotation, axis=1), 1, atol=UNIT_TOL)
     quats = np.array([k.rotation for k in a.keys])
     dots = np.abs(np.sum(s.rotation[[0, 12, 30, 48]] * quats, axis=1))
@@ -399,8 +399,8 @@ def test_naive_euler_goes_the_long_way_round():
         {"time": 0.0, "location": [0, 0, 0], "rotation": {"euler": [0, 0, 1]}},
         {"time": 1.0, "location": [1, 0, 0], "rotation": {"euler": [0, 0, 359]}},
     ]
-    naive = anim.sample(anim.from_dict(preset(keys=keys, rotation={"interpolation": "euler"}), source="e.json"))
-    short = anim.sample(anim.from_dict(preset(keys=keys, rotation={"interpolation": "slerp"}), source="e.json"))
+    naive = motion.sample(anim.from_dict(preset(keys=keys, rotation={"interpolation": "euler"}), source="e.json"))
+    short = motion.sample(anim.from_dict(preset(keys=keys, rotation={"interpolation": "slerp"}), source="e.json"))
     middle = 12
     angle_naive = math.degrees(rotations.to_axis_angle(naive["interpolating"].rotation[middle])[1])
     angle_short = math.degrees(rotations.angle_between(short["interpolating"].rotation[middle], np.array([1, 0, 0, 0])))
@@ -410,7 +410,7 @@ def test_naive_euler_goes_the_long_way_round():
 
 def test_csv_round_trip(tmp_path):
     a = anim.from_dict(BASE, source="x.json")
-    s = anim.sample(a)["approximating"]
+    s = motion.sample(a)["approximating"]
     text = to_csv_text(s)
     assert text.splitlines()[0] == ",".join(HEADER) == "frame,time,x,y,z,qw,qx,qy,qz,sx,sy,sz"
     assert len(text.splitlines()) == len(s) + 1

@@ -13,7 +13,11 @@ pytest.importorskip("matplotlib", reason="needs matplotlib (the 'plots' extra)")
 Image = pytest.importorskip("PIL.Image", reason="needs pillow (the 'plots' extra)")
 
 from canned_animations.core import animation as core_animation  # noqa: E402
-from canned_animations.core import examples, splines  # noqa: E402
+from canned_animations.core import (  # noqa: E402
+    examples,
+    motion,  # noqa: E402
+    splines,
+)
 from canned_animations.viz import plots  # noqa: E402
 
 #: A blank (one-colour) sheet has no variance; axes, lines and text give far more (0–1 grey values).
@@ -109,14 +113,15 @@ def test_junctions_tell_c0_from_c1():
     base = {"format": "canned-animation", "version": 1, "name": "zigzag", "keys": keys}
     c1 = core_animation.from_dict(base)  # catmull_rom: C1 everywhere
     c0 = core_animation.from_dict({**base, "position": {"interpolating": "linear"}})
-    assert plots.junctions(core_animation.position_curves(c1)["interpolating"])[1] == []
-    kinks = plots.junctions(core_animation.position_curves(c0)["interpolating"])[1]
+    assert plots.junctions(motion.compile(c1).curves["interpolating"])[1] == []
+    kinks = plots.junctions(motion.compile(c0).curves["interpolating"])[1]
     assert [j.time for j in kinks] == [1.0, 2.0]
 
 
 def test_control_polygon_shares_piece_ends():
-    assert plots.control_polygon is splines.control_polygon  # one implementation, shared with the viewport guides
-    curve = core_animation.position_curves(_animation("figure_eight"))["interpolating"]
+    data = plots.plot_data(_animation("figure_eight"))  # the sheet draws the polygons the motion gives (as the guides)
+    np.testing.assert_array_equal(data.polygons["interpolating"], splines.control_polygon(data.curves["interpolating"]))
+    curve = motion.compile(_animation("figure_eight")).curves["interpolating"]
     polygon = splines.control_polygon(curve)
     cp = curve.control_points
     assert polygon.shape == (3 * cp.shape[0] + 1, 3)
@@ -129,7 +134,7 @@ def test_control_polygon_of_one_bezier_is_its_control_points():
     keys = [{"time": float(i), "location": [float(i), float(i % 2), 0.0]} for i in range(5)]
     data = {"format": "canned-animation", "version": 1, "name": "one_bezier", "keys": keys}
     data["position"] = {"approximating": "bezier"}
-    curve = core_animation.position_curves(core_animation.from_dict(data))["approximating"]
+    curve = motion.compile(core_animation.from_dict(data)).curves["approximating"]
     assert isinstance(curve, splines.BezierCurve)
     np.testing.assert_array_equal(splines.control_polygon(curve), curve.control_points)
 

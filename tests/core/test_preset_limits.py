@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from canned_animations.core import animation as anim
-from canned_animations.core import limits
+from canned_animations.core import limits, motion
 
 SOURCE = "presets/x.json"
 
@@ -145,7 +145,7 @@ def test_the_largest_allowed_preset_loads_and_samples():
         for i, q in enumerate(rng.normal(size=(count, 4)))
     ]
     animation = anim.from_dict(preset(keys=keys, fps=fps), source=SOURCE)
-    samples = anim.sample(animation)
+    samples = motion.sample(animation)
     for s in samples.values():
         assert len(s) == limits.MAX_FRAMES
         assert np.isfinite(s.location).all() and np.isfinite(s.rotation).all()

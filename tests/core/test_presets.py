@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from canned_animations.core import animation as anim
-from canned_animations.core import examples, rotations
+from canned_animations.core import examples, motion, rotations
 
 ROOT = Path(__file__).resolve().parents[2]
 PRESETS = ROOT / "presets"
@@ -89,10 +89,10 @@ def test_shipped_file_is_valid_and_canonical(name):
 @pytest.mark.parametrize("name", NAMES)
 def test_both_animations_through_and_near_the_keys(name):
     animation = load(name)
-    distances = anim.key_distances(animation)
+    distances = motion.compile(animation).key_distances()
     assert distances["interpolating"].max() <= THROUGH_KEYS_TOL
     assert distances["approximating"].max() > VISIBLY_OFF
-    samples = anim.sample(animation)
+    samples = motion.sample(animation)
     assert set(samples) == set(anim.VARIANTS)
     assert not np.allclose(samples["interpolating"].location, samples["approximating"].location, atol=VISIBLY_OFF)
 
@@ -194,7 +194,7 @@ def test_ball_times_and_heights_come_from_the_physics(options):
     assert scale[:, 2].max() > 1 and scale[:, 2].min() < 1  # stretch in flight and squash on contact
     assert np.all(loc[:, 2] - radius * scale[:, 2] >= -KEY_TOL)  # no key under the ground
     # the interpolating curve passes through each contact and apex, the approximating one visibly does not
-    curves = anim.position_curves(animation)
+    curves = motion.compile(animation).curves
     events = np.concatenate([touch, lift, apex])
     hit = np.linalg.norm(curves["interpolating"].position(times[events]) - loc[events], axis=1)
     miss = np.linalg.norm(curves["approximating"].position(times[events]) - loc[events], axis=1)
@@ -205,7 +205,7 @@ def test_ball_times_and_heights_come_from_the_physics(options):
 def test_ball_bottom_stays_on_or_near_the_ground_between_keys():
     animation = load("bouncing_ball")
     radius = animation.avatar_size / 2
-    for variant, samples in anim.sample(animation).items():
+    for variant, samples in motion.sample(animation).items():
         bottom = samples.location[:, 2] - radius * samples.scale[:, 2]
         assert bottom.min() >= -GROUND_SINK * radius, (variant, bottom.min())
     drift = default(examples.bouncing_ball, "drift")
@@ -235,9 +235,9 @@ def test_ball_refuses_bad_options(options, message):
 def heading_errors_deg(animation, variant: str, *, fps=None) -> np.ndarray:
     """Per frame: the angle between the body's forward axis (local x, projected on the ground) and the direction of
     the variant's velocity (the loader's curve, analytic)."""
-    samples = anim.sample(animation, fps=fps)[variant]
+    samples = motion.sample(animation, fps=fps)[variant]
     forward = rotations.rotate_vectors(samples.rotation, np.array([1.0, 0.0, 0.0]))
-    velocity = anim.position_curves(animation)[variant].velocity(samples.time)
+    velocity = motion.compile(animation).curves[variant].velocity(samples.time)
     diff = np.arctan2(forward[:, 1], forward[:, 0]) - np.arctan2(velocity[:, 1], velocity[:, 0])
     return np.abs(np.degrees(np.angle(np.exp(1j * diff))))
 
@@ -252,7 +252,7 @@ def test_bug_heading_follows_its_velocity_at_every_frame(variant):
 
 def test_bug_heading_is_exact_at_the_keys_and_needs_its_key_count():
     animation = load("crawling_bug")
-    curve = anim.position_curves(animation)["interpolating"]
+    curve = motion.compile(animation).curves["interpolating"]
     v = curve.velocity(animation.times)
     forward = rotations.rotate_vectors(key_array(animation, "rotation"), np.array([1.0, 0.0, 0.0]))
     diff = np.arctan2(forward[:, 1], forward[:, 0]) - np.arctan2(v[:, 1], v[:, 0])
@@ -275,7 +275,7 @@ def test_loops_repeat_their_first_key_and_are_c1_at_the_seam(name):
     first, last = animation.keys[0], animation.keys[-1]
     assert first.location == last.location and first.scale == last.scale
     assert rotations.angle_between(np.array(first.rotation), np.array(last.rotation)) <= KEY_TOL
-    for variant, curve in anim.position_curves(animation).items():
+    for variant, curve in motion.compile(animation).curves.items():
         jump, speed = seam_velocity_jump(curve, animation.times[0], animation.times[-1])
         assert jump <= C1_TOL, (variant, jump, speed)
         seam = curve.continuity()[-1]  # the core's exact junction: end tangent of the last piece vs start of the first
@@ -285,7 +285,7 @@ def test_loops_repeat_their_first_key_and_are_c1_at_the_seam(name):
         assert seam.velocity_jump <= SEAM_JUMP_RTOL * top_speed, (variant, seam, top_speed)
         before_seam = curve.position(animation.times[-1] - SEAM_APPROACH)
         assert np.linalg.norm(before_seam - curve.position(animation.times[0])) <= KEY_TOL  # closed
-    samples = anim.sample(animation)["interpolating"]
+    samples = motion.sample(animation)["interpolating"]
     if float(animation.duration * animation.fps).is_integer():
         assert np.allclose(samples.location[-1], samples.location[0], atol=KEY_TOL)
 
@@ -294,7 +294,7 @@ def test_seam_check_notices_a_kink():
     data = examples.figure_eight()
     data["position"]["options"]["continuity"] = 0.5  # TCB continuity != 0 breaks C1 at every key, the seam too
     animation = anim.from_dict(data)
-    curve = anim.position_curves(animation)["interpolating"]
+    curve = motion.compile(animation).curves["interpolating"]
     jump, _ = seam_velocity_jump(curve, 0.0, animation.times[-1])
     assert jump > KINK_FACTOR * C1_TOL
     assert curve.continuity()[-1].velocity_jump > KINK_FACTOR * C1_TOL  # the core's junction sees it too
@@ -316,7 +316,7 @@ def test_bug_gait_bobs_and_sways():
 
 def per_frame_steps_deg(animation, mode: str) -> tuple[np.ndarray, np.ndarray]:
     """Angle turned in each frame interval (degrees) under ``mode``, and the frame each interval ends at."""
-    samples = anim.sample(dataclasses.replace(animation, rotation_mode=mode))["interpolating"]
+    samples = motion.sample(dataclasses.replace(animation, rotation_mode=mode))["interpolating"]
     steps = np.degrees(rotations.angle_between(samples.rotation[:-1], samples.rotation[1:]))
     return steps, samples.frame[1:]
 
@@ -384,7 +384,7 @@ def test_pendulum_period_is_the_exact_one():
 
 def turning_ratios(animation) -> tuple[float, float]:
     """Speed and turn rate next to the turning points (the keys at the extremes), relative to their maxima."""
-    samples = anim.sample(animation, fps=FINE_FPS)["interpolating"]
+    samples = motion.sample(animation, fps=FINE_FPS)["interpolating"]
     dt = 1 / FINE_FPS
     speed = np.linalg.norm(np.diff(samples.location, axis=0), axis=1) / dt
     turn = np.linalg.norm(rotations.angular_velocity(samples.rotation, dt), axis=1)
@@ -411,6 +411,6 @@ def test_figure_eight_is_a_closed_tcb_flight_that_does_not_hit_itself():
     loc = key_array(animation, "location")
     crossing = np.flatnonzero(np.linalg.norm(loc[:-1, :2], axis=1) <= KEY_TOL)
     assert len(crossing) == 2 and abs(loc[crossing[0], 2] - loc[crossing[1], 2]) >= 0.5
-    path = anim.sample(animation)["interpolating"].location
+    path = motion.sample(animation)["interpolating"].location
     assert np.ptp(path[:, 0]) > 1.5 * np.ptp(path[:, 1])  # two lobes side by side along x
     assert np.any(path[:, 1] > 0.1) and np.any(path[:, 1] < -0.1)

@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 
 from canned_animations.core import animation as anim
+from canned_animations.core import motion
 
 README = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
 
@@ -28,5 +29,5 @@ def test_there_are_examples():
 def test_json_example_is_a_valid_preset(text):
     a = anim.loads(text, source="README.md")
     assert anim.to_dict(anim.loads(json.dumps(anim.to_dict(a)), source="README.md")) == anim.to_dict(a)
-    samples = anim.sample(a)
+    samples = motion.sample(a)
     assert set(samples) == {"interpolating", "approximating"}

@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .animation import Samples
-from .fileio import write_text_atomic
+from ..core.fileio import write_text_atomic
+from ..core.motion import Samples
 
 HEADER = ("frame", "time", "x", "y", "z", "qw", "qx", "qy", "qz", "sx", "sy", "sz")
 

@@ -23,8 +23,10 @@ from bpy.props import (
     StringProperty,
 )
 
+from ..blender import guides
 from ..core import animation as core_animation
 from ..core import rotations, splines, timing
+from ..core.animation import PresetError
 
 _LABELS = {
     "catmull_rom": "Catmull-Rom",
@@ -131,10 +133,22 @@ def _option_given(name):
     return update
 
 
-def _show_guides_changed(self, context):
-    from . import guides  # guides imports this module: import it when the toggle is used
-
-    guides.on_show_guides_changed(self, context)
+def on_show_guides_changed(self, _context):
+    """The Guides toggle (and Handles): draw the guides of the panel's keys, or remove them. Keys the validator
+    refuses leave no guides and their reason in ``guides_error``, which the Guides panel shows; drawing or switching
+    off clears it."""
+    scene = self.id_data
+    self.guides_error = ""
+    if not self.show_guides:
+        guides.remove_guides(scene)
+        return
+    try:
+        animation = animation_from_settings(self)
+    except PresetError as exc:
+        guides.remove_guides(scene)
+        self.guides_error = panel_error(exc)
+        return
+    guides.show_guides(scene, animation, handles=self.show_handles)
 
 
 def euler_degrees(quaternion, order: str) -> list[float]:
@@ -243,13 +257,13 @@ class CANIM_PG_settings(bpy.types.PropertyGroup):
         name="Show Guides",
         description="Draw both paths, the keys and the control polygons in the viewport (never rendered or exported)",
         default=False,
-        update=_show_guides_changed,
+        update=on_show_guides_changed,
     )
     show_handles: BoolProperty(
         name="Tangent Handles",
         description="Also draw each Bezier piece's tangent handles with the guides",
         default=False,
-        update=_show_guides_changed,
+        update=on_show_guides_changed,
     )
     guides_error: StringProperty(
         name="Guides Error",
@@ -292,61 +306,10 @@ def key_words(message: str) -> str:
     return re.sub(r"keys\[(\d+)\]", lambda m: f"key {int(m.group(1)) + 1}", message)
 
 
-#: The core's ValueError messages that keys the validator let through can raise (arrays ``quats[-1]``, keys counted
-#: from 0), in the panel's words: ``(pattern, replacement)``, the whole message matched.
-_CORE_MESSAGES = (
-    (
-        r"quats: closed=True needs quats\[-1\] == quats\[0\].*",
-        "key orientations: in a loop the last key (the seam) must have the first key's orientation",
-    ),
-    (
-        r"euler_keys: closed=True needs the last key to equal the first.*",
-        "key Euler angles: in a loop the last key (the seam) must have the first key's orientation",
-    ),
-    (
-        r"closed curve: the last key \(the seam\) must equal the first.*",
-        "key locations or scales: in a loop the last key (the seam) must repeat the first key's location and scale",
-    ),
-    (
-        r"a closed curve needs at least (\d+) keys.*, got (\d+)",
-        r"keys: a loop needs at least \1 keys (the last repeats the first), got \2",
-    ),
-    (
-        r"quats: zero quaternion at key (\d+)",
-        lambda m: f"key {int(m[1]) + 1}.rotation: the quaternion is zero (it gives no orientation)",
-    ),
-    (
-        r"times must be strictly increasing \(key (\d+): (\S+) after (\S+)\)",
-        lambda m: f"key {int(m[1]) + 1}.time: times must strictly increase ({m[2]} s after {m[3]} s)",
-    ),
-)
-#: The core's argument names, for its other messages.
-_CORE_NAMES = {
-    "quats": "key orientations",
-    "euler_keys": "key Euler angles",
-    "eulers": "key Euler angles",
-    "points": "key locations",
-    "times": "key times",
-}
-
-
-def core_words(message: str) -> str:
-    """A message of the core's in the panel's words: its arrays named as the panel's fields, keys counted from 1."""
-    for pattern, replacement in _CORE_MESSAGES:
-        match = re.fullmatch(pattern, message)
-        if match:
-            return match.expand(replacement) if isinstance(replacement, str) else replacement(match)
-    message = re.sub(r"\bclosed=True\b", "a loop", key_words(message))
-    return re.sub(r"^(" + "|".join(_CORE_NAMES) + r")\b", lambda m: _CORE_NAMES[m[1]], message)  # the subject
-
-
-def panel_error(exc: ValueError) -> str:
-    """What the panel says about keys it cannot use, for the bake and the guides alike: the validator's refusal
-    (``"key 3.time: times must strictly increase ..."``) or, for keys it let through, the core's
-    (:func:`core_words`)."""
-    if isinstance(exc, core_animation.PresetError):
-        return key_words(f"{exc.path}: {exc.reason}")
-    return core_words(str(exc))
+def panel_error(exc: PresetError) -> str:
+    """What the panel says about keys the validator refuses, for the bake and the guides alike:
+    ``"key 3.time: times must strictly increase ..."`` (keys counted from 1, as the list shows them)."""
+    return key_words(f"{exc.path}: {exc.reason}")
 
 
 def key_index(key: CANIM_PG_key) -> int:

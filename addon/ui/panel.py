@@ -6,9 +6,9 @@ import textwrap
 
 import bpy
 
+from ..blender import bake
 from ..core import animation as core_animation
 from ..core import splines
-from . import bake
 from .properties import OPTION_NAMES, animation_fps, frame_label, scene_fps
 
 _ROTATION_ICONS = {"EULER": "ORIENTATION_GIMBAL", "QUATERNION": "CON_ROTLIKE", "HOLD": "DOT"}

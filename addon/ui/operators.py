@@ -14,10 +14,12 @@ import bpy
 import numpy as np
 from bpy.props import EnumProperty, IntProperty
 
+from ..blender import bake, guides
+from ..blender.avatar import create_avatar
 from ..core import animation as core_animation
+from ..core import motion as core_motion
 from ..core import rotations
-from . import bake, guides
-from .avatar import create_avatar
+from ..core.animation import PresetError
 from .properties import (
     animation_fps,
     animation_from_settings,
@@ -236,23 +238,23 @@ class CANIM_OT_bake(bpy.types.Operator):
         obj, why = _avatar(context)
         if obj is None:
             return _fail(self, f"cannot bake: {why}")
-        # Every refusal in the panel's words (keys from 1, fields by name): the validator's, and the core's for keys
-        # the validator let through.
+        # The validator's refusal in the panel's words (keys from 1, fields by name); whatever the core raises for
+        # keys the validator accepted is a bug (a property test of loader and sampler says there is none).
         try:
             animation = animation_from_settings(settings)
-        except ValueError as exc:
+        except PresetError as exc:
             return _fail(self, f"cannot bake: {panel_error(exc)}")
         try:
-            result = bake.bake_animation(animation, scene=context.scene, obj=obj, key_mode=settings.key_mode)
-        except ValueError as exc:
-            return _fail(self, f"cannot bake: {panel_error(exc)}")
+            motion = core_motion.compile(animation)
+            result = bake.bake_animation(motion, scene=context.scene, obj=obj, key_mode=settings.key_mode)
         except Exception as exc:  # a bug, not an input error: keep the traceback for the console, report in the UI
             traceback.print_exc()
             return _fail(self, f"bake failed ({type(exc).__name__}: {exc}); see the console")
         settings.avatar = result.object
         settings.last_report = result.summary()
         if settings.show_guides:  # guides follow re-bakes
-            guides.show_guides(context.scene, animation, result.object, handles=settings.show_handles)
+            settings.guides_error = ""
+            guides.show_guides(context.scene, motion, result.object, handles=settings.show_handles)
         self.report({"INFO"}, result.summary())
         return {"FINISHED"}
 
