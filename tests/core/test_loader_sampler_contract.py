@@ -145,9 +145,9 @@ def _after(previous: float, gap: float, spacing: float) -> float:
 
 
 @st.composite
-def key_times(draw, count: int, fps: float, loop: bool) -> list[float]:
+def key_times(draw, count: int, fps: float, loop: bool, max_frames: int = DRAWN_MAX_FRAMES) -> list[float]:
     spacing = _spacing(fps)
-    budget = DRAWN_MAX_FRAMES / (count - 1)
+    budget = max_frames / (count - 1)
     extra = st.one_of(st.just(0.0), st.floats(0.0, 4.0), st.floats(0.0, budget))  # frames beyond the minimum
     gaps = [spacing + draw(extra) / fps for _ in range(count - 1)]
     span_frames = math.ceil(sum(gaps) * fps) + 4  # rounding and a loop's whole last frame
@@ -199,7 +199,7 @@ def _seam_rotation(draw, first: dict | None) -> dict:
 
 
 @st.composite
-def presets(draw, max_keys: int = DRAWN_MAX_KEYS) -> dict:
+def presets(draw, max_keys: int = DRAWN_MAX_KEYS, max_frames: int = DRAWN_MAX_FRAMES) -> dict:
     """A preset the loader must accept, drawn across the whole accepted space."""
     loop = draw(st.booleans())
     count = draw(st.integers(3 if loop else 2, max_keys))
@@ -215,7 +215,7 @@ def presets(draw, max_keys: int = DRAWN_MAX_KEYS) -> dict:
     orders = st.sampled_from(rotations.EULER_ORDERS)
 
     keys: list[dict] = []
-    for i, time in enumerate(draw(key_times(count, fps, loop))):
+    for i, time in enumerate(draw(key_times(count, fps, loop, max_frames))):
         previous = keys[-1] if keys else None
         # Besides new values: a key repeating its predecessor (a segment of zero length, a pause in the turn) or
         # mirroring it (a path through the origin, the quaternion's other sign, a scale flipping through zero).
