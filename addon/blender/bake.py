@@ -35,12 +35,13 @@ class BakeResult:
     key_mode: str
     animation: core_animation.Animation | None = None  # what was baked
     motion: core_motion.Motion | None = None  # its curves (plots and guides draw them)
-    sampled_fallback: tuple[str, ...] = ()  # variants written sampled although exact keys were asked for
+    # "variant.channel" entries ("interpolating.scale") written sampled although exact keys were asked for
+    sampled_fallback: tuple[str, ...] = ()
 
     def summary(self) -> str:
         frames = self.frame_range[1] - self.frame_range[0] + 1
         names = " and ".join(a.name for a in self.actions.values())
-        note = f" ({', '.join(self.sampled_fallback)} sampled: not cubic pieces)" if self.sampled_fallback else ""
+        note = f" (sampled, no exact keys: {', '.join(self.sampled_fallback)})" if self.sampled_fallback else ""
         return f"baked {names} on {self.object.name}: {self.keys_written} keys, {frames} frames{note}"
 
 
@@ -62,7 +63,6 @@ def bake_animation(
     motion = core_motion.of(motion)
     animation = motion.animation
     samples = samples if samples is not None else motion.sample_frames()
-    chains = motion.exact_location_chains() if key_mode == "exact" else {}
 
     if obj is None:
         obj = find_avatar(scene, animation.name)
@@ -78,23 +78,16 @@ def bake_animation(
 
     actions = {}
     total = 0
-    fallback = []
+    fallback = {}  # variant -> its "variant.channel" entries
     adt = obj.animation_data or obj.animation_data_create()
     # Each action is written while assigned to the avatar, so that its slot is the avatar's.
     for variant in reversed(core_animation.VARIANTS):  # approximating first: interpolating ends up active
         action = _ensure_action(animation.action_name(variant), variant, animation)
         compat.assign_action(obj, action)
-        chain = chains.get(variant)
-        if key_mode == "exact" and chain is None:
-            fallback.append(variant)
-        total += keys.write_samples(
-            action,
-            obj,
-            samples[variant],
-            key_mode="exact" if chain is not None else "sampled",
-            location_chain=chain,
-            fps=samples[variant].fps,
-        )
+        fps = samples[variant].fps
+        native = _native_channels(motion, variant, fps) if key_mode == "exact" else {}
+        fallback[variant] = [f"{variant}.{channel}" for channel, value in native.items() if value is None]
+        total += keys.write_samples(action, obj, samples[variant], key_mode=key_mode, native=native, fps=fps)
         actions[variant] = action
     actions = {variant: actions[variant] for variant in core_animation.VARIANTS}
     _remove_our_tracks(obj)  # after set_playing the other variant's track may exist: a bake always starts clean
@@ -114,8 +107,22 @@ def bake_animation(
         key_mode=key_mode,
         animation=animation,
         motion=motion,
-        sampled_fallback=tuple(fallback),
+        sampled_fallback=tuple(entry for variant in core_animation.VARIANTS for entry in fallback[variant]),
     )
+
+
+def _native_channels(motion: core_motion.Motion, variant: str, fps: float) -> dict:
+    """``{"location": NativeChannel | None, "scale": ...}`` of ``variant``: what can be written as exact keys (None:
+    sampled), a channel whose easing Blender does not have included."""
+    if hasattr(motion, "native_channels"):
+        native = dict(motion.native_channels(variant))
+    else:  # a core without native channels: the location chain as BEZIER pieces, scale sampled
+        chain = motion.exact_location_chains()[variant]
+        native = {"location": None if chain is None else keys.curve_channel(chain), "scale": None}
+    return {
+        name: None if channel is None or keys.native_problem(channel, fps, name) else channel
+        for name, channel in native.items()
+    }
 
 
 def _ensure_action(name: str, variant: str, animation) -> bpy.types.Action:

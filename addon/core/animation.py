@@ -1,4 +1,4 @@
-"""The animation model: preset format version 1 (load / validate / dump) and sampling of both animations.
+"""The animation model: preset format versions 1 and 2 (load / validate / dump); :mod:`.motion` samples it.
 
 A preset describes one canned animation twice: the *interpolating* animation passes **through** every key at its
 time, the *approximating* one only passes **near** the keys (the keys act as control points). Both share the keys,
@@ -23,11 +23,21 @@ from typing import Any
 
 import numpy as np
 
-from . import limits, rotations, splines, timing
+from . import easing as easings
+from . import limits, rotations, splines
 from .fileio import write_text_atomic
 
 FORMAT = "canned-animation"
-VERSION = 1
+#: The newest version this reader knows; ``dump`` writes 1 when an animation uses no version-2 field.
+VERSION = 2
+VERSIONS = (1, 2)
+#: Families through the keys: the spline families plus ``monotone`` (every key's tangent clamped, see .tangents).
+INTERPOLATING_FAMILIES = (*splines.INTERPOLATING, "monotone")
+#: Per-key control (version 2): how the segment that starts at a key is drawn, and the tangent at a key.
+SEGMENT_KINDS = ("curve", "linear", "step")
+TANGENTS = ("auto", "clamped", "corner")
+TCB = ("tension", "continuity", "bias")
+VELOCITY_FIELDS = ("velocity", "in_velocity", "out_velocity")
 NAME_PATTERN = re.compile(r"[a-z0-9_]+")
 # Blender names are at most 63 bytes: the longest one made from a name is "<name>.approximating".
 NAME_MAX = 63 - len(".approximating")
@@ -70,9 +80,25 @@ class Key:
     euler: tuple[float, float, float] | None = None  # degrees, when the preset gave Euler angles
     euler_order: str | None = None
     scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
-    easing: str | None = None  # easing of the segment that starts at this key (None: the animation's default)
+    easing: easings.Easing | None = None  # of the segment that starts at this key (None: the animation's default)
     rotation_given: bool = True
     scale_given: bool = True
+    # Version 2: per-key control of the interpolating curve (None: not given, the family's own behaviour).
+    interpolation: str | None = None  # of the segment that starts at this key: curve, linear, step
+    tangent: str | None = None  # auto, clamped, corner
+    in_velocity: tuple[float, float, float] | None = None  # m/s arriving at the key
+    out_velocity: tuple[float, float, float] | None = None  # m/s leaving it
+    velocity_broken: bool = False  # given as in_ / out_velocity (else as one velocity, or not at all)
+    scale_velocity: tuple[float, float, float] | None = None  # 1/s, both sides
+    tcb: tuple[float | None, float | None, float | None] = (None, None, None)  # tension, continuity, bias
+
+    @property
+    def segment(self) -> str:
+        return self.interpolation or "curve"
+
+    def uses_version_2(self) -> bool:
+        given = (self.interpolation, self.tangent, self.in_velocity, self.out_velocity, self.scale_velocity)
+        return any(x is not None for x in (*given, *self.tcb)) or bool(self.easing and not self.easing.is_v1)
 
 
 @dataclass(frozen=True)
@@ -90,7 +116,7 @@ class Animation:
     constant_speed: bool = False
     rotation_mode: str = "slerp"
     euler_order: str = "XYZ"
-    easing: str = "linear"
+    easing: easings.Easing = easings.LINEAR
     source: str = "<memory>"
 
     @property
@@ -106,6 +132,14 @@ class Animation:
 
     def action_name(self, variant: str) -> str:
         return f"{self.name}.{variant}"
+
+    def segment_easings(self) -> list[easings.Easing]:
+        """The easing of each segment (a key's own, else the animation's default)."""
+        return [k.easing or self.easing for k in self.keys[:-1]]
+
+    def uses_version_2(self) -> bool:
+        v2_family = self.interpolating == "monotone"
+        return v2_family or not self.easing.is_v1 or any(k.uses_version_2() for k in self.keys)
 
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -209,8 +243,10 @@ def from_dict(data: Any, *, source: str = "<memory>") -> Animation:
     )
     if top["format"] != FORMAT:
         v.fail("format", f"must be {FORMAT!r}, got {top['format']!r}")
-    if not isinstance(top["version"], int) or isinstance(top["version"], bool) or top["version"] != VERSION:
-        v.fail("version", f"unsupported version {top['version']!r}; this reader knows version {VERSION}")
+    version = top["version"]
+    if not isinstance(version, int) or isinstance(version, bool) or version not in VERSIONS:
+        v.fail("version", f"unsupported version {version!r}; this reader knows versions 1 and 2")
+    v.version = version
     name = v.string(top["name"], "name")
     if not NAME_PATTERN.fullmatch(name):
         v.fail("name", f"{name!r} must match [a-z0-9_]+ (it is a file stem and an action name: no paths, no spaces)")
@@ -233,8 +269,10 @@ def from_dict(data: Any, *, source: str = "<memory>") -> Animation:
     position = v.mapping(top.get("position", {}), "position")
     v.allowed(position, "position", optional={"interpolating", "approximating", "options", "constant_speed"})
     interpolating = v.choice(
-        position.get("interpolating", "catmull_rom"), "position.interpolating", tuple(splines.INTERPOLATING)
+        position.get("interpolating", "catmull_rom"), "position.interpolating", INTERPOLATING_FAMILIES
     )
+    if interpolating == "monotone":
+        v.needs_version_2("position.interpolating")
     approximating = v.choice(
         position.get("approximating", "bspline"), "position.approximating", tuple(splines.APPROXIMATING)
     )
@@ -260,7 +298,7 @@ def from_dict(data: Any, *, source: str = "<memory>") -> Animation:
 
     timing_spec = v.mapping(top.get("timing", {}), "timing")
     v.allowed(timing_spec, "timing", optional={"easing"})
-    easing = v.choice(timing_spec.get("easing", "linear"), "timing.easing", timing.EASINGS)
+    easing = v.easing(timing_spec.get("easing", "linear"), "timing.easing")
 
     raw_keys = top["keys"]
     if not isinstance(raw_keys, list):
@@ -280,9 +318,7 @@ def from_dict(data: Any, *, source: str = "<memory>") -> Animation:
         keys.append(_key(v, raw, f"keys[{i}]", keys[-1] if keys else None, euler_order))
         _check_time(v, keys, fps)
     _check_frame_count(v, keys, fps)
-
-    if constant_speed and (easing != "linear" or any(k.easing not in (None, "linear") for k in keys[:-1])):
-        v.fail("position.constant_speed", "constant speed re-times the whole path and cannot be combined with easing")
+    _check_controls(v, keys, interpolating=interpolating, easing=easing, constant_speed=constant_speed)
     if loop:
         if len(keys) < 3:
             v.fail("keys", f"a loop needs at least 3 keys (the last one is the seam), got {len(keys)}")
@@ -310,7 +346,7 @@ def from_dict(data: Any, *, source: str = "<memory>") -> Animation:
 
 def _key(v: _Validator, raw: Any, path: str, previous: Key | None, default_order: str) -> Key:
     key = v.mapping(raw, path)
-    v.allowed(key, path, required={"time", "location"}, optional={"rotation", "scale", "easing"})
+    v.allowed(key, path, required={"time", "location"}, optional={"rotation", "scale", "easing", *CONTROL_FIELDS})
     time = v.number(key["time"], f"{path}.time")
     location = v.vector(key["location"], f"{path}.location", 3, limit=limits.MAX_COORDINATE)
     euler = euler_order = None
@@ -351,8 +387,9 @@ def _key(v: _Validator, raw: Any, path: str, previous: Key | None, default_order
     else:
         scale = previous.scale if previous else (1.0, 1.0, 1.0)
         scale_given = False
-    easing = v.choice(key["easing"], f"{path}.easing", timing.EASINGS) if "easing" in key else None
+    easing = v.easing(key["easing"], f"{path}.easing") if "easing" in key else None
     return Key(
+        **_controls(v, key, path),
         time=time,
         location=location,
         rotation=quat,
@@ -363,6 +400,90 @@ def _key(v: _Validator, raw: Any, path: str, previous: Key | None, default_order
         rotation_given=rotation_given,
         scale_given=scale_given,
     )
+
+
+CONTROL_FIELDS = ("interpolation", "tangent", *VELOCITY_FIELDS, "scale_velocity", *TCB)
+
+
+def _controls(v: _Validator, key: dict, path: str) -> dict:
+    """The version-2 per-key fields of ``key`` as :class:`Key` arguments (each one marks the file as version 2)."""
+    for name in CONTROL_FIELDS:
+        if name in key:
+            v.needs_version_2(f"{path}.{name}")
+    if "velocity" in key and ("in_velocity" in key or "out_velocity" in key):
+        side = "in_velocity" if "in_velocity" in key else "out_velocity"
+        v.fail(f"{path}.{side}", "give velocity (both sides) or in_velocity / out_velocity (broken), not both")
+    if "tangent" in key and any(name in key for name in VELOCITY_FIELDS):
+        v.fail(f"{path}.tangent", "a velocity replaces the tangent: give one or the other")
+    speed = limits.MAX_VELOCITY
+    vectors = {
+        n: v.vector(key[n], f"{path}.{n}", 3, limit=speed) for n in (*VELOCITY_FIELDS, "scale_velocity") if n in key
+    }
+    both = vectors.get("velocity")
+    return {
+        "interpolation": v.choice(key["interpolation"], f"{path}.interpolation", SEGMENT_KINDS)
+        if "interpolation" in key
+        else None,
+        "tangent": v.choice(key["tangent"], f"{path}.tangent", TANGENTS) if "tangent" in key else None,
+        "in_velocity": both or vectors.get("in_velocity"),
+        "out_velocity": both or vectors.get("out_velocity"),
+        "velocity_broken": both is None and ("in_velocity" in vectors or "out_velocity" in vectors),
+        "scale_velocity": vectors.get("scale_velocity"),
+        "tcb": tuple(v.number(key[n], f"{path}.{n}", limit=limits.MAX_OPTION) if n in key else None for n in TCB),
+    }
+
+
+def _check_controls(v: _Validator, keys: list[Key], *, interpolating: str, easing, constant_speed: bool) -> None:
+    """What per-key fields mean together (the family, the easings, constant speed)."""
+    last = len(keys) - 1
+    if keys[last].interpolation is not None:
+        v.fail(
+            f"keys[{last}].interpolation",
+            "the last key starts no segment (interpolation shapes the segment after a key)",
+        )
+    segment_easings = [k.easing or easing for k in keys[:-1]]
+    for i, key in enumerate(keys):
+        path = f"keys[{i}]"
+        tcb_given = [n for n, x in zip(TCB, key.tcb, strict=True) if x is not None]
+        if tcb_given and interpolating != "kochanek_bartels":
+            v.fail(
+                f"{path}.{tcb_given[0]}",
+                f"per-key TCB needs position.interpolating kochanek_bartels, not {interpolating}",
+            )
+        velocity = _velocity_field(key)
+        if interpolating == "natural" and (velocity or key.tangent not in (None, "auto")):
+            field = velocity or "tangent"
+            v.fail(f"{path}.{field}", "natural takes its tangents from the whole curve: no per-key tangent or velocity")
+        if interpolating == "monotone" and key.tangent not in (None, "auto"):
+            v.fail(f"{path}.tangent", "monotone clamps every key's tangent already: leave tangent out (or auto)")
+        if velocity or key.scale_velocity:
+            _check_velocity_easing(v, path, velocity or "scale_velocity", segment_easings, i)
+        if constant_speed and (velocity or key.interpolation == "step"):
+            v.fail(
+                f"{path}.{velocity or 'interpolation'}",
+                "position.constant_speed re-times the whole path: no velocities or steps with it",
+            )
+    if constant_speed and any(not e.is_linear for e in segment_easings):
+        v.fail("position.constant_speed", "constant speed re-times the whole path and cannot be combined with easing")
+
+
+def _velocity_field(key: Key) -> str | None:
+    if key.in_velocity is None and key.out_velocity is None:
+        return None
+    if not key.velocity_broken:
+        return "velocity"
+    return "in_velocity" if key.in_velocity is not None else "out_velocity"
+
+
+def _check_velocity_easing(v: _Validator, path: str, field_name: str, segment_easings, index: int) -> None:
+    """An explicit velocity is the velocity of the final motion: an easing on a segment at that key would change it."""
+    for segment in (index - 1, index):
+        if 0 <= segment < len(segment_easings) and not segment_easings[segment].is_linear:
+            v.fail(
+                f"{path}.{field_name}",
+                f"an explicit velocity is the final motion's; the easing {segment_easings[segment].kind} of segment "
+                f"{segment} (keys[{segment}] to keys[{segment + 1}]) would change it",
+            )
 
 
 def _check_time(v: _Validator, keys: list[Key], fps: float) -> None:
@@ -468,6 +589,34 @@ class _Validator:
 
     def __init__(self, source: str):
         self.source = source
+        self.version = VERSION
+
+    def needs_version_2(self, path: str) -> None:
+        if self.version < 2:
+            self.fail(path, 'needs format version 2 (this file says "version": 1)')
+
+    def easing(self, value: Any, path: str) -> easings.Easing:
+        """A string kind or an object ``{"kind": ..., parameters}``."""
+        if isinstance(value, dict):
+            self.mapping(value, path)
+            self.allowed(value, path, required={"kind"}, optional=set(easings.PARAMETER_NAMES))
+            params = {name: self.number(x, f"{path}.{name}") for name, x in value.items() if name != "kind"}
+            kind = value["kind"]
+        else:
+            kind, params = value, {}
+        if not isinstance(kind, str) or kind not in easings.KINDS:
+            shown = repr(kind) if isinstance(kind, str) else _kind(kind)
+            self.fail(
+                path if not isinstance(value, dict) else f"{path}.kind",
+                f"unknown value {shown} (valid: {', '.join(easings.KINDS)})",
+            )
+        try:
+            result = easings.Easing(kind, **params)
+        except (TypeError, ValueError) as exc:
+            self.fail(path, str(exc))
+        if isinstance(value, dict) or not result.is_v1:
+            self.needs_version_2(path)
+        return result
 
     def fail(self, path: str, reason: str):
         raise PresetError(self.source, path, reason)
@@ -556,11 +705,12 @@ def to_dict(animation: Animation) -> dict:
         if key.scale_given:
             entry["scale"] = list(key.scale)
         if key.easing is not None:
-            entry["easing"] = key.easing
+            entry["easing"] = key.easing.to_json()
+        entry.update(_controls_to_dict(key))
         keys.append(entry)
     return {
         "format": FORMAT,
-        "version": VERSION,
+        "version": 2 if animation.uses_version_2() else 1,
         "name": animation.name,
         "description": animation.description,
         "avatar": {"shape": animation.avatar_shape, "size": animation.avatar_size},
@@ -573,9 +723,27 @@ def to_dict(animation: Animation) -> dict:
             "constant_speed": animation.constant_speed,
         },
         "rotation": {"interpolation": animation.rotation_mode, "euler_order": animation.euler_order},
-        "timing": {"easing": animation.easing},
+        "timing": {"easing": animation.easing.to_json()},
         "keys": keys,
     }
+
+
+def _controls_to_dict(key: Key) -> dict:
+    entry: dict[str, Any] = {}
+    if key.interpolation is not None:
+        entry["interpolation"] = key.interpolation
+    if key.tangent is not None:
+        entry["tangent"] = key.tangent
+    if key.velocity_broken:
+        entry.update(
+            {n: list(x) for n, x in (("in_velocity", key.in_velocity), ("out_velocity", key.out_velocity)) if x}
+        )
+    elif key.in_velocity is not None:
+        entry["velocity"] = list(key.in_velocity)
+    if key.scale_velocity is not None:
+        entry["scale_velocity"] = list(key.scale_velocity)
+    entry.update({n: x for n, x in zip(TCB, key.tcb, strict=True) if x is not None})
+    return entry
 
 
 def dumps(animation: Animation) -> str:

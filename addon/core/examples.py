@@ -82,7 +82,7 @@ def _preset(
     ``to_dict(from_dict(p)) == p``: a shipped file is already canonical)."""
     return {
         "format": animation.FORMAT,
-        "version": animation.VERSION,
+        "version": 1,  # the shipped presets use no version-2 field yet
         "name": name,
         "description": description,
         "avatar": {"shape": shape, "size": _r(size)},

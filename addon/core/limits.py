@@ -40,6 +40,8 @@ MIN_AVATAR_SIZE, MAX_AVATAR_SIZE = 1e-4, 1e4
 MAX_OPTION = 1.0
 #: The approximating ``bezier`` family is one Bezier of order (keys - 1); evaluated stably up to this order.
 MAX_BEZIER_ORDER = 1000
+#: |component| of a key's velocity (m/s) or scale velocity (1/s).
+MAX_VELOCITY = 1e7
 #: Characters of a description.
 MAX_DESCRIPTION = 10_000
 

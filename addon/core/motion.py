@@ -24,10 +24,10 @@ from typing import Any
 
 import numpy as np
 
-from . import rotations, splines, timing
+from . import rotations, splines, tangents, timing
 from .animation import VARIANTS, Animation, Key, frame_span
 
-__all__ = ["Motion", "Samples", "compile", "frames_of", "of", "sample"]
+__all__ = ["Motion", "NativeChannel", "Samples", "compile", "frames_of", "of", "sample"]
 
 
 @dataclass(frozen=True)
@@ -46,6 +46,22 @@ class Samples:
 
     def __len__(self) -> int:
         return len(self.frame)
+
+
+@dataclass(frozen=True)
+class NativeChannel:
+    """One 3-component channel (location or scale) of one variant as Blender keys that evaluate to the core's curve
+    exactly: one key per piece boundary of ``chain`` (``chain.times`` seconds, handles at 1/3 and 2/3 of each piece).
+
+    ``kinds[i]`` says how piece ``i`` (the segment that starts at key ``i``) is written: ``"curve"`` BEZIER with FREE
+    handles at the chain's inner control points; ``"linear"`` LINEAR; ``"step"`` CONSTANT (holds key ``i``'s value);
+    ``"eased"`` Blender's easing interpolation from key ``i``'s value to key ``i + 1``'s with ``easings[i]``.
+    ``corners[k]`` marks a key whose two handles are not aligned (a corner or broken velocities)."""
+
+    chain: Any  # splines.CubicBezierChain
+    kinds: tuple[str, ...]
+    easings: tuple[Any, ...]  # easing.Easing | None per piece
+    corners: tuple[bool, ...]
 
 
 def frames_of(animation: Animation, fps: float | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -71,24 +87,34 @@ class Motion:
         self.animation = animation
         self.key_times = animation.times
         self.key_locations = np.array([k.location for k in animation.keys])
-        self.easings = [k.easing or animation.easing for k in animation.keys[:-1]]
-        self.curves = {v: self._family_curve(v, self.key_locations) for v in VARIANTS}
+        self.easings = animation.segment_easings()
+        self.segments = tuple(k.segment for k in animation.keys[:-1])
+        self.controls = _controls(animation, "location")
+        self.curves = {v: self._family_curve(v, self.key_locations, self.controls) for v in VARIANTS}
         scales = np.array([k.scale for k in animation.keys])
-        constant = np.ptp(scales, axis=0).max() == 0  # no curve needed (and no overshoot possible)
+        scale_controls = _controls(animation, "scale")
+        constant = np.ptp(scales, axis=0).max() == 0 and not scale_controls.shaped  # no curve, no overshoot
         self._constant_scale = scales[0] if constant else None
-        self.scale_curves = {v: None if constant else self._family_curve(v, scales) for v in VARIANTS}
+        self.scale_curves = {v: None if constant else self._family_curve(v, scales, scale_controls) for v in VARIANTS}
         self._rotation = _rotation_interpolator(animation)
+        self._quats = rotations.make_sign_continuous(np.array([k.rotation for k in animation.keys]))
 
-    def _family_curve(self, variant: str, points: np.ndarray):
+    def _family_curve(self, variant: str, points: np.ndarray, controls: tangents.KeyControls):
+        """The variant's curve through (interpolating) or near (approximating) ``points``; per-key control shapes
+        the interpolating one (the approximating one treats the keys as control points)."""
         animation = self.animation
         family = animation.family(variant)
         options = {k: v for k, v in animation.options.items() if k in splines.FAMILY_OPTIONS.get(family, ())}
+        if variant == "interpolating" and (family == "monotone" or controls.shaped):
+            return tangents.shaped_chain(
+                family, self.key_times, points, closed=animation.loop, options=options, controls=controls
+            )
         return splines.make_curve(family, self.key_times, points, closed=animation.loop, **options)
 
     @property
     def retimed(self) -> bool:
         """True when easing or constant speed change the curves' time law (then no exact Bezier keys)."""
-        return self.animation.constant_speed or any(e != "linear" for e in self.easings)
+        return self.animation.constant_speed or any(not e.is_linear for e in self.easings)
 
     def sample_frames(self, fps: float | None = None) -> dict[str, Samples]:
         """Both animations once per frame at ``fps`` (default: the animation's)."""
@@ -103,16 +129,29 @@ class Motion:
 
     def _sample(self, frame: np.ndarray, time: np.ndarray, fps: float) -> dict[str, Samples]:
         held = np.clip(time, self.key_times[0], self.key_times[-1])
-        eased = (
-            held
-            if all(e == "linear" for e in self.easings)
-            else timing.retime_segments(held, self.key_times, self.easings)
-        )
-        shared_rotation = None if self.animation.constant_speed else self._rotation(eased)
+        if self.animation.constant_speed:  # no easing, steps or velocities with it (the loader says so)
+            return self._sample_constant_speed(frame, time, held, fps)
+        timeline = self._timeline(held)
+        rotation = self._rotation_along(timeline)
+        result = {}
+        for variant in VARIANTS:
+            result[variant] = Samples(
+                name=self.animation.action_name(variant),
+                variant=variant,
+                fps=fps,
+                frame=frame,
+                time=time,
+                location=self._along(self.curves[variant], variant, timeline),
+                rotation=rotation,
+                scale=self._scale(variant, timeline),
+            )
+        return result
+
+    def _sample_constant_speed(self, frame, time, held, fps) -> dict[str, Samples]:
         result = {}
         for variant in VARIANTS:
             path = self.curves[variant]
-            warped = timing.constant_speed_times(path, held) if self.animation.constant_speed else eased
+            warped = timing.constant_speed_times(path, held)
             result[variant] = Samples(
                 name=self.animation.action_name(variant),
                 variant=variant,
@@ -120,23 +159,92 @@ class Motion:
                 frame=frame,
                 time=time,
                 location=path.position(warped),
-                rotation=shared_rotation if shared_rotation is not None else self._rotation(warped),
-                scale=self._scale(variant, warped),
+                rotation=self._rotation(warped),
+                scale=self._scale(variant, _Timeline.plain(warped)),
             )
         return result
 
-    def _scale(self, variant: str, t: np.ndarray) -> np.ndarray:
+    def _timeline(self, held: np.ndarray) -> _Timeline:
+        """Each sample's segment and its eased local parameter (a step segment holds its start: u = 0)."""
+        times = self.key_times
+        seg = np.clip(np.searchsorted(times, held, side="right") - 1, 0, len(times) - 2)
+        h = np.diff(times)
+        u = (held - times[seg]) / h[seg]
+        plain = all(e.is_linear for e in self.easings) and all(s != "step" for s in self.segments)
+        if plain:
+            return _Timeline(seg, u, held, held)
+        eased = u.copy()
+        for index in np.unique(seg):  # a loop over the segments present, each vectorised
+            mask = seg == index
+            kind = self.segments[index]
+            eased[mask] = 0.0 if kind == "step" else self.easings[index](u[mask])
+        return _Timeline(seg, eased, times[seg] + eased * h[seg], held)
+
+    def _along(self, curve, variant: str, timeline: _Timeline) -> np.ndarray:
+        """``curve`` at the timeline: through the keys, a segment's own cubic (overshooting easings run it past its
+        ends); near them, the whole curve at the re-timed time, clamped to its span at the open ends."""
+        t = timeline.retimed
+        if variant == "approximating":
+            if not curve.closed:
+                t = np.clip(t, curve.start, curve.end)
+            return curve.position(t)
+        outside = (timeline.u < 0.0) | (timeline.u > 1.0)
+        inside_t = np.clip(t, self.key_times[0], self.key_times[-1])
+        out = np.array(curve.position(inside_t))
+        if outside.any():
+            out[outside] = tangents.evaluate_pieces(curve, timeline.segment[outside], timeline.u[outside])
+        return out
+
+    def _scale(self, variant: str, timeline: _Timeline) -> np.ndarray:
         if self._constant_scale is not None:
-            return np.broadcast_to(self._constant_scale, (len(t), 3)).copy()
-        return self.scale_curves[variant].position(t)
+            return np.broadcast_to(self._constant_scale, (len(timeline.retimed), 3)).copy()
+        return self._along(self.scale_curves[variant], variant, timeline)
+
+    def _rotation_along(self, timeline: _Timeline) -> np.ndarray:
+        """The animation's rotation mode at the re-timed times; ``linear`` segments and overshooting easings in slerp
+        mode by per-segment slerp (which extrapolates), other modes clamped to their segment."""
+        segments = np.array(self.segments)[timeline.segment]
+        overshoot = (timeline.u < 0.0) | (timeline.u > 1.0)
+        own = segments == "linear"
+        if self.animation.rotation_mode == "slerp":
+            own |= overshoot
+        t = np.clip(timeline.retimed, self.key_times[0], self.key_times[-1])
+        out = np.array(self._rotation(t))
+        if own.any():
+            q0, q1 = self._quats[timeline.segment[own]], self._quats[timeline.segment[own] + 1]
+            out[own] = _slerp_rows(q0, q1, timeline.u[own])
+        return rotations.make_sign_continuous(out) if own.any() else out
 
     def exact_location_chains(self) -> dict[str, Any]:
-        """Per variant, the location chain that Blender can hold exactly as Bezier keys, or ``None`` when the motion
-        must be sampled (a single high-order Bezier, easing or constant-speed re-timing change the curve's time law)."""
-        return {
-            variant: curve if isinstance(curve, splines.CubicBezierChain) and not self.retimed else None
-            for variant, curve in self.curves.items()
-        }
+        """Per variant, the location chain of :meth:`native_channels` (None where the location must be sampled)."""
+        return {v: (c.chain if (c := self.native_channels(v)["location"]) else None) for v in VARIANTS}
+
+    def native_channels(self, variant: str) -> dict[str, NativeChannel | None]:
+        """Location and scale of ``variant`` as Blender keys that evaluate to the core's curve exactly, or None for a
+        channel that must be sampled: a single high-order Bezier, constant-speed re-timing, a curve segment with an
+        easing (Blender cannot re-time a Bezier segment), an easing Blender has not (smoothstep), or any re-timing
+        of the approximating curve (its pieces do not start at the keys)."""
+        curves = {"location": self.curves[variant], "scale": self.scale_curves[variant]}
+        return {name: self._native(curve, variant) for name, curve in curves.items()}
+
+    def _native(self, curve, variant: str) -> NativeChannel | None:
+        if not isinstance(curve, splines.CubicBezierChain) or self.animation.constant_speed:
+            return None
+        if variant == "approximating":
+            if self.retimed or "step" in self.segments:
+                return None
+            pieces = len(curve.times) - 1
+            return NativeChannel(curve, ("curve",) * pieces, (None,) * pieces, _corners(curve))
+        kinds = []
+        for kind, easing in zip(self.segments, self.easings, strict=True):
+            if kind == "step" or easing.is_linear:
+                kinds.append(kind)
+            elif kind == "linear" and easing.blender_native:
+                kinds.append("eased")
+            else:
+                return None
+        easings = tuple(e if k == "eased" else None for k, e in zip(kinds, self.easings, strict=True))
+        return NativeChannel(curve, tuple(kinds), easings, _corners(curve))
 
     def key_distances(self) -> dict[str, np.ndarray]:
         """Each key's distance from each variant's location curve at the key's time (0 where it passes through)."""
@@ -145,6 +253,64 @@ class Motion:
     def control_polygons(self) -> dict[str, np.ndarray]:
         """Each variant's Bezier control points, for drawing (guides, plots)."""
         return {variant: splines.control_polygon(curve) for variant, curve in self.curves.items()}
+
+
+@dataclass(frozen=True)
+class _Timeline:
+    """Where each sample is: its key segment, the eased local parameter ``u`` (may leave [0, 1] for an overshooting
+    easing), the re-timed global time and the held (clamped) clock time."""
+
+    segment: np.ndarray
+    u: np.ndarray
+    retimed: np.ndarray
+    held: np.ndarray
+
+    @classmethod
+    def plain(cls, t: np.ndarray) -> _Timeline:
+        zeros = np.zeros(len(t), dtype=int)
+        return cls(zeros, np.full(len(t), 0.5), t, t)
+
+
+def _slerp_rows(q0: np.ndarray, q1: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Row-wise ``q0 (q0⁻¹ q1)^u`` the short way round; any real ``u`` (beyond [0, 1] it keeps turning)."""
+    q1 = np.where((np.sum(q0 * q1, axis=1) < 0)[:, None], -q1, q1)
+    return rotations.normalize(
+        rotations.multiply(q0, rotations.power(rotations.multiply(rotations.conjugate(q0), q1), u))
+    )
+
+
+def _corners(chain: splines.CubicBezierChain) -> tuple[bool, ...]:
+    """Keys whose arriving and leaving handles are not aligned (a corner, broken velocities, a linear or step
+    neighbour)."""
+    cp = chain.control_points
+    leave = np.concatenate([cp[:, 1] - cp[:, 0], cp[-1:, 3] - cp[-1:, 2]])
+    arrive = np.concatenate([cp[:1, 1] - cp[:1, 0], cp[:, 3] - cp[:, 2]])
+    cross = np.linalg.norm(np.cross(leave, arrive), axis=1)
+    scale = np.linalg.norm(leave, axis=1) * np.linalg.norm(arrive, axis=1)
+    aligned = (cross <= 1e-9 * np.maximum(scale, 1e-300)) & (np.sum(leave * arrive, axis=1) >= 0)
+    return tuple(bool(x) for x in ~aligned)
+
+
+def _controls(animation: Animation, channel: str) -> tangents.KeyControls:
+    """The keys' per-key control of the location (tangents, velocities, TCB) or the scale (scale velocities) curve;
+    in a loop the seam key takes keys[0]'s."""
+    keys = animation.keys
+    n = len(keys)
+    blank = np.full(3, np.nan)
+    if channel == "location":
+        tangent = tuple(k.tangent for k in keys)
+        v_in = np.array([k.in_velocity if k.in_velocity is not None else blank for k in keys], dtype=float)
+        v_out = np.array([k.out_velocity if k.out_velocity is not None else blank for k in keys], dtype=float)
+    else:
+        tangent = (None,) * n
+        v_in = np.array([k.scale_velocity if k.scale_velocity is not None else blank for k in keys], dtype=float)
+        v_out = v_in.copy()
+    tcb = np.array([[np.nan if x is None else x for x in k.tcb] for k in keys], dtype=float)
+    if animation.loop:
+        tangent = (*tangent[:-1], tangent[0])
+        for array in (v_in, v_out, tcb):
+            array[-1] = array[0]
+    return tangents.KeyControls(tangent, v_in, v_out, tcb, tuple(k.segment for k in keys[:-1]))
 
 
 def compile(animation: Animation) -> Motion:

@@ -163,7 +163,7 @@ def test_exact_bezier_keys_reproduce_the_chain(scene, new_object, t0):
     chain = random_chain(rng, 9, t0=t0)
     assert np.ptp(np.diff(chain.times)) > 0.5  # the piece durations really differ
     action = compat.new_action("exact")
-    assert keys.write_bezier_chain(action, obj, "location", chain, FPS, group=keys.GROUP) == 10 * 3
+    assert keys.write_native(action, obj, "location", keys.curve_channel(chain), FPS, group=keys.GROUP) == 10 * 3
     compat.assign_action(obj, action)
     curves = fcurve_map(action, obj)
     frames = np.linspace(chain.times[0] * FPS, chain.times[-1] * FPS, 1501)
@@ -182,7 +182,7 @@ def test_exact_keys_have_free_handles_at_thirds(scene, new_object):
     obj = new_object()
     chain = random_chain(rng, 6)
     action = compat.new_action("handles")
-    keys.write_bezier_chain(action, obj, "location", chain, FPS)
+    keys.write_native(action, obj, "location", keys.curve_channel(chain), FPS)
     frames = chain.times * FPS
     for j, fc in enumerate(sorted(compat.action_fcurves(action, obj), key=lambda fc: fc.array_index)):
         points = fc.keyframe_points
@@ -205,7 +205,7 @@ def test_fcurve_update_keeps_free_handles(scene, new_object):
     rng = np.random.default_rng(5)
     obj = new_object()
     action = compat.new_action("update")
-    keys.write_bezier_chain(action, obj, "location", random_chain(rng, 5), FPS)
+    keys.write_native(action, obj, "location", keys.curve_channel(random_chain(rng, 5)), FPS)
 
     def snapshot():
         return np.array(

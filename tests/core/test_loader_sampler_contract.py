@@ -414,6 +414,30 @@ def test_every_accepted_preset_samples_whole(preset):
             check_csv_round_trip(s, Path(folder))
 
 
+#: Minimal presets that load but break the contract (found by this property; kept here, failing, until fixed).
+FINDINGS = {
+    # A scale factor that changes sign between keys crosses zero, and here a frame falls exactly on the crossing:
+    # frame 1 samples scale (0, 1, 1) in both variants. The loader refuses a zero factor at a key ("collapses the
+    # avatar") but not one between keys; Blender's glTF / FBX exporters then decompose the singular matrix into a
+    # wrong rotation at that frame.
+    "scale_sign_flip_sampled_at_zero": {
+        "format": "canned-animation",
+        "version": 1,
+        "name": "flip",
+        "keys": [
+            {"time": 0.0, "location": [0, 0, 0], "scale": [-1, 1, 1]},
+            {"time": 2 / 24, "location": [0, 0, 0], "scale": [1, 1, 1]},
+        ],
+    },
+}
+
+
+@pytest.mark.parametrize("name", sorted(FINDINGS))
+def test_findings(name):
+    animation = _load(FINDINGS[name])
+    check_samples(animation, sampler.sample(animation))
+
+
 @pytest.mark.parametrize("name", sorted(CAP_EXAMPLES))
 def test_the_caps_are_accepted(name):
     preset = CAP_EXAMPLES[name]

@@ -1,0 +1,194 @@
+"""Per-key tangents of the curves through the keys, and the Hermite chain they make (preset format version 2).
+
+Every interpolating family is a chain of cubic Hermite pieces: piece i runs from key i to key i + 1 with control
+points ``P_i, P_i + m_out_i h/3, P_{i+1} - m_in_{i+1} h/3, P_{i+1}`` (``h`` the piece's duration, ``m`` velocities in
+units per second). A family gives every key its ``(m_in, m_out)``; per-key control replaces them:
+
+- ``tangent="clamped"``: per component scipy ``PchipInterpolator``'s derivative at the key (:func:`pchip_tangents`,
+  the Fritsch–Butland harmonic mean; 0 at a local extremum or next to a flat chord; scipy's one-sided three-point
+  formula at the open ends; in a closed curve the seam's neighbours are the keys before and after it).
+- ``tangent="corner"``: arrives along the chord from the previous key, leaves along the chord to the next.
+- ``in_velocity`` / ``out_velocity``: exactly those (m/s): a velocity in the final motion.
+- ``tension`` / ``continuity`` / ``bias`` on a key: Kochanek–Bartels at that key (3ds Max's TCB controller).
+- A ``linear`` segment is the chord at constant speed (both its end tangents the chord's slope); a ``step`` segment
+  holds its first key (the sampler evaluates it at u = 0; its control points are the chord's, so that the chain
+  stays continuous and reads well as a polygon).
+
+The monotone family is :func:`pchip_tangents` at every key: per component it is scipy's ``PchipInterpolator``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import splines
+
+#: Families whose tangents come from a key's neighbours (per-key control applies); natural's come from the whole curve.
+LOCAL_FAMILIES = ("linear", "catmull_rom", "cardinal", "kochanek_bartels", "monotone")
+
+
+@dataclass(frozen=True)
+class KeyControls:
+    """Per-key control of one curve, arrays over the n keys; ``nan`` rows where a key gives nothing."""
+
+    tangent: tuple[str | None, ...]  # auto / clamped / corner / None
+    in_velocity: np.ndarray  # (n, d), nan where not given
+    out_velocity: np.ndarray  # (n, d)
+    tcb: np.ndarray  # (n, 3) tension, continuity, bias; nan where not given
+    segments: tuple[str, ...]  # (n - 1,) curve / linear / step
+
+    @classmethod
+    def none(cls, n: int, d: int) -> KeyControls:
+        blank = np.full((n, d), np.nan)
+        return cls((None,) * n, blank, blank.copy(), np.full((n, 3), np.nan), ("curve",) * (n - 1))
+
+    @property
+    def shaped(self) -> bool:
+        """True when anything differs from the family's own curve."""
+        given = [self.in_velocity, self.out_velocity, self.tcb]
+        plain = all(t in (None, "auto") for t in self.tangent) and all(s == "curve" for s in self.segments)
+        return not plain or any(np.isfinite(a).any() for a in given)
+
+
+def chord_slopes(times: np.ndarray, points: np.ndarray, *, closed: bool) -> tuple[np.ndarray, np.ndarray]:
+    """``(v_prev, v_next)`` per key, ``(n, d)``: the slope of the chord arriving at and leaving each key (the one chord
+    there at an open end; the seam's neighbours in a closed curve)."""
+    v_prev, v_next, _, _ = splines._neighbour_slopes(times, points, closed)
+    return v_prev, v_next
+
+
+def pchip_tangents(times, points, *, closed: bool = False) -> np.ndarray:
+    """scipy ``PchipInterpolator``'s key derivatives per component, ``(n, d)`` (closed: periodic neighbours)."""
+    times = np.asarray(times, dtype=float)
+    points = np.asarray(points, dtype=float)
+    v_prev, v_next, h_prev, h_next = splines._neighbour_slopes(times, points, closed)
+    w1, w2 = 2.0 * h_next + h_prev, h_next + 2.0 * h_prev
+    flat = (np.sign(v_prev) != np.sign(v_next)) | (v_prev == 0) | (v_next == 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        harmonic = (w1 + w2) / (w1 / v_prev + w2 / v_next)
+    m = np.where(flat, 0.0, harmonic)
+    if not closed:
+        if len(times) == 2:
+            return np.repeat(v_next[:1], 2, axis=0)
+        h = np.diff(times)
+        m[0] = _pchip_end(h[0], h[1], v_next[0], v_next[1])
+        m[-1] = _pchip_end(h[-1], h[-2], v_prev[-1], v_prev[-2])
+    return m
+
+
+def _pchip_end(h0: float, h1: float, m0: np.ndarray, m1: np.ndarray) -> np.ndarray:
+    """scipy's one-sided three-point end derivative, kept shape-preserving (``PchipInterpolator._edge_case``)."""
+    d = ((2.0 * h0 + h1) * m0 - h0 * m1) / (h0 + h1)
+    wrong_sign = np.sign(d) != np.sign(m0)
+    too_big = (np.sign(m0) != np.sign(m1)) & (np.abs(d) > 3.0 * np.abs(m0))
+    return np.where(wrong_sign, 0.0, np.where(too_big, 3.0 * m0, d))
+
+
+def family_tangents(
+    family: str, times: np.ndarray, points: np.ndarray, *, closed: bool, options: dict, tcb: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(m_in, m_out)`` per key of ``family`` (a :data:`LOCAL_FAMILIES` member or ``natural``); ``tcb (n, 3)`` with
+    nan where a key keeps ``options``' tension / continuity / bias (Kochanek–Bartels only)."""
+    if family == "natural":
+        chain = splines.natural(times, points, closed=closed)
+        return _chain_tangents(chain)
+    if family == "monotone":
+        m = pchip_tangents(times, points, closed=closed)
+        return m, m
+    if family == "linear":
+        v_prev, v_next = chord_slopes(times, points, closed=closed)
+        return v_prev, v_next
+    defaults = [options.get(name, 0.0) for name in ("tension", "continuity", "bias")]
+    if family == "catmull_rom":
+        defaults = [0.0, 0.0, 0.0]
+    elif family == "cardinal":
+        defaults = [options.get("tension", 0.0), 0.0, 0.0]
+    per_key = np.where(np.isnan(tcb), np.asarray(defaults), tcb)
+    return _kochanek_bartels(times, points, closed=closed, tcb=per_key)
+
+
+def _kochanek_bartels(times, points, *, closed: bool, tcb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """splines.kochanek_bartels' tangents with a tension, continuity and bias per key (``tcb (n, 3)``); T = C = B = 0
+    is Catmull-Rom, C = B = 0 cardinal."""
+    v_prev, v_next, h_prev, h_next = splines._neighbour_slopes(times, points, closed)
+    a, b, span = h_prev * v_prev, h_next * v_next, h_prev + h_next
+    tt, cc, bb = (1.0 - tcb[:, 0:1]), tcb[:, 1:2], tcb[:, 2:3]
+    m_out = tt * (((1 + bb) * (1 + cc) * a + (1 - bb) * (1 - cc) * b) / span)
+    m_in = tt * (((1 + bb) * (1 - cc) * a + (1 - bb) * (1 + cc) * b) / span)
+    if not closed:
+        m_out[0], m_in[0] = tt[0] * v_next[0], tt[0] * v_next[0]
+        m_out[-1], m_in[-1] = tt[-1] * v_prev[-1], tt[-1] * v_prev[-1]
+    return m_in, m_out
+
+
+def _chain_tangents(chain: splines.CubicBezierChain) -> tuple[np.ndarray, np.ndarray]:
+    cp, h = chain.control_points, np.diff(chain.times)[:, None]
+    leave = 3.0 * (cp[:, 1] - cp[:, 0]) / h
+    arrive = 3.0 * (cp[:, 3] - cp[:, 2]) / h
+    m_out = np.concatenate([leave, arrive[-1:]])
+    m_in = np.concatenate([leave[:1], arrive])
+    if chain.closed:
+        m_out[-1], m_in[0] = leave[0], arrive[-1]
+    return m_in, m_out
+
+
+def shaped_chain(
+    family: str,
+    times,
+    points,
+    *,
+    closed: bool = False,
+    options: dict | None = None,
+    controls: KeyControls | None = None,
+) -> splines.CubicBezierChain:
+    """The Hermite chain of ``family`` through ``points`` with the per-key ``controls`` applied (see the module)."""
+    times = np.asarray(times, dtype=float)
+    points = np.asarray(points, dtype=float)
+    n, d = points.shape
+    controls = controls or KeyControls.none(n, d)
+    m_in, m_out = family_tangents(family, times, points, closed=closed, options=options or {}, tcb=controls.tcb)
+    m_in, m_out = _per_key(times, points, closed, controls, m_in, m_out)
+    m_in, m_out = _per_segment(times, points, controls.segments, m_in, m_out)
+    if closed:  # the seam key leaves as the first key does and the first key arrives as the seam does
+        m_out[-1], m_in[0] = m_out[0], m_in[-1]
+    return splines._hermite_chain(times, points, m_out, m_in, closed=closed, family=family)
+
+
+def _per_key(times, points, closed, controls: KeyControls, m_in, m_out):
+    m_in, m_out = m_in.copy(), m_out.copy()
+    kinds = np.array([t or "auto" for t in controls.tangent])
+    if (kinds == "clamped").any():
+        pchip = pchip_tangents(times, points, closed=closed)
+        m_in[kinds == "clamped"] = pchip[kinds == "clamped"]
+        m_out[kinds == "clamped"] = pchip[kinds == "clamped"]
+    if (kinds == "corner").any():
+        v_prev, v_next = chord_slopes(times, points, closed=closed)
+        m_in[kinds == "corner"] = v_prev[kinds == "corner"]
+        m_out[kinds == "corner"] = v_next[kinds == "corner"]
+    m_in = np.where(np.isnan(controls.in_velocity), m_in, controls.in_velocity)
+    m_out = np.where(np.isnan(controls.out_velocity), m_out, controls.out_velocity)
+    return m_in, m_out
+
+
+def _per_segment(times, points, segments, m_in, m_out):
+    """Linear and step segments: both end tangents the chord's slope (a step is drawn as its chord, held by the
+    sampler)."""
+    straight = np.array([s != "curve" for s in segments])
+    if not straight.any():
+        return m_in, m_out
+    chord = np.diff(points, axis=0) / np.diff(times)[:, None]
+    m_out, m_in = m_out.copy(), m_in.copy()
+    m_out[:-1][straight] = chord[straight]
+    m_in[1:][straight] = chord[straight]
+    return m_in, m_out
+
+
+def evaluate_pieces(chain: splines.CubicBezierChain, piece: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Piece ``piece[j]``'s own cubic at local parameter ``u[j]`` (any real: an overshooting easing runs a piece past
+    its end keys), ``(m, d)``."""
+    cp = chain.control_points[piece]  # (m, 4, d)
+    s = 1.0 - u
+    weights = np.stack([s**3, 3.0 * s * s * u, 3.0 * s * u * u, u**3], axis=1)  # (m, 4)
+    return np.einsum("mk,mkd->md", weights, cp)
