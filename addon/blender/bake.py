@@ -112,16 +112,11 @@ def bake_animation(
 
 
 def _native_channels(motion: core_motion.Motion, variant: str, fps: float) -> dict:
-    """``{"location": NativeChannel | None, "scale": ...}`` of ``variant``: what can be written as exact keys (None:
-    sampled), a channel whose easing Blender does not have included."""
-    if hasattr(motion, "native_channels"):
-        native = dict(motion.native_channels(variant))
-    else:  # a core without native channels: the location chain as BEZIER pieces, scale sampled
-        chain = motion.exact_location_chains()[variant]
-        native = {"location": None if chain is None else keys.curve_channel(chain), "scale": None}
+    """``{"location": NativeChannel | None, "scale": ...}`` of ``variant``: the channels written as exact keys; None
+    for those sampled (the core's choice, or an easing Blender does not have)."""
     return {
         name: None if channel is None or keys.native_problem(channel, fps, name) else channel
-        for name, channel in native.items()
+        for name, channel in motion.native_channels(variant).items()
     }
 
 

@@ -50,10 +50,6 @@ class _Keys:
     co: np.ndarray
     props: dict  # Keyframe property -> (d, n) or (d, n, 2) array of the dtype Blender stores it in
 
-    @property
-    def count(self) -> int:
-        return self.co.shape[0] * self.co.shape[1]
-
 
 def _fill(fcurve: bpy.types.FCurve, co, props: dict) -> int:
     """Replace the keys of ``fcurve`` by ``co (n, 2)`` with the per-key ``props`` (name -> (n,) or (n, 2) array,
@@ -198,8 +194,8 @@ def _handle_types(frames, values, left, right, kinds: np.ndarray, corners: np.nd
     """``(d, K+1)`` uint8: ALIGNED where a key is smooth between BEZIER pieces, FREE everywhere else.
 
     ALIGNED keeps a smooth key smooth when the handles are edited; Blender's handle recalculation (``update()``,
-    any edit of the curve) re-aligns one handle with the other, so it is used only where they are collinear to
-    ``JOINT_TOL``-level accuracy already (it moves them by float rounding then). FREE handles are never recalculated
+    any edit of the curve) re-aligns one handle with the other, so it is used only where that would move a handle
+    by ``_ALIGN_TOL`` of the values at most (by float rounding, in practice). FREE handles are never recalculated
     — unlike AUTO / AUTO_CLAMPED (what ``add()`` leaves), which would bend a neighbouring BEZIER segment even from
     a LINEAR or CONSTANT key. Corners (``corners[k]``) and keys next to another kind of piece are FREE.
     """

@@ -225,7 +225,12 @@ class Motion:
         easing (Blender cannot re-time a Bezier segment), an easing Blender has not (smoothstep), or any re-timing
         of the approximating curve (its pieces do not start at the keys)."""
         curves = {"location": self.curves[variant], "scale": self.scale_curves[variant]}
-        return {name: self._native(curve, variant) for name, curve in curves.items()}
+        native = {name: self._native(curve, variant) for name, curve in curves.items()}
+        if self._constant_scale is not None:  # two keys hold it (not one per frame)
+            span = self.key_times[[0, -1]]
+            held = splines.CubicBezierChain(span, np.tile(self._constant_scale, (1, 4, 1)), closed=self.animation.loop)
+            native["scale"] = NativeChannel(held, ("linear",), (None,), (False, False))
+        return native
 
     def _native(self, curve, variant: str) -> NativeChannel | None:
         if not isinstance(curve, splines.CubicBezierChain) or self.animation.constant_speed:

@@ -26,7 +26,7 @@ FPS = 24
 
 @dataclass(frozen=True)
 class Chain:
-    """The duck type ``write_bezier_chain`` expects (``core.splines.CubicBezierChain`` in the add-on)."""
+    """The duck type ``keys.curve_channel`` takes (``core.splines.CubicBezierChain`` in the add-on)."""
 
     times: np.ndarray
     control_points: np.ndarray
@@ -177,7 +177,7 @@ def test_exact_bezier_keys_reproduce_the_chain(scene, new_object, t0):
         np.testing.assert_allclose(obj.location, value, atol=BLENDER_TOL, rtol=0)
 
 
-def test_exact_keys_have_free_handles_at_thirds(scene, new_object):
+def test_exact_keys_have_handles_at_thirds(scene, new_object):
     rng = np.random.default_rng(4)
     obj = new_object()
     chain = random_chain(rng, 6)
@@ -197,15 +197,18 @@ def test_exact_keys_have_free_handles_at_thirds(scene, new_object):
         np.testing.assert_allclose(right[:-1, 0], frames[:-1] + np.diff(frames) / 3, atol=FRAME_TOL, rtol=0)
         np.testing.assert_allclose(left[1:, 0], frames[1:] - np.diff(frames) / 3, atol=FRAME_TOL, rtol=0)
         assert {k.interpolation for k in points} == {"BEZIER"}
-        assert {k.handle_left_type for k in points} | {k.handle_right_type for k in points} == {"FREE"}
+        # the chain is C1: every key is smooth, so ALIGNED (editing keeps it smooth); corners would be FREE
+        assert {k.handle_left_type for k in points} | {k.handle_right_type for k in points} == {"ALIGNED"}
 
 
-def test_fcurve_update_keeps_free_handles(scene, new_object):
-    """Someone (Blender's UI, another add-on) calling fcurve.update() must not move the exact keys."""
+def test_fcurve_update_keeps_the_exact_keys(scene, new_object):
+    """Someone (Blender's UI, another add-on) calling fcurve.update() must not move the exact keys: the keys stay, the
+    ALIGNED handles Blender re-aligns move by float rounding (a few ulp) and the curve still is the chain."""
     rng = np.random.default_rng(5)
     obj = new_object()
     action = compat.new_action("update")
-    keys.write_native(action, obj, "location", keys.curve_channel(random_chain(rng, 5)), FPS)
+    chain = random_chain(rng, 5)
+    keys.write_native(action, obj, "location", keys.curve_channel(chain), FPS)
 
     def snapshot():
         return np.array(
@@ -218,7 +221,13 @@ def test_fcurve_update_keeps_free_handles(scene, new_object):
     before = snapshot()
     for fc in compat.action_fcurves(action):
         fc.update()
-    np.testing.assert_array_equal(snapshot(), before)
+    after = snapshot()
+    np.testing.assert_array_equal(after[:, :, :2], before[:, :, :2])
+    np.testing.assert_allclose(after, before, rtol=0, atol=4 * np.spacing(np.float32(np.abs(before).max())))
+    curves = fcurve_map(action, obj)
+    frames = np.linspace(chain.times[0] * FPS, chain.times[-1] * FPS, 501).astype(np.float32).astype(np.float64)
+    got = np.array([[curves["location", j].evaluate(f) for j in range(3)] for f in frames])
+    np.testing.assert_allclose(got, chain.evaluate(frames / FPS), atol=BLENDER_TOL, rtol=0)
 
 
 def test_exact_mode_write_samples(scene, new_object):

@@ -5,6 +5,7 @@ sub-samples per frame, after ``fcurve.update()`` and after a save and reload of 
 from __future__ import annotations
 
 import dataclasses
+import json
 import time
 
 import numpy as np
@@ -415,6 +416,44 @@ def test_bake_reports_the_channels_it_sampled(scene, monkeypatch):
     ] * 3
     sampled = bake.bake_animation(motion, scene=scene, key_mode="sampled")
     assert sampled.sampled_fallback == () and "no exact keys" not in sampled.summary()
+
+
+EVERY_KIND = [  # (time, location, scale, per-key fields)
+    (0.0, [0, 0, 0], [1, 1, 1], {"interpolation": "linear", "easing": {"kind": "back_out", "overshoot": 2.0}}),
+    (0.7, [1, 2, 0.5], [1.2, 1, 1], {"interpolation": "step"}),
+    (1.3, [2, 1, 1], [1, 1.3, 1], {"tangent": "corner"}),
+    (2.0, [3, -1, 0], [0.8, 1, 1], {"velocity": [1, 0, 2]}),
+    (2.6, [2, 0, 2], [1, 1, 1], {"interpolation": "linear", "easing": "elastic_in"}),
+    (3.1, [4, 1, 3], [1, 1, 1.5], {}),
+    (3.5, [5, 0, 2], [1, 1, 1], {}),
+]
+
+
+def test_exact_bake_of_every_kind_plays_the_core_samples(scene):
+    """A version-2 animation with eased, step, corner, velocity and curve segments: the interpolating variant's
+    location and scale are native keys and Blender plays the core's motion at every tenth of a frame."""
+    from canned_animations.core import animation as core_animation
+
+    data = json.loads((core_animation.shipped_presets_dir() / "bouncing_ball.json").read_text())
+    data["version"] = 2
+    data["keys"] = [{"time": t, "location": p, "scale": s, **extra} for t, p, s, extra in EVERY_KIND]
+    motion = core_motion.compile(core_animation.from_dict(data))
+    native = motion.native_channels("interpolating")
+    assert native["location"].kinds == ("eased", "step", "curve", "curve", "eased", "curve")
+    result = bake.bake_animation(motion, scene=scene, key_mode="exact")
+    assert result.sampled_fallback == ("approximating.location", "approximating.scale")  # re-timed: no pieces
+    obj, fps = result.object, motion.animation.fps
+    first, last = result.frame_range
+    for variant, per_frame in (("interpolating", 10), ("approximating", 1)):
+        bake.set_playing(obj, variant)
+        frames = np.arange(first * per_frame, last * per_frame + 1) / per_frame
+        expected = motion.sample(frames / fps)[variant]
+        got = []
+        for f in frames:
+            scene.frame_set(int(np.floor(f)), subframe=float(f - np.floor(f)))
+            got.append((*obj.location, *obj.scale))
+        want = np.concatenate([expected.location, expected.scale], axis=1)
+        np.testing.assert_allclose(np.array(got), want, rtol=0, atol=REL_TOL * np.abs(want).max(), err_msg=variant)
 
 
 def test_bulk_write_of_many_keys_is_fast(scene, new_object):
