@@ -20,7 +20,7 @@ import bootstrap  # noqa: F401, I001  (first: `import canned_animations` finds a
 import numpy as np
 
 from canned_animations.core import animation as core_animation
-from canned_animations.core import examples, rotations
+from canned_animations.core import easing, examples, rotations
 from canned_animations.viz import hex_colour, plots
 
 REPO = Path(__file__).resolve().parents[1]
@@ -104,7 +104,172 @@ def _velocity_components(ax, data, label: str) -> None:
 
 
 # --------------------------------------------------------------------------------------------------------------------
-# 3. Euler angles: the ZXZ sequence, gimbal lock, the long way round
+# 3. per-key tangents (format version 2)
+
+#: (time s, x m, z m): uneven times, a peak at key 2 and a flat stretch from key 3 to key 4.
+TANGENT_KEYS = ((0.0, 0.0, 0.0), (0.5, 0.8, 0.9), (1.2, 1.8, 1.0), (1.6, 2.4, 0.3), (2.4, 3.6, 0.3), (3.0, 4.4, 0.0))
+#: (title, what the keys say, per-key fields by key index)
+TANGENT_CASES = (
+    ("auto (Catmull-Rom)", "no per-key field", {}),
+    ("clamped", 'tangent: "clamped" on every key', {i: {"tangent": "clamped"} for i in range(len(TANGENT_KEYS))}),
+    ("corner", 'tangent: "corner" on key 2', {2: {"tangent": "corner"}}),
+    # key 3 lands going down and leaves going up (a bounce); its x velocity is its chords' 1.5 m/s
+    (
+        "broken velocities",
+        "key 3: in_velocity [1.5, 0, −3], out_velocity [1.5, 0, 1.5]",
+        {3: {"in_velocity": [1.5, 0.0, -3.0], "out_velocity": [1.5, 0.0, 1.5]}},
+    ),
+)
+
+
+def _tangent_animation(per_key: dict[int, dict]) -> core_animation.Animation:
+    keys = [{"time": t, "location": [x, 0.0, z], **per_key.get(i, {})} for i, (t, x, z) in enumerate(TANGENT_KEYS)]
+    return core_animation.from_dict({"format": "canned-animation", "version": 2, "name": "tangents", "keys": keys})
+
+
+def tangent_overshoot(curve) -> float:
+    """How far the curve rises above the highest key (m, 0 when it does not), from the curve at 10,001 times."""
+    t = np.linspace(curve.start, curve.end, 10_001)
+    top = max(z for _, _, z in TANGENT_KEYS)
+    return max(float(curve.position(t)[:, 2].max()) - top, 0.0)
+
+
+def _draw_handles(ax, curve, plane: str = "xz") -> None:
+    """Each key's Hermite handles: a line from the key to the control point on either side of it."""
+    i, j = plots.PLANES[plane]
+    for piece in np.asarray(curve.control_points):
+        for key, handle in ((piece[0], piece[1]), (piece[3], piece[2])):
+            ax.plot([key[i], handle[i]], [key[j], handle[j]], color=hex_colour("handles"), lw=1.5, zorder=3.5)
+            ax.plot(handle[i], handle[j], "s", color=hex_colour("handles"), ms=3.5, zorder=3.5)
+
+
+def _mark_junctions(ax, curve, plane: str = "xz") -> str:
+    """○ at the C1 junctions, a red ✕ at the C0 ones; returns the C0 ones in words for the title."""
+    i, j = plots.PLANES[plane]
+    c1, c0 = plots.junctions(curve)
+    times = [t for t, _, _ in TANGENT_KEYS]
+    for found, marker, colour in ((c1, "o", hex_colour("keys")), (c0, "X", hex_colour("c0"))):
+        if found:
+            p = curve.position(np.array([junction.time for junction in found]))
+            face = "none" if marker == "o" else colour
+            ax.plot(p[:, i], p[:, j], marker, color=colour, mfc=face, ms=11, mew=1.3, alpha=0.8, zorder=4.5)
+    if not c0:
+        return "C1 at every key"
+    return "; ".join(f"C0 at key {times.index(j.time)}: velocity jumps {j.velocity_jump:.1f} m/s" for j in c0)
+
+
+@figure("tangents")
+def tangents(dpi: int):
+    top = max(z for _, _, z in TANGENT_KEYS)
+    auto = plots.plot_data(_tangent_animation({}))
+    fig = plots.new_figure((13.0, 6.6), dpi=dpi)
+    axes = fig.subplots(2, 2).ravel()
+    for ax, (name, how, per_key) in zip(axes, TANGENT_CASES, strict=True):
+        data = plots.plot_data(_tangent_animation(per_key)) if per_key else auto
+        curve = data.curves["interpolating"]
+        if per_key:
+            loc = auto.samples["interpolating"].location
+            ax.plot(loc[:, 0], loc[:, 2], color="0.6", lw=1.0, zorder=1)
+        ax.axhline(top, color=hex_colour("control"), lw=0.9, ls=":", zorder=0)
+        plots.draw_path(ax, data, "xz", variants=("interpolating",), control=False, legend=False)
+        _draw_handles(ax, curve)
+        words = _mark_junctions(ax, curve)
+        overshoot = tangent_overshoot(curve)
+        ax.set_title(f"{name} — {how}\novershoot {overshoot:.3f} m above the top key; {words}", fontsize=10)
+        ax.set_aspect("equal", adjustable="box")  # the limits below, the box fitted to them
+        ax.set_xlim(-0.25, 4.65)
+        ax.set_ylim(-0.25, 1.3)
+    legend = [
+        ((), dict(color=hex_colour("interpolating"), lw=2), "path (interpolating)"),
+        ((), dict(color="0.6", lw=1), "auto, for comparison"),
+        (("s-",), dict(color=hex_colour("handles"), ms=3.5, lw=1.5), "handles (Hermite control points)"),
+        (("o",), dict(color=hex_colour("keys"), mfc="none", ms=9), "C1 junction: velocity continuous"),
+        (("X",), dict(color=hex_colour("c0"), ms=9), "C0 junction: velocity jumps"),
+        ((":",), dict(color=hex_colour("control"), lw=0.9), "height of the top key"),
+    ]
+    handles = [axes[0].plot([], [], *style, **kw, label=label)[0] for style, kw, label in legend]
+    fig.legend(handles=handles, loc="outside lower center", ncol=3, fontsize=9)
+    times = ", ".join(f"{t:g}" for t, _, _ in TANGENT_KEYS)
+    fig.suptitle(f"the same six keys (from the side, x–z; at uneven times {times} s), four tangent choices")
+    return fig
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# 4. easing curves
+
+#: More curves in the panels of the families with parameters (the solid one has the defaults): (parameters, style).
+EASING_VARIANTS = {
+    "back": (({"overshoot": 3.0}, "--"),),
+    "elastic": (({"period": 0.6}, "--"), ({"amplitude": 0.5}, ":")),
+}
+
+
+def _blender_words(ease: easing.Easing) -> str:
+    if not ease.blender_native:
+        return "not in Blender: sampled"
+    props = easing.blender_easing(ease, frames=1.0, change=1.0)
+    return " ".join(props[name] for name in ("interpolation", "easing") if name in props)
+
+
+@figure("easings")
+def easings(dpi: int):
+    """Every kind of core.easing.KINDS: the v1 five in the first row, then two families (in, out, in_out) a row."""
+    rows = [list(easing.V1_KINDS)]
+    families = list(easing.FAMILIES)
+    for a, b in zip(families[::2], families[1::2], strict=True):
+        rows.append([f"{family}_{direction}" for family in (a, b) for direction in easing.DIRECTIONS])
+    columns = max(len(row) for row in rows)
+    fig = plots.new_figure((13.0, 13.0), dpi=dpi)
+    axes = fig.subplots(len(rows), columns, sharex=True, sharey=True)
+    u = np.linspace(0.0, 1.0, 801)
+    colour = hex_colour("interpolating")
+    for r, row in enumerate(rows):
+        for c in range(columns):
+            ax = axes[r, c]
+            if c >= len(row):
+                ax.set_axis_off()
+                continue
+            ease = easing.Easing(row[c])
+            ax.axhspan(0.0, 1.0, color="0.93", zorder=0)
+            defaults = ", ".join(f"{name} {value:g}" for name, value in ease.params.items())
+            line = colour if ease.blender_native else hex_colour("c0")
+            ax.plot(u, ease(u), color=line, lw=1.8, zorder=3, label=f"{defaults} (default)")
+            for params, style in EASING_VARIANTS.get(ease.family, ()):
+                words = ", ".join(f"{name} {value:g}" for name, value in params.items())
+                ax.plot(u, easing.Easing(ease.kind, **params)(u), style, color="black", lw=1.0, zorder=2, label=words)
+            if ease.direction == "in" and ease.family in EASING_VARIANTS:  # the top left is free in the ease-in panel
+                ax.legend(fontsize=6.5, loc="upper left", handlelength=1.8, borderpad=0.3, labelspacing=0.2)
+            title = ease.kind
+            y = ease(u)
+            if ease.overshoots:
+                title += f"  [{y.min():.2f}, {y.max():.2f}]".replace("-", "−")
+            ax.set_title(
+                f"{title}\n{_blender_words(ease)}",
+                fontsize=8.5,
+                color="black" if ease.blender_native else hex_colour("c0"),
+            )
+            ax.set_xlim(0.0, 1.0)
+            ax.set_ylim(-0.45, 1.45)
+            ax.set_xticks([0.0, 0.5, 1.0])
+            ax.set_yticks([0.0, 0.5, 1.0])
+            ax.tick_params(labelsize=7)
+            ax.grid(alpha=0.3)
+    key = axes[0, columns - 1]
+    text = (
+        "u ↦ easing(u): the segment's\nnormalised time → its progress\n\n"
+        "grey band: [0, 1]; back and\nelastic leave it ([min, max]\nin their titles)\n\n"
+        "second title line: Blender's\ninterpolation and easing\n\n"
+        "black: other parameters\n(legends in the _in panels)"
+    )
+    key.text(0.02, 0.5, text, transform=key.transAxes, fontsize=8, va="center", ha="left")
+    fig.supxlabel("u: time within the segment (0 at its first key, 1 at its second)", fontsize=10)
+    fig.supylabel("easing(u): progress from the first key's value (0) to the second's (1)", fontsize=10)
+    fig.suptitle("the easing kinds (core.easing.KINDS): progress against the segment's normalised time", fontsize=12)
+    return fig
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# 5. Euler angles: the ZXZ sequence, gimbal lock, the long way round
 
 
 def _axes3d(ax, title: str, *, reach: float = 1.1) -> None:
@@ -205,7 +370,7 @@ def long_way_round(dpi: int):
 
 
 # --------------------------------------------------------------------------------------------------------------------
-# 4. quaternions
+# 6. quaternions
 
 
 @figure("quaternion_sphere")
@@ -279,7 +444,7 @@ def quaternion_sphere(dpi: int):
 
 
 # --------------------------------------------------------------------------------------------------------------------
-# 5. linear and angular velocity
+# 7. linear and angular velocity
 
 
 @figure("linear_and_angular_velocity")
