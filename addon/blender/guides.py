@@ -14,7 +14,15 @@ text geometry is needed and the label always faces the view. Dense presets stay 
 than a share of the steps to its neighbouring keys and of the avatar (:func:`marker_radii`), the lines are thinner
 than most markers, and only a subset of at most :data:`MAX_LABELS` markers shows its label (:func:`labelled_keys`:
 the first and the last key and every k-th, one per cluster); the others keep their name with ``show_name`` off.
-Tangent handles are thinner than the paths, with a small dot at each free end.
+Tangent handles are thinner than the paths, with a small dot at each free end; they are drawn in front
+(``show_in_front``), so every key's in and out handle shows even where it is shorter than the key's marker. A step
+segment has no handles (it holds, then jumps: its chain piece is only the chord).
+
+Corners and steps of the path through the keys are marked (:func:`key_kinds`): a corner key (its arriving and
+leaving handles not aligned: a corner tangent, broken velocities, a linear neighbour) gets a small cross through its
+marker, a step key (its segment holds the pose) a frame round its marker; each variant's path breaks where a step
+jumps, and the jump (from the held pose to the next key's) is drawn as a thin line of its own. Both in the palette's
+``c0`` colour, the one for junctions where the motion is not smooth.
 """
 
 from __future__ import annotations
@@ -51,6 +59,11 @@ LINE_MARKER_FRACTION = 0.5
 POLYGON_LINE_FRACTION = 0.5
 HANDLE_LINE_FRACTION = 0.3
 HANDLE_DOT_FRACTION = 1.0
+#: Corner crosses: each arm reaches this far from the key, per its marker's radius; step frames are cubes of this
+#: half-size per marker radius; both of the control polygon's thickness. The colour of corners, steps and jumps.
+CORNER_ARM_FRACTION = 1.8
+STEP_FRAME_FRACTION = 1.4
+MARK_COLOUR = "c0"
 #: At most this many key markers show their label in the viewport (more pile up into an unreadable block), and no two
 #: labelled keys closer than this share of the keys' largest extent (a cluster of keys gets one label).
 MAX_LABELS = 16
@@ -66,8 +79,12 @@ class Guides:
     polygons: dict = field(default_factory=dict)  # variant -> curve object (control polygon)
     handles: dict = field(default_factory=dict)  # variant -> curve object (tangent handles), when asked for
     handle_dots: dict = field(default_factory=dict)  # variant -> mesh object (a dot at each handle's free end)
+    jumps: dict = field(default_factory=dict)  # variant -> curve object (a step's jump), when there are steps
+    corners: bpy.types.Object | None = None  # crosses through the corner keys' markers, when there are any
+    steps: bpy.types.Object | None = None  # frames round the step keys' markers, when there are any
     markers: list = field(default_factory=list)  # key markers, in key order
     marker_radii: list = field(default_factory=list)  # per key, in key order
+    key_kinds: tuple = ()  # per key: "smooth", "corner" or "step" (key_kinds)
     line: float = 0.0  # the paths' bevel radius
 
     @property
@@ -77,6 +94,8 @@ class Guides:
             *self.polygons.values(),
             *self.handles.values(),
             *self.handle_dots.values(),
+            *self.jumps.values(),
+            *(obj for obj in (self.corners, self.steps) if obj is not None),
             *self.markers,
         ]
 
@@ -138,12 +157,13 @@ def show_guides(
     """Draw the guides of ``motion`` (an animation is compiled here) into the scene's ``CANIM_guides`` collection,
     replacing what it held.
 
-    Per variant a path (poly spline through the samples) and the control polygon of its Bezier pieces; one marker per
-    key, named ``key I @ T s`` (I from 1), of :func:`marker_radii`, the :func:`labelled_keys` showing that label in
-    the viewport; with ``handles`` also each key's tangent handles (the segments from a piece's end points to their
-    inner control points, thinner than the paths) with a dot at each inner control point. ``obj`` (default: the scene's
-    avatar of this animation) only places the guides: when the avatar has a parent, they sit in the parent's space, as
-    the avatar's path does.
+    Per variant a path (poly splines through the samples, broken where a step jumps; the jumps drawn apart) and the
+    control polygon of its Bezier pieces; one marker per key, named ``key I @ T s`` (I from 1), of
+    :func:`marker_radii`, the :func:`labelled_keys` showing that label in the viewport; the corner and step keys of
+    :func:`key_kinds` marked (a cross, a frame); with ``handles`` also each key's tangent handles (the segments from a
+    piece's end points to their inner control points, thinner than the paths, drawn in front; none on a step piece)
+    with a dot at each inner control point. ``obj`` (default: the scene's avatar of this animation) only places the
+    guides: when the avatar has a parent, they sit in the parent's space, as the avatar's path does.
     """
     if isinstance(oversample, bool) or not isinstance(oversample, int) or oversample < 1:
         raise ValueError(f"oversample must be a positive integer, got {oversample!r}")
@@ -157,18 +177,22 @@ def show_guides(
     extent = max(float(np.ptp(key_points, axis=0).max()), animation.avatar_size, 1e-3)
     radii = marker_radii(animation)
     line = min(LINE_FRACTION * extent, LINE_MARKER_FRACTION * float(np.median(radii)))
+    kinds = key_kinds(motion)
 
     collection = bpy.data.collections.new(COLLECTION_NAME)
     collection[GUIDE_PROPERTY] = animation.name
     collection.hide_render = True
     collection.hide_select = True  # a click in the viewport picks the avatar, not a guide
     scene.collection.children.link(collection)
-    result = Guides(collection, marker_radii=radii.tolist(), line=line)
+    result = Guides(collection, marker_radii=radii.tolist(), key_kinds=kinds, line=line)
     for variant in core_animation.VARIANTS:
         tag = f"{animation.name}.{variant}"
-        result.paths[variant] = poly_curve(
-            f"{GUIDES_PREFIX}.path.{tag}", [samples[variant].location], variant, collection, bevel=line
-        )
+        runs, jumps = path_runs(motion, variant, samples[variant])
+        result.paths[variant] = poly_curve(f"{GUIDES_PREFIX}.path.{tag}", runs, variant, collection, bevel=line)
+        if jumps:
+            result.jumps[variant] = poly_curve(
+                f"{GUIDES_PREFIX}.jumps.{tag}", jumps, MARK_COLOUR, collection, bevel=HANDLE_LINE_FRACTION * line
+            )
         result.polygons[variant] = poly_curve(
             f"{GUIDES_PREFIX}.control.{tag}",
             [polygons[variant]],
@@ -177,17 +201,34 @@ def show_guides(
             bevel=POLYGON_LINE_FRACTION * line,
         )
         if handles:
-            segments = handle_segments(curves[variant])
+            # The pieces of the chain through the keys are its segments: a step's piece is only its chord.
+            pieces = None if variant != "interpolating" else [i for i, s in enumerate(motion.segments) if s != "step"]
+            segments = handle_segments(curves[variant], pieces=pieces)
             result.handles[variant] = poly_curve(
                 f"{GUIDES_PREFIX}.handles.{tag}", segments, "handles", collection, bevel=HANDLE_LINE_FRACTION * line
             )
             result.handle_dots[variant] = dots(
                 f"{GUIDES_PREFIX}.handle_ends.{tag}",
-                np.array([seg[-1] for seg in segments]),
+                np.array([seg[-1] for seg in segments]).reshape(-1, 3),
                 "handles",
                 collection,
                 radius=HANDLE_DOT_FRACTION * line,
             )
+            for guide in (result.handles[variant], result.handle_dots[variant]):
+                guide.show_in_front = True  # a handle shorter than its key's marker shows through it
+    marks = POLYGON_LINE_FRACTION * line
+    corner_keys = [i for i, kind in enumerate(kinds) if kind == "corner"]
+    if corner_keys:
+        crosses = [bar for i in corner_keys for bar in _cross(key_points[i], CORNER_ARM_FRACTION * float(radii[i]))]
+        result.corners = poly_curve(
+            f"{GUIDES_PREFIX}.corners.{animation.name}", crosses, MARK_COLOUR, collection, bevel=marks
+        )
+    step_keys = [i for i, kind in enumerate(kinds) if kind == "step"]
+    if step_keys:
+        frames = [edge for i in step_keys for edge in _cube_edges(key_points[i], STEP_FRAME_FRACTION * float(radii[i]))]
+        result.steps = poly_curve(
+            f"{GUIDES_PREFIX}.steps.{animation.name}", frames, MARK_COLOUR, collection, bevel=marks
+        )
     result.markers = key_markers(animation, collection, radii=radii)
     space = _parent_space(obj)
     for guide in result.objects:
@@ -195,6 +236,95 @@ def show_guides(
         if space is not None:
             guide.matrix_world = space @ guide.matrix_basis
     return result
+
+
+def key_kinds(motion: core_motion.Motion | core_animation.Animation) -> tuple[str, ...]:
+    """Per key of the path through the keys: ``"step"`` (its segment holds the pose until the next key),
+    ``"corner"`` (its arriving and leaving handles are not aligned: a kink) or ``"smooth"``.
+
+    The corners are ``motion.native_channels("interpolating")``'s where the location has Bezier keys, else read off
+    the chain's control points the same way; either way a side that is a step piece counts as no side (a step's
+    piece is only its chord: the key it ends is reached by a jump, not a kink), and in a loop the seam's two sides
+    are the last piece's and the first one's.
+    """
+    motion = core_motion.of(motion)
+    chain = motion.curves["interpolating"]
+    segments = motion.segments
+    n = len(motion.key_times)
+    cp = np.asarray(chain.control_points, dtype=np.float64)
+    closed = bool(chain.closed)
+    leave = [cp[k, 1] - cp[k, 0] if k < n - 1 and segments[k] != "step" else None for k in range(n)]
+    arrive = [cp[k - 1, 3] - cp[k - 1, 2] if k > 0 and segments[k - 1] != "step" else None for k in range(n)]
+    if closed:
+        leave[-1], arrive[0] = leave[0], arrive[-1]
+    native = motion.native_channels("interpolating")["location"]
+    kinds = []
+    for k in range(n):
+        if k < n - 1 and segments[k] == "step":
+            kinds.append("step")
+            continue
+        if leave[k] is None or arrive[k] is None:
+            kinds.append("smooth")
+            continue
+        seam = closed and k in (0, n - 1)
+        corner = native.corners[k] if native is not None and not seam else not _aligned(arrive[k], leave[k])
+        kinds.append("corner" if corner else "smooth")
+    return tuple(kinds)
+
+
+def _aligned(a: np.ndarray, b: np.ndarray) -> bool:
+    """Two handle directions along one line and one way (a zero handle has no direction: aligned), as the core's
+    native channels judge corners."""
+    cross = float(np.linalg.norm(np.cross(a, b)))
+    scale = float(np.linalg.norm(a) * np.linalg.norm(b))
+    return cross <= 1e-9 * max(scale, 1e-300) and float(np.dot(a, b)) >= 0.0
+
+
+def path_runs(motion: core_motion.Motion, variant: str, samples) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """``(runs, jumps)``: the sampled path of ``variant`` as the polylines between its steps' jumps (one polyline when
+    there is no step), and each jump as a 2-point segment from the held pose to where the curve goes on (the curve at
+    the next key's time). A run after a jump starts where the jump lands."""
+    location = np.asarray(samples.location, dtype=np.float64)
+    segments = motion.segments
+    if "step" not in segments:
+        return [location], []
+    times = motion.key_times
+    curve = motion.curves[variant]
+
+    def at(t: float) -> np.ndarray:
+        if not curve.closed:
+            t = min(max(t, curve.start), curve.end)
+        return np.asarray(curve.position(np.array([t])), dtype=np.float64)[0]
+
+    steps = np.array([s == "step" for s in segments])
+    jumps = [np.array([at(times[i]), at(times[i + 1])]) for i in np.flatnonzero(steps)]
+    seg = np.clip(np.searchsorted(times, samples.time, side="right") - 1, 0, len(times) - 2)
+    cuts = np.flatnonzero(steps[seg[:-1]] & (seg[1:] != seg[:-1])) + 1  # the first sample after a jump
+    runs, start = [], 0
+    for cut in [*cuts.tolist(), len(location)]:
+        run = location[start:cut]
+        if start > 0:  # lands where the jump does: the curve at the time the step ends
+            run = np.vstack([at(times[seg[start - 1] + 1]), run])
+        if len(run):
+            runs.append(run)
+        start = cut
+    return runs, jumps
+
+
+def _cross(centre: np.ndarray, arm: float) -> list[np.ndarray]:
+    """Three bars through ``centre`` along the axes, each reaching ``arm`` either way."""
+    return [np.array([centre - arm * axis, centre + arm * axis]) for axis in np.eye(3)]
+
+
+def _cube_edges(centre: np.ndarray, half: float) -> list[np.ndarray]:
+    """The 12 edges of the axis-aligned cube of half-size ``half`` round ``centre``."""
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=np.float64)
+    edges = []
+    for a in range(8):
+        for b in range(a + 1, 8):
+            if np.count_nonzero(corners[a] != corners[b]) == 1:
+                edges.append(centre + half * corners[[a, b]])
+    return edges
 
 
 def marker_radii(animation: core_animation.Animation) -> np.ndarray:
@@ -255,12 +385,14 @@ def dots(
     return obj
 
 
-def handle_segments(curve) -> list[np.ndarray]:
-    """Each piece's two tangent handles as 2-point segments (end point -> inner control point)."""
+def handle_segments(curve, *, pieces=None) -> list[np.ndarray]:
+    """Each piece's two tangent handles as 2-point segments (end point -> inner control point): the out handle of the
+    key the piece starts at and the in handle of the key it ends at. ``pieces``: only these (indices; default all)."""
     cp = np.asarray(curve.control_points)
     if cp.ndim == 2:
         return [cp[:2], cp[-2:][::-1]]
-    return [seg for piece in cp for seg in (piece[:2], piece[2:][::-1])]
+    chosen = range(len(cp)) if pieces is None else pieces
+    return [seg for piece in cp[list(chosen)] for seg in (piece[:2], piece[2:][::-1])]
 
 
 def poly_curve(

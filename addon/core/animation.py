@@ -383,6 +383,12 @@ def _key(v: _Validator, raw: Any, path: str, previous: Key | None, default_order
                 v.fail(f"{path}.scale[{axis}]", "a zero scale factor collapses the avatar")
             if abs(factor) < limits.MIN_SCALE:
                 v.fail(f"{path}.scale[{axis}]", f"{factor:g} is too small: at least {limits.MIN_SCALE:g} in magnitude")
+            if previous is not None and (factor < 0) != (previous.scale[axis] < 0):
+                v.fail(
+                    f"{path}.scale[{axis}]",
+                    f"{factor:g} has the other sign than the previous key's {previous.scale[axis]:g}: the scale would "
+                    "pass through 0 (the avatar collapses) between them; mirror every key, or turn it 180° instead",
+                )
         scale_given = True
     else:
         scale = previous.scale if previous else (1.0, 1.0, 1.0)

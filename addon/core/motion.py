@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from . import rotations, splines, tangents, timing
+from . import limits, rotations, splines, tangents, timing
 from .animation import VARIANTS, Animation, Key, frame_span
 
 __all__ = ["Motion", "NativeChannel", "Samples", "compile", "frames_of", "of", "sample"]
@@ -95,6 +95,7 @@ class Motion:
         scale_controls = _controls(animation, "scale")
         constant = np.ptp(scales, axis=0).max() == 0 and not scale_controls.shaped  # no curve, no overshoot
         self._constant_scale = scales[0] if constant else None
+        self._scale_signs = np.where(scales[0] < 0, -1.0, 1.0)
         self.scale_curves = {v: None if constant else self._family_curve(v, scales, scale_controls) for v in VARIANTS}
         self._rotation = _rotation_interpolator(animation)
         self._quats = rotations.make_sign_continuous(np.array([k.rotation for k in animation.keys]))
@@ -177,7 +178,8 @@ class Motion:
         for index in np.unique(seg):  # a loop over the segments present, each vectorised
             mask = seg == index
             kind = self.segments[index]
-            eased[mask] = 0.0 if kind == "step" else self.easings[index](u[mask])
+            # a step holds its start until the next key's time, where the next pose shows (as a CONSTANT key does)
+            eased[mask] = np.where(u[mask] >= 1.0, 1.0, 0.0) if kind == "step" else self.easings[index](u[mask])
         return _Timeline(seg, eased, times[seg] + eased * h[seg], held)
 
     def _along(self, curve, variant: str, timeline: _Timeline) -> np.ndarray:
@@ -198,7 +200,11 @@ class Motion:
     def _scale(self, variant: str, timeline: _Timeline) -> np.ndarray:
         if self._constant_scale is not None:
             return np.broadcast_to(self._constant_scale, (len(timeline.retimed), 3)).copy()
-        return self._along(self.scale_curves[variant], variant, timeline)
+        scale = self._along(self.scale_curves[variant], variant, timeline)
+        # Every key of a component has one sign (the loader says so); a curve that overshoots towards 0 between
+        # keys stops at MIN_SCALE of that sign, so the avatar never collapses or turns inside out.
+        floor = limits.MIN_SCALE * self._scale_signs
+        return np.where(np.abs(scale) < limits.MIN_SCALE, floor, np.where(scale * floor < 0, floor, scale))
 
     def _rotation_along(self, timeline: _Timeline) -> np.ndarray:
         """The animation's rotation mode at the re-timed times; ``linear`` segments and overshooting easings in slerp

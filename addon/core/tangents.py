@@ -66,7 +66,7 @@ def pchip_tangents(times, points, *, closed: bool = False) -> np.ndarray:
     v_prev, v_next, h_prev, h_next = splines._neighbour_slopes(times, points, closed)
     w1, w2 = 2.0 * h_next + h_prev, h_next + 2.0 * h_prev
     flat = (np.sign(v_prev) != np.sign(v_next)) | (v_prev == 0) | (v_next == 0)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # flat or tiny chords: the mean goes to 0
         harmonic = (w1 + w2) / (w1 / v_prev + w2 / v_next)
     m = np.where(flat, 0.0, harmonic)
     if not closed:

@@ -32,8 +32,16 @@ from .properties import (
 
 #: Two key times closer than this (seconds) are the same time.
 TIME_EPSILON = 1e-6
-#: What a key carries besides its time (a move swaps these and leaves the times sorted).
-POSE_PROPERTIES = ("location", "rotation_input", "euler_order", "euler", "quaternion", "use_scale", "scale", "easing")
+#: What a key carries besides its time (a move swaps these and leaves the times sorted): its pose and how it shapes
+#: the curve (segment, easing, tangent, velocities, TCB, each with its "given" flag).
+POSE_PROPERTIES = (
+    *("location", "rotation_input", "euler_order", "euler", "quaternion", "use_scale", "scale"),
+    *("easing", "easing_overshoot", "easing_amplitude", "easing_period"),
+    *("interpolation", "interpolation_given", "tangent", "tangent_given"),
+    *("use_velocity", "velocity", "velocity_broken", "use_in_velocity", "in_velocity"),
+    *("use_out_velocity", "out_velocity", "use_scale_velocity", "scale_velocity"),
+    *(name for tcb in core_animation.TCB for name in (tcb, f"{tcb}_given")),
+)
 
 
 def _fail(operator, message: str) -> set[str]:

@@ -9,9 +9,23 @@ import bpy
 from ..blender import bake
 from ..core import animation as core_animation
 from ..core import splines
-from .properties import OPTION_NAMES, animation_fps, frame_label, scene_fps
+from .properties import (
+    OPTION_NAMES,
+    TCB_NAMES,
+    animation_fps,
+    easing_parameters,
+    frame_label,
+    key_field_reasons,
+    key_problems,
+    scene_fps,
+    unused_key_fields,
+)
 
 _ROTATION_ICONS = {"EULER": "ORIENTATION_GIMBAL", "QUATERNION": "CON_ROTLIKE", "HOLD": "DOT"}
+_SEGMENT_ICONS = {"linear": "IPO_LINEAR", "step": "IPO_CONSTANT"}
+_TANGENT_ICONS = {"clamped": "HANDLE_AUTOCLAMPED", "corner": "HANDLE_VECTOR"}
+#: What the curve near the keys (approximating) makes of the per-key fields, said once under them.
+APPROXIMATING_NOTE = "The path near the keys takes only Step from these; the rest shapes the path through the keys"
 #: Two frame rates closer than this (frames per second) are the same rate.
 FPS_TOL = 1e-6
 
@@ -45,9 +59,111 @@ class CANIM_UL_keys(bpy.types.UIList):
             row.label(text="", icon=_ROTATION_ICONS.get(item.rotation_input, "DOT"))
             if item.use_scale:
                 row.label(text="", icon="FULLSCREEN_ENTER")
+            icon = _key_curve_icon(item, index, len(data.keys))
+            if icon:
+                row.label(text="", icon=icon)
         else:
             layout.alignment = "CENTER"
             layout.label(text=f"{index + 1}")
+
+
+def _key_curve_icon(item, index: int, count: int) -> str:
+    """One icon for how the key shapes the curve: its segment (step / linear), else its tangent or velocity."""
+    if index < count - 1 and item.interpolation in _SEGMENT_ICONS:
+        return _SEGMENT_ICONS[item.interpolation]
+    if item.use_velocity:
+        return "HANDLE_FREE" if item.velocity_broken else "HANDLE_ALIGNED"
+    return _TANGENT_ICONS.get(item.tangent, "")
+
+
+def _capitalised(text: str) -> str:
+    return text[:1].upper() + text[1:]
+
+
+def _state(layout, reason) -> None:
+    """Grey out a field that does not apply: disabled where the loader refuses it (it is not written), inactive where
+    it has no effect there (still editable, written as given)."""
+    if reason is None:
+        return
+    if reason.refused:
+        layout.enabled = False
+    else:
+        layout.active = False
+
+
+def _reasons(layout, context, reasons) -> None:
+    """The reasons of a group of fields, each once, under the group (Blender has no per-draw tooltips)."""
+    for text in dict.fromkeys(r.text for r in reasons if r is not None):
+        _wrapped_labels(layout, context, _capitalised(text), "INFO")
+
+
+def draw_easing_parameters(layout, holder, kind: str) -> None:
+    """The parameters of ``kind`` (back: overshoot; elastic: amplitude, period), drawn only for the kinds that have
+    them."""
+    for name in easing_parameters(kind):
+        layout.prop(holder, f"easing_{name}")
+
+
+def _draw_key_curve(layout, context, settings, index: int, key) -> None:
+    """The active key's version-2 fields: its segment and easing, tangent, velocities, scale velocity and TCB; each
+    group's fields that do not apply greyed out with the reason under them; then what the bake will refuse."""
+    reasons = key_field_reasons(settings, index)
+    col = _split_column(layout)
+    col.separator()
+    # The segment that starts at the key.
+    row = col.row()
+    _state(row, reasons.get("interpolation"))
+    row.prop(key, "interpolation", text="Segment to Next")
+    sub = col.column()
+    _state(sub, reasons.get("easing"))
+    sub.prop(key, "easing", text="Easing to Next")
+    if key.easing != "DEFAULT":
+        draw_easing_parameters(sub, key, key.easing)
+    _reasons(col, context, (reasons.get("interpolation"), reasons.get("easing")))
+    col.separator()
+    # The tangent, or the velocities that replace it.
+    row = col.row()
+    _state(row, reasons.get("tangent"))
+    row.prop(key, "tangent")
+    sub = col.column()
+    _state(sub, reasons.get("velocity"))
+    sub.prop(key, "use_velocity")
+    shown = [reasons.get("tangent"), reasons.get("velocity")]
+    if key.use_velocity:
+        sub.prop(key, "velocity_broken")
+        if not key.velocity_broken:
+            sub.prop(key, "velocity")
+        else:
+            for side in ("in", "out"):
+                part = sub.column()
+                _state(part, reasons.get(f"{side}_velocity"))
+                part.prop(key, f"use_{side}_velocity")
+                if getattr(key, f"use_{side}_velocity"):
+                    part.prop(key, f"{side}_velocity", text="")
+                shown.append(reasons.get(f"{side}_velocity"))
+            if not (key.use_in_velocity or key.use_out_velocity):
+                sub.label(text="Broken: tick In, Out or both", icon="INFO")
+    _reasons(col, context, shown)
+    sub = col.column()
+    _state(sub, reasons.get("scale_velocity"))
+    sub.prop(key, "use_scale_velocity")
+    if key.use_scale_velocity:
+        sub.prop(key, "scale_velocity", text="")
+    _reasons(col, context, (reasons.get("scale_velocity"),))
+    col.separator()
+    # Per-key TCB: each with its own "given" tick (untouched, the animation's option applies).
+    tcb = col.column()
+    _state(tcb, reasons.get("tcb"))
+    for name in TCB_NAMES:
+        row = tcb.row(heading=name.capitalize())
+        row.prop(key, f"{name}_given", text="")
+        value = row.row()
+        value.active = getattr(key, f"{name}_given")
+        value.prop(key, name, text="")
+    _reasons(col, context, (reasons.get("tcb"),))
+    for problem in key_problems(settings, index):
+        _wrapped_labels(col, context, f"Cannot bake: {problem}", "ERROR")
+    _wrapped_labels(col, context, APPROXIMATING_NOTE, "INFO")
 
 
 def _split_column(layout):
@@ -172,8 +288,7 @@ class VIEW3D_PT_canim_keys(_SubPanel, bpy.types.Panel):
         col.prop(key, "use_scale")
         if key.use_scale:
             col.prop(key, "scale")
-        if settings.key_index < len(settings.keys) - 1:
-            col.prop(key, "easing", text="Easing to Next")
+        _draw_key_curve(box, context, settings, settings.key_index, key)
 
 
 class VIEW3D_PT_canim_curves(_SubPanel, bpy.types.Panel):
@@ -194,8 +309,13 @@ class VIEW3D_PT_canim_curves(_SubPanel, bpy.types.Panel):
                 if option in splines.FAMILY_OPTIONS.get(family, ()) and option not in shown:
                     col.prop(settings, option)
                     shown.add(option)
+        # Per-key fields this family refuses: kept in the keys, left out of the bake and of a saved preset.
+        for reason, numbers in unused_key_fields(settings):
+            which = f"key {numbers[0]}" if len(numbers) == 1 else "keys " + ", ".join(map(str, numbers))
+            _wrapped_labels(col, context, f"Not used on {which}: {reason}", "INFO")
         col.separator()
         col.prop(settings, "easing")
+        draw_easing_parameters(col, settings, settings.easing)
         col.prop(settings, "constant_speed")
         if settings.constant_speed and settings.easing != "linear":
             col.label(text="Constant speed needs linear easing", icon="ERROR")

@@ -1,14 +1,22 @@
 """The panel's data: ``scene.canim`` (:class:`CANIM_PG_settings`) holding the key list (:class:`CANIM_PG_key`).
 
-The properties mirror preset format v1 one to one, so a preset loaded into the panel and saved again gives the same
-JSON (:func:`apply_animation` / :func:`settings_to_dict`). Nothing is computed here beyond the Euler <-> quaternion
+The properties mirror the preset format (version 2: per-key segment, tangent, velocities, TCB and easing with its
+parameters) one to one, so a preset loaded into the panel and saved again gives the same JSON
+(:func:`apply_animation` / :func:`settings_to_dict`). Nothing is computed here beyond the Euler <-> quaternion
 display sync, and that goes through :mod:`canned_animations.core.rotations`.
+
+A per-key field that does not apply where it is (:func:`key_field_reasons`) carries its reason, which the panel shows
+under it: *refused* (the loader would refuse it here, e.g. per-key TCB without Kochanek-Bartels): the field is
+disabled and not written, as a family option the family does not read is not; *no effect* (the loader accepts it,
+the curve does not use it, e.g. the seam key's tangent in a loop): the field is drawn inactive, stays editable and
+is written as given.
 """
 
 from __future__ import annotations
 
 import contextlib
 import re
+from typing import NamedTuple
 
 import bpy
 import numpy as np
@@ -25,7 +33,8 @@ from bpy.props import (
 
 from ..blender import guides
 from ..core import animation as core_animation
-from ..core import rotations, splines, timing
+from ..core import easing as easings
+from ..core import rotations, splines
 from ..core.animation import PresetError
 
 _LABELS = {
@@ -42,6 +51,7 @@ _DESCRIPTIONS = {
     "cardinal": "Catmull-Rom with a tension (1 = straight, 0 = Catmull-Rom)",
     "kochanek_bartels": "Cardinal with continuity and bias (TCB spline)",
     "natural": "C2 cubic spline through the keys (zero curvature at the ends)",
+    "monotone": "Cubic through the keys with every tangent clamped (scipy PCHIP): no overshoot between keys",
     "bezier": "One Bezier curve of degree K-1: the keys are its control points",
     "bspline": "Clamped cubic B-spline: the keys are its control points (C2)",
     "slerp": "Constant angular speed between keys (shortest arc)",
@@ -50,6 +60,8 @@ _DESCRIPTIONS = {
     "euler_shortest": "Interpolate Euler angles, each angle the short way round",
 }
 OPTION_NAMES = ("tension", "continuity", "bias")
+#: Per-key TCB (Kochanek-Bartels at that key), the same three names as the family options.
+TCB_NAMES = core_animation.TCB
 
 
 def _items(names, extra=()):
@@ -60,10 +72,72 @@ def _items(names, extra=()):
     return list(extra) + items
 
 
-INTERPOLATING_ITEMS = _items(splines.INTERPOLATING)
+def _easing_label(kind: str) -> str:
+    if kind in easings.V1_KINDS:
+        return _LABELS.get(kind, kind.replace("_", " ").title().replace("In Out", "In-Out"))
+    family, direction = kind.split("_", 1)
+    return f"{family.capitalize()} {direction.replace('_', '-').title()}"
+
+
+_V1_EASING_DESCRIPTIONS = {
+    "linear": "Constant speed along the segment",
+    "ease_in": "Starts at rest (u squared)",
+    "ease_out": "Comes to rest (1 - (1 - u) squared)",
+    "ease_in_out": "Starts and comes to rest (cubic halves)",
+    "smoothstep": "Starts and comes to rest (3u squared - 2u cubed)",
+}
+_DIRECTION_WORDS = {"in": "at rest at the start", "out": "at rest at the end", "in_out": "at rest at both ends"}
+_EASING_ICONS = {"linear": "IPO_LINEAR", "ease_in": "IPO_EASE_IN", "ease_out": "IPO_EASE_OUT"}
+
+
+def _easing_item(kind: str, number: int) -> tuple:
+    if kind in easings.V1_KINDS:
+        description, icon = _V1_EASING_DESCRIPTIONS[kind], _EASING_ICONS.get(kind, "IPO_EASE_IN_OUT")
+    else:
+        family, direction = kind.split("_", 1)
+        description = f"Blender's {family} easing, {_DIRECTION_WORDS[direction]}"
+        icon = f"IPO_{family.upper()}"
+    return (kind, _easing_label(kind), description, icon, number)
+
+
+INTERPOLATING_ITEMS = _items(core_animation.INTERPOLATING_FAMILIES)
 APPROXIMATING_ITEMS = _items(splines.APPROXIMATING)
-EASING_ITEMS = _items(timing.EASINGS)
-KEY_EASING_ITEMS = _items(timing.EASINGS, [("DEFAULT", "Default", "The animation's easing")])
+# Numbered as the v1 items were (a saved .blend stores the number): the v1 kinds first, then Blender's set.
+EASING_ITEMS = [_easing_item(kind, i) for i, kind in enumerate(easings.KINDS)]
+KEY_EASING_ITEMS = [("DEFAULT", "Default", "The animation's easing (Curves panel)", "NONE", 0)] + [
+    _easing_item(kind, i + 1) for i, kind in enumerate(easings.KINDS)
+]
+_SEGMENT_ITEMS = {
+    "curve": ("Curve", "The animation's curve family shapes the segment to the next key", "IPO_BEZIER"),
+    "linear": ("Linear", "Straight to the next key at constant speed (rotation by slerp, scale by lerp)", "IPO_LINEAR"),
+    "step": (
+        "Step",
+        "The whole pose holds until the next key, then jumps (Blender CONSTANT, glTF STEP)",
+        "IPO_CONSTANT",
+    ),
+}
+SEGMENT_ITEMS = [(n, *_SEGMENT_ITEMS[n], i) for i, n in enumerate(core_animation.SEGMENT_KINDS)]
+_TANGENT_ITEMS = {
+    "auto": ("Auto", "The family's own tangent", "HANDLE_AUTO"),
+    "clamped": (
+        "Clamped",
+        "Per component as scipy PCHIP: flat at a local extremum, no overshoot",
+        "HANDLE_AUTOCLAMPED",
+    ),
+    "corner": (
+        "Corner",
+        "Arrives along the chord from the previous key, leaves along the chord to the next",
+        "HANDLE_VECTOR",
+    ),
+}
+TANGENT_ITEMS = [(n, *_TANGENT_ITEMS[n], i) for i, n in enumerate(core_animation.TANGENTS)]
+#: Easing parameter -> (default, lo, hi), over the families that have one (each name belongs to one family).
+EASING_PARAMETERS = {name: spec for family in easings.PARAMETERS.values() for name, spec in family.items()}
+_PARAMETER_DESCRIPTIONS = {
+    "overshoot": "How far back swings past the keys (Penner's s; 1.70158, Blender's default, overshoots by 10 %)",
+    "amplitude": "The elastic swing relative to the segment's change (1: the plain wave; below 1 damped, above wider)",
+    "period": "The elastic wave's period as a fraction of the segment's duration",
+}
 ROTATION_MODE_ITEMS = _items(rotations.ROTATION_MODES)
 EULER_ORDER_ITEMS = [
     (o, o, f"Euler angles applied {' then '.join(o)} about fixed axes") for o in core_animation.EULER_ORDERS
@@ -131,6 +205,52 @@ def _option_given(name):
             setattr(self, f"{name}_given", True)
 
     return update
+
+
+def _choice_given(name, default):
+    """An enum whose default is also a value a preset may give: a user's choice marks it given unless it is the
+    default (a preset's explicit default stays given: apply_animation sets the flag)."""
+
+    def update(self, _context):
+        if not _quiet:
+            setattr(self, f"{name}_given", getattr(self, name) != default)
+
+    return update
+
+
+def _easing_parameter(name: str) -> FloatProperty:
+    default, lo, hi = EASING_PARAMETERS[name]
+    return FloatProperty(
+        name=name.capitalize(),
+        description=f"{_PARAMETER_DESCRIPTIONS[name]} (from {lo:g} to {hi:g})",
+        default=default,
+        soft_min=lo,
+        soft_max=hi,
+        precision=5,
+        step=1,
+    )
+
+
+def _tcb_value(name: str) -> FloatProperty:
+    return FloatProperty(
+        name=name.capitalize(),
+        description=f"Kochanek-Bartels {name} at this key (-1 to 1), overriding the animation's",
+        default=0.0,
+        soft_min=-1.0,
+        soft_max=1.0,
+        update=_option_given(name),
+    )
+
+
+def _tcb_given(name: str) -> BoolProperty:
+    return BoolProperty(name=f"Key {name.capitalize()}", description=f"This key sets its own {name}")
+
+
+def _velocity(name: str, description: str) -> FloatVectorProperty:
+    # With a unit the precision is significant digits, as for the location.
+    return FloatVectorProperty(
+        name=name, description=description, size=3, subtype="VELOCITY", unit="VELOCITY", precision=6
+    )
 
 
 def on_show_guides_changed(self, _context):
@@ -203,6 +323,55 @@ class CANIM_PG_key(bpy.types.PropertyGroup):
     easing: EnumProperty(
         name="Easing", description="Easing of the segment that starts at this key", items=KEY_EASING_ITEMS
     )
+    easing_overshoot: _easing_parameter("overshoot")
+    easing_amplitude: _easing_parameter("amplitude")
+    easing_period: _easing_parameter("period")
+    # Version 2: per-key control of the curve through the keys.
+    interpolation: EnumProperty(
+        name="Segment",
+        description="How the segment that starts at this key runs to the next key",
+        items=SEGMENT_ITEMS,
+        default="curve",
+        update=_choice_given("interpolation", "curve"),
+    )
+    interpolation_given: BoolProperty(options={"HIDDEN"})
+    tangent: EnumProperty(
+        name="Tangent",
+        description="The tangent of the curve at this key",
+        items=TANGENT_ITEMS,
+        default="auto",
+        update=_choice_given("tangent", "auto"),
+    )
+    tangent_given: BoolProperty(options={"HIDDEN"})
+    use_velocity: BoolProperty(
+        name="Velocity",
+        description="Set the velocity at this key (m/s): it replaces the tangent and is the final motion's velocity",
+    )
+    velocity: _velocity("Velocity", "The velocity at this key, both sides (m/s)")
+    velocity_broken: BoolProperty(
+        name="Broken",
+        description="Set the arriving and the leaving velocity apart: a kink with chosen directions and speeds",
+    )
+    use_in_velocity: BoolProperty(name="In", description="Set the velocity arriving at this key")
+    in_velocity: _velocity("In Velocity", "The velocity arriving at this key (m/s)")
+    use_out_velocity: BoolProperty(name="Out", description="Set the velocity leaving this key")
+    out_velocity: _velocity("Out Velocity", "The velocity leaving this key (m/s)")
+    use_scale_velocity: BoolProperty(
+        name="Scale Velocity", description="Set the rate of change of the scale at this key (1/s, both sides)"
+    )
+    scale_velocity: FloatVectorProperty(
+        name="Scale Velocity",
+        description="The scale's rate of change at this key (per second, both sides)",
+        size=3,
+        subtype="XYZ",
+        precision=4,
+    )
+    tension: _tcb_value("tension")
+    continuity: _tcb_value("continuity")
+    bias: _tcb_value("bias")
+    tension_given: _tcb_given("tension")
+    continuity_given: _tcb_given("continuity")
+    bias_given: _tcb_given("bias")
 
 
 class CANIM_PG_settings(bpy.types.PropertyGroup):
@@ -231,7 +400,15 @@ class CANIM_PG_settings(bpy.types.PropertyGroup):
     tension_given: BoolProperty(options={"HIDDEN"})
     continuity_given: BoolProperty(options={"HIDDEN"})
     bias_given: BoolProperty(options={"HIDDEN"})
-    easing: EnumProperty(name="Easing", items=EASING_ITEMS, default="linear")
+    easing: EnumProperty(
+        name="Easing",
+        description="The easing of every segment whose key gives none",
+        items=EASING_ITEMS,
+        default="linear",
+    )
+    easing_overshoot: _easing_parameter("overshoot")
+    easing_amplitude: _easing_parameter("amplitude")
+    easing_period: _easing_parameter("period")
     constant_speed: BoolProperty(
         name="Constant Speed", description="Re-time the path so the avatar moves at constant speed (no easing)"
     )
@@ -345,6 +522,183 @@ def _vec(values) -> list[float]:
     return [_f(v) for v in values]
 
 
+class Reason(NamedTuple):
+    """Why a per-key field does not apply where it is: ``refused`` (the loader would refuse it: drawn disabled, not
+    written) or not (it has no effect there: drawn inactive, written as given)."""
+
+    text: str
+    refused: bool
+
+
+NATURAL_TANGENTS = "natural takes its tangents from the whole curve"
+MONOTONE_TANGENTS = "monotone clamps every key's tangent already"
+TCB_NEEDS_KB = "per-key TCB needs Kochanek-Bartels"
+LAST_KEY_SEGMENT = "the last key starts no segment"
+#: The fields :func:`key_field_reasons` speaks of (``velocity`` is the toggle and both-sides vector; ``tcb`` all three).
+KEY_FIELDS = ("interpolation", "easing", "tangent", "velocity", "in_velocity", "out_velocity", "scale_velocity", "tcb")
+
+
+def key_field_reasons(settings: CANIM_PG_settings, index: int, *, keys=None) -> dict[str, Reason]:
+    """For key ``index``: the :data:`KEY_FIELDS` that do not apply there, each with its :class:`Reason`. The refusals
+    follow the loader's rules; the rest say where the curve does not use a field (so nothing is ignored silently).
+    ``keys``: ``list(settings.keys)``, for callers that go over every key (a collection's ``[i]`` walks its list)."""
+    keys = list(settings.keys) if keys is None else keys
+    n, key = len(keys), keys[index]
+    family, loop = settings.interpolating, settings.loop
+    last = index == n - 1
+    reasons: dict[str, Reason] = {}
+
+    def add(field_name: str, text: str, refused: bool = False) -> None:
+        reasons.setdefault(field_name, Reason(text, refused))
+
+    if last:
+        add("interpolation", LAST_KEY_SEGMENT, True)
+        add("easing", LAST_KEY_SEGMENT)
+    elif key.interpolation == "step":
+        add("easing", "a step holds the pose until the next key: no easing")
+    if family == "natural":
+        add("tangent", NATURAL_TANGENTS, True)
+        add("velocity", NATURAL_TANGENTS, True)
+    elif family == "monotone":
+        add("tangent", MONOTONE_TANGENTS, True)
+    if key.use_velocity:
+        add("tangent", "a velocity replaces the tangent", True)
+    if family != "kochanek_bartels":
+        add("tcb", TCB_NEEDS_KB, True)
+    shaping = ("tangent", "velocity", "in_velocity", "out_velocity", "scale_velocity", "tcb")
+    if loop and last:
+        for name in shaping:
+            add(name, "in a loop the last key is the seam: key 1's tangent, velocities and TCB apply there")
+        return reasons
+    # The segments arriving at and leaving the key (None: none at an open end; a loop's first key arrives by the seam,
+    # the segment that starts at the key before the seam).
+    before = keys[index - 1].interpolation if index > 0 else (keys[n - 2].interpolation if loop and n > 1 else None)
+    after = key.interpolation if not last else None
+    for side, kind, end in (("in", before, "first"), ("out", after, "last")):
+        if kind is None:
+            verb = "arrives at" if side == "in" else "leaves"
+            add(f"{side}_velocity", f"nothing {verb} the {end} key of an open path")
+        elif kind != "curve":
+            add(f"{side}_velocity", f"the {kind} segment {'arriving' if side == 'in' else 'leaving'} takes its chord")
+    if "curve" not in (before, after) and (before or after):
+        straight = "the segments at this key are straight (linear / step): they take their chords"
+        for name in shaping:
+            add(name, straight)
+    if key.use_velocity and "velocity" not in reasons:
+        add("tcb", "the velocity replaces the TCB tangent here")
+    elif key.tangent != "auto" and "tangent" not in reasons:
+        add("tcb", f"the {key.tangent} tangent replaces TCB here")
+    return reasons
+
+
+def easing_json(holder, kind: str) -> str | dict:
+    """An easing's preset JSON from ``holder``'s ``easing_*`` parameter fields: its name while every parameter of its
+    family has the default (as :meth:`core.easing.Easing.to_json` writes it), else ``{"kind": ..., parameters}``."""
+    family = easings.Easing(kind).family
+    params = {name: _f(getattr(holder, f"easing_{name}")) for name in easings.PARAMETERS.get(family, {})}
+    if all(value == EASING_PARAMETERS[name][0] for name, value in params.items()):
+        return kind
+    return {"kind": kind, **params}
+
+
+def easing_parameters(kind: str) -> tuple[str, ...]:
+    """The parameter names of an easing kind (back: overshoot; elastic: amplitude, period; else none)."""
+    if kind not in easings.KINDS:
+        return ()
+    return tuple(easings.PARAMETERS.get(easings.Easing(kind).family, ()))
+
+
+def _set_easing(holder, easing: easings.Easing | None, *, default: str) -> None:
+    holder.easing = default if easing is None else easing.kind
+    params = {} if easing is None else easing.params
+    for name, (value, _lo, _hi) in EASING_PARAMETERS.items():
+        setattr(holder, f"easing_{name}", params.get(name, value))
+
+
+def key_controls_to_dict(settings: CANIM_PG_settings, index: int, *, keys=None) -> dict:
+    """The version-2 fields of key ``index`` as the preset writes them; a refused field (:func:`key_field_reasons`) is
+    left out, as the options a family does not read are. ``keys``: as for :func:`key_field_reasons`."""
+    keys = list(settings.keys) if keys is None else keys
+    key = keys[index]
+    reasons = key_field_reasons(settings, index, keys=keys)
+
+    def refused(name: str) -> bool:
+        return name in reasons and reasons[name].refused
+
+    entry: dict = {}
+    if key.interpolation_given and not refused("interpolation"):
+        entry["interpolation"] = key.interpolation
+    if key.use_velocity and not refused("velocity"):
+        if not key.velocity_broken:
+            entry["velocity"] = _vec(key.velocity)
+        else:
+            for side in ("in", "out"):
+                if getattr(key, f"use_{side}_velocity"):
+                    entry[f"{side}_velocity"] = _vec(getattr(key, f"{side}_velocity"))
+    has_velocity = any(name in entry for name in core_animation.VELOCITY_FIELDS)
+    # An explicit "auto" is every family's own tangent (the loader takes it with natural and monotone too).
+    if key.tangent_given and (not refused("tangent") or (key.tangent == "auto" and not has_velocity)):
+        entry["tangent"] = key.tangent
+    if key.use_scale_velocity:
+        entry["scale_velocity"] = _vec(key.scale_velocity)
+    if not refused("tcb"):
+        entry.update({name: _f(getattr(key, name)) for name in TCB_NAMES if getattr(key, f"{name}_given")})
+    return entry
+
+
+def unused_key_fields(settings: CANIM_PG_settings) -> list[tuple[str, list[int]]]:
+    """``[(reason, [key numbers from 1]), ...]``: keys whose given tangent, velocity or TCB the curve family refuses
+    (so the bake and a saved preset leave them out; the panel keeps them for when the family changes back)."""
+    found: dict[str, list[int]] = {}
+    if settings.interpolating == "kochanek_bartels":
+        return []  # it reads every key's tangent, velocity and TCB (a velocity replacing the tangent is the key's own)
+    keys = list(settings.keys)
+    for i, key in enumerate(keys):
+        given = {
+            "tangent": key.tangent_given and key.tangent != "auto" and not key.use_velocity,
+            "velocity": key.use_velocity,
+            "tcb": any(getattr(key, f"{name}_given") for name in TCB_NAMES),
+        }
+        if not any(given.values()):
+            continue
+        reasons = key_field_reasons(settings, i, keys=keys)
+        for name, is_given in given.items():
+            reason = reasons.get(name)
+            if is_given and reason is not None and reason.refused:
+                numbers = found.setdefault(reason.text, [])
+                if i + 1 not in numbers:
+                    numbers.append(i + 1)
+    return list(found.items())
+
+
+def key_problems(settings: CANIM_PG_settings, index: int) -> list[str]:
+    """What the loader will refuse about key ``index``'s velocities and steps, in the words the bake reports
+    (:func:`panel_error`): an explicit velocity beside a segment with a non-linear easing, and velocities or steps
+    with constant speed. Checked here so the key's box says it while the key is edited."""
+    keys = list(settings.keys)
+    entry = key_controls_to_dict(settings, index, keys=keys)
+    path = f"keys[{index}]"
+    velocity = next((name for name in core_animation.VELOCITY_FIELDS if name in entry), None)
+    problems = []
+    if velocity or "scale_velocity" in entry:
+        default = settings.easing
+        for segment in (index - 1, index):
+            if not 0 <= segment < len(keys) - 1:
+                continue
+            kind = keys[segment].easing if keys[segment].easing != "DEFAULT" else default
+            if kind != "linear":
+                reason = (
+                    f"an explicit velocity is the final motion's; the easing {kind} of segment {segment} "
+                    f"(keys[{segment}] to keys[{segment + 1}]) would change it"
+                )
+                problems.append(key_words(f"{path}.{velocity or 'scale_velocity'}: {reason}"))
+                break
+    if settings.constant_speed and (velocity or entry.get("interpolation") == "step"):
+        reason = "position.constant_speed re-times the whole path: no velocities or steps with it"
+        problems.append(key_words(f"{path}.{velocity or 'interpolation'}: {reason}"))
+    return problems
+
+
 def settings_to_dict(settings: CANIM_PG_settings, *, name: str | None = None) -> dict:
     """The preset JSON object described by the panel (not validated: :func:`animation_from_settings` does that)."""
     interpolating, approximating = settings.interpolating, settings.approximating
@@ -354,8 +708,8 @@ def settings_to_dict(settings: CANIM_PG_settings, *, name: str | None = None) ->
         for option in OPTION_NAMES
         if option in applicable and getattr(settings, f"{option}_given")
     }
-    keys = []
-    for key in settings.keys:
+    keys, items = [], list(settings.keys)
+    for index, key in enumerate(items):
         entry = {"time": _f(key.time), "location": _vec(key.location)}
         if key.rotation_input == "EULER":
             entry["rotation"] = {"euler": _vec(key.euler), "order": key.euler_order}
@@ -364,7 +718,8 @@ def settings_to_dict(settings: CANIM_PG_settings, *, name: str | None = None) ->
         if key.use_scale:
             entry["scale"] = _vec(key.scale)
         if key.easing != "DEFAULT":
-            entry["easing"] = key.easing
+            entry["easing"] = easing_json(key, key.easing)
+        entry.update(key_controls_to_dict(settings, index, keys=items))
         keys.append(entry)
     fps = animation_fps(settings)
     return {
@@ -382,7 +737,7 @@ def settings_to_dict(settings: CANIM_PG_settings, *, name: str | None = None) ->
             "constant_speed": settings.constant_speed,
         },
         "rotation": {"interpolation": settings.rotation_mode, "euler_order": settings.euler_order},
-        "timing": {"easing": settings.easing},
+        "timing": {"easing": easing_json(settings, settings.easing)},
         "keys": keys,
     }
 
@@ -409,7 +764,7 @@ def apply_animation(settings: CANIM_PG_settings, animation: core_animation.Anima
         settings.constant_speed = animation.constant_speed
         settings.rotation_mode = animation.rotation_mode
         settings.euler_order = animation.euler_order
-        settings.easing = animation.easing
+        _set_easing(settings, animation.easing, default="linear")
         settings.keys.clear()
         for key in animation.keys:
             item = settings.keys.add()
@@ -417,13 +772,38 @@ def apply_animation(settings: CANIM_PG_settings, animation: core_animation.Anima
             item.location = key.location
             item.quaternion = key.rotation
             item.euler_order = key.euler_order or animation.euler_order
+            # A held orientation holds the previous key's Euler angles too (the loader keeps them): still a hold.
+            if not key.rotation_given:
+                item.rotation_input = "HOLD"
+            else:
+                item.rotation_input = "EULER" if key.euler is not None else "QUATERNION"
             if key.euler is not None:
-                item.rotation_input = "EULER"
                 item.euler = key.euler
             else:
-                item.rotation_input = "QUATERNION" if key.rotation_given else "HOLD"
                 item.euler = euler_degrees(key.rotation, item.euler_order)
             item.use_scale = key.scale_given
             item.scale = key.scale
-            item.easing = key.easing or "DEFAULT"
+            _set_easing(item, key.easing, default="DEFAULT")
+            _apply_controls(item, key)
         settings.key_index = 0
+
+
+def _apply_controls(item: CANIM_PG_key, key: core_animation.Key) -> None:
+    """A key's version-2 fields into its panel item (inside ``quiet()``: each ``_given`` flag set explicitly)."""
+    item.interpolation = key.interpolation or "curve"
+    item.interpolation_given = key.interpolation is not None
+    item.tangent = key.tangent or "auto"
+    item.tangent_given = key.tangent is not None
+    item.use_velocity = key.in_velocity is not None or key.out_velocity is not None
+    item.velocity_broken = key.velocity_broken
+    if not key.velocity_broken and key.in_velocity is not None:
+        item.velocity = key.in_velocity
+    for side in ("in", "out"):
+        value = getattr(key, f"{side}_velocity")
+        setattr(item, f"use_{side}_velocity", key.velocity_broken and value is not None)
+        setattr(item, f"{side}_velocity", value if value is not None else (0.0, 0.0, 0.0))
+    item.use_scale_velocity = key.scale_velocity is not None
+    item.scale_velocity = key.scale_velocity if key.scale_velocity is not None else (0.0, 0.0, 0.0)
+    for name, value in zip(TCB_NAMES, key.tcb, strict=True):
+        setattr(item, name, 0.0 if value is None else value)
+        setattr(item, f"{name}_given", value is not None)

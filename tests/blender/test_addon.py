@@ -88,6 +88,79 @@ LOOP = {
     ],
 }
 
+# Every version-2 field: explicit defaults ("curve", "auto", "linear"), clamped / corner tangents, one velocity, broken
+# in-only / out-only velocities, scale velocity, partial and full per-key TCB, easing kinds of v1 and v2 with and
+# without parameters, an object-form default easing. Velocities sit between linear easings (the loader's rule).
+V2 = {
+    "format": "canned-animation",
+    "version": 2,
+    "name": "v2_round_trip",
+    "description": "every version-2 field",
+    "avatar": {"shape": "cube", "size": 0.5},
+    "fps": 24,
+    "loop": False,
+    "position": {
+        "interpolating": "kochanek_bartels",
+        "approximating": "bspline",
+        "options": {"continuity": 0.125},
+        "constant_speed": False,
+    },
+    "rotation": {"interpolation": "slerp", "euler_order": "XYZ"},
+    "timing": {"easing": {"kind": "back_out", "overshoot": 1.25}},
+    "keys": [
+        {
+            "time": 0.0,
+            "location": [0, 0, 0],
+            "rotation": {"euler": [0, 0, 0], "order": "XYZ"},
+            "scale": [1, 1, 1],
+            "interpolation": "curve",
+            "easing": "linear",
+        },
+        {
+            "time": 0.5,
+            "location": [1, 1, 0.5],
+            "tangent": "clamped",
+            "easing": {"kind": "back_in_out", "overshoot": 2.5},
+        },
+        {"time": 1.0, "location": [2, 0.5, 0], "tangent": "auto", "tension": 0.5, "easing": "linear"},
+        {"time": 1.5, "location": [3, 0, 1], "velocity": [1.5, -0.5, 0.25], "easing": "linear"},
+        {
+            "time": 2.0,
+            "location": [4, 1, 1],
+            "scale": [1.5, 1.5, 0.75],
+            "in_velocity": [0, -2, 0],
+            "scale_velocity": [0.5, 0.5, -0.25],
+            "easing": "linear",
+        },
+        {"time": 2.5, "location": [5, 0, 0.5], "out_velocity": [-2, 0, 1], "easing": "linear"},
+        {
+            "time": 3.0,
+            "location": [6, -1, 0.5],
+            "tension": 0.25,
+            "continuity": 0.375,
+            "bias": -0.5,
+            "easing": {"kind": "elastic_out", "amplitude": 0.75, "period": 0.375},
+        },
+        {
+            "time": 3.5,
+            "location": [5, -2, 0.75],
+            "rotation": {"euler": [0, 0, 45], "order": "XYZ"},
+            "interpolation": "step",
+        },
+        {
+            "time": 4.0,
+            "location": [4.5, -2, 0.5],
+            "rotation": {"quaternion": [1, 0, 0, 1]},
+            "interpolation": "linear",
+            "easing": "expo_in",
+        },
+        {"time": 4.5, "location": [3, -2, 0.5], "tangent": "corner", "easing": "linear"},
+        {"time": 5.0, "location": [2, -1, 0], "in_velocity": [-1, 1, 0], "out_velocity": [0, 0, 0], "easing": "linear"},
+        {"time": 5.5, "location": [1, 0, 0]},
+        {"time": 6.0, "location": [0, 1, 0]},
+    ],
+}
+
 
 @pytest.fixture
 def user_presets(tmp_path, monkeypatch):
@@ -381,7 +454,7 @@ def test_avatar_removed_from_the_scene_is_refused(canim):
 # Presets
 
 
-@pytest.mark.parametrize("data", [RICH, LOOP], ids=["rich", "loop"])
+@pytest.mark.parametrize("data", [RICH, LOOP, V2], ids=["rich", "loop", "v2"])
 def test_preset_load_save_round_trip(canim, user_presets, tmp_path, data):
     source = write_preset(tmp_path, data)
     want = core_animation.to_dict(core_animation.load(source))
@@ -390,14 +463,19 @@ def test_preset_load_save_round_trip(canim, user_presets, tmp_path, data):
     assert bpy.ops.canim.preset_save() == {"FINISHED"}
     saved = json.loads((user_presets / f"{data['name']}.json").read_text(encoding="utf-8"))
     assert_json_close(saved, want)
-    if data is RICH:  # short decimals survive float32 exactly
+    if data is not LOOP:  # short decimals survive float32 exactly
         assert saved == want
+    if data is V2:  # a version-2 file, and every field of it came back
+        assert saved["version"] == 2
+        fields = {name for key in saved["keys"] for name in key} | {"timing.easing"}
+        assert set(core_animation.CONTROL_FIELDS) <= fields
     # The panel bakes what the headless path bakes.
     panel = motion.sample(properties.animation_from_settings(canim))
     direct = motion.sample(core_animation.load(source))
     for variant in core_animation.VARIANTS:
         np.testing.assert_allclose(panel[variant].location, direct[variant].location, atol=1e-5)
         np.testing.assert_allclose(panel[variant].rotation, direct[variant].rotation, atol=1e-5)
+        np.testing.assert_allclose(panel[variant].scale, direct[variant].scale, atol=1e-5)
 
 
 def test_shipped_presets_round_trip(canim, user_presets):

@@ -228,19 +228,27 @@ def _render(scene, path: Path) -> np.ndarray:
     return np.asarray(Image.open(path).convert("RGB"), dtype=float) / 255.0
 
 
-def test_guides_are_excluded_from_render(baked, tmp_path):
+@pytest.mark.parametrize("name", [PRESET, "key_tour"])
+def test_guides_are_excluded_from_render(scene, tmp_path, name):
+    """The guides (for the key tour also its corner crosses, step frames and jumps) never show in a render."""
     pytest.importorskip("PIL")
-    scene = baked.scene
+    animation = _animation(name)
+    obj = bake.bake_animation(animation, scene=scene).object
+    points = np.array([k.location for k in animation.keys])
+    low, high = points.min(axis=0), points.max(axis=0)
     scene.render.engine = "BLENDER_WORKBENCH"
     scene.render.resolution_x, scene.render.resolution_y, scene.render.resolution_percentage = 160, 90, 100
     cam = bpy.data.objects.new("cam", bpy.data.cameras.new("cam"))
     scene.collection.objects.link(cam)
     scene.camera = cam
-    cam.data.type, cam.data.ortho_scale = "ORTHO", 7.0
-    cam.location = (0.0, 0.0, 20.0)  # looking down -z at the figure eight
-    baked.obj.hide_render = True
+    cam.data.type, cam.data.ortho_scale = "ORTHO", 1.2 * float(np.max(high - low)) + 1.0
+    cam.location = (*((low + high) / 2)[:2], 20.0)  # looking down -z at the keys
+    obj.hide_render = True
     without = _render(scene, tmp_path / "without.png")
-    g = guides.show_guides(scene, baked.animation)
+    g = guides.show_guides(scene, animation, handles=True)
+    if name == "key_tour":
+        assert g.corners is not None and g.steps is not None and set(g.jumps) == set(core_animation.VARIANTS)
+        assert {g.corners, g.steps, *g.jumps.values()} <= set(g.collection.all_objects)
     assert g.collection.hide_render
     with_guides = _render(scene, tmp_path / "with.png")
     assert np.abs(with_guides - without).max() <= SAME_RENDER_TOL
@@ -249,18 +257,23 @@ def test_guides_are_excluded_from_render(baked, tmp_path):
     assert np.mean(np.abs(shown - without).max(axis=2) > 0.1) > MIN_CHANGED_PIXELS
 
 
-@pytest.fixture
-def exported(baked, tmp_path):
-    g = guides.show_guides(baked.scene, baked.animation, baked.obj, handles=True)
+@pytest.fixture(params=[PRESET, "key_tour"])
+def exported(request, scene, tmp_path):
+    """Both exports of a baked preset with its guides (the key tour's: with corner, step and jump marks) selected."""
+    animation = _animation(request.param)
+    avatar = bake.bake_animation(animation, scene=scene).object
+    g = guides.show_guides(scene, animation, avatar, handles=True)
+    if request.param == "key_tour":
+        assert g.corners is not None and g.steps is not None and g.jumps
     for obj in g.objects:
         obj.hide_select = False
         obj.select_set(True)  # tempt the exporters
-    objects = [baked.obj, *g.objects]
+    objects = [avatar, *g.objects]
     paths = {
-        "fbx": export.export_fbx(tmp_path / f"{PRESET}.fbx", objects),
-        "glb": export.export_glb(tmp_path / f"{PRESET}.glb", objects),
+        "fbx": export.export_fbx(tmp_path / f"{request.param}.fbx", objects),
+        "glb": export.export_glb(tmp_path / f"{request.param}.glb", objects),
     }
-    return SimpleNamespace(paths=paths, guides=g, avatar=baked.obj.name, out=tmp_path)
+    return SimpleNamespace(paths=paths, guides=g, avatar=avatar.name, out=tmp_path)
 
 
 def _has_guide_name(names) -> list[str]:
@@ -326,3 +339,117 @@ def test_the_panel_toggle_with_bad_keys_draws_nothing_and_says_why(baked, monkey
 def test_oversample_must_be_a_positive_integer(baked):
     with pytest.raises(ValueError, match="oversample"):
         guides.show_guides(baked.scene, baked.animation, oversample=0)
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Corners, steps and every key's handles (preset format version 2)
+
+
+def _splines(obj) -> list[np.ndarray]:
+    """Each spline's points of a curve object, ``[(m, 3), ...]``."""
+    found = []
+    for spline in obj.data.splines:
+        co = np.empty(len(spline.points) * 4)
+        spline.points.foreach_get("co", co)
+        found.append(co.reshape(-1, 4)[:, :3])
+    return found
+
+
+def _v2(**changes):
+    data = examples.EXAMPLES["key_tour"]()
+    data.update(changes)
+    return core_animation.from_dict(data, source="key_tour")
+
+
+def test_corners_and_steps_are_marked(scene):
+    animation = _v2()
+    compiled = motion.compile(animation)
+    counts = _data_counts()
+    g = guides.show_guides(scene, compiled, handles=True)
+    kinds = g.key_kinds
+    assert kinds == guides.key_kinds(compiled)
+    steps = [i for i, kind in enumerate(kinds) if kind == "step"]
+    corners = [i for i, kind in enumerate(kinds) if kind == "corner"]
+    assert steps == [i for i, s in enumerate(compiled.segments) if s == "step"] == [7]
+    # The corner tangent (key 6), the broken velocities (key 7), per-key continuity (key 3) and the turns between
+    # linear segments are kinks; the key a step lands on (key 9) is reached by a jump, not a kink.
+    assert {2, 5, 6} <= set(corners) and 8 not in corners and 1 not in corners
+    native = compiled.native_channels("interpolating")["location"]
+    if native is not None:  # the core's corners where no step is beside the key
+        beside_step = {i for i in steps} | {i + 1 for i in steps}
+        assert all(native.corners[i] == (kinds[i] == "corner") for i in range(len(kinds)) if i not in beside_step)
+    points = np.array([k.location for k in animation.keys])
+    # One cross (three bars) through each corner key, a frame (12 edges) round each step key, in the marks' colour.
+    bars = _splines(g.corners)
+    assert len(bars) == 3 * len(corners)
+    np.testing.assert_allclose(
+        [bar.mean(axis=0) for bar in bars], np.repeat(points[corners], 3, axis=0), atol=POINT_TOL
+    )
+    arms = [np.linalg.norm(bar[1] - bar[0]) / 2 for bar in bars]
+    np.testing.assert_allclose(
+        arms, guides.CORNER_ARM_FRACTION * np.repeat(np.array(g.marker_radii)[corners], 3), rtol=1e-5
+    )
+    edges = _splines(g.steps)
+    assert len(edges) == 12 * len(steps)
+    np.testing.assert_allclose(np.mean([e.mean(axis=0) for e in edges], axis=0), points[7], atol=POINT_TOL)
+    for mark in (g.corners, g.steps, *g.jumps.values()):
+        assert mark.active_material.name.endswith(guides.MARK_COLOUR)
+        assert mark.name.startswith(guides.GUIDES_PREFIX) and export.is_guide(mark)
+        assert mark.name in g.collection.objects
+    assert g.corners.name == "CANIM_guides.corners.key_tour" and g.steps.name == "CANIM_guides.steps.key_tour"
+    # Each variant's path breaks at the jump, drawn apart: from the held pose to where the curve goes on.
+    for variant in core_animation.VARIANTS:
+        assert g.jumps[variant].name == f"CANIM_guides.jumps.key_tour.{variant}"
+        curve = compiled.curves[variant]
+        (jump,) = _splines(g.jumps[variant])
+        want = curve.position(animation.times[[7, 8]])
+        np.testing.assert_allclose(jump, want, atol=POINT_TOL)
+        runs = _splines(g.paths[variant])
+        assert len(runs) == 2
+        np.testing.assert_allclose(runs[0][-1], want[0], atol=POINT_TOL)  # held ...
+        np.testing.assert_allclose(runs[1][0], want[1], atol=POINT_TOL)  # ... then on from where it lands
+        if variant == "interpolating":  # through the keys: from the step key to the next key
+            np.testing.assert_allclose(jump, points[[7, 8]], atol=POINT_TOL)
+    guides.remove_guides(scene)
+    assert _data_counts() == counts
+
+
+def test_every_key_shows_its_handles_and_a_step_none(scene):
+    animation = _v2()
+    compiled = motion.compile(animation)
+    g = guides.show_guides(scene, compiled, handles=True)
+    chain = compiled.curves["interpolating"]
+    cp = chain.control_points
+    handles = _splines(g.handles["interpolating"])
+    curve_pieces = [i for i, s in enumerate(compiled.segments) if s != "step"]
+    assert len(handles) == 2 * len(curve_pieces) == 2 * (len(animation.keys) - 2)
+    want = guides.handle_segments(chain, pieces=curve_pieces)
+    np.testing.assert_allclose(np.array(handles), np.array(want), atol=POINT_TOL)
+    # Every key's out handle starts at it (but the step key's and the last key's), every in handle ends there (but the
+    # first key's and the one a step lands on).
+    starts = {tuple(np.round(h[0], 5)) for h in handles}
+    points = [tuple(np.round(k.location, 5)) for k in animation.keys]
+    assert all(points[i] in starts for i in range(len(points)) if i not in (7,))
+    step_piece = cp[7]
+    assert not any(np.allclose(h, step_piece[:2], atol=POINT_TOL) for h in handles), "a step has no curve handle"
+    # The approximating curve keeps all its pieces' handles; handles and their dots draw in front of the markers.
+    assert len(_splines(g.handles["approximating"])) == 2 * len(compiled.curves["approximating"].control_points)
+    assert all(obj.show_in_front for obj in (*g.handles.values(), *g.handle_dots.values()))
+    assert not any(marker.show_in_front for marker in g.markers)
+
+
+def test_a_smooth_preset_has_no_marks(baked):
+    g = guides.show_guides(baked.scene, baked.animation, handles=True)
+    assert g.corners is None and g.steps is None and g.jumps == {}
+    assert set(g.key_kinds) == {"smooth"}
+    assert all(len(obj.data.splines) == 1 for obj in g.paths.values())
+
+
+def test_a_loops_seam_is_a_corner_of_a_linear_path(scene):
+    data = examples.EXAMPLES[PRESET]()
+    data["position"]["interpolating"] = "linear"
+    data["position"]["options"] = {}
+    animation = core_animation.from_dict(data, source=PRESET)
+    kinds = guides.key_kinds(animation)
+    assert animation.loop and kinds[0] == kinds[-1] == "corner"
+    assert set(kinds) == {"corner"}  # a linear path turns at every key

@@ -7,9 +7,11 @@ inside its bounds), loops (>= 3 keys, the last one the seam, on whole frames) an
 Euler order, quaternion keys with components from 1e-300 to 1e300, Euler keys up to ``MAX_EULER_DEGREES``, held
 rotations and scales, scale factors of either sign from ``MIN_SCALE`` to ``MAX_SCALE``, locations up to
 ``MAX_COORDINATE``, easing per key and global, constant speed, frame rates from ``MIN_FPS`` to ``MAX_FPS`` (23.976 and
-29.97 included), keys at the minimum spacing and up to Blender's last frame. Each drawn preset is kept small so that
-an example is fast; the caps (``MAX_KEYS`` keys over ``MAX_FRAMES`` frames, ``bezier`` of ``MAX_BEZIER_ORDER``) are
-explicit examples.
+29.97 included), keys at the minimum spacing and up to Blender's last frame; with format version 2 also monotone,
+per-key segment kinds, tangents, velocities (up to ``MAX_VELOCITY``), scale velocities, TCB, and Blender's easings
+with their parameters at and inside their bounds. Each drawn preset is kept small so that an example is fast; the caps
+(``MAX_KEYS`` keys over ``MAX_FRAMES`` frames, ``bezier`` of ``MAX_BEZIER_ORDER``) are explicit examples.
+``test_the_strategy_reaches_the_edges`` checks that the drawn presets do reach these edges.
 """
 
 from __future__ import annotations
@@ -29,6 +31,10 @@ from hypothesis import strategies as st
 from canned_animations.core import animation as anim
 from canned_animations.core import limits, rotations, splines, timing
 
+try:  # format version 2 (per-key control, Blender's easings) is being added
+    from canned_animations.core import easing as easings
+except ImportError:
+    easings = None
 try:  # sampling moved from core.animation to core.motion, the samples CSV from core to formats
     from canned_animations.core import motion as sampler
     from canned_animations.formats import samples_csv
@@ -92,6 +98,15 @@ SCALE_FACTOR = _signed(
 OPTION_BOUND = st.sampled_from([-limits.MAX_OPTION, limits.MAX_OPTION])
 OPTION = st.one_of(st.just(0.0), st.floats(-limits.MAX_OPTION, limits.MAX_OPTION))
 EASING = st.sampled_from(timing.EASINGS)
+#: The format versions the loader reads (version 2 adds per-key control and Blender's easings).
+VERSIONS = tuple(getattr(anim, "VERSIONS", (anim.VERSION,)))
+MAX_VELOCITY = getattr(limits, "MAX_VELOCITY", 1e7)
+VELOCITY = st.one_of(
+    st.just(0.0),
+    _signed(st.just(MAX_VELOCITY)),
+    st.floats(-MAX_VELOCITY, MAX_VELOCITY),
+    st.floats(-10.0, 10.0),
+)
 NAME = st.from_regex(r"[a-z0-9_]{1,12}", fullmatch=True).filter(lambda n: n not in limits.WINDOWS_RESERVED)
 
 
@@ -112,6 +127,24 @@ def quaternions(draw) -> list[float]:
         unit = np.array([1.0, 0.0, 0.0, 0.0])
     factor = 10.0 ** draw(st.integers(-300, 299))
     return [float(c) for c in unit / np.linalg.norm(unit) * factor]
+
+
+@st.composite
+def v2_easings(draw) -> str | dict:
+    """A version-2 easing: any of Blender's kinds, by name or as an object with parameters at and inside bounds."""
+    family = draw(st.sampled_from(easings.V1_KINDS + easings.FAMILIES))
+    kind = family if family in easings.V1_KINDS else f"{family}_{draw(st.sampled_from(easings.DIRECTIONS))}"
+    if draw(st.booleans()):
+        return kind
+    spec: dict = {"kind": kind}
+    for name, (default, lo, hi) in easings.PARAMETERS.get(family, {}).items():
+        if draw(st.booleans()):
+            spec[name] = draw(st.one_of(st.sampled_from([lo, hi, default]), st.floats(lo, hi)))
+    return spec
+
+
+def _is_linear(easing: str | dict) -> bool:
+    return (easing["kind"] if isinstance(easing, dict) else easing) == "linear"
 
 
 @st.composite
@@ -198,23 +231,60 @@ def _seam_rotation(draw, first: dict | None) -> dict:
     return {**first, "euler": angles}
 
 
+def _draw_controls(draw, keys: list[dict], *, interpolating: str, easing, constant_speed: bool) -> None:
+    """Version 2's per-key fields, as the loader's rules allow them: a segment kind on any key but the last (no step
+    at constant speed), a tangent or velocities (not both; no per-key tangent with natural or monotone, no velocity
+    with natural or at constant speed, nor next to a non-linear easing), a scale velocity (likewise by the easings),
+    per-key TCB with kochanek_bartels."""
+    linear = [_is_linear(k.get("easing", easing)) for k in keys[:-1]]
+    for i, key in enumerate(keys):
+        at_rest = all(linear[j] for j in (i - 1, i) if 0 <= j < len(linear))
+        if i < len(keys) - 1:
+            kinds = [k for k in anim.SEGMENT_KINDS if not (constant_speed and k == "step")]
+            kind = draw(st.none() | st.sampled_from(kinds))
+            if kind is not None:
+                key["interpolation"] = kind
+        velocity_ok = interpolating != "natural" and not constant_speed and at_rest
+        shape = draw(st.sampled_from(["none", "tangent", "velocity", "broken"]))
+        if shape == "tangent":
+            tangents = ["auto"] if interpolating in ("natural", "monotone") else list(anim.TANGENTS)
+            key["tangent"] = draw(st.sampled_from(tangents))
+        elif shape == "velocity" and velocity_ok:
+            key["velocity"] = draw(_vector(VELOCITY))
+        elif shape == "broken" and velocity_ok:
+            sides = draw(st.sampled_from([("in_velocity",), ("out_velocity",), ("in_velocity", "out_velocity")]))
+            key.update({side: draw(_vector(VELOCITY)) for side in sides})
+        if at_rest and draw(st.booleans()):
+            key["scale_velocity"] = draw(_vector(VELOCITY))
+        if interpolating == "kochanek_bartels":
+            option = OPTION_BOUND if draw(st.booleans()) else OPTION
+            key.update({name: draw(option) for name in anim.TCB if draw(st.booleans())})
+
+
 @st.composite
 def presets(draw, max_keys: int = DRAWN_MAX_KEYS, max_frames: int = DRAWN_MAX_FRAMES) -> dict:
     """A preset the loader must accept, drawn across the whole accepted space."""
+    version = draw(st.sampled_from(VERSIONS))
+    v2 = version >= 2
     loop = draw(st.booleans())
     count = draw(st.integers(3 if loop else 2, max_keys))
     fps = draw(FPS)
-    interpolating = draw(st.sampled_from(sorted(splines.INTERPOLATING)))
+    families = getattr(anim, "INTERPOLATING_FAMILIES", tuple(splines.INTERPOLATING)) if v2 else splines.INTERPOLATING
+    interpolating = draw(st.sampled_from(sorted(families)))
     approximating = draw(st.sampled_from(sorted(splines.APPROXIMATING)))
-    allowed = sorted(splines.FAMILY_OPTIONS[interpolating] | splines.FAMILY_OPTIONS[approximating])
+    allowed = sorted(
+        splines.FAMILY_OPTIONS.get(interpolating, set()) | splines.FAMILY_OPTIONS.get(approximating, set())
+    )
     option = OPTION_BOUND if draw(st.booleans()) else OPTION
     options = {name: draw(option) for name in allowed if draw(st.booleans())}
     constant_speed = draw(st.booleans())
-    easing = "linear" if constant_speed else draw(EASING)
+    easing_values = st.one_of(st.just("linear"), v2_easings()) if v2 else EASING
+    easing = "linear" if constant_speed else draw(easing_values)
     euler_order = draw(st.sampled_from(rotations.EULER_ORDERS))
     orders = st.sampled_from(rotations.EULER_ORDERS)
 
     keys: list[dict] = []
+    scale_signs = draw(st.lists(st.sampled_from([-1.0, 1.0]), min_size=3, max_size=3))
     for i, time in enumerate(draw(key_times(count, fps, loop, max_frames))):
         previous = keys[-1] if keys else None
         # Besides new values: a key repeating its predecessor (a segment of zero length, a pause in the turn) or
@@ -239,23 +309,28 @@ def presets(draw, max_keys: int = DRAWN_MAX_KEYS, max_frames: int = DRAWN_MAX_FR
         how = draw(repeat)
         if how == "new" or "scale" not in previous:
             if draw(st.booleans()):
-                key["scale"] = draw(_vector(SCALE_FACTOR))
+                # one sign per component for the whole preset: the loader refuses a scale that flips through 0
+                key["scale"] = [abs(c) * sign for c, sign in zip(draw(_vector(SCALE_FACTOR)), scale_signs, strict=True)]
         else:
-            key["scale"] = [c * (-1 if how == "negated" else 1) for c in previous["scale"]]
+            key["scale"] = list(previous["scale"])
         last = i == count - 1
-        segment_easing = draw(st.none() | (st.just("linear") if constant_speed and not last else EASING))
+        segment_easing = draw(st.none() | (st.just("linear") if constant_speed and not last else easing_values))
         if segment_easing is not None:
             key["easing"] = segment_easing  # the last key's easing starts no segment: any is allowed
         keys.append(key)
+    if "scale" not in keys[0] and min(scale_signs) < 0:  # before any given scale the avatar is at +1: mirror it too
+        keys[0]["scale"] = list(scale_signs)
     if loop:
         first, seam = keys[0], keys[-1]
         seam["location"] = list(first["location"])
         seam["rotation"] = _seam_rotation(draw, first.get("rotation"))
         seam["scale"] = list(first.get("scale", [1.0, 1.0, 1.0]))
+    if v2:
+        _draw_controls(draw, keys, interpolating=interpolating, easing=easing, constant_speed=constant_speed)
 
     data = {
         "format": anim.FORMAT,
-        "version": anim.VERSION,
+        "version": version,
         "name": draw(NAME),
         "fps": fps,
         "loop": loop,
@@ -296,13 +371,14 @@ def _cap_preset(
     span = (count - 1) * 8 if frames is None else frames - 1
     rng = np.random.default_rng(count)
     key_frames = np.linspace(0.0, span, count)
+    signs = rng.choice([-1, 1], 3)  # one sign per scale component (a flip through 0 is refused)
     keys = []
     for i, frame in enumerate(key_frames):
         key = {
             "time": float(frame) / fps,
             "location": [float(c) for c in rng.choice([-1, 1], 3) * rng.uniform(0.0, limits.MAX_COORDINATE, 3)],
             "rotation": {"quaternion": [float(c) for c in rng.normal(size=4) * 10.0 ** rng.integers(-300, 300)]},
-            "scale": [float(c) for c in rng.choice([-1, 1], 3) * 10.0 ** rng.uniform(-6, 6, 3)],
+            "scale": [float(c) for c in signs * 10.0 ** rng.uniform(-6, 6, 3)],
         }
         if i % 3 == 1:
             key["rotation"] = {"euler": [float(a) for a in rng.uniform(-1, 1, 3) * limits.MAX_EULER_DEGREES]}
@@ -415,12 +491,11 @@ def test_every_accepted_preset_samples_whole(preset):
 
 
 #: Minimal presets that load but break the contract (found by this property; kept here, failing, until fixed).
-FINDINGS = {
-    # A scale factor that changes sign between keys crosses zero, and here a frame falls exactly on the crossing:
-    # frame 1 samples scale (0, 1, 1) in both variants. The loader refuses a zero factor at a key ("collapses the
-    # avatar") but not one between keys; Blender's glTF / FBX exporters then decompose the singular matrix into a
-    # wrong rotation at that frame.
-    "scale_sign_flip_sampled_at_zero": {
+def test_a_scale_that_flips_sign_between_keys_is_refused():
+    """Found by this property test: a factor changing sign between keys crosses 0, and a frame can fall exactly on
+    the crossing (frame 1 sampled scale (0, 1, 1) here); Blender's exporters then decompose a singular matrix into a
+    wrong rotation. The loader refuses it, naming the key."""
+    flip = {
         "format": "canned-animation",
         "version": 1,
         "name": "flip",
@@ -428,14 +503,10 @@ FINDINGS = {
             {"time": 0.0, "location": [0, 0, 0], "scale": [-1, 1, 1]},
             {"time": 2 / 24, "location": [0, 0, 0], "scale": [1, 1, 1]},
         ],
-    },
-}
-
-
-@pytest.mark.parametrize("name", sorted(FINDINGS))
-def test_findings(name):
-    animation = _load(FINDINGS[name])
-    check_samples(animation, sampler.sample(animation))
+    }
+    with pytest.raises(anim.PresetError) as info:
+        anim.from_dict(flip, source="flip.json")
+    assert info.value.path == "keys[1].scale[0]" and "pass through 0" in info.value.reason
 
 
 @pytest.mark.parametrize("name", sorted(CAP_EXAMPLES))
@@ -449,7 +520,7 @@ def test_the_caps_are_accepted(name):
 
 
 def _quaternion_components(preset: dict) -> list[float]:
-    return [abs(c) for k in preset["keys"] for c in k.get("rotation", {}).get("quaternion", ())]
+    return [abs(c) for k in preset["keys"] for c in k.get("rotation", {}).get("quaternion", ()) if c]
 
 
 def _min_gap_frames(preset: dict) -> float:
@@ -487,10 +558,28 @@ EDGES = {
     "a held rotation": lambda p: any("rotation" not in k for k in p["keys"][1:]),
     "MIN_SCALE": lambda p: any(abs(c) == limits.MIN_SCALE for k in p["keys"] for c in k.get("scale", ())),
     "MAX_SCALE": lambda p: any(abs(c) == limits.MAX_SCALE for k in p["keys"] for c in k.get("scale", ())),
-    "a scale flipping sign": lambda p: any(
-        a.get("scale") and b.get("scale") and a["scale"][0] * b["scale"][0] < 0 for a, b in pairwise(p["keys"])
-    ),
+    "a mirrored (negative) scale": lambda p: any(c < 0 for k in p["keys"] for c in k.get("scale", ())),
 }
+if 2 in VERSIONS:
+    EDGES |= {
+        "version 1": lambda p: p["version"] == 1,
+        "version 2": lambda p: p["version"] == 2,
+        "monotone": lambda p: p["position"]["interpolating"] == "monotone",
+        "a step": lambda p: any(k.get("interpolation") == "step" for k in p["keys"]),
+        "a linear segment": lambda p: any(k.get("interpolation") == "linear" for k in p["keys"]),
+        "a corner": lambda p: any(k.get("tangent") == "corner" for k in p["keys"]),
+        "a clamped tangent": lambda p: any(k.get("tangent") == "clamped" for k in p["keys"]),
+        "a velocity at MAX_VELOCITY": lambda p: any(
+            abs(c) == MAX_VELOCITY for k in p["keys"] for c in k.get("velocity", ())
+        ),
+        "a broken velocity": lambda p: any("in_velocity" in k or "out_velocity" in k for k in p["keys"]),
+        "a scale velocity": lambda p: any("scale_velocity" in k for k in p["keys"]),
+        "per-key TCB": lambda p: any("tension" in k or "bias" in k for k in p["keys"]),
+        "an easing object": lambda p: any(isinstance(k.get("easing"), dict) for k in p["keys"]),
+        "elastic": lambda p: any("elastic" in str(k.get("easing")) for k in p["keys"]),
+        "back": lambda p: any("back" in str(k.get("easing")) for k in p["keys"]),
+        "bounce": lambda p: any("bounce" in str(k.get("easing")) for k in p["keys"]),
+    }
 COVERAGE_EXAMPLES = 300
 
 
