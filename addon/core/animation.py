@@ -464,6 +464,8 @@ def _check_controls(v: _Validator, keys: list[Key], *, interpolating: str, easin
             v.fail(f"{path}.tangent", "monotone clamps every key's tangent already: leave tangent out (or auto)")
         if velocity or key.scale_velocity:
             _check_velocity_easing(v, path, velocity or "scale_velocity", segment_easings, i)
+        if velocity:
+            _check_velocity_sides(v, path, key, keys, i)
         if constant_speed and (velocity or key.interpolation == "step"):
             v.fail(
                 f"{path}.{velocity or 'interpolation'}",
@@ -479,6 +481,23 @@ def _velocity_field(key: Key) -> str | None:
     if not key.velocity_broken:
         return "velocity"
     return "in_velocity" if key.in_velocity is not None else "out_velocity"
+
+
+def _check_velocity_sides(v: _Validator, path: str, key: Key, keys: list[Key], index: int) -> None:
+    """A straight (linear or step) segment keeps its own chord: a velocity on that side of a key would be lost."""
+    sides = {"in": (index - 1, key.in_velocity), "out": (index, key.out_velocity)}
+    for side, (segment, given) in sides.items():
+        if given is None or not 0 <= segment < len(keys) - 1 or keys[segment].segment == "curve":
+            continue
+        field_name = "velocity" if not key.velocity_broken else f"{side}_velocity"
+        other = "in_velocity" if side == "out" else "out_velocity"
+        hint = f"; give {other} alone for the curve side" if not key.velocity_broken else ""
+        v.fail(
+            f"{path}.{field_name}",
+            f"the {'incoming' if side == 'in' else 'outgoing'} segment (keys[{segment}] to keys[{segment + 1}]) is "
+            f"{keys[segment].segment}: it keeps its "
+            f"own straight chord, so this velocity would be lost{hint}",
+        )
 
 
 def _check_velocity_easing(v: _Validator, path: str, field_name: str, segment_easings, index: int) -> None:

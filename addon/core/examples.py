@@ -18,6 +18,7 @@ from collections.abc import Callable
 import numpy as np
 
 from . import animation, splines
+from .easing import V1_KINDS as V1_EASINGS
 
 __all__ = [
     "DECIMALS",
@@ -28,7 +29,11 @@ __all__ = [
     "figure_eight",
     "gimbal_lock",
     "heading_angles",
+    "jacobi_sn_cn_dn",
+    "KEY_TOUR_EASINGS",
+    "key_tour",
     "pendulum",
+    "pendulum_motion",
     "pendulum_period",
     "preset_text",
     "tumbling_cube",
@@ -51,8 +56,17 @@ def _vec(v) -> list[float]:
     return [_r(c) for c in v]
 
 
-def _key(time, location, *, euler=None, scale=None, easing=None, order="XYZ") -> dict:
-    """One key as the preset format writes it (``core.animation.to_dict`` order; Euler degrees with their order)."""
+#: The version-2 per-key fields in the order ``core.animation.to_dict`` writes them; vectors are rounded.
+_CONTROLS = animation.CONTROL_FIELDS
+_VECTOR_CONTROLS = (*animation.VELOCITY_FIELDS, "scale_velocity")
+
+
+def _key(time, location, *, euler=None, scale=None, easing=None, order="XYZ", **controls) -> dict:
+    """One key as the preset format writes it (``core.animation.to_dict`` order; Euler degrees with their order);
+    ``controls`` are version-2 per-key fields (``interpolation="linear"``, ``velocity=[...]``, ``tension=0.5`` …)."""
+    unknown = sorted(set(controls) - set(_CONTROLS))
+    if unknown:
+        raise ValueError(f"unknown per-key field {unknown[0]!r} (valid: {', '.join(_CONTROLS)})")
     key: dict = {"time": _r(time), "location": _vec(location)}
     if euler is not None:
         key["rotation"] = {"euler": _vec(euler), "order": order}
@@ -60,7 +74,18 @@ def _key(time, location, *, euler=None, scale=None, easing=None, order="XYZ") ->
         key["scale"] = _vec(scale)
     if easing is not None:
         key["easing"] = easing
+    for name in _CONTROLS:
+        value = controls.get(name)
+        if value is not None:
+            key[name] = _vec(value) if name in _VECTOR_CONTROLS else (_r(value) if name in animation.TCB else value)
     return key
+
+
+def _uses_version_2(keys: list[dict], easing) -> bool:
+    """True when a key uses a version-2 field or easing (a v2 kind, or the object form with parameters)."""
+    easings = [easing, *(k["easing"] for k in keys if "easing" in k)]
+    v1 = all(isinstance(e, str) and e in V1_EASINGS for e in easings)
+    return not v1 or any(name in k for k in keys for name in _CONTROLS)
 
 
 def _preset(
@@ -76,13 +101,13 @@ def _preset(
     approximating: str = "bspline",
     options: dict | None = None,
     rotation: str = "slerp",
-    easing: str = "linear",
+    easing: str | dict = "linear",
 ) -> dict:
     """The full preset dict, every field written out, in the layout of ``core.animation.to_dict`` (so that
     ``to_dict(from_dict(p)) == p``: a shipped file is already canonical)."""
     return {
         "format": animation.FORMAT,
-        "version": 1,  # the shipped presets use no version-2 field yet
+        "version": 2 if _uses_version_2(keys, easing) or interpolating == "monotone" else 1,
         "name": name,
         "description": description,
         "avatar": {"shape": shape, "size": _r(size)},
@@ -143,36 +168,40 @@ def bouncing_ball(
     radius: float = 0.25,
     fps: float = 24,
     drift: float = 0.8,
-    contact_time: float | None = None,
     squash: float = 0.35,
     stretch: float = 0.2,
     stretch_lead: float = 0.25,
 ) -> dict:
-    """A ball dropped from ``height`` (its bottom above the ground, metres) bouncing ``bounces`` times, times from
-    the physics of a fall (``G``): apex heights ``h_k = height e^(2k)`` (``e = restitution``), the fall from apex k
-    takes ``sqrt(2 h_k / g)`` (so a bounce's airtime is ``2 sqrt(2 h_k / g)``), impact speed ``sqrt(2 g h_k)``.
+    """A ball dropped from rest at ``height`` (its bottom above the ground, metres) bouncing ``bounces`` times, every
+    flight an exact parabola under ``G``: apex heights ``h_k = height e^(2k)`` (``e = restitution``), the fall from
+    apex k takes ``sqrt(2 h_k / g)``, impact speed ``v_k = sqrt(2 g h_k)``, lift-off speed ``e v_k = v_(k+1)``.
 
-    Keys per contact k (the origin is the centre, so "on the ground" is ``z = radius``):
+    Every flight key carries its ballistic velocity (``velocity``: ``(drift, 0, vz)``), so each cubic piece between
+    two flight keys is exactly the parabola (a cubic Hermite reproduces a quadratic from its end values and slopes):
+    in flight the acceleration is ``(0, 0, -g)`` at every instant. The first key is the drop from rest (vertical
+    velocity 0; the drift ``drift`` m/s along x continues all the way, through the contacts too: a frictionless
+    floor) and the first flight key after it sits on a whole 1/50 s, where its height and speed are exact in
+    :data:`DECIMALS` decimals, so the first piece is the free fall itself.
 
-    - *touch-down* at the instant the ballistic fall ends: ``z = radius``, scale 1 (undeformed at first contact);
-    - *squash* ``contact_time / 2`` later: ``z = radius sz``, scale ``(1/sqrt(sz), 1/sqrt(sz), sz)`` with
-      ``sz = 1 - squash e^k`` (harder impacts squash more); the bottom stays on the ground;
-    - *lift-off* ``contact_time`` after touch-down: ``z = radius``, scale 1; the next ballistic flight starts here
-      (after the last contact the ball stays on the ground: the final key).
+    Keys per contact k (the origin is the centre, so "on the ground" is ``z = radius``), the two contact segments
+    ``linear`` so that location and scale both run straight and the bottom ``z - radius sz`` stays exactly on the
+    ground between them:
 
-    The contact is a linear spring (half-sine squash): its duration does not depend on the impact speed and the
-    squash grows with it; the centre's speed stays continuous at touch-down when ``contact_time = π radius squash /
-    v_0`` (``v_0`` the first impact speed), the default (``None``). The flights themselves are exact parabolas
-    between lift-off and touch-down; each contact adds ``contact_time`` to the schedule.
+    - *touch-down* at the instant the ballistic fall ends: ``z = radius``, scale 1, ``in_velocity`` the impact
+      velocity ``(drift, 0, -v_k)``;
+    - *squash* when the centre, still moving down at ``v_k``, has sunk ``radius squash e^k``: ``z = radius sz``,
+      scale ``(1/sqrt(sz), 1/sqrt(sz), sz)`` with ``sz = 1 - squash e^k`` (harder impacts squash more; the contact
+      takes ``radius squash / v_0`` whatever the impact). Here the velocity turns: it arrives at ``-v_k`` and leaves
+      at ``+e v_k`` (a broken key, the chords of the two linear segments);
+    - *lift-off* when the centre is back at ``z = radius`` (``radius squash / (e v_0)`` later), scale 1,
+      ``out_velocity`` the launch velocity ``(drift, 0, e v_k)``; the next parabola starts here. After the last
+      contact the ball rests on the ground (the final key).
 
-    In flight: the apex key (scale 1) and a *stretch* key on the parabola ``stretch_lead`` of the fall time away from
-    each contact, scale ``(1/sqrt(sz), 1/sqrt(sz), sz)`` with ``sz = 1 + stretch · speed / v_0``. Every scale key has
-    ``sx·sy·sz = 1`` (volume kept; between keys only approximately). The ball drifts at ``drift`` m/s along x so the
-    path is visible.
-
-    Between keys the curves are splines, not physics: where the bottom stops at touch-down (a kink in the bottom's
-    height) the interpolating spline rounds the kink and the bottom dips slightly under the ground for a frame; the
-    tests bound it.
+    So the vertical velocity is continuous at touch-down and lift-off and reverses at the squash key. In flight:
+    the apex key (scale 1, ``scale_velocity`` 0) and a *stretch* key on the parabola ``stretch_lead`` of the fall
+    time away from each contact, scale ``(1/sqrt(sz), 1/sqrt(sz), sz)`` with ``sz = 1 + stretch · speed / v_0`` and
+    ``scale_velocity`` the rate of change of that law (the stretch grows with the speed). Every scale key has
+    ``sx·sy·sz = 1`` (volume kept; between keys approximately).
     """
     height = _positive(height, "height")
     radius = _positive(radius, "radius")
@@ -180,8 +209,8 @@ def bouncing_ball(
     bounces = _count(bounces, "bounces", minimum=1)
     if not 0 < restitution < 1:
         raise ValueError(f"restitution must be between 0 and 1 (exclusive), got {restitution!r}")
-    if not 0 <= squash < 1:
-        raise ValueError(f"squash must be in [0, 1) (a squash of 1 flattens the ball), got {squash!r}")
+    if not 0 < squash < 1:
+        raise ValueError(f"squash must be in (0, 1) (0 is no contact at all, 1 flattens the ball), got {squash!r}")
     if not stretch >= 0:
         raise ValueError(f"stretch must be 0 or more, got {stretch!r}")
     if not 0 < stretch_lead < 1:
@@ -189,59 +218,106 @@ def bouncing_ball(
     if not math.isfinite(drift):
         raise ValueError(f"drift must be a finite speed in m/s, got {drift!r}")
 
-    def volume_scale(sz: float) -> list[float]:
-        side = 1.0 / math.sqrt(sz)
-        return [side, side, sz]
-
-    v0 = math.sqrt(2 * G * height)  # the first impact speed
-    if contact_time is None:
-        contact_time = math.pi * radius * squash / v0 if squash > 0 else 1 / fps
-    contact_time = _positive(contact_time, "contact_time")
+    e, v0 = restitution, math.sqrt(2 * G * height)  # v0: the first impact speed
+    compress, rebound = radius * squash / v0, radius * squash / (v0 * e)  # the contact's two phases, seconds
     keys = []
-    t = 0.0  # time of the current apex
-    for k in range(bounces + 1):
-        h = height * restitution ** (2 * k)
-        fall = math.sqrt(2 * h / G)
-        v = math.sqrt(2 * G * h)
-        if k:  # rising from the previous lift-off: stretch key, then the apex
-            lead = stretch_lead * fall
-            rise = v * lead - G * lead**2 / 2
-            sz = 1 + stretch * (v - G * lead) / v0
-            keys.append(_ball_key(t - fall + lead, radius + rise, drift, volume_scale(sz), radius, "stretch"))
-        keys.append(_ball_key(t, radius + h, drift, [1, 1, 1], radius, "apex"))
+
+    def flight_key(t: float, apex_t: float, apex_z: float, sz: float, what: str, **controls) -> None:
+        """A key on the parabola with apex ``(apex_t, apex_z)`` at (rounded) time ``t``, with its velocity."""
+        t = _r(t)
+        z, vz = apex_z - G * (t - apex_t) ** 2 / 2, -G * (t - apex_t)
+        keys.append(_ball_key(t, z, drift, _volume_scale(sz), radius, what, velocity=[drift, 0.0, vz], **controls))
+
+    def stretched(k: int) -> tuple[float, float]:
+        """The stretch keys of flight k: their distance in time from the contact and their ``sz``."""
+        fall = math.sqrt(2 * height * e ** (2 * k) / G)
         lead = stretch_lead * fall
-        drop = v * lead - G * lead**2 / 2  # height above the contact, lead before touch-down (by symmetry)
-        sz = 1 + stretch * (v - G * lead) / v0
-        touch = t + fall
-        keys.append(_ball_key(touch - lead, radius + drop, drift, volume_scale(sz), radius, "stretch"))
-        keys.append(_ball_key(touch, radius, drift, [1, 1, 1], radius, "touch-down"))
-        sz = 1 - squash * restitution**k
-        keys.append(_ball_key(touch + contact_time / 2, radius * sz, drift, volume_scale(sz), radius, "squash"))
-        keys.append(_ball_key(touch + contact_time, radius, drift, [1, 1, 1], radius, "lift-off"))
-        t = touch + contact_time + fall * restitution  # the next apex: the rise takes e times the fall
+        return lead, 1 + stretch * (fall - lead) * G / v0  # the speed there is g (fall - lead)
+
+    law = stretch * G / v0  # d sz / dt of sz = 1 + stretch |vz| / v0
+    t_apex = 0.0
+    for k in range(bounces + 1):
+        h = height * e ** (2 * k)
+        fall = math.sqrt(2 * h / G)
+        v = math.sqrt(2 * G * h)  # impact speed; also the launch speed of this flight (k > 0)
+        lead, sz = stretched(k)
+        apex_z = radius + h
+        t_apex = _r(t_apex)  # the apex key's time, which this flight's parabola keeps
+        if k:  # rising from the previous lift-off: stretch key, then the apex
+            flight_key(t_apex - fall + lead, t_apex, apex_z, sz, "stretch", scale_velocity=_volume_rate(sz, -law))
+        keys.append(
+            _ball_key(
+                t_apex, apex_z, drift, [1, 1, 1], radius, "apex", velocity=[drift, 0.0, 0.0], scale_velocity=[0, 0, 0]
+            )
+        )
+        # falling: the stretch key (for the drop on a whole 1/50 s, where its values are exact decimals) and the
+        # touch-down, whose scale arrives along the chord from the stretch key (volume kept between them too)
+        offset = fall - lead if k else max(round((fall - lead) * 50) / 50, 0.02)
+        sz = 1 + stretch * G * offset / v0
+        flight_key(t_apex + offset, t_apex, apex_z, sz, "stretch", scale_velocity=_volume_rate(sz, law))
+        touch = t_apex + fall
+        arrive = _volume_rate(1.0, (1 - sz) / (fall - offset))
+        keys.append(
+            _ball_key(
+                touch,
+                radius,
+                drift,
+                [1, 1, 1],
+                radius,
+                "touch-down",
+                interpolation="linear",
+                in_velocity=[drift, 0.0, -v],
+                scale_velocity=arrive,
+            )
+        )
+        sz = 1 - squash * e**k
+        squashed = math.ceil(_r(sz) * radius * 10**DECIMALS) / 10**DECIMALS  # rounded up: never under the ground
+        keys.append(
+            _ball_key(touch + compress, squashed, drift, _volume_scale(sz), radius, "squash", interpolation="linear")
+        )
+        lift = {}
+        if k < bounces:  # launched at e v; the scale leaves along the chord to the next stretch key
+            lead_up, sz_up = stretched(k + 1)
+            lift = {"out_velocity": [drift, 0.0, e * v], "scale_velocity": _volume_rate(1.0, (sz_up - 1) / lead_up)}
+        keys.append(_ball_key(touch + compress + rebound, radius, drift, [1, 1, 1], radius, "lift-off", **lift))
+        t_apex = touch + compress + rebound + e * fall  # the next apex: the rise takes e times the fall
     duration = keys[-1]["time"]
     description = (
-        f"A ball (radius {radius:g} m) dropped from {height:g} m bouncing {bounces} times with restitution "
-        f"{restitution:g}: apex heights h_k = h_0 e^(2k), airtimes 2 sqrt(2 h_k / g) (g = {G:g}), first fall "
-        f"sqrt(2 h_0 / g) = {math.sqrt(2 * height / G):.3f} s, {duration:.2f} s in all. Each contact: touch-down "
-        f"(centre at z = radius, round), squash {contact_time * 500:.0f} ms later (bottom on the ground, volume "
-        f"kept), lift-off {contact_time * 1000:.0f} ms after touch-down (a spring contact); stretched along z in fast "
-        "flight. The interpolating curve "
-        "passes through every apex and contact; the approximating B-spline floats above the contacts and below the "
+        f"A ball (radius {radius:g} m) dropped from rest at {height:g} m, bouncing {bounces} times with restitution "
+        f"{restitution:g} and drifting {drift:g} m/s along x (a frictionless floor). Every flight is an exact "
+        f"parabola under g = {G:g} m/s²: each key carries its ballistic velocity, so the curve between keys is the "
+        f"free flight itself; apex heights h_k = h_0 e^(2k), first fall sqrt(2 h_0 / g) = "
+        f"{math.sqrt(2 * height / G):.3f} s, {duration:.2f} s in all. Each contact: touch-down (round, arriving at "
+        f"the impact speed), a squash {compress * 1000:.0f} ms later with the bottom on the ground and the volume "
+        "kept, where the velocity turns (a broken key), and lift-off at e times the impact speed "
+        f"{rebound * 1000:.0f} ms after that; linear segments keep the bottom exactly on the ground in between. It "
+        "stretches along z in fast flight. The approximating B-spline floats above the contacts and below the "
         "apexes."
     )
     return _preset("bouncing_ball", description, keys, shape="sphere", size=2 * radius, fps=fps)
 
 
-def _ball_key(time: float, z: float, drift: float, scale, radius: float, what: str) -> dict:
+def _volume_scale(sz: float) -> list[float]:
+    """``(1/sqrt(sz), 1/sqrt(sz), sz)``: stretched or squashed along z with the volume kept."""
+    side = 1.0 / math.sqrt(sz)
+    return [side, side, sz]
+
+
+def _volume_rate(sz: float, rate: float) -> list[float]:
+    """The scale velocity of :func:`_volume_scale` when ``sz`` changes at ``rate`` (1/s): volume kept to first order."""
+    side = -rate / (2 * sz**1.5)
+    return [side, side, rate]
+
+
+def _ball_key(time: float, z: float, drift: float, scale, radius: float, what: str, **controls) -> dict:
     """A ball key at ``time``; refuses a key whose bottom (``z - radius·sz``) would be below the ground."""
     bottom = z - radius * scale[2]
-    if bottom < -1e-12:
+    if bottom < -0.5 * 10**-DECIMALS:
         raise ValueError(
             f"the {what} key at t = {time:.3f} s puts the ball's bottom {-bottom:.3g} m under the ground; "
             "use less stretch, a larger stretch_lead or fewer bounces"
         )
-    return _key(time, [drift * time, 0.0, z], scale=scale)
+    return _key(time, [drift * _r(time), 0.0, z], scale=scale, **controls)
 
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -373,33 +449,78 @@ def pendulum_period(length: float, amplitude_deg: float, *, g: float = G) -> flo
     return 4 * math.sqrt(length / g) * math.pi / (2 * a)
 
 
-def pendulum(*, nominal_length: float = 1.5, amplitude: float = 35.0, fps: float = 24) -> dict:
-    """A sphere on a rod swinging ``amplitude`` degrees either side, one exact period (``pendulum_period``) per loop.
+def jacobi_sn_cn_dn(u, m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Jacobi's elliptic functions ``sn, cn, dn`` of ``u`` (any shape) for the parameter ``m = k²`` in [0, 1), numpy
+    only: the descending Landen transformation by the arithmetic-geometric mean (Abramowitz & Stegun 16.4, the
+    algorithm of Cephes' ``ellpj`` and so of ``scipy.special.ellipj``) for the amplitude φ, ``sn = sin φ``,
+    ``cn = cos φ``, ``dn = sqrt(1 - m sn²)``."""
+    if not 0 <= m < 1:
+        raise ValueError(f"m must be in [0, 1), got {m!r}")
+    u = np.asarray(u, dtype=float)
+    a, b, c = [1.0], math.sqrt(1 - m), [math.sqrt(m)]
+    while abs(c[-1]) > 1e-16 * a[-1] and len(a) < 32:  # quadratic convergence: a handful of rounds
+        a.append((a[-1] + b) / 2)
+        c.append((a[-2] - b) / 2)
+        b = math.sqrt(a[-2] * b)
+    n = len(a) - 1
+    phi = 2.0**n * a[n] * u
+    for i in range(n, 0, -1):  # back down the AGM levels (a loop over levels, each vectorised)
+        phi = (np.arcsin(c[i] * np.sin(phi) / a[i]) + phi) / 2
+    sn = np.sin(phi)
+    return sn, np.cos(phi), np.sqrt(1 - m * sn * sn)  # dn >= sqrt(1 - m) > 0
+
+
+def pendulum_motion(t, length: float, amplitude_deg: float, *, g: float = G) -> tuple[np.ndarray, np.ndarray]:
+    """The exact large-amplitude pendulum released from rest at ``+amplitude_deg`` at t = 0: the angle ``θ(t)``
+    (radians, from straight down) and its rate ``θ'(t)`` (rad/s). With ``k = sin(θ0/2)`` and ``ω = sqrt(g/L)``:
+    ``sin(θ/2) = k sn(K(k) - ω t, k)`` and ``θ' = -2 k ω cn(K(k) - ω t, k)`` (K the quarter period in ``ω t``)."""
+    period = pendulum_period(length, amplitude_deg, g=g)
+    k = math.sin(math.radians(amplitude_deg) / 2)
+    omega = math.sqrt(g / _positive(length, "length"))
+    quarter = period * omega / 4  # K(k)
+    sn, cn, _ = jacobi_sn_cn_dn(quarter - omega * np.asarray(t, dtype=float), k * k)
+    return 2 * np.arcsin(np.clip(k * sn, -1.0, 1.0)), -2 * k * omega * cn
+
+
+def pendulum(
+    *, nominal_length: float = 1.5, amplitude: float = 35.0, fps: float = 24, keys_per_period: int = 12
+) -> dict:
+    """A sphere on a rod swinging ``amplitude`` degrees either side, one exact period (``pendulum_period``) per loop,
+    ``keys_per_period`` evenly spaced keys (a multiple of 4: keys at the turning points and the bottom) and the seam.
 
     A loop must last a whole number of frames to repeat seamlessly in a frame-based player, so the period is rounded
     to whole frames at ``fps`` and the rod length is the one whose exact period that is (the period grows as the
     square root of the length: ``L = L_nominal (T / T(L_nominal))²``; 1.5 m → 1.4816 m for 60 frames at 24 fps).
-    Keys at the turning points and the bottom; the sphere is turned with the rod. Segments leaving a turning point
-    ``ease_in`` and segments arriving at one ``ease_out``: speed and turn rate go to 0 at the turning points and
-    match at the bottom (both easings have slope 2 there)."""
+
+    Each key is the exact pendulum (:func:`pendulum_motion`, Jacobi's elliptic functions): the sphere on its circle
+    at ``θ(t)`` with its exact velocity ``L θ' (cos θ, 0, sin θ)`` (``velocity``), so the cubic between keys follows
+    the circle and the true time law closely: speed 0 at the turning points, the top speed at the bottom. The sphere
+    turns with the rod (Euler ``(0, -θ, 0)``); rotation ``squad`` is C1 and, with the keys symmetric about each
+    turning point, comes to rest there too."""
     pivot_z, size = 2.0, 0.3
+    count = _count(keys_per_period, "keys_per_period", minimum=4)
+    if count % 4:
+        raise ValueError(
+            f"keys_per_period must be a multiple of 4 (keys at both turning points and the bottom), got {count!r}"
+        )
     period = round(pendulum_period(nominal_length, amplitude) * fps) / fps
     length = _r(nominal_length * (period / pendulum_period(nominal_length, amplitude)) ** 2)
-    angles = [amplitude, 0.0, -amplitude, 0.0, amplitude]
-    easings = ["ease_in", "ease_out", "ease_in", "ease_out", None]
+    times = np.array([_r(t) for t in np.arange(count + 1) * period / count])  # the motion at the file's times
+    theta, rate = pendulum_motion(times, length, amplitude)
+    theta[[0, -1]], rate[[0, -1]] = math.radians(amplitude), 0.0  # the turning point at the seam, exactly
     keys = []
-    for i, (theta, easing) in enumerate(zip(angles, easings, strict=True)):
-        th = math.radians(theta)
+    for t, th, w in zip(times, theta, rate, strict=True):
         location = [length * math.sin(th), 0.0, pivot_z - length * math.cos(th)]
-        keys.append(_key(i * period / 4, location, euler=[0.0, -theta, 0.0], easing=easing))
+        velocity = [length * w * math.cos(th), 0.0, length * w * math.sin(th)]
+        keys.append(_key(t, location, euler=[0.0, -math.degrees(th), 0.0], velocity=velocity))
     description = (
         f"A sphere on a {length:g} m rod swinging {amplitude:g}° either side, one period "
-        f"({period:.3f} s = {round(period * fps)} frames, exact for that length and amplitude) per loop. Keys at the "
-        "turning points and the bottom; the segments leaving a turning point ease in and those arriving ease out, so "
-        "the sphere slows to rest at each turning point (the position and the rod's turn alike) and keeps its speed "
-        "through the bottom."
+        f"({period:.3f} s = {round(period * fps)} frames, exact for that length and amplitude) per loop. {count} keys "
+        "per period carry the exact large-amplitude pendulum (Jacobi elliptic functions): position and velocity, so "
+        "the sphere keeps to its circle, slows to rest at each turning point and is fastest at the bottom. It turns "
+        "with the rod (squad between the keys)."
     )
-    return _preset("pendulum", description, keys, shape="sphere", size=size, fps=fps, loop=True)
+    return _preset("pendulum", description, keys, shape="sphere", size=size, fps=fps, loop=True, rotation="squad")
 
 
 def figure_eight() -> dict:
@@ -438,6 +559,86 @@ def figure_eight() -> dict:
     )
 
 
+#: key_tour's eased segments: one easing of each of Blender's families, each on a linear segment (native easing keys).
+KEY_TOUR_EASINGS = (
+    "sine_in_out",
+    "quad_in",
+    "cubic_out",
+    "quart_in_out",
+    "quint_in",
+    "expo_out",
+    "circ_in_out",
+    {"kind": "back_out", "overshoot": 2.5},
+    "bounce_out",
+    {"kind": "elastic_out", "amplitude": 1.0, "period": 0.25},
+)
+
+
+def key_tour() -> dict:
+    """A cube touring every per-key field of format version 2 once, one field per key or segment (the test bed for
+    exact key mode): family ``kochanek_bartels`` so that a key can carry its own TCB.
+
+    Curve part (1 s per segment): ``tangent: clamped`` at a local extreme in y (no overshoot), per-key
+    ``tension`` / ``continuity`` / ``bias``, a ``velocity``, a ``scale_velocity`` on a scale key, ``tangent:
+    corner``, broken ``in_velocity`` / ``out_velocity``; then a ``step`` (the whole pose holds, then jumps), a plain
+    ``linear`` segment, and ten ``linear`` segments of 2 s, each with one easing family of :data:`KEY_TOUR_EASINGS`
+    (``back`` and ``elastic`` with parameters, in the object form): as easings of linear segments they are Blender's
+    own easing interpolation in exact key mode. No explicit velocity touches an eased segment (it would be refused).
+    """
+    y0, z = -2.0, 0.5
+    rows = [  # time, location, key fields (rotation / scale / per-key controls)
+        (0, [0.0, 0.0, z], {"euler": [0, 0, 0], "scale": [1, 1, 1]}),
+        (1, [1.0, 1.0, z], {"tangent": "clamped"}),
+        (2, [2.0, 0.6, z], {"tension": 0.5, "continuity": 0.3, "bias": -0.4}),
+        (3, [3.0, 0.0, 0.9], {"velocity": [1.5, -0.5, 0.8]}),
+        (4, [4.0, 0.8, 1.0], {"scale": [1.5, 1.5, 0.6], "scale_velocity": [0.8, 0.8, -0.4]}),
+        (5, [5.0, 0.0, z], {"scale": [1, 1, 1], "tangent": "corner"}),
+        (6, [6.0, -1.0, z], {"in_velocity": [0.0, -2.0, 0.0], "out_velocity": [-2.0, 0.0, 1.0]}),
+        (7, [5.0, y0, 0.8], {"euler": [0, 0, 45], "interpolation": "step"}),
+        (8, [4.5, y0, z], {"euler": [0, 0, 90], "interpolation": "linear"}),
+    ]
+    stations = [  # the eased segments' ends: round a rectangle, then up and down
+        [3.0, y0, z],
+        [1.5, y0, z],
+        [0.0, y0, z],
+        [-1.5, y0, z],
+        [-1.5, -0.5, z],
+        [-1.5, 1.0, z],
+        [-1.5, 2.5, z],
+        [0.0, 2.5, z],
+        [1.5, 2.5, 2.0],  # back_out arrives here, overshooting up and on
+        [1.5, 2.5, z],  # bounce_out: the drop bounces
+        [3.0, 2.5, z],  # elastic_out: a springy arrival
+    ]
+    t = 9.0
+    for i, location in enumerate(stations):
+        fields: dict = {}
+        if i < len(KEY_TOUR_EASINGS):
+            fields = {"interpolation": "linear", "easing": KEY_TOUR_EASINGS[i]}
+        if i == 8:
+            fields["euler"] = [0, 0, 180]  # back_out overshoots the turn too (slerp runs past its key)
+        rows.append((t, location, fields))
+        t += 2.0
+    keys = []
+    for time, location, fields in rows:
+        fields = dict(fields)
+        euler, scale, easing = fields.pop("euler", None), fields.pop("scale", None), fields.pop("easing", None)
+        keys.append(_key(time, location, euler=euler, scale=scale, easing=easing, **fields))
+    families = ", ".join(e if isinstance(e, str) else e["kind"] for e in KEY_TOUR_EASINGS)
+    description = (
+        "A cube touring every per-key field of format version 2, one per key or segment (the test bed for exact "
+        "keys). 0-6 s, Kochanek-Bartels curve: a clamped key at 1 s (its y extreme, no overshoot), per-key tension "
+        "0.5 / continuity 0.3 / bias -0.4 at 2 s (a kink), a chosen velocity at 3 s, a scale key with "
+        "scale_velocity at 4 s (it swells flat), a corner at 5 s and broken in/out velocities at 6 s. 7-8 s a step "
+        "(the whole pose holds, then jumps), 8-9 s a plain linear segment; then ten linear 2 s segments, one "
+        f"Blender easing family each ({families}; back with overshoot 2.5 turns past its key, elastic with period "
+        "0.25), which exact key mode writes as Blender's own easing interpolation."
+    )
+    return _preset(
+        "key_tour", description, keys, shape="cube", size=0.4, interpolating="kochanek_bartels", rotation="slerp"
+    )
+
+
 EXAMPLES: dict[str, Callable[..., dict]] = {
     "bouncing_ball": bouncing_ball,
     "crawling_bug": crawling_bug,
@@ -445,4 +646,5 @@ EXAMPLES: dict[str, Callable[..., dict]] = {
     "gimbal_lock": gimbal_lock,
     "pendulum": pendulum,
     "figure_eight": figure_eight,
+    "key_tour": key_tour,
 }

@@ -233,6 +233,18 @@ REFUSALS = [
         "unknown field",
     ),
     ([key(0, (0, 0, 0), easing="wobble_out"), *THREE[1:]], {}, "keys[0].easing", "valid: linear, ease_in"),
+    (
+        [THREE[0], key(1, (1, 1, 0), velocity=[5, 0, 0], interpolation="linear"), THREE[2]],
+        {},
+        "keys[1].velocity",
+        "outgoing segment (keys[1] to keys[2]) is linear",
+    ),
+    (
+        [key(0, (0, 0, 0), interpolation="step"), key(1, (1, 1, 0), in_velocity=[5, 0, 0]), THREE[2]],
+        {},
+        "keys[1].in_velocity",
+        "incoming segment (keys[0] to keys[1]) is step",
+    ),
 ]
 
 

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from canned_animations.core import animation as anim
+from canned_animations.core import easing as easings
 from canned_animations.core import examples, motion, rotations
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -29,7 +30,6 @@ KEY_TOL = 1e-6  # a promise about key values, up to that rounding
 VOLUME_TOL = 4e-6  # sx*sy*sz of rounded factors (each off by ROUNDING, the smallest factor about 0.65)
 VISIBLY_OFF = 1e-3  # an approximating curve misses some key by more than this (metres)
 BALL_VISIBLY_OFF = 0.05  # ... and the ball's B-spline misses its apexes / contacts by more than this
-GROUND_SINK = 0.05  # between keys the interpolating ball's bottom may dip this fraction of its radius (see examples)
 HEADING_TOL_DEG = 2.0  # the bug faces its direction of travel
 KEY_HEADING_TOL_DEG = 1e-5  # ... exactly at the keys, up to the rounding of the yaw in degrees
 FD_STEP = 1e-5  # seconds, finite differences at a seam
@@ -45,6 +45,7 @@ PERIOD_TOL_S = 1e-5  # the rod length in the file is rounded to 1e-6 m (dT/dL = 
 WHOLE_FRAMES_TOL = 1e-9  # duration * fps is a whole number up to rounding
 FLIP_RATIO = 2.5  # the gimbal preset's largest per-frame Euler step is at least this many times slerp's
 TURNING_SPEED_RATIO = 0.01  # at a pendulum's turning point, speed / top speed (and turn rate / top turn rate)
+SLERP_TURN_RATIO = 0.1  # ... which slerp between the same keys misses (it turns at a quarter of the top rate there)
 FINE_FPS = 1000  # sampling rate for measurements between frames
 
 
@@ -119,21 +120,27 @@ def test_make_presets_check_passes_and_notices_a_stale_file(tmp_path):
 # bouncing ball
 
 
-def ball_schedule(*, height, restitution, bounces, contact_time):
-    """The physics, independently: apex and touch-down times and apex heights (bottom above the ground)."""
-    g = examples.G
-    apex_t, apex_h, touch_t = [], [], []
+def ball_schedule(*, height, restitution, bounces, radius, squash):
+    """The physics, independently: apex, touch-down, squash and lift-off times, apex heights (bottom above the
+    ground) and impact speeds. A contact sinks the centre ``radius squash e^k`` at the impact speed ``v_k`` and lifts
+    it back at ``e v_k``: both phases take the same time for every bounce."""
+    g, e = examples.G, restitution
+    v0 = math.sqrt(2 * g * height)
+    compress, rebound = radius * squash / v0, radius * squash / (e * v0)
+    apex_t, apex_h, touch_t, impact = [], [], [], []
     t = 0.0
     for k in range(bounces + 1):
-        h = height * restitution ** (2 * k)
+        h = height * e ** (2 * k)
         if k:
             t += math.sqrt(2 * h / g)  # rise from the previous lift-off to this apex
         apex_t.append(t)
         apex_h.append(h)
+        impact.append(math.sqrt(2 * g * h))
         t += math.sqrt(2 * h / g)  # fall
         touch_t.append(t)
-        t += contact_time
-    return np.array(apex_t), np.array(apex_h), np.array(touch_t)
+        t += compress + rebound
+    touch_t = np.array(touch_t)
+    return np.array(apex_t), np.array(apex_h), touch_t, touch_t + compress, touch_t + compress + rebound, impact
 
 
 def ball_roles(animation, radius):
@@ -151,48 +158,65 @@ def ball_roles(animation, radius):
 BALL_VARIANTS = [
     {},
     {"height": 1.0, "restitution": 0.5, "bounces": 2, "radius": 0.1, "drift": 0.0},
-    {"height": 3.0, "restitution": 0.8, "bounces": 6, "radius": 0.3, "contact_time": 0.1, "fps": 30},
+    {"height": 3.0, "restitution": 0.8, "bounces": 6, "radius": 0.3, "squash": 0.2, "fps": 30},
 ]
 
 
 @pytest.mark.parametrize("options", BALL_VARIANTS, ids=["shipped", "low", "lively"])
 def test_ball_times_and_heights_come_from_the_physics(options):
     gen = examples.bouncing_ball
-    p = {k: options.get(k, default(gen, k)) for k in ("height", "restitution", "bounces", "radius", "squash")}
+    names = ("height", "restitution", "bounces", "radius", "squash", "drift")
+    p = {k: options.get(k, default(gen, k)) for k in names}
     data = gen(**options)
+    assert data["version"] == 2  # per-key velocities, linear contacts, scale velocities
     if not options:
         assert data == json.loads((PRESETS / "bouncing_ball.json").read_text(encoding="utf-8"))
     animation = anim.from_dict(data)
-    radius = p["radius"]
+    radius, e = p["radius"], p["restitution"]
     assert animation.avatar_shape == "sphere" and animation.avatar_size == pytest.approx(2 * radius)
     touch, squash, lift, apex = ball_roles(animation, radius)
     assert len(touch) == len(lift) == len(squash) == len(apex) == p["bounces"] + 1
+    assert lift[-1] == len(animation.keys) - 1  # after the last contact the ball rests on the ground
     times = animation.times
-    contact_time = options.get("contact_time") or math.pi * radius * p["squash"] / math.sqrt(
-        2 * examples.G * p["height"]
-    )
-    assert np.allclose(times[lift] - times[touch], contact_time, atol=2 * ROUNDING)
-    apex_t, apex_h, touch_t = ball_schedule(
-        height=p["height"], restitution=p["restitution"], bounces=p["bounces"], contact_time=contact_time
+    apex_t, apex_h, touch_t, squash_t, lift_t, impact = ball_schedule(
+        **{k: p[k] for k in ("height", "restitution", "bounces", "radius", "squash")}
     )
     loc = key_array(animation, "location")
-    # contacts on the ground; the apex heights decay by e^2 and the times are the fall's
+    # contacts on the ground; the apex heights decay by e^2 and the times are the fall's and the contact's
     assert np.all(np.abs(loc[touch, 2] - radius) <= KEY_TOL) and np.all(np.abs(loc[lift, 2] - radius) <= KEY_TOL)
     heights = loc[apex, 2] - radius
     assert np.all(np.abs(heights - apex_h) <= KEY_TOL)
-    assert np.all(np.abs(heights[1:] - p["restitution"] ** 2 * heights[:-1]) <= KEY_TOL)
-    assert np.all(np.abs(times[apex] - apex_t) <= KEY_TOL)
-    assert np.all(np.abs(times[touch] - touch_t) <= KEY_TOL)
+    assert np.all(np.abs(heights[1:] - e**2 * heights[:-1]) <= KEY_TOL)
+    for got, want in ((apex, apex_t), (touch, touch_t), (squash, squash_t), (lift, lift_t)):
+        assert np.all(np.abs(times[got] - want) <= 2 * KEY_TOL)
     assert times[touch[0]] == pytest.approx(math.sqrt(2 * p["height"] / examples.G), abs=KEY_TOL)  # the first fall
     airtime = times[touch[1:]] - times[lift[:-1]]
     assert np.all(np.abs(airtime - 2 * np.sqrt(2 * apex_h[1:] / examples.G)) <= 2 * KEY_TOL)
+    # the keys' velocities: ballistic in flight, the impact arriving at touch-down, e times it leaving at lift-off
+    keys = animation.keys
+    drift = p["drift"]
+    for i, key in enumerate(keys):
+        if i in touch:
+            assert key.velocity_broken and key.out_velocity is None and key.interpolation == "linear"
+            assert key.in_velocity == pytest.approx((drift, 0.0, -impact[list(touch).index(i)]), abs=KEY_TOL)
+        elif i in squash:
+            assert key.in_velocity is key.out_velocity is None and key.interpolation == "linear"
+        elif i in lift:
+            k = list(lift).index(i)
+            want = None if i == len(keys) - 1 else (drift, 0.0, e * impact[k])
+            assert key.in_velocity is None and (key.out_velocity == pytest.approx(want, abs=KEY_TOL))
+        else:  # in flight j (it ends at touch-down j): the velocity of the parabola through apex key j
+            j = int(np.searchsorted(touch_t, key.time))
+            vz = -examples.G * (key.time - times[apex[j]])
+            assert not key.velocity_broken and key.in_velocity == pytest.approx((drift, 0.0, vz), abs=KEY_TOL)
     # squash between touch-down and lift-off, bottom on the ground; every scale key keeps the volume
     scale = key_array(animation, "scale")
     assert np.all((touch < squash) & (squash < lift))
     assert np.all(np.abs(loc[squash, 2] - radius * scale[squash, 2]) <= 2 * KEY_TOL)
+    assert np.allclose(scale[squash, 2], 1 - p["squash"] * e ** np.arange(len(squash)), atol=KEY_TOL)
     assert np.all(np.abs(np.prod(scale, axis=1) - 1) <= VOLUME_TOL)
     assert scale[:, 2].max() > 1 and scale[:, 2].min() < 1  # stretch in flight and squash on contact
-    assert np.all(loc[:, 2] - radius * scale[:, 2] >= -KEY_TOL)  # no key under the ground
+    assert np.all(loc[:, 2] - radius * scale[:, 2] >= 0)  # no key under the ground (squash heights rounded up)
     # the interpolating curve passes through each contact and apex, the approximating one visibly does not
     curves = motion.compile(animation).curves
     events = np.concatenate([touch, lift, apex])
@@ -202,15 +226,16 @@ def test_ball_times_and_heights_come_from_the_physics(options):
     assert miss.max() > BALL_VISIBLY_OFF
 
 
-def test_ball_bottom_stays_on_or_near_the_ground_between_keys():
+def test_ball_drifts_steadily_through_the_contacts():
     animation = load("bouncing_ball")
-    radius = animation.avatar_size / 2
-    for variant, samples in motion.sample(animation).items():
-        bottom = samples.location[:, 2] - radius * samples.scale[:, 2]
-        assert bottom.min() >= -GROUND_SINK * radius, (variant, bottom.min())
     drift = default(examples.bouncing_ball, "drift")
     loc = key_array(animation, "location")
     assert np.allclose(loc[:, 0], drift * animation.times, atol=KEY_TOL)  # the drift that makes the path visible
+    samples = motion.sample(animation)["interpolating"]
+    moving = samples.time <= animation.times[-1]  # the last frame holds the final key
+    x = samples.location[moving, 0]
+    assert np.allclose(x, drift * samples.time[moving], atol=2 * KEY_TOL)  # a frictionless floor
+    assert np.all(samples.location[:, 1] == 0)
 
 
 @pytest.mark.parametrize(
@@ -220,6 +245,7 @@ def test_ball_bottom_stays_on_or_near_the_ground_between_keys():
         ({"bounces": 0}, "bounces"),
         ({"height": -1.0}, "height"),
         ({"squash": 1.0}, "squash"),
+        ({"squash": 0.0}, "squash"),
         ({"stretch": 3.0, "bounces": 8}, "under the ground"),
     ],
 )
@@ -371,8 +397,10 @@ def test_pendulum_period_is_the_exact_one():
     series = 2 * math.pi * math.sqrt(length / examples.G) * (1 + theta**2 / 16 + 11 * theta**4 / 3072)
     assert examples.pendulum_period(length, 35) == pytest.approx(series, rel=SERIES_RTOL)
     pendulum = load("pendulum")
-    bottom = key_array(pendulum, "location")[1]
-    rod = 2.0 - bottom[2]  # the pivot is 2 m up, the bottom key straight below it
+    locations = key_array(pendulum, "location")
+    bottom = locations[np.argmin(locations[:, 2])]
+    assert abs(bottom[0]) <= KEY_TOL  # a key at the bottom, straight below the pivot
+    rod = 2.0 - bottom[2]  # the pivot is 2 m up
     assert pendulum.duration == pytest.approx(examples.pendulum_period(rod, 35), abs=PERIOD_TOL_S)
     frames = pendulum.duration * pendulum.fps
     assert frames == pytest.approx(
@@ -397,11 +425,12 @@ def turning_ratios(animation) -> tuple[float, float]:
 
 def test_pendulum_slows_to_rest_at_its_turning_points():
     animation = load("pendulum")
-    assert animation.loop and any(k.easing for k in animation.keys)
+    assert animation.loop and animation.rotation_mode == "squad"
+    assert all(k.easing is None for k in animation.keys)  # the keys' velocities give the time law, not an easing
     speed, turn = turning_ratios(animation)
     assert speed <= TURNING_SPEED_RATIO and turn <= TURNING_SPEED_RATIO, (speed, turn)
-    plain = dataclasses.replace(animation, keys=tuple(dataclasses.replace(k, easing=None) for k in animation.keys))
-    assert turning_ratios(plain)[1] > 0.5  # without the easing slerp turns at full rate into the turning point
+    slerp = dataclasses.replace(animation, rotation_mode="slerp")
+    assert turning_ratios(slerp)[1] > SLERP_TURN_RATIO  # slerp turns at a constant rate into the turning point
 
 
 def test_figure_eight_is_a_closed_tcb_flight_that_does_not_hit_itself():
@@ -414,3 +443,120 @@ def test_figure_eight_is_a_closed_tcb_flight_that_does_not_hit_itself():
     path = motion.sample(animation)["interpolating"].location
     assert np.ptp(path[:, 0]) > 1.5 * np.ptp(path[:, 1])  # two lobes side by side along x
     assert np.any(path[:, 1] > 0.1) and np.any(path[:, 1] < -0.1)
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# key tour: every per-key field of format version 2, once
+
+FIELD_TOL = 1e-9  # a per-key velocity / tangent is the curve's own (pure math on the file's numbers)
+OVERSHOOT = 1e-3  # the clamped key's curve without its clamping overshoots the key by more than this (metres)
+
+
+def tour_keys() -> list[dict]:
+    return json.loads((PRESETS / "key_tour.json").read_text(encoding="utf-8"))["keys"]
+
+
+def tour_index(predicate) -> int:
+    """The one key of the tour for which ``predicate(key dict)`` holds."""
+    found = [i for i, key in enumerate(tour_keys()) if predicate(key)]
+    assert len(found) == 1, found
+    return found[0]
+
+
+def one_sided(chain, i: int) -> tuple[np.ndarray, np.ndarray]:
+    """The velocity of a chain through the keys arriving at key ``i`` and leaving it (its Bezier handles: piece j runs
+    from key j to key j + 1)."""
+    cp, h = chain.control_points, np.diff(chain.times)
+    return 3 * (cp[i - 1, 3] - cp[i - 1, 2]) / h[i - 1], 3 * (cp[i, 1] - cp[i, 0]) / h[i]
+
+
+def test_key_tour_uses_every_per_key_field_once():
+    data = json.loads((PRESETS / "key_tour.json").read_text(encoding="utf-8"))
+    animation = load("key_tour")
+    assert data["version"] == 2 and animation.interpolating == "kochanek_bartels" and not animation.loop
+    assert animation.avatar_shape == "cube" and animation.fps == 24
+    keys = data["keys"]
+    values = [(name, key[name]) for key in keys for name in ("interpolation", "tangent") if name in key]
+    for name in ("velocity", "in_velocity", "out_velocity", "scale_velocity", *anim.TCB):
+        assert sum(name in key for key in keys) == 1, name
+    assert values.count(("interpolation", "step")) == 1 and values.count(("tangent", "clamped")) == 1
+    assert values.count(("tangent", "corner")) == 1
+    assert values.count(("interpolation", "linear")) == 1 + len(easings.FAMILIES)  # one plain, one per family
+    eased = [(key["easing"], key.get("interpolation")) for key in keys if "easing" in key]
+    families = [easings.Easing.from_json(e).family for e, _ in eased]
+    assert sorted(families) == sorted(easings.FAMILIES)  # each family once
+    assert all(kind == "linear" for _, kind in eased)  # on linear segments: Blender's own easing in exact keys
+    assert any(isinstance(e, dict) for e, _ in eased)  # the object form with parameters
+    native = motion.compile(animation).native_channels("interpolating")
+    for channel in ("location", "scale"):
+        kinds = native[channel].kinds
+        assert kinds.count("eased") == len(easings.FAMILIES) and {"curve", "linear", "step"} <= set(kinds), channel
+
+
+def test_key_tour_fields_shape_the_curve():
+    animation = load("key_tour")
+    compiled = motion.compile(animation)
+    curve, scale_curve = compiled.curves["interpolating"], compiled.scale_curves["interpolating"]
+    times, loc = animation.times, key_array(animation, "location")
+    chord = np.diff(loc, axis=0) / np.diff(times)[:, None]
+    # velocity (both sides), broken in / out, corner (the chords), scale_velocity (both sides of the scale curve)
+    i = tour_index(lambda k: "velocity" in k)
+    for side in one_sided(curve, i):
+        assert np.abs(side - animation.keys[i].in_velocity).max() <= FIELD_TOL
+    i = tour_index(lambda k: "in_velocity" in k)
+    before, after = one_sided(curve, i)
+    assert np.abs(before - animation.keys[i].in_velocity).max() <= FIELD_TOL
+    assert np.abs(after - animation.keys[i].out_velocity).max() <= FIELD_TOL
+    i = tour_index(lambda k: k.get("tangent") == "corner")
+    before, after = one_sided(curve, i)
+    assert np.abs(before - chord[i - 1]).max() <= FIELD_TOL and np.abs(after - chord[i]).max() <= FIELD_TOL
+    i = tour_index(lambda k: "scale_velocity" in k)
+    for side in one_sided(scale_curve, i):
+        assert np.abs(side - animation.keys[i].scale_velocity).max() <= FIELD_TOL
+    # clamped at the y extreme: no overshoot past the key (the same keys without clamping overshoot)
+    i = tour_index(lambda k: k.get("tangent") == "clamped")
+    t = np.linspace(times[i - 1], times[i + 1], 2001)
+    assert curve.position(t)[:, 1].max() <= loc[i, 1] + FIELD_TOL
+    plain = dataclasses.replace(
+        animation,
+        keys=tuple(dataclasses.replace(k, tangent=None) if j == i else k for j, k in enumerate(animation.keys)),
+    )
+    assert motion.compile(plain).curves["interpolating"].position(t)[:, 1].max() > loc[i, 1] + OVERSHOOT
+    # per-key TCB: 3ds Max's Kochanek-Bartels tangents at that key alone
+    i = tour_index(lambda k: "tension" in k)
+    tension, continuity, bias = animation.keys[i].tcb
+    a, b = loc[i] - loc[i - 1], loc[i + 1] - loc[i]  # both neighbouring segments last 1 s
+    leave = (1 - tension) * ((1 + bias) * (1 + continuity) * a + (1 - bias) * (1 - continuity) * b) / 2
+    arrive = (1 - tension) * ((1 + bias) * (1 - continuity) * a + (1 - bias) * (1 + continuity) * b) / 2
+    before, after = one_sided(curve, i)
+    assert np.abs(before - arrive).max() <= FIELD_TOL and np.abs(after - leave).max() <= FIELD_TOL
+    assert np.linalg.norm(after - before) > KINK_FACTOR * C1_TOL  # continuity 0.3: a kink
+
+
+def test_key_tour_steps_lines_and_easings_are_exact_on_the_samples():
+    animation = load("key_tour")
+    compiled = motion.compile(animation)
+    times, keys = animation.times, animation.keys
+    fine = np.linspace(times[0], times[-1], 29 * 240 + 1)
+    samples = compiled.sample(fine)["interpolating"]
+    segment = np.clip(np.searchsorted(times, fine, side="right") - 1, 0, len(times) - 2)
+    for i, key in enumerate(keys[:-1]):
+        inside = (segment == i) & (fine < times[i + 1])
+        u = (fine[inside] - times[i]) / (times[i + 1] - times[i])
+        p0, p1 = np.array(key.location), np.array(keys[i + 1].location)
+        if key.interpolation == "step":  # the whole pose holds
+            assert np.all(samples.location[inside] == p0) and np.all(samples.scale[inside] == np.array(key.scale))
+            assert rotations.angle_between(samples.rotation[inside], np.array(key.rotation)).max() <= KEY_TOL
+        elif key.interpolation == "linear":  # straight, re-timed by the segment's easing (Blender's formulas)
+            progress = (key.easing or animation.easing)(u)
+            want = p0 + (p1 - p0) * progress[:, None]
+            assert np.abs(samples.location[inside] - want).max() <= FIELD_TOL, key.easing
+    # back_out runs past its end key: along the path and in the turn (slerp overshoots too)
+    i = tour_index(lambda k: isinstance(k.get("easing"), dict) and k["easing"]["kind"] == "back_out")
+    inside = (segment == i) & (fine < times[i + 1])
+    assert samples.location[inside, 2].max() > keys[i + 1].location[2] + OVERSHOOT
+    turned = rotations.angle_between(samples.rotation[inside], np.array(keys[i].rotation))
+    assert (
+        np.degrees(turned.max())
+        > np.degrees(rotations.angle_between(np.array(keys[i].rotation), np.array(keys[i + 1].rotation))) + 1
+    )
