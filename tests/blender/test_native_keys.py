@@ -479,3 +479,49 @@ def test_bulk_write_of_many_keys_is_fast(scene, new_object):
         per_frame=3,
     )
     assert_evaluates(fcurves, channel, window[(window >= channel.chain.times[0] * FPS)])
+
+
+#: key_tour's values reach a few metres: Blender's float32 keys and evaluation keep them to this (absolute).
+TOUR_TOL = 1e-5
+#: Sub-samples per frame where the native channels must still be the core's curve.
+TOUR_OVERSAMPLE = 10
+#: Inside an elastic segment Blender computes the sine's argument in float32, an error that grows with the waves per
+#: segment (1.5e-5 here on a 3 m change with period 0.25): float32's own rounding, the limit the README states.
+ELASTIC_FLOAT32_TOL = 3e-5
+
+
+def test_key_tour_bakes_natively_and_plays_the_core_at_every_frame_and_between(scene):
+    """The preset that uses every per-key field once: in exact key mode Blender's evaluation of the baked F-curves is
+    the core's samples at every frame (all channels), and between frames (10x the rate) for the native ones."""
+    from canned_animations.core import animation as core_animation
+
+    animation = core_animation.load(core_animation.shipped_presets_dir() / "key_tour.json")
+    motion = core_motion.compile(animation)
+    result = bake.bake_animation(motion, scene=scene, key_mode="exact")
+    native = motion.native_channels("interpolating")
+    assert native["location"] is not None and native["scale"] is not None
+    kinds = set(native["location"].kinds)
+    assert {"curve", "linear", "step", "eased"} <= kinds
+    action = result.actions["interpolating"]
+    obj = result.object
+    samples = result.samples["interpolating"]
+    for data_path, values in (("location", samples.location), ("scale", samples.scale)):
+        got = blender_values(curves_of(action, obj, data_path), samples.frame.astype(float))
+        np.testing.assert_allclose(got, values, atol=TOUR_TOL, rtol=0, err_msg=data_path)
+    quats = blender_values(curves_of(action, obj, "rotation_quaternion"), samples.frame.astype(float))
+    np.testing.assert_allclose(np.abs(np.sum(quats * samples.rotation, axis=1)), 1.0, atol=TOUR_TOL)
+    # between frames: the native channels are the curve itself, not its chords
+    fine = np.arange(samples.frame[0] * TOUR_OVERSAMPLE, samples.frame[-1] * TOUR_OVERSAMPLE + 1) / TOUR_OVERSAMPLE
+    times = fine / animation.fps
+    step_ends = animation.times[1:][np.array([k.segment == "step" for k in animation.keys[:-1]])]
+    near_jump = np.min(np.abs(times[:, None] - step_ends[None, :]), axis=1) * animation.fps < KEY_SNAP
+    times, fine = times[~near_jump], fine[~near_jump]
+    between = core_motion.compile(animation).sample(times)["interpolating"]
+    segment = np.clip(np.searchsorted(animation.times, times, side="right") - 1, 0, len(animation.keys) - 2)
+    elastic = np.array([(k.easing is not None and k.easing.family == "elastic") for k in animation.keys[:-1]])[segment]
+    tolerance = np.where(elastic, ELASTIC_FLOAT32_TOL, TOUR_TOL)[:, None]
+    for data_path, values in (("location", between.location), ("scale", between.scale)):
+        error = np.abs(blender_values(curves_of(action, obj, data_path), fine) - values)
+        assert (error <= tolerance).all(), (
+            f"{data_path} between frames: {error.max():.2e} at {fine[error.argmax() // 3]}"
+        )
