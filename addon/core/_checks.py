@@ -58,7 +58,7 @@ def as_real_array(value, name: str) -> np.ndarray:
         try:
             return arr.astype(np.float64)
         except OverflowError:
-            raise ValueError(f"{name} holds a number too large for float64 (beyond ±1.8e308)") from None
+            raise ValueError(f"{name} must hold numbers within float64 range, got one beyond ±1.8e308") from None
         except (TypeError, ValueError):
             raise TypeError(f"{name} must hold real numbers, got {_first_non_real(arr)}") from None
     what = {"U": "strings", "S": "bytes", "c": "complex numbers"}.get(kind, f"dtype {arr.dtype}")

@@ -14,6 +14,7 @@ finite input never gives NaN / inf, at any order (a derivative too large for flo
 
 from __future__ import annotations
 
+from functools import lru_cache
 from math import comb, log
 
 import numpy as np
@@ -74,8 +75,9 @@ def _as_count(value, name: str, *, minimum: int) -> int:
 # evaluation
 
 
-# Up to this order the basis is built from binomials and power products (exact binomials up to n = 56, no
-# underflow that matters: a term's product is >= B_i 2^-n, normal for B_i >= 2^-500); above it in log space.
+# Up to this order the basis is built from binomials and power products (bit for bit the earlier results; a term's
+# power product is B_i / C(n, i) >= B_i 2^-n, a normal float64 for every B_i above 2^-890), above it in log space
+# (any order: C(1030, 515) already overflows float64, and C(n, i) 1e10 does from n ~ 1000).
 DIRECT_MAX_ORDER = 128
 _CHUNK = 8192  # samples per block: the basis rows of a block stay in cache (one big array costs page faults)
 # Samples x basis columns per block: two float64 scratch arrays of this many entries (8 MiB each), whatever n.
@@ -91,9 +93,19 @@ def _binomials(n: int) -> np.ndarray:
     return np.array([comb(n, i) for i in range(n + 1)], dtype=np.float64)
 
 
+@lru_cache(maxsize=8)
 def _log_binomials(n: int) -> np.ndarray:
-    """``ln C(n, i)``, i = 0..n, each correctly rounded from the exact integer (no overflow at any n)."""
-    return np.array([log(comb(n, i)) for i in range(n + 1)])
+    """``ln C(n, i)``, i = 0..n (read-only, cached: curves evaluate their order again and again), each the log of the
+    exact integer: ``C(n, i+1) = C(n, i) (n-i) / (i+1)`` in Python ints, half the row, mirrored (O(n^2) bit work,
+    ~10 ms at n = 10,000)."""
+    half = []
+    c = 1
+    for i in range(n // 2 + 1):  # a loop over the basis index, once per order (cached), not per sample
+        half.append(log(c))
+        c = c * (n - i) // (i + 1)
+    out = np.array(half + half[: (n + 1) // 2][::-1])
+    out.flags.writeable = False
+    return out
 
 
 def _block_size(n: int, m: int) -> int:
@@ -169,7 +181,8 @@ def _basis(n: int, t: np.ndarray) -> np.ndarray:
 def bernstein_basis(n: int, t) -> np.ndarray:
     """The Bernstein basis of order ``n``: ``(m, n+1)`` with ``B[k, i] = C(n, i) t_k^i (1 - t_k)^(n - i)``.
 
-    Each row is non-negative and sums to 1 (partition of unity).
+    Each row is non-negative and sums to 1 (partition of unity). Finite at any order (log space above
+    ``DIRECT_MAX_ORDER``); built in blocks of samples, so the temporaries stay bounded (8 MiB) however large n.
     """
     n = _as_count(n, "order n", minimum=1)
     return _basis(n, _as_parameter(t))
@@ -187,7 +200,7 @@ def _bezier(cp: np.ndarray, t: np.ndarray) -> np.ndarray:
     if n <= DIRECT_MAX_ORDER:
         binom = _binomials(n)
         big = float(np.abs(cp).max())
-        if big * binom.max() > _FOLD_MAX:
+        if big > _FOLD_MAX / binom.max():
             e = int(np.frexp(big)[1])
             cp = np.ldexp(cp, -e)
         cp = binom[:, None] * cp
@@ -200,8 +213,9 @@ def bezier(control_points, t) -> np.ndarray:
     """Evaluate the Bezier curve with ``(n+1, d)`` control points at ``t (m,)`` → ``(m, d)``.
 
     Formula: ``P(t) = B(t) @ P`` with ``B`` the Bernstein matrix (see ``bernstein_basis``); exact up to rounding, the
-    same polynomial as ``de_casteljau`` (which it matches to ~1e-15 for n <= 10) at O(m n d) cost. Passes through the
-    first and last control points; C-infinity.
+    same polynomial as ``de_casteljau`` (which it matches to ~1e-15 for n <= 10) at O(m n d) cost. At any order and
+    for any finite control points (to ~1e-14 of their scale at n = 1000; log-space basis above ``DIRECT_MAX_ORDER``).
+    Passes through the first and last control points; C-infinity.
     """
     return _bezier(_as_control_points(control_points), _as_parameter(t))
 

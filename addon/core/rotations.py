@@ -131,6 +131,14 @@ def _norm(a: np.ndarray) -> np.ndarray:
     return np.ldexp(np.linalg.norm(np.ldexp(a, -e), axis=-1, keepdims=True), e)[..., 0]
 
 
+def _direction(a: np.ndarray) -> np.ndarray:
+    """Rows of ``a`` over their norm, computed on the power-of-two-scaled rows (exact for subnormal components too,
+    bit for bit ``a / |a|`` otherwise); zero rows stay zero."""
+    scaled = np.ldexp(a, -_pow2_exponent(a))
+    n = np.linalg.norm(scaled, axis=-1, keepdims=True)
+    return scaled / np.where(n > 0.0, n, 1.0)
+
+
 def _zero_message(name: str) -> str:
     return f"{name}: zero quaternion (norm 0) has no direction / inverse"
 
@@ -249,6 +257,7 @@ def log(q) -> np.ndarray:
 
 
 _LN2 = float(np.log(2.0))
+_TINY = float(np.finfo(np.float64).tiny)  # the smallest normal float64
 
 
 def _log_args(q: np.ndarray, name: str) -> tuple[np.ndarray, np.ndarray]:
@@ -258,7 +267,7 @@ def _log_args(q: np.ndarray, name: str) -> tuple[np.ndarray, np.ndarray]:
     ns = np.linalg.norm(scaled, axis=-1)
     e = e[..., 0]
     n = np.ldexp(ns, e)
-    normal = (n >= np.finfo(np.float64).tiny) & (n < np.inf)
+    normal = (n >= _TINY) & (n < np.inf)
     return scaled, np.where(normal, np.log(np.where(normal, n, 1.0)), np.log(ns) + e * _LN2)
 
 
@@ -266,13 +275,17 @@ def _log(q: np.ndarray, log_n) -> np.ndarray:
     """``ln q`` given ``log_n = ln|q|`` (0 for unit q); q's components must be of moderate size (unit or scaled)."""
     s = q[..., 0]
     v = q[..., 1:]
-    r = np.linalg.norm(v, axis=-1)
+    r = _norm(v)  # scaled: v may be tiny next to s (its squares would underflow)
     alpha = np.arctan2(r, s)
     # α/|v|, with its r -> 0 limit 1/s for s > 0 (the 0/0 case); the s < 0, r = 0 branch is handled below.
     safe_r = np.where(r > 0.0, r, 1.0)
-    scale = np.where(r > 0.0, alpha / safe_r, 1.0 / np.where(s > 0.0, s, 1.0))
     log_n = np.broadcast_to(log_n, s.shape)
-    out = np.concatenate((log_n[..., None], scale[..., None] * v), axis=-1)
+    with np.errstate(over="ignore", invalid="ignore"):  # α/|v| for a subnormal |v|: those rows are redone below
+        scale = np.where(r > 0.0, alpha / safe_r, 1.0 / np.where(s > 0.0, s, 1.0))
+        out = np.concatenate((log_n[..., None], scale[..., None] * v), axis=-1)
+    subnormal = (r > 0.0) & (r < _TINY)  # α times the direction of v instead (v scaled first: no overflow)
+    if np.any(subnormal):
+        out[subnormal, 1:] = alpha[subnormal, None] * _direction(v[subnormal])
     neg_real = (r == 0.0) & (s < 0.0)
     if np.any(neg_real):
         out[neg_real, 1] = np.pi
@@ -307,9 +320,9 @@ def to_axis_angle(q) -> tuple[np.ndarray, np.ndarray]:
     q, _ = _pow2_scaled(_as_quat(q), _zero_message("q"))  # the axis and angle are scale-invariant
     sgn = np.where(q[..., 0] < 0.0, -1.0, 1.0)
     v = sgn[..., None] * q[..., 1:]
-    r = np.linalg.norm(v, axis=-1)
+    r = _norm(v)  # scaled: v may be tiny next to s (its squares would underflow)
     angle = 2.0 * np.arctan2(r, np.abs(q[..., 0]))
-    axis = np.where(r[..., None] > 0.0, v / np.where(r > 0.0, r, 1.0)[..., None], np.array([0.0, 1.0, 0.0]))
+    axis = np.where(r[..., None] > 0.0, _direction(v), np.array([0.0, 1.0, 0.0]))
     return axis, angle
 
 
@@ -347,7 +360,7 @@ def from_matrix(m) -> np.ndarray:
         raise ValueError(f"m: expected shape (..., 3, 3) rotation matrices, got shape {m.shape}")
     e = _pow2_exponent(m, axis=(-2, -1))
     if np.any(e > _MATRIX_MAX_EXPONENT):
-        raise ValueError("m: entries above 1e299 in magnitude (a rotation matrix has entries in [-1, 1])")
+        raise ValueError("m: entries of magnitude 6.7e299 (2^996) or more (a rotation matrix has entries in [-1, 1])")
     if np.any(np.linalg.det(np.ldexp(m, -e)) <= 0.0):  # the sign of det, without overflow (det(2^-e m) = 2^-3e det m)
         raise ValueError("m: not a rotation matrix (determinant <= 0)")
     q = _unit(_shepperd(m), "m: not a rotation matrix")

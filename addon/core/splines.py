@@ -25,7 +25,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ._checks import SampleMessages, as_samples
+from ._checks import SampleMessages, as_real_array, as_samples
 from .bezier import _as_control_points, _bezier, elevate, hodograph
 
 __all__ = [
@@ -212,9 +212,12 @@ class CubicBezierChain(_Derivatives):
         h = np.diff(times)[:, None]
         p0, p1, p2, p3 = cp[:, 0], cp[:, 1], cp[:, 2], cp[:, 3]
         # power coefficients in local seconds: a_j / h^j with a the power form in u
-        coeffs = np.stack(
-            [p0, 3.0 * (p1 - p0) / h, 3.0 * (p0 - 2.0 * p1 + p2) / h**2, (p3 - p0 + 3.0 * (p1 - p2)) / h**3]
-        )
+        with np.errstate(over="ignore", invalid="ignore"):  # reported below, as a ValueError
+            coeffs = np.stack(
+                [p0, 3.0 * (p1 - p0) / h, 3.0 * (p0 - 2.0 * p1 + p2) / h**2, (p3 - p0 + 3.0 * (p1 - p2)) / h**3]
+            )
+        if not np.all(np.isfinite(coeffs)):
+            raise ValueError("control points too large for their time spans: the polynomial coefficients overflow")
         # derivative k: sum_j j!/(j-k)! c_j s^(j-k); stored highest power first, (K, 4-k, d), for Horner
         poly = []
         for k in range(4):
@@ -335,7 +338,10 @@ class BezierCurve(_Derivatives):
         t = _wrap_or_clamp(_as_times(t), self.t0, self.t1, self.closed)
         span = self.t1 - self.t0
         u = np.clip((t - self.t0) / span, 0.0, 1.0)
-        q = hodograph(self.control_points, order=k) / span**k
+        with np.errstate(over="ignore"):  # reported below, as a ValueError
+            q = hodograph(self.control_points, order=k) / span**k
+        if not np.all(np.isfinite(q)):
+            raise ValueError(f"derivative {k} overflows float64 (control points too large for the time span)")
         if q.shape[0] == 1:
             return np.repeat(q, u.shape[0], axis=0)
         return _bezier(q, u)
@@ -358,9 +364,9 @@ def _scale(a: np.ndarray) -> float:
 
 
 def _keys(times, points, closed: bool) -> tuple[np.ndarray, np.ndarray]:
-    """Checked ``times (n,)`` and ``points (n, d)``."""
-    times = np.asarray(times, dtype=np.float64)
-    points = np.asarray(points, dtype=np.float64)
+    """Checked ``times (n,)`` and ``points (n, d)`` (TypeError for non-numeric input)."""
+    times = as_real_array(times, "times")
+    points = as_real_array(points, "points")
     if times.ndim != 1:
         raise ValueError(f"times must be a 1-D array, got shape {times.shape}")
     if points.ndim != 2 or points.shape[1] == 0:
@@ -390,6 +396,8 @@ def _option(value, name: str) -> float:
         x = float(value)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a number, got {value!r}") from None
+    except OverflowError:  # a huge int
+        raise ValueError(f"{name} must be finite, got an integer beyond float64") from None
     if not math.isfinite(x):
         raise ValueError(f"{name} must be finite, got {x}")
     return x
@@ -399,6 +407,8 @@ def _hermite_chain(times, points, m_out, m_in, *, closed: bool, family: str) -> 
     """Pieces ``P_i, P_i + m_out_i h/3, P_{i+1} - m_in_{i+1} h/3, P_{i+1}``; ``m_out``/``m_in`` are ``(n, d)``."""
     h = np.diff(times)[:, None]
     cp = np.stack([points[:-1], points[:-1] + m_out[:-1] * h / 3.0, points[1:] - m_in[1:] * h / 3.0, points[1:]], 1)
+    if not np.all(np.isfinite(cp)):
+        raise ValueError("points too large for float64: the tangents overflow (coordinates near 1e308)")
     if closed:
         cp[-1, 3] = cp[0, 0]  # the seam key is the first key, exactly
     return CubicBezierChain(times, cp, closed=closed, family=family, passes_through_keys=True)
@@ -592,37 +602,42 @@ def bezier_curve(times, points, *, closed: bool = False) -> BezierCurve:
 _DEGREE = 3
 
 
-def _insert_knot(knots: np.ndarray, cp: np.ndarray, x: float) -> tuple[np.ndarray, np.ndarray]:
-    """Boehm's insertion of knot ``x`` once into a cubic B-spline (the curve is unchanged)."""
-    p = _DEGREE
-    k = int(np.searchsorted(knots, x, side="right")) - 1  # knots[k] <= x < knots[k+1]
-    s = int(np.count_nonzero(knots == x))
-    new = np.empty((cp.shape[0] + 1, cp.shape[1]))
-    new[: k - p + 1] = cp[: k - p + 1]
-    new[k - s + 1 :] = cp[k - s :]
-    i = np.arange(k - p + 1, k - s + 1)
-    a = ((x - knots[i]) / (knots[i + p] - knots[i]))[:, None]
-    new[i] = (1.0 - a) * cp[i - 1] + a * cp[i]
-    return np.insert(knots, k + 1, x), new
+def _affine(a: np.ndarray, b: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """``(1 - w) a + w b`` row-wise, ``w (K,)`` in [0, 1] (exact at w = 0 and 1)."""
+    w = w[:, None]
+    return (1.0 - w) * a + w * b
 
 
 def _bspline_pieces(knots: np.ndarray, cp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Bezier pieces of the cubic B-spline on its domain ``[knots[3], knots[-4]]``: every breakpoint in the domain is
-    raised to multiplicity 3 by knot insertion; then the span ``[x_j, x_{j+1}]`` is the Bezier curve of the 4 control
-    points ending at that span's index. Returns ``(breakpoints (K+1,), control points (K, 4, d))``."""
-    p = _DEGREE
-    lo, hi = knots[p], knots[-p - 1]
-    breaks = np.unique(knots[(knots >= lo) & (knots <= hi)])
-    for x in breaks:  # a loop over knots, each insertion vectorised
-        for _ in range(p - int(np.count_nonzero(knots == x))):
-            knots, cp = _insert_knot(knots, cp, x)
-    last = [int(np.searchsorted(knots, x, side="right")) - 1 for x in breaks[:-1]]  # span index k: knots[k] = x_j
-    pieces = np.stack([cp[k - p : k + 1] for k in last])
-    return breaks, pieces
+    """Bezier pieces of the cubic B-spline with control points ``cp (N, d)`` and knots ``u (N+4,)`` on its domain
+    ``[u_3, u_N]``, all spans at once (linear in N). Returns ``(breakpoints (K+1,), control points (K, 4, d))``.
+
+    Blossoming (de Boor / Boehm): ``P_j = f(u_{j+1}, u_{j+2}, u_{j+3})`` with f symmetric and affine in each argument.
+    On a non-empty span ``[a, b] = [u_k, u_{k+1}]`` the Bezier points are ``f(a,a,a), f(a,a,b), f(a,b,b), f(b,b,b)``:
+    the inner two lie on the leg ``P_{k-2} P_{k-1}`` (``f(a, b, x)``, x from u_{k-1} to u_{k+2}); ``f(u_{k-1}, a, a)``
+    lies on ``P_{k-3} P_{k-2}`` (x from u_{k-2} to b) and ``f(a,a,a)`` between it and ``f(a,a,b)`` (x from u_{k-1}
+    to b); mirrored for the last span's end. Every weight is in [0, 1] and every denominator is at least the span's
+    width, so repeated knots (the clamped ends) need no special case; empty spans are skipped. Consecutive pieces
+    share their end points exactly."""
+    u = knots
+    k = np.arange(_DEGREE, cp.shape[0])
+    k = k[u[k] < u[k + 1]]  # non-empty spans
+    a, b = u[k], u[k + 1]
+    lo, hi = u[k - 1], u[k + 2]
+    inner_a = _affine(cp[k - 2], cp[k - 1], (a - lo) / (hi - lo))  # f(a, a, b)
+    inner_b = _affine(cp[k - 2], cp[k - 1], (b - lo) / (hi - lo))  # f(a, b, b)
+    left = _affine(cp[k - 3], cp[k - 2], (a - u[k - 2]) / (b - u[k - 2]))  # f(u_{k-1}, a, a)
+    start = _affine(left, inner_a, (a - lo) / (b - lo))  # f(a, a, a)
+    j = k[-1]  # the last span's end f(b, b, b), mirrored: f(b, b, u_{j+2}) on P_{j-1} P_j, x from u_j to u_{j+3}
+    right = _affine(cp[j - 1 : j], cp[j : j + 1], (u[j + 1 : j + 2] - u[j]) / (u[j + 3] - u[j]))
+    last = _affine(inner_b[-1:], right, (u[j + 1 : j + 2] - u[j]) / (u[j + 2] - u[j]))
+    end = np.concatenate([start[1:], last])
+    return np.append(a, b[-1]), np.stack([start, inner_a, inner_b, end], axis=1)
 
 
 def bspline(times, points, *, closed: bool = False) -> CubicBezierChain:
-    """Cubic B-spline with the keys as control points, in time; C2; returned as Bezier pieces (knot insertion).
+    """Cubic B-spline with the keys as control points, in time; C2; returned as Bezier pieces (by blossoming, linear in
+    the number of keys: 200,000 keys build in a fraction of a second).
 
     Open (clamped): knots ``t_0`` x4, interior knots by averaging, ``u_{j+3} = (t_j + t_{j+1} + t_{j+2}) / 3`` for
     j = 1..n-4, ``t_{n-1}`` x4; starts at the first key and ends at the last, the pieces span the distinct knots.

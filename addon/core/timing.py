@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._checks import SampleMessages, as_samples
+from ._checks import SampleMessages, as_real_array, as_samples
 
 __all__ = ["EASINGS", "arc_length", "constant_speed_times", "ease", "retime_segments"]
 
@@ -17,8 +17,20 @@ EASINGS = ("linear", "ease_in", "ease_out", "ease_in_out", "smoothstep")
 _GAUSS_POINTS = 16  # Gauss-Legendre nodes per sub-interval (exact for polynomials of degree 31)
 _GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(_GAUSS_POINTS)
 _START_SUBDIVISIONS = 4  # sub-intervals per piece before refinement
-_MAX_SUBDIVISIONS = 4096  # refinement stops here (a cusp makes the speed non-smooth: convergence is then slow)
-_LENGTH_RTOL = 1e-13  # refine the length table until two levels agree to this, relative
+_MAX_HALVINGS = 60  # rounds of halving the length table's unconverged cells (only cells at a cusp get that far)
+_LENGTH_RTOL = 1e-13  # refine each length-table cell until its halves agree to its share of this, relative
+_EPS = float(np.finfo(np.float64).eps)
+# Rounding floors. A time t is only known to eps |t|: moving the 16 nodes of a cell by that much changes its
+# Gauss-Legendre value by up to (max - min node speed) eps |t| / 2 (so a cell against its two halves by twice that),
+# and evaluating the speed adds ~eps h max speed; a table point is only worth speed eps |t|. Without these floors a
+# curve far from t = 0 with short keys (t ~ 1e6 s, 1e-4 s spacing) refines forever. Factors:
+_NODE_NOISE = 2.0  # on spread * eps |t|
+_EVAL_NOISE = 16.0  # on eps h max speed
+_GRID_NOISE = 16.0  # on speed * eps |t| (the constant-speed table)
+# The length table checks at most this many cells per starting cell, and at least _MIN_BUDGET in all (a single
+# high-order Bezier starts with 4): a safety net on the floors.
+_MAX_NEW_CELLS, _MIN_BUDGET = 64, 1 << 14
+_CELL_BLOCK = 1 << 16  # intervals per velocity call (16 nodes each): bounded temporaries for long curves
 _TIME_TOLERANCE = 1e-9  # t this far outside the span is clamped (frame / fps rounding), further is an error
 _ROUNDING = 64 * np.finfo(np.float64).eps  # S itself carries this relative rounding: no use iterating below it
 _NEWTON_MAX_STEPS = 60  # safeguarded Newton / bisection steps on a cubic; Newton converges in a handful
@@ -52,7 +64,7 @@ def ease(u, kind: str) -> np.ndarray:
     (C1); ``smoothstep`` 3u² − 2u³.
     """
     kind = _check_kind(kind)
-    u = np.asarray(u, dtype=np.float64)
+    u = as_real_array(u, "u")
     if not np.all(np.isfinite(u)):
         raise ValueError("u contains NaN or inf")
     if u.size and (u.min() < 0.0 or u.max() > 1.0):
@@ -69,6 +81,14 @@ _TIMES_MESSAGES = SampleMessages(
 
 def _as_times(t, name: str = "t") -> np.ndarray:
     return as_samples(t, _TIMES_MESSAGES, name)
+
+
+def _as_scalar(value, name: str) -> float:
+    """A real scalar (TypeError for non-numeric input, ValueError for arrays or numbers beyond float64)."""
+    arr = as_real_array(value, name)
+    if arr.ndim != 0:
+        raise ValueError(f"{name} must be a scalar, got shape {arr.shape}")
+    return float(arr)
 
 
 def _into_span(t: np.ndarray, start: float, end: float, closed: bool) -> np.ndarray:
@@ -115,11 +135,32 @@ def retime_segments(t, times, easings) -> np.ndarray:
 
 
 def _speed_integrals(curve, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """∫ |P'(t)| dt over each ``[lo_k, hi_k]`` by 16-point Gauss-Legendre, all intervals in one ``velocity`` call."""
-    half = 0.5 * (hi - lo)
-    nodes = (0.5 * (hi + lo))[:, None] + half[:, None] * _GAUSS_X
-    speed = np.linalg.norm(curve.velocity(nodes.ravel()), axis=1).reshape(nodes.shape)
-    return half * (speed @ _GAUSS_W)
+    """``(3, K)``: ∫ |P'(t)| dt over each ``[lo_k, hi_k]`` by 16-point Gauss-Legendre, and the largest and smallest
+    node speed of each; one ``velocity`` call per block of ``_CELL_BLOCK`` intervals."""
+    out = np.empty((3, lo.size))
+    for a in range(0, lo.size, _CELL_BLOCK):  # a loop over blocks of intervals, each vectorised
+        b = a + _CELL_BLOCK
+        half = 0.5 * (hi[a:b] - lo[a:b])
+        nodes = (0.5 * (hi[a:b] + lo[a:b]))[:, None] + half[:, None] * _GAUSS_X
+        speed = np.linalg.norm(curve.velocity(nodes.ravel()), axis=1).reshape(nodes.shape)
+        out[0, a:b] = half * (speed @ _GAUSS_W)
+        out[1, a:b] = speed.max(axis=1)
+        out[2, a:b] = speed.min(axis=1)
+    return out
+
+
+def _time_rounding(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """How precisely times in ``[lo, hi]`` are represented: eps times their magnitude."""
+    return _EPS * np.maximum(np.abs(lo), np.abs(hi))
+
+
+def _split(grid: np.ndarray, values: np.ndarray, cells: np.ndarray, mid: np.ndarray, halves):
+    """Halve ``cells`` (ascending indices) at ``mid``; ``values`` (one per cell) get ``halves = (first, second)``.
+    Returns the new grid, values and the index of each first half."""
+    values = np.insert(values, cells + 1, halves[1])
+    first = cells + np.arange(cells.size)  # the first halves' indices after the insertions
+    values[first] = halves[0]
+    return np.insert(grid, cells + 1, mid), values, first
 
 
 def _span(curve) -> tuple[float, float]:
@@ -138,30 +179,52 @@ def _grid(curve, t0: float, t1: float, subdivisions: int) -> np.ndarray:
 
 
 def _length_table(curve, t0: float, t1: float) -> tuple[np.ndarray, np.ndarray]:
-    """Grid ``g`` and cumulative arc length ``cum`` (cum[0] = 0) on it; the grid is refined (doubling the
-    sub-intervals per piece) until the total length changes by less than ``_LENGTH_RTOL`` relative."""
-    subdivisions = _START_SUBDIVISIONS
-    grid = _grid(curve, t0, t1, subdivisions)
-    parts = _speed_integrals(curve, grid[:-1], grid[1:])
-    while subdivisions < _MAX_SUBDIVISIONS:
-        finer = _grid(curve, t0, t1, 2 * subdivisions)
-        finer_parts = _speed_integrals(curve, finer[:-1], finer[1:])
-        done = abs(finer_parts.sum() - parts.sum()) <= _LENGTH_RTOL * max(finer_parts.sum(), 1e-300)
-        grid, parts, subdivisions = finer, finer_parts, 2 * subdivisions
-        if done:
+    """Grid ``g`` and cumulative arc length ``cum`` (cum[0] = 0) on it, refined locally: every cell still to check
+    is halved (``_halves``); where its value and its halves' sum differ by more than the cell's share of
+    ``_LENGTH_RTOL`` (``rtol L h / span``, or the rounding floor when larger) the halves are checked next round.
+    Refinement also stops once a round changes the total by less than ``_LENGTH_RTOL`` relative (the old global
+    rule: evaluation noise, e.g. of a high-order Bezier, averages out in the total but not per cell). Smooth pieces
+    settle after one round; a cusp refines only its own cells, so the work is linear in the number of pieces."""
+    grid = _grid(curve, t0, t1, _START_SUBDIVISIONS)
+    parts = _speed_integrals(curve, grid[:-1], grid[1:])[0]
+    todo = np.arange(parts.size)
+    budget = max(_MAX_NEW_CELLS * parts.size, _MIN_BUDGET)
+    for _ in range(_MAX_HALVINGS):
+        budget -= todo.size
+        if todo.size == 0 or budget < 0:
+            break
+        lo, hi, whole, total = grid[todo], grid[todo + 1], parts[todo], parts.sum()
+        mid, left, right, failing = _halves(curve, lo, hi, whole, _LENGTH_RTOL * total / (t1 - t0))
+        grid, parts, first = _split(grid, parts, todo, mid, (left, right))
+        todo = np.stack([first[failing], first[failing] + 1], axis=1).ravel()
+        if abs(float((left + right - whole).sum())) <= _LENGTH_RTOL * total:
             break
     return grid, np.concatenate([[0.0], np.cumsum(parts)])
+
+
+def _halves(curve, lo: np.ndarray, hi: np.ndarray, whole: np.ndarray, rate: float):
+    """``(mid, left, right, failing)`` for cells ``[lo, hi]`` with Gauss-Legendre values ``whole``: the halves'
+    values, and where they miss ``whole`` by more than ``rate h`` or the rounding floor (``_NODE_NOISE``,
+    ``_EVAL_NOISE``), whichever is larger."""
+    mid = 0.5 * (lo + hi)
+    left, right = _speed_integrals(curve, lo, mid), _speed_integrals(curve, mid, hi)
+    vmax = np.maximum(left[1], right[1])
+    spread = vmax - np.minimum(left[2], right[2])
+    floor = _NODE_NOISE * spread * _time_rounding(lo, hi) + _EVAL_NOISE * vmax * (hi - lo) * _EPS
+    failing = np.abs(left[0] + right[0] - whole) > np.maximum(rate * (hi - lo), floor)
+    return mid, left[0], right[0], failing
 
 
 def arc_length(curve, t0=None, t1=None) -> float:
     """Length of the curve between times ``t0`` and ``t1`` (default: its whole span), ``∫ |P'(t)| dt``.
 
-    Gauss-Legendre (16 nodes) on every piece, the pieces subdivided until two refinements agree to ~1e-13 relative
-    (smooth speed converges fast; a cusp, where the speed touches 0, converges slower).
+    Gauss-Legendre (16 nodes) on every piece, each piece's cells halved until their halves agree to their share of
+    ~1e-13 relative (smooth speed converges at once; a cusp, where the speed touches 0, refines only its own cells).
+    Far from t = 0 the time's own rounding (speed * eps |t|) bounds the accuracy instead.
     """
     start, end = _span(curve)
-    t0 = start if t0 is None else float(t0)
-    t1 = end if t1 is None else float(t1)
+    t0 = start if t0 is None else _as_scalar(t0, "t0")
+    t1 = end if t1 is None else _as_scalar(t1, "t1")
     for name, value in (("t0", t0), ("t1", t1)):
         if not np.isfinite(value):
             raise ValueError(f"{name} must be finite, got {value}")
@@ -178,23 +241,26 @@ def arc_length(curve, t0=None, t1=None) -> float:
 def _hermite_table(curve, start: float, end: float, limit: float):
     """Grid ``g``, cumulative length ``cum`` and speed ``v`` at the grid, refined until the cubic Hermite model of
     the arc length on every cell (values ``cum``, slopes ``v``) is within ``limit`` of the Gauss-Legendre length at
-    the cell's midpoint (the Hermite error, h^4 max|S^(4)| / 384, peaks there); failing cells are halved, all at
-    once per round."""
+    the cell's midpoint (the Hermite error, h^4 max|S^(4)| / 384, peaks there), or within the rounding floor
+    ``_GRID_NOISE * speed * eps |t|`` when that is larger; failing cells are halved, all at once per round, and only the
+    new halves are checked again."""
     grid, cum = _length_table(curve, start, end)
     parts = np.diff(cum)
     speed = np.linalg.norm(curve.velocity(grid), axis=1)
+    todo = np.arange(parts.size)
     for _ in range(_MAX_REFINEMENTS):
-        lo, hi = grid[:-1], grid[1:]
+        lo, hi = grid[todo], grid[todo + 1]
         mid = 0.5 * (lo + hi)
         left = _speed_integrals(curve, lo, mid)
-        model = 0.5 * parts + (hi - lo) * (speed[:-1] - speed[1:]) / 8.0
-        bad = np.flatnonzero(np.abs(left - model) > limit)
-        if bad.size == 0:
+        model = 0.5 * parts[todo] + (hi - lo) * (speed[todo] - speed[todo + 1]) / 8.0
+        vmax = np.maximum(np.maximum(speed[todo], speed[todo + 1]), left[1])
+        bad = np.abs(left[0] - model) > np.maximum(limit, _GRID_NOISE * vmax * _time_rounding(lo, hi))
+        cells = todo[bad]
+        if cells.size == 0:
             break
-        parts = np.insert(parts, bad + 1, parts[bad] - left[bad])
-        parts[bad + np.arange(bad.size)] = left[bad]  # each bad cell's first half, at its shifted index
-        grid = np.insert(grid, bad + 1, mid[bad])
-        speed = np.insert(speed, bad + 1, np.linalg.norm(curve.velocity(mid[bad]), axis=1))
+        grid, parts, first = _split(grid, parts, cells, mid[bad], (left[0][bad], parts[cells] - left[0][bad]))
+        speed = np.insert(speed, cells + 1, np.linalg.norm(curve.velocity(mid[bad]), axis=1))
+        todo = np.stack([first, first + 1], axis=1).ravel()
     return grid, np.concatenate([[0.0], np.cumsum(parts)]), speed
 
 
@@ -203,7 +269,8 @@ def constant_speed_times(curve, t, *, tol: float = 1e-6) -> np.ndarray:
     where ``S`` is the arc length from the span start ``a`` and ``L`` the length over ``[a, b]``; so
     ``curve.position(constant_speed_times(curve, t))`` moves at the constant speed ``L / (b - a)``.
 
-    Accurate to ``tol`` relative: ``|S(t') - target| <= tol L``. Inversion, vectorised over all samples: a dense
+    Accurate to ``tol`` relative: ``|S(t') - target| <= tol L`` (or to the times' own rounding, ``speed * eps |t|``,
+    where that is larger: keys 1e-4 s apart near t = 1e6 s). Inversion, vectorised over all samples: a dense
     cumulative length table whose cubic Hermite model of S on each cell, in r = (t' - g_j) / h,
     ``S_j + dS (3r^2 - 2r^3) + h v_j (r^3 - 2r^2 + r) + h v_{j+1} (r^3 - r^2)``, is within ``tol L / 100`` of the
     true length (``_hermite_table``); each target is located by ``searchsorted`` and solved by safeguarded Newton
@@ -211,7 +278,7 @@ def constant_speed_times(curve, t, *, tol: float = 1e-6) -> np.ndarray:
     sample. Closed curves wrap ``t`` into the period first (the end of a period stays the end). A curve of zero
     length returns ``t`` unchanged.
     """
-    tol = float(tol)
+    tol = _as_scalar(tol, "tol")
     if not np.isfinite(tol) or tol <= 0:
         raise ValueError(f"tol must be a positive finite number, got {tol}")
     start, end = _span(curve)

@@ -245,14 +245,20 @@ def _draw_controls(draw, keys: list[dict], *, interpolating: str, easing, consta
             if kind is not None:
                 key["interpolation"] = kind
         velocity_ok = interpolating != "natural" and not constant_speed and at_rest
+        # a linear or step segment keeps its chord: no velocity on that side of a key
+        curve_sides = [
+            side
+            for side, segment in (("in_velocity", i - 1), ("out_velocity", i))
+            if not 0 <= segment < len(keys) - 1 or keys[segment].get("interpolation", "curve") == "curve"
+        ]
         shape = draw(st.sampled_from(["none", "tangent", "velocity", "broken"]))
         if shape == "tangent":
             tangents = ["auto"] if interpolating in ("natural", "monotone") else list(anim.TANGENTS)
             key["tangent"] = draw(st.sampled_from(tangents))
-        elif shape == "velocity" and velocity_ok:
+        elif shape == "velocity" and velocity_ok and len(curve_sides) == 2:
             key["velocity"] = draw(_vector(VELOCITY))
-        elif shape == "broken" and velocity_ok:
-            sides = draw(st.sampled_from([("in_velocity",), ("out_velocity",), ("in_velocity", "out_velocity")]))
+        elif shape == "broken" and velocity_ok and curve_sides:
+            sides = draw(st.sampled_from([(side,) for side in curve_sides] + [tuple(curve_sides)]))
             key.update({side: draw(_vector(VELOCITY)) for side in sides})
         if at_rest and draw(st.booleans()):
             key["scale_velocity"] = draw(_vector(VELOCITY))
@@ -580,7 +586,7 @@ if 2 in VERSIONS:
         "back": lambda p: any("back" in str(k.get("easing")) for k in p["keys"]),
         "bounce": lambda p: any("bounce" in str(k.get("easing")) for k in p["keys"]),
     }
-COVERAGE_EXAMPLES = 300
+COVERAGE_EXAMPLES = 600
 
 
 def test_the_strategy_reaches_the_edges():
