@@ -88,6 +88,8 @@ def bake_animation(
         native = _native_channels(motion, variant, fps) if key_mode == "exact" else {}
         fallback[variant] = [f"{variant}.{channel}" for channel, value in native.items() if value is None]
         total += keys.write_samples(action, obj, samples[variant], key_mode=key_mode, native=native, fps=fps)
+        if animation.loop_mode == "cycle":
+            _cycle_endlessly(action, obj)
         actions[variant] = action
     actions = {variant: actions[variant] for variant in core_animation.VARIANTS}
     _remove_our_tracks(obj)  # after set_playing the other variant's track may exist: a bake always starts clean
@@ -118,6 +120,14 @@ def _native_channels(motion: core_motion.Motion, variant: str, fps: float) -> di
         name: None if channel is None or keys.native_problem(channel, fps, name) else channel
         for name, channel in motion.native_channels(variant).items()
     }
+
+
+def _cycle_endlessly(action: bpy.types.Action, obj: bpy.types.Object) -> None:
+    """A Cycles modifier on every F-curve: the loop plays on past the baked cycles on the timeline (the keys' range
+    repeats, and a loop's last key is its seam, so the seam is exact). Exporters sample the baked range only."""
+    for fcurve in compat.action_fcurves(action, obj):
+        if not any(m.type == "CYCLES" for m in fcurve.modifiers):
+            fcurve.modifiers.new("CYCLES")
 
 
 def _ensure_action(name: str, variant: str, animation) -> bpy.types.Action:

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from . import easing as easings
-from . import limits, rotations, splines
+from . import limits, path_frames, rotations, splines
 from .fileio import write_text_atomic
 
 FORMAT = "canned-animation"
@@ -38,6 +38,11 @@ SEGMENT_KINDS = ("curve", "linear", "step")
 TANGENTS = ("auto", "clamped", "corner")
 TCB = ("tension", "continuity", "bias")
 VELOCITY_FIELDS = ("velocity", "in_velocity", "out_velocity")
+#: How the clip repeats (version 2 adds all but none / cycle): cycle is the closed path (``"loop": true``).
+LOOP_MODES = ("none", "cycle", "ping_pong", "offset")
+#: Rotation modes: the key interpolations of core.rotations, and follow_path (version 2: see core.path_frames).
+ROTATION_MODES = (*rotations.ROTATION_MODES, "follow_path")
+PATH_FRAME_FIELDS = ("forward_axis", "up", "frame", "bank", "max_bank", "offset_interpolation")
 NAME_PATTERN = re.compile(r"[a-z0-9_]+")
 # Blender names are at most 63 bytes: the longest one made from a name is "<name>.approximating".
 NAME_MAX = 63 - len(".approximating")
@@ -117,6 +122,9 @@ class Animation:
     rotation_mode: str = "slerp"
     euler_order: str = "XYZ"
     easing: easings.Easing = easings.LINEAR
+    loop_mode: str = "none"  # none, cycle (the closed path: loop is True), ping_pong, offset
+    repeat: int = 1  # cycles baked (ping_pong: each forward and back)
+    path_frame: path_frames.PathFrame | None = None  # with rotation_mode follow_path
     source: str = "<memory>"
 
     @property
@@ -138,8 +146,19 @@ class Animation:
         return [k.easing or self.easing for k in self.keys[:-1]]
 
     def uses_version_2(self) -> bool:
-        v2_family = self.interpolating == "monotone"
-        return v2_family or not self.easing.is_v1 or any(k.uses_version_2() for k in self.keys)
+        v2_top = self.interpolating == "monotone" or self.loop_mode in ("ping_pong", "offset") or self.repeat != 1
+        v2_top = v2_top or self.rotation_mode == "follow_path"
+        return v2_top or not self.easing.is_v1 or any(k.uses_version_2() for k in self.keys)
+
+    @property
+    def cycles(self) -> int:
+        """How many times the keys' span plays in the clip (ping_pong: there and back count as two)."""
+        return {"none": 1, "cycle": self.repeat, "offset": self.repeat, "ping_pong": 2 * self.repeat}[self.loop_mode]
+
+    @property
+    def clip_end(self) -> float:
+        """The time the clip ends: the last key's for a single pass, else after every cycle."""
+        return self.keys[0].time + self.cycles * self.duration
 
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -239,7 +258,7 @@ def from_dict(data: Any, *, source: str = "<memory>") -> Animation:
         top,
         "",
         required={"format", "version", "name", "keys"},
-        optional={"description", "avatar", "fps", "loop", "position", "rotation", "timing"},
+        optional={"description", "avatar", "fps", "loop", "repeat", "position", "rotation", "timing"},
     )
     if top["format"] != FORMAT:
         v.fail("format", f"must be {FORMAT!r}, got {top['format']!r}")
@@ -264,7 +283,8 @@ def from_dict(data: Any, *, source: str = "<memory>") -> Animation:
     size = v.within(avatar.get("size", 1.0), "avatar.size", limits.MIN_AVATAR_SIZE, limits.MAX_AVATAR_SIZE, " m")
 
     fps = v.within(top.get("fps", DEFAULTS["fps"]), "fps", limits.MIN_FPS, limits.MAX_FPS, " fps")
-    loop = v.boolean(top.get("loop", False), "loop")
+    loop_mode, repeat = _loop_mode(v, top)
+    loop = loop_mode == "cycle"
 
     position = v.mapping(top.get("position", {}), "position")
     v.allowed(position, "position", optional={"interpolating", "approximating", "options", "constant_speed"})
@@ -292,9 +312,12 @@ def from_dict(data: Any, *, source: str = "<memory>") -> Animation:
     constant_speed = v.boolean(position.get("constant_speed", False), "position.constant_speed")
 
     rotation = v.mapping(top.get("rotation", {}), "rotation")
-    v.allowed(rotation, "rotation", optional={"interpolation", "euler_order"})
-    rotation_mode = v.choice(rotation.get("interpolation", "slerp"), "rotation.interpolation", rotations.ROTATION_MODES)
+    v.allowed(rotation, "rotation", optional={"interpolation", "euler_order", *PATH_FRAME_FIELDS})
+    rotation_mode = v.choice(rotation.get("interpolation", "slerp"), "rotation.interpolation", ROTATION_MODES)
     euler_order = v.choice(rotation.get("euler_order", "XYZ"), "rotation.euler_order", EULER_ORDERS)
+    path_frame = _path_frame(v, rotation, rotation_mode)
+    if rotation_mode == "follow_path" and loop_mode == "ping_pong":
+        v.fail("loop", "ping_pong with follow_path would turn the avatar round in one frame at each end; use cycle")
 
     timing_spec = v.mapping(top.get("timing", {}), "timing")
     v.allowed(timing_spec, "timing", optional={"easing"})
@@ -324,7 +347,11 @@ def from_dict(data: Any, *, source: str = "<memory>") -> Animation:
             v.fail("keys", f"a loop needs at least 3 keys (the last one is the seam), got {len(keys)}")
         _check_seam(v, keys)
         keys[-1] = _seam_key(keys[0], keys[-1])
+    if loop_mode != "none":
         _check_whole_frames(v, keys, fps)
+        _check_clip_frames(v, keys, fps, cycles={"cycle": repeat, "offset": repeat, "ping_pong": 2 * repeat}[loop_mode])
+    if path_frame is not None and path_frame.frame == "up":
+        _check_up_segments(v, keys, path_frame, interpolating)
     return Animation(
         name=name,
         keys=tuple(keys),
@@ -340,8 +367,93 @@ def from_dict(data: Any, *, source: str = "<memory>") -> Animation:
         rotation_mode=rotation_mode,
         euler_order=euler_order,
         easing=easing,
+        loop_mode=loop_mode,
+        repeat=repeat,
+        path_frame=path_frame,
         source=source,
     )
+
+
+def _loop_mode(v: _Validator, top: dict) -> tuple[str, int]:
+    """``loop``: false, true (= cycle) or one of LOOP_MODES; ``repeat``: cycles baked (version 2)."""
+    raw = top.get("loop", False)
+    if isinstance(raw, bool):
+        mode = "cycle" if raw else "none"
+    elif isinstance(raw, str) and raw in LOOP_MODES:
+        mode = raw
+        if mode in ("ping_pong", "offset"):
+            v.needs_version_2("loop")
+    else:
+        shown = repr(raw) if isinstance(raw, str) else _kind(raw)
+        v.fail("loop", f"must be true or false, or one of {', '.join(LOOP_MODES)}; got {shown}")
+    repeat = 1
+    if "repeat" in top:
+        v.needs_version_2("repeat")
+        value = top["repeat"]
+        if isinstance(value, bool) or not isinstance(value, int) or isinstance(value, _HugeInt):
+            v.fail("repeat", f"must be a whole number of cycles, got {_kind(value)}")
+        if value < 1:
+            v.fail("repeat", f"must be at least 1 cycle, got {value}")
+        if mode == "none" and value != 1:
+            v.fail("repeat", "repeats a loop: give loop cycle, ping_pong or offset")
+        repeat = value
+    return mode, repeat
+
+
+def _path_frame(v: _Validator, rotation: dict, mode: str) -> path_frames.PathFrame | None:
+    """The follow_path options (refused with any other mode: they would be ignored)."""
+    given = [name for name in PATH_FRAME_FIELDS if name in rotation]
+    if mode != "follow_path":
+        if given:
+            v.fail(f"rotation.{given[0]}", f"a path-frame option: needs rotation.interpolation follow_path, not {mode}")
+        return None
+    v.needs_version_2("rotation.interpolation")
+    options: dict[str, Any] = {}
+    if "forward_axis" in rotation:
+        options["forward_axis"] = v.choice(rotation["forward_axis"], "rotation.forward_axis", tuple(path_frames.AXES))
+    if "frame" in rotation:
+        options["frame"] = v.choice(rotation["frame"], "rotation.frame", path_frames.FRAMES)
+    if "up" in rotation:
+        up = v.vector(rotation["up"], "rotation.up", 3, limit=limits.MAX_COORDINATE)
+        if not math.hypot(*up) > 1e-9:
+            v.fail("rotation.up", "a zero up vector gives no direction")
+        options["up"] = up
+    if "bank" in rotation:
+        options["bank"] = v.within(rotation["bank"], "rotation.bank", 0.0, 1.0)
+    if "max_bank" in rotation:
+        options["max_bank"] = v.within(rotation["max_bank"], "rotation.max_bank", 0.0, 90.0, "°")
+    if "offset_interpolation" in rotation:
+        options["offset_interpolation"] = v.choice(
+            rotation["offset_interpolation"], "rotation.offset_interpolation", rotations.ROTATION_MODES
+        )
+    return path_frames.PathFrame(**options)
+
+
+def _check_clip_frames(v: _Validator, keys: list[Key], fps: float, *, cycles: int) -> None:
+    end = keys[0].time + cycles * (keys[-1].time - keys[0].time)
+    first, last = frame_span(keys[0].time, end, fps)
+    if last > limits.MAX_FRAME or last - first + 1 > limits.MAX_FRAMES:
+        v.fail(
+            "repeat",
+            f"{cycles} cycles end at frame {last:,}: at most {limits.MAX_FRAMES:,} frames, up to frame "
+            f"{limits.MAX_FRAME:,}",
+        )
+
+
+def _check_up_segments(v: _Validator, keys: list[Key], frame: path_frames.PathFrame, interpolating: str) -> None:
+    """A straight segment along the up vector gives no heading on its whole length (the frame has no sideways)."""
+    up = np.asarray(frame.up, dtype=float)
+    up /= np.linalg.norm(up)
+    for i in range(len(keys) - 1):
+        straight = keys[i].segment == "linear" or interpolating == "linear"
+        chord = np.subtract(keys[i + 1].location, keys[i].location)
+        length = float(np.linalg.norm(chord))
+        if straight and length > 0 and np.linalg.norm(np.cross(chord / length, up)) < 1e-9:
+            v.fail(
+                f"keys[{i + 1}].location",
+                f"the straight segment from keys[{i}] runs along rotation.up {list(frame.up)}: no heading there "
+                '(use frame "minimal", or another up)',
+            )
 
 
 def _key(v: _Validator, raw: Any, path: str, previous: Key | None, default_order: str) -> Key:
@@ -740,17 +852,30 @@ def to_dict(animation: Animation) -> dict:
         "description": animation.description,
         "avatar": {"shape": animation.avatar_shape, "size": animation.avatar_size},
         "fps": int(animation.fps) if float(animation.fps).is_integer() else animation.fps,
-        "loop": animation.loop,
+        "loop": {"none": False, "cycle": True}.get(animation.loop_mode, animation.loop_mode),
+        **({"repeat": animation.repeat} if animation.repeat != 1 else {}),
         "position": {
             "interpolating": animation.interpolating,
             "approximating": animation.approximating,
             "options": dict(animation.options),
             "constant_speed": animation.constant_speed,
         },
-        "rotation": {"interpolation": animation.rotation_mode, "euler_order": animation.euler_order},
+        "rotation": {
+            "interpolation": animation.rotation_mode,
+            "euler_order": animation.euler_order,
+            **_path_frame_to_dict(animation.path_frame),
+        },
         "timing": {"easing": animation.easing.to_json()},
         "keys": keys,
     }
+
+
+def _path_frame_to_dict(frame: path_frames.PathFrame | None) -> dict:
+    if frame is None:
+        return {}
+    entry = {"forward_axis": frame.forward_axis, "up": list(frame.up), "frame": frame.frame, "bank": frame.bank}
+    entry |= {"max_bank": frame.max_bank, "offset_interpolation": frame.offset_interpolation}
+    return entry
 
 
 def _controls_to_dict(key: Key) -> dict:

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from . import limits, rotations, splines, tangents, timing
+from . import limits, path_frames, rotations, splines, tangents, timing
 from .animation import VARIANTS, Animation, Key, frame_span
 
 __all__ = ["Motion", "NativeChannel", "Samples", "compile", "frames_of", "of", "sample"]
@@ -74,8 +74,7 @@ def frames_of(animation: Animation, fps: float | None = None) -> tuple[np.ndarra
     fps = float(animation.fps if fps is None else fps)
     if not (math.isfinite(fps) and fps > 0):
         raise ValueError(f"fps must be a positive number, got {fps!r}")
-    times = animation.times
-    first, last = frame_span(times[0], times[-1], fps)
+    first, last = frame_span(animation.keys[0].time, animation.clip_end, fps)
     frame = np.arange(first, last + 1)
     return frame, frame / fps
 
@@ -129,41 +128,131 @@ class Motion:
         return self._sample(time * fps, time, fps)
 
     def _sample(self, frame: np.ndarray, time: np.ndarray, fps: float) -> dict[str, Samples]:
-        held = np.clip(time, self.key_times[0], self.key_times[-1])
-        if self.animation.constant_speed:  # no easing, steps or velocities with it (the loader says so)
-            return self._sample_constant_speed(frame, time, held, fps)
-        timeline = self._timeline(held)
-        rotation = self._rotation_along(timeline)
+        base, cycle = self._base_time(time)
+        poses = self._poses(np.clip(base, self.key_times[0], self.key_times[-1]))
         result = {}
         for variant in VARIANTS:
+            location, rotation, scale = poses[variant]
+            if self.animation.loop_mode == "offset" and cycle.max(initial=0) > 0:
+                location, rotation = self._offset_cycles(variant, location, rotation, cycle)
             result[variant] = Samples(
                 name=self.animation.action_name(variant),
                 variant=variant,
                 fps=fps,
                 frame=frame,
                 time=time,
-                location=self._along(self.curves[variant], variant, timeline),
+                location=location,
                 rotation=rotation,
-                scale=self._scale(variant, timeline),
+                scale=scale,
             )
         return result
 
-    def _sample_constant_speed(self, frame, time, held, fps) -> dict[str, Samples]:
-        result = {}
-        for variant in VARIANTS:
-            path = self.curves[variant]
-            warped = timing.constant_speed_times(path, held)
-            result[variant] = Samples(
-                name=self.animation.action_name(variant),
-                variant=variant,
-                fps=fps,
-                frame=frame,
-                time=time,
-                location=path.position(warped),
-                rotation=self._rotation(warped),
-                scale=self._scale(variant, _Timeline.plain(warped)),
+    def _base_time(self, time: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Each clock time's time in the keys' span and its cycle: cycle and offset repeat the span, ping_pong plays
+        it forward then backward."""
+        animation = self.animation
+        if animation.loop_mode == "none":
+            return time, np.zeros(len(time), dtype=int)
+        start, span = self.key_times[0], self.key_times[-1] - self.key_times[0]
+        u = (time - start) / span
+        cycle = np.clip(np.floor(u), 0, animation.cycles - 1).astype(int)
+        phase = np.clip(u - cycle, 0.0, 1.0)
+        if animation.loop_mode == "ping_pong":
+            phase = np.where(cycle % 2 == 1, 1.0 - phase, phase)
+            cycle = cycle // 2
+        return start + phase * span, cycle
+
+    def _poses(self, held: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """``(location, rotation, scale)`` of each variant at held key-span times."""
+        if self.animation.constant_speed:  # no easing, steps or velocities with it (the loader says so)
+            poses = {}
+            for variant in VARIANTS:
+                warped = timing.constant_speed_times(self.curves[variant], held)
+                timeline = _Timeline.plain(warped)
+                rotation = self._oriented(variant, timeline, self._rotation(warped))
+                poses[variant] = (self.curves[variant].position(warped), rotation, self._scale(variant, timeline))
+            return poses
+        timeline = self._timeline(held)
+        shared = self._rotation_along(timeline)
+        return {
+            variant: (
+                self._along(self.curves[variant], variant, timeline),
+                self._oriented(variant, timeline, shared),
+                self._scale(variant, timeline),
             )
-        return result
+            for variant in VARIANTS
+        }
+
+    def _oriented(self, variant: str, timeline: _Timeline, key_rotation: np.ndarray) -> np.ndarray:
+        """The rotation: the keys' own, or with follow_path the path's frame with the keys' as offsets in it."""
+        frame = self.animation.path_frame
+        if frame is None:
+            return key_rotation
+        curve = self.curves[variant]
+        t = np.clip(timeline.retimed, curve.start, curve.end) if not curve.closed else timeline.retimed
+        order = np.argsort(t, kind="stable")  # headings hold in time order where the path rests
+        ts = t[order]
+        forward = path_frames.tangents(curve, ts, scale=self._scale_of_path)
+        if frame.frame == "minimal":
+            normal = self._minimal_frame(variant).normals_at(curve, ts, scale=self._scale_of_path)
+        else:
+            normal = path_frames.up_frame_normals(forward, frame.up)
+        warp = self._warp_rate(timeline.held)[order]
+        roll = path_frames.bank_angles(curve, ts, warp, frame)
+        oriented = np.empty((len(t), 4))
+        oriented[order] = path_frames.orientations(forward, normal, roll, frame)
+        return rotations.make_sign_continuous(rotations.normalize(rotations.multiply(oriented, key_rotation)))
+
+    @functools.cached_property
+    def _scale_of_path(self) -> float:
+        extent = float(np.ptp(self.key_locations, axis=0).max())
+        return max(extent / max(self.key_times[-1] - self.key_times[0], 1e-9), 1e-12)
+
+    @functools.lru_cache(maxsize=2)  # noqa: B019 - one per variant, for the motion's life
+    def _minimal_frame(self, variant: str) -> path_frames.MinimalFrame:
+        frame = self.animation.path_frame
+        return path_frames.MinimalFrame.build(
+            self.curves[variant],
+            self.key_times,
+            up=frame.up,
+            fps=self.animation.fps,
+            closed=self.animation.loop,
+            scale=self._scale_of_path,
+        )
+
+    def _warp_rate(self, held: np.ndarray) -> np.ndarray:
+        """d(path time)/d(clock time): 1 unless easing or constant speed re-time the path (by a central difference of
+        the time map, not of the path)."""
+        if not self.retimed:
+            return np.ones(len(held))
+        delta = 1e-6 * max(self.key_times[-1] - self.key_times[0], 1e-9)
+        lo = np.clip(held - delta, self.key_times[0], self.key_times[-1])
+        hi = np.clip(held + delta, self.key_times[0], self.key_times[-1])
+        if self.animation.constant_speed:
+            curve = self.curves["interpolating"]
+            mapped = timing.constant_speed_times(curve, np.concatenate([lo, hi]))
+        else:
+            mapped = np.concatenate([self._timeline(lo).retimed, self._timeline(hi).retimed])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            rate = (mapped[len(held) :] - mapped[: len(held)]) / (hi - lo)
+        return np.where(hi > lo, rate, 0.0)
+
+    def _offset_cycles(self, variant, location, rotation, cycle) -> tuple[np.ndarray, np.ndarray]:
+        """Cycle k moved by T^k, T the rigid transform from the first pose to the last (location and rotation
+        together, so a turning avatar keeps facing along its path)."""
+        ends = self._poses(self.key_times[[0, -1]])[variant]
+        (p0, p1), (q0, q1) = ends[0], ends[1]
+        turn = rotations.normalize(rotations.multiply(q1, rotations.conjugate(q0)))
+        shift = p1 - rotations.rotate_vectors(turn, p0)
+        location, rotation = location.copy(), rotation.copy()
+        power, offset = np.array([1.0, 0, 0, 0]), np.zeros(3)
+        for k in range(1, int(cycle.max()) + 1):  # a loop over cycles (few), each vectorised
+            power = rotations.normalize(rotations.multiply(turn, power))
+            offset = rotations.rotate_vectors(turn, offset) + shift
+            mask = cycle == k
+            location[mask] = rotations.rotate_vectors(power, location[mask]) + offset
+            rotation[mask] = rotations.multiply(power, rotation[mask])
+        return location, rotations.make_sign_continuous(rotations.normalize(rotation))
 
     def _timeline(self, held: np.ndarray) -> _Timeline:
         """Each sample's segment and its eased local parameter (a step segment holds its start: u = 0)."""
@@ -239,7 +328,8 @@ class Motion:
         return native
 
     def _native(self, curve, variant: str) -> NativeChannel | None:
-        if not isinstance(curve, splines.CubicBezierChain) or self.animation.constant_speed:
+        repeated = self.animation.loop_mode not in ("none", "cycle") or self.animation.repeat != 1
+        if not isinstance(curve, splines.CubicBezierChain) or self.animation.constant_speed or repeated:
             return None
         if variant == "approximating":
             if self.retimed or "step" in self.segments:
@@ -342,15 +432,19 @@ def sample(animation: Animation, fps: float | None = None) -> dict[str, Samples]
 
 
 def _rotation_interpolator(animation: Animation):
-    """``f(t) -> (m, 4)``: the keys' orientations at (re-timed) times ``t`` in the animation's rotation mode."""
+    """``f(t) -> (m, 4)``: the keys' orientations at (re-timed) times ``t`` in the animation's rotation mode (with
+    follow_path: the offsets in the path's frame, in ``offset_interpolation``)."""
+    mode = animation.rotation_mode
+    if animation.path_frame is not None:
+        mode = animation.path_frame.offset_interpolation
     euler_keys = None
-    if animation.rotation_mode in ("euler", "euler_shortest"):
+    if mode in ("euler", "euler_shortest"):
         euler_keys = np.array([_euler_key(k, animation.euler_order) for k in animation.keys])
     return functools.partial(
         rotations.interpolate_keys,
         animation.times,
         np.array([k.rotation for k in animation.keys]),
-        mode=animation.rotation_mode,
+        mode=mode,
         closed=animation.loop,
         euler_keys=euler_keys,
         order=animation.euler_order,
