@@ -169,11 +169,11 @@ class Motion:
             for variant in VARIANTS:
                 warped = timing.constant_speed_times(self.curves[variant], held)
                 timeline = _Timeline.plain(warped)
-                rotation = self._oriented(variant, timeline, self._rotation(warped))
+                rotation = self._oriented(variant, timeline, None if self._no_offsets else self._rotation(warped))
                 poses[variant] = (self.curves[variant].position(warped), rotation, self._scale(variant, timeline))
             return poses
         timeline = self._timeline(held)
-        shared = self._rotation_along(timeline)
+        shared = None if self._no_offsets else self._rotation_along(timeline)
         return {
             variant: (
                 self._along(self.curves[variant], variant, timeline),
@@ -190,18 +190,29 @@ class Motion:
             return key_rotation
         curve = self.curves[variant]
         t = np.clip(timeline.retimed, curve.start, curve.end) if not curve.closed else timeline.retimed
-        order = np.argsort(t, kind="stable")  # headings hold in time order where the path rests
+        ordered = len(t) < 2 or bool((t[1:] >= t[:-1]).all())
+        order = slice(None) if ordered else np.argsort(t, kind="stable")  # headings hold in time order at rests
         ts = t[order]
-        forward = path_frames.tangents(curve, ts, scale=self._scale_of_path)
+        velocity = curve.velocity(ts)
+        forward = path_frames.tangents(curve, ts, scale=self._scale_of_path, velocity=velocity)
         if frame.frame == "minimal":
             normal = self._minimal_frame(variant).normals_at(curve, ts, scale=self._scale_of_path)
         else:
             normal = path_frames.up_frame_normals(forward, frame.up)
         warp = self._warp_rate(timeline.held)[order]
-        roll = path_frames.bank_angles(curve, ts, warp, frame)
-        oriented = np.empty((len(t), 4))
-        oriented[order] = path_frames.orientations(forward, normal, roll, frame)
+        roll = path_frames.bank_angles(curve, ts, warp, frame, velocity=velocity)
+        oriented = path_frames.orientations(forward, normal, roll, frame)
+        if not ordered:
+            oriented[order] = oriented.copy()
+        if key_rotation is None:  # no key gives an offset
+            return oriented
         return rotations.make_sign_continuous(rotations.normalize(rotations.multiply(oriented, key_rotation)))
+
+    @functools.cached_property
+    def _no_offsets(self) -> bool:
+        """follow_path with every key at the identity: the path's frame alone (no offset rotation to compose)."""
+        identity = np.abs(np.abs(self._quats[:, 0]) - 1.0).max() == 0.0
+        return self.animation.path_frame is not None and bool(identity)
 
     @functools.cached_property
     def _scale_of_path(self) -> float:

@@ -73,6 +73,16 @@ class PathFrame:
         return forward, up
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross product, column by column (np.cross on (n, 3) arrays is several times slower)."""
+    a, b = np.broadcast_arrays(a, b)
+    out = np.empty(a.shape)
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
+
+
 def _unit(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Rows of ``v`` made unit, and a mask of the rows that had a length to make unit."""
     length = np.linalg.norm(v, axis=-1)
@@ -96,9 +106,9 @@ def _hold(v: np.ndarray, ok: np.ndarray, fallback: np.ndarray) -> np.ndarray:
     return v[index]
 
 
-def tangents(curve, t: np.ndarray, *, scale: float) -> np.ndarray:
-    """Unit tangents of ``curve`` at sorted ``t`` (analytic velocity), held where the curve rests."""
-    velocity = curve.velocity(t)
+def tangents(curve, t: np.ndarray, *, scale: float, velocity: np.ndarray | None = None) -> np.ndarray:
+    """Unit tangents of ``curve`` at sorted ``t`` (analytic velocity, or the given one), held where it rests."""
+    velocity = curve.velocity(t) if velocity is None else velocity
     speed = np.linalg.norm(velocity, axis=1)
     ok = speed > REST_SPEED * scale
     unit = np.zeros_like(velocity)
@@ -106,11 +116,13 @@ def tangents(curve, t: np.ndarray, *, scale: float) -> np.ndarray:
     return _hold(unit, ok, np.array([0.0, 1.0, 0.0]))
 
 
-def bank_angles(curve, t: np.ndarray, warp_rate: np.ndarray, frame: PathFrame) -> np.ndarray:
+def bank_angles(
+    curve, t: np.ndarray, warp_rate: np.ndarray, frame: PathFrame, *, velocity: np.ndarray | None = None
+) -> np.ndarray:
     """The roll into the turn, radians (positive: a left turn seen from +Z): ``bank · atan(v² κ / g)``, capped."""
     if frame.bank == 0.0:
         return np.zeros(len(t))
-    v = curve.velocity(t)[:, :2]
+    v = (curve.velocity(t) if velocity is None else velocity)[:, :2]
     a = curve.acceleration(t)[:, :2]
     cross = v[:, 0] * a[:, 1] - v[:, 1] * a[:, 0]
     horizontal = np.linalg.norm(v, axis=1)
@@ -125,14 +137,14 @@ def up_frame_normals(forward: np.ndarray, up) -> np.ndarray:
     """The up of the frame at each forward direction: the world ``up`` made perpendicular to it; held where the
     forward direction is parallel to ``up`` (a vertical tangent), so the avatar never flips there."""
     up = np.asarray(up, dtype=float) / np.linalg.norm(up)
-    right, ok = _unit(np.cross(forward, up))
+    right, ok = _unit(_cross(forward, up))
     right = _hold(right, ok, _any_perpendicular(forward[0]))
-    return np.cross(right, forward)
+    return _cross(right, forward)
 
 
 def _any_perpendicular(v: np.ndarray) -> np.ndarray:
     helper = np.array([1.0, 0.0, 0.0]) if abs(v[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    out = np.cross(v, helper)
+    out = _cross(v, helper)
     return out / np.linalg.norm(out)
 
 
@@ -208,7 +220,7 @@ class MinimalFrame:
     def _distribute_holonomy(normals: np.ndarray, tangent: np.ndarray, points: np.ndarray) -> np.ndarray:
         """Roll each frame about its tangent by minus the seam's mismatch times its share of the arc length."""
         came_back, start = normals[-1], normals[0]
-        angle = np.arctan2(np.dot(np.cross(came_back, start), tangent[0]), np.dot(came_back, start))
+        angle = np.arctan2(np.dot(_cross(came_back, start), tangent[0]), np.dot(came_back, start))
         arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
         share = arc / arc[-1] if arc[-1] > 0 else np.linspace(0.0, 1.0, len(arc))
         roll = rotations.from_axis_angle(tangent, angle * share)
@@ -241,12 +253,24 @@ def _grid(key_times: np.ndarray, fps: float) -> np.ndarray:
 
 def orientations(forward: np.ndarray, normal: np.ndarray, roll: np.ndarray, frame: PathFrame) -> np.ndarray:
     """Quaternions (wxyz) turning the avatar's forward axis onto ``forward`` and its up onto ``normal`` rolled by
-    ``-roll`` about ``forward`` (into the turn)."""
-    right = np.cross(forward, normal)
-    c, s = np.cos(roll)[:, None], np.sin(roll)[:, None]
-    up = normal * c - right * s  # rolled about forward: a left turn (roll > 0) tilts up to the left
-    side = np.cross(forward, up)
-    world = np.stack([forward, up, side], axis=2)  # columns
+    ``-roll`` about ``forward`` (into the turn): the shortest arc from the local forward axis, then the twist about
+    ``forward`` that brings the up round (closed forms: no matrices, two half-angle quaternions per sample)."""
     local_forward, local_up = frame.local_axes
-    local = np.stack([local_forward, local_up, np.cross(local_forward, local_up)], axis=1)  # columns
-    return rotations.make_sign_continuous(rotations.from_matrix(world @ local.T))
+    arc = _shortest_arc(local_forward, forward)
+    carried_up = rotations.rotate_vectors(arc, local_up)
+    twist = np.arctan2(np.sum(_cross(carried_up, normal) * forward, axis=1), np.sum(carried_up * normal, axis=1))
+    half = 0.5 * (twist - roll)
+    twist_q = np.concatenate([np.cos(half)[:, None], np.sin(half)[:, None] * forward], axis=1)
+    return rotations.make_sign_continuous(rotations.multiply(twist_q, arc))
+
+
+def _shortest_arc(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The rotation of least angle taking unit ``a`` onto each unit row of ``b``: ``(1 + a·b, a × b)`` normalised;
+    about an axis perpendicular to ``a`` where ``b = -a`` (any such axis is shortest)."""
+    q = np.concatenate([(1.0 + b @ a)[:, None], _cross(a, b)], axis=1)
+    length = np.linalg.norm(q, axis=1)
+    opposite = length < 1e-12
+    if opposite.any():
+        q[opposite] = np.concatenate([[0.0], _any_perpendicular(a)])
+        length[opposite] = 1.0
+    return q / length[:, None]
