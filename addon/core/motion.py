@@ -196,7 +196,7 @@ class Motion:
         velocity = curve.velocity(ts)
         forward = path_frames.tangents(curve, ts, scale=self._scale_of_path, velocity=velocity)
         if frame.frame == "minimal":
-            normal = self._minimal_frame(variant).normals_at(curve, ts, scale=self._scale_of_path)
+            normal = self._minimal_frame(variant).normals_at(curve, ts, scale=self._scale_of_path, tangent=forward)
         else:
             normal = path_frames.up_frame_normals(forward, frame.up)
         warp = self._warp_rate(timeline.held)[order]

@@ -83,13 +83,15 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return out
 
 
+def _lengths(v: np.ndarray) -> np.ndarray:
+    return np.sqrt(np.einsum("ij,ij->i", v, v))
+
+
 def _unit(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Rows of ``v`` made unit, and a mask of the rows that had a length to make unit."""
-    length = np.linalg.norm(v, axis=-1)
+    length = _lengths(v)
     ok = length > 0
-    out = np.zeros_like(v)
-    out[ok] = v[ok] / length[ok, None]
-    return out, ok
+    return v / np.where(ok, length, 1.0)[:, None], ok
 
 
 def _hold(v: np.ndarray, ok: np.ndarray, fallback: np.ndarray) -> np.ndarray:
@@ -109,10 +111,9 @@ def _hold(v: np.ndarray, ok: np.ndarray, fallback: np.ndarray) -> np.ndarray:
 def tangents(curve, t: np.ndarray, *, scale: float, velocity: np.ndarray | None = None) -> np.ndarray:
     """Unit tangents of ``curve`` at sorted ``t`` (analytic velocity, or the given one), held where it rests."""
     velocity = curve.velocity(t) if velocity is None else velocity
-    speed = np.linalg.norm(velocity, axis=1)
+    speed = _lengths(velocity)
     ok = speed > REST_SPEED * scale
-    unit = np.zeros_like(velocity)
-    unit[ok] = velocity[ok] / speed[ok, None]
+    unit = velocity / np.where(ok, speed, 1.0)[:, None]
     return _hold(unit, ok, np.array([0.0, 1.0, 0.0]))
 
 
@@ -226,19 +227,26 @@ class MinimalFrame:
         roll = rotations.from_axis_angle(tangent, angle * share)
         return rotations.rotate_vectors(roll, normals)
 
-    def normals_at(self, curve, t: np.ndarray, *, scale: float) -> np.ndarray:
-        """The frame's up at path times ``t``: carried from the grid point before each by one double reflection."""
+    def normals_at(self, curve, t: np.ndarray, *, scale: float, tangent: np.ndarray | None = None) -> np.ndarray:
+        """The frame's up at path times ``t``: carried from the grid point before each by one double reflection
+        (coordinate-major inside: rows of samples)."""
         index = np.clip(np.searchsorted(self.grid, t, side="right") - 1, 0, len(self.grid) - 1)
-        x0, t0, n0 = self.points[index], self.tangents[index], self.normals[index]
-        x1 = curve.position(t)
-        t1 = tangents(curve, t, scale=scale)
-        v1 = x1 - x0
-        c1 = np.sum(v1 * v1, axis=1)
-        v2 = t1 - _reflect(t0, v1, c1)
-        c2 = np.sum(v2 * v2, axis=1)
+        x0, t0, n0 = (np.ascontiguousarray(a.T)[:, index] for a in (self.points, self.tangents, self.normals))
+        t1 = tangents(curve, t, scale=scale) if tangent is None else tangent
+        v1 = np.ascontiguousarray(curve.position(t).T) - x0
+        c1 = np.einsum("im,im->m", v1, v1)
+        v2 = np.ascontiguousarray(t1.T) - _reflect_rows(t0, v1, c1)
+        c2 = np.einsum("im,im->m", v2, v2)
         both = (c1 > 0) & (c2 > 0)
-        n1 = _reflect(_reflect(n0, v1, np.where(both, c1, 0.0)), v2, np.where(both, c2, 0.0))
-        return self._orthonormal(n1, t1)
+        n1 = _reflect_rows(_reflect_rows(n0, v1, np.where(both, c1, 0.0)), v2, np.where(both, c2, 0.0))
+        return self._orthonormal(np.ascontiguousarray(n1.T), t1)
+
+
+def _reflect_rows(v: np.ndarray, normal: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """:func:`_reflect` on coordinate-major ``(3, m)`` vectors."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k = np.where(c > 0, 2.0 * np.einsum("im,im->m", normal, v) / c, 0.0)
+    return v - k * normal
 
 
 def _grid(key_times: np.ndarray, fps: float) -> np.ndarray:
@@ -254,23 +262,57 @@ def _grid(key_times: np.ndarray, fps: float) -> np.ndarray:
 def orientations(forward: np.ndarray, normal: np.ndarray, roll: np.ndarray, frame: PathFrame) -> np.ndarray:
     """Quaternions (wxyz) turning the avatar's forward axis onto ``forward`` and its up onto ``normal`` rolled by
     ``-roll`` about ``forward`` (into the turn): the shortest arc from the local forward axis, then the twist about
-    ``forward`` that brings the up round (closed forms: no matrices, two half-angle quaternions per sample)."""
+    ``forward`` that brings the up round (closed forms: no matrices). Computed coordinate-major (rows of samples,
+    contiguous), several times faster than on ``(m, 3)`` rows."""
     local_forward, local_up = frame.local_axes
-    arc = _shortest_arc(local_forward, forward)
-    carried_up = rotations.rotate_vectors(arc, local_up)
-    twist = np.arctan2(np.sum(_cross(carried_up, normal) * forward, axis=1), np.sum(carried_up * normal, axis=1))
+    f = np.ascontiguousarray(forward.T)
+    n = np.ascontiguousarray(normal.T)
+    arc = _shortest_arc(local_forward, f)
+    carried_up = _rotate(arc, local_up)
+    twist = np.arctan2(np.einsum("im,im->m", _cross_rows(carried_up, n), f), np.einsum("im,im->m", carried_up, n))
     half = 0.5 * (twist - roll)
-    twist_q = np.concatenate([np.cos(half)[:, None], np.sin(half)[:, None] * forward], axis=1)
-    return rotations.make_sign_continuous(rotations.multiply(twist_q, arc))
+    twist_q = np.empty((4, len(half)))
+    twist_q[0] = np.cos(half)
+    twist_q[1:] = np.sin(half) * f
+    return rotations.make_sign_continuous(_multiply(twist_q, arc).T)
+
+
+def _cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross products of coordinate-major ``(3, m)`` vectors (``a`` may be one ``(3,)`` vector)."""
+    a = a if a.ndim == 2 else a[:, None]
+    return np.stack([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Coordinate-major unit quaternions ``q (4, m)`` applied to one vector ``v``: ``v + 2w (u×v) + 2 u×(u×v)``."""
+    u = q[1:]
+    uv = np.stack([u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]])
+    return v[:, None] + 2.0 * (q[0] * uv + _cross_rows(u, uv))
+
+
+def _multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton products of coordinate-major quaternions ``(4, m)`` (wxyz)."""
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return np.stack(
+        [
+            aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+        ]
+    )
 
 
 def _shortest_arc(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The rotation of least angle taking unit ``a`` onto each unit row of ``b``: ``(1 + a·b, a × b)`` normalised;
-    about an axis perpendicular to ``a`` where ``b = -a`` (any such axis is shortest)."""
-    q = np.concatenate([(1.0 + b @ a)[:, None], _cross(a, b)], axis=1)
-    length = np.linalg.norm(q, axis=1)
+    """The rotation of least angle taking unit ``a`` onto each unit column of ``b (3, m)``: ``(1 + a·b, a × b)``
+    normalised, ``(4, m)``; about an axis perpendicular to ``a`` where ``b = -a`` (any such axis is shortest)."""
+    q = np.empty((4, b.shape[1]))
+    q[0] = 1.0 + a @ b
+    q[1:] = _cross_rows(a, b)
+    length = np.sqrt(np.einsum("im,im->m", q, q))
     opposite = length < 1e-12
     if opposite.any():
-        q[opposite] = np.concatenate([[0.0], _any_perpendicular(a)])
+        q[:, opposite] = np.concatenate([[0.0], _any_perpendicular(a)])[:, None]
         length[opposite] = 1.0
-    return q / length[:, None]
+    return q / length
