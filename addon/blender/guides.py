@@ -23,6 +23,11 @@ leaving handles not aligned: a corner tangent, broken velocities, a linear neigh
 marker, a step key (its segment holds the pose) a frame round its marker; each variant's path breaks where a step
 jumps, and the jump (from the held pose to the next key's) is drawn as a thin line of its own. Both in the palette's
 ``c0`` colour, the one for junctions where the motion is not smooth.
+
+With ``frames`` the path frame shows too (:func:`frame_axes`): the avatar's forward, up and side axes as the bake
+turns it, small thin lines every few frames along the path through the keys (from the motion's samples: their
+rotation applied to the avatar's own axes), in the three colours of :data:`FRAME_COLOURS`, drawn in front, so an
+artist sees the orientation (follow_path's above all) before baking.
 """
 
 from __future__ import annotations
@@ -36,6 +41,7 @@ from mathutils import Matrix
 
 from ..core import animation as core_animation
 from ..core import motion as core_motion
+from ..core import rotations as core_rotations
 from ..viz import COLOURS
 from .avatar import find_avatar
 
@@ -68,6 +74,20 @@ MARK_COLOUR = "c0"
 #: labelled keys closer than this share of the keys' largest extent (a cluster of keys gets one label).
 MAX_LABELS = 16
 LABEL_SPACING_FRACTION = 0.12
+#: Path-frame axes: one set every this many frames (farther apart where there would be more than MAX_FRAME_AXES
+#: sets), each axis this share of the avatar's size long but at most FRAME_AXIS_EXTENT_FRACTION of the keys' extent.
+FRAME_AXES_EVERY = 4
+MAX_FRAME_AXES = 64
+FRAME_AXIS_AVATAR_FRACTION = 0.75
+FRAME_AXIS_EXTENT_FRACTION = 0.08
+#: The path frame's axes: the avatar's forward (follow_path's forward axis, else local +Y), its up (local +Z; local +Y
+#: when the forward axis is ±Z) and its side (forward × up: its right), in colours no other guide uses.
+FRAME_AXIS_NAMES = ("forward", "up", "side")
+FRAME_COLOURS: dict[str, tuple[float, float, float]] = {
+    "frame_forward": (0.95, 0.78, 0.08),
+    "frame_up": (0.05, 0.72, 0.78),
+    "frame_side": (0.62, 0.28, 0.88),
+}
 
 
 @dataclass
@@ -82,6 +102,8 @@ class Guides:
     jumps: dict = field(default_factory=dict)  # variant -> curve object (a step's jump), when there are steps
     corners: bpy.types.Object | None = None  # crosses through the corner keys' markers, when there are any
     steps: bpy.types.Object | None = None  # frames round the step keys' markers, when there are any
+    frames: dict = field(default_factory=dict)  # "forward" / "up" / "side" -> curve object (path frame), when asked
+    frame_numbers: tuple = ()  # the frames whose path frame is drawn
     markers: list = field(default_factory=list)  # key markers, in key order
     marker_radii: list = field(default_factory=list)  # per key, in key order
     key_kinds: tuple = ()  # per key: "smooth", "corner" or "step" (key_kinds)
@@ -96,6 +118,7 @@ class Guides:
             *self.handle_dots.values(),
             *self.jumps.values(),
             *(obj for obj in (self.corners, self.steps) if obj is not None),
+            *self.frames.values(),
             *self.markers,
         ]
 
@@ -152,6 +175,7 @@ def show_guides(
     obj: bpy.types.Object | None = None,
     *,
     handles: bool = False,
+    frames: bool = False,
     oversample: int = OVERSAMPLE,
 ) -> Guides:
     """Draw the guides of ``motion`` (an animation is compiled here) into the scene's ``CANIM_guides`` collection,
@@ -162,7 +186,8 @@ def show_guides(
     :func:`marker_radii`, the :func:`labelled_keys` showing that label in the viewport; the corner and step keys of
     :func:`key_kinds` marked (a cross, a frame); with ``handles`` also each key's tangent handles (the segments from a
     piece's end points to their inner control points, thinner than the paths, drawn in front; none on a step piece)
-    with a dot at each inner control point. ``obj`` (default: the scene's avatar of this animation) only places the
+    with a dot at each inner control point; with ``frames`` the path frame of :func:`frame_axes` (three curve objects,
+    one per axis, drawn in front). ``obj`` (default: the scene's avatar of this animation) only places the
     guides: when the avatar has a parent, they sit in the parent's space, as the avatar's path does.
     """
     if isinstance(oversample, bool) or not isinstance(oversample, int) or oversample < 1:
@@ -229,6 +254,19 @@ def show_guides(
         result.steps = poly_curve(
             f"{GUIDES_PREFIX}.steps.{animation.name}", frames, MARK_COLOUR, collection, bevel=marks
         )
+    if frames:
+        numbers, axes = frame_axes(motion)
+        result.frame_numbers = tuple(int(f) for f in numbers)
+        for axis, segments in axes.items():
+            guide = poly_curve(
+                f"{GUIDES_PREFIX}.frame_{axis}.{animation.name}",
+                list(segments),
+                f"frame_{axis}",
+                collection,
+                bevel=HANDLE_LINE_FRACTION * line,
+            )
+            guide.show_in_front = True  # the axes inside the avatar show through it
+            result.frames[axis] = guide
     result.markers = key_markers(animation, collection, radii=radii)
     space = _parent_space(obj)
     for guide in result.objects:
@@ -236,6 +274,51 @@ def show_guides(
         if space is not None:
             guide.matrix_world = space @ guide.matrix_basis
     return result
+
+
+def frame_axes(
+    motion: core_motion.Motion | core_animation.Animation,
+    *,
+    every: int | None = None,
+    length: float | None = None,
+) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """``(frames, {"forward": (m, 2, 3), "up": ..., "side": ...})``: the avatar's axes along the path through the keys,
+    each a segment from the avatar's location at a frame to ``length`` along the axis as the sample's rotation turns
+    it (``motion.sample_frames()``, so every cycle of a loop and follow_path's frame with its bank and offsets).
+
+    The axes are the avatar's own: with follow_path its forward axis and up (``PathFrame.local_axes``), else local +Y
+    and +Z; the side is forward × up. Drawn at every ``every``-th frame (default :data:`FRAME_AXES_EVERY`, more apart
+    where that would give more than :data:`MAX_FRAME_AXES`) from the first, and at the last frame when that is at
+    least half a step on. ``length`` defaults to :data:`FRAME_AXIS_AVATAR_FRACTION` of the avatar's size, at most
+    :data:`FRAME_AXIS_EXTENT_FRACTION` of the keys' extent."""
+    motion = core_motion.of(motion)
+    animation = motion.animation
+    samples = motion.sample_frames()["interpolating"]
+    n = len(samples)
+    if every is None:
+        every = max(FRAME_AXES_EVERY, -(-n // MAX_FRAME_AXES))
+    if isinstance(every, bool) or not isinstance(every, (int, np.integer)) or every < 1:
+        raise ValueError(f"every must be a positive integer, got {every!r}")
+    if length is None:
+        extent = float(np.ptp(motion.key_locations, axis=0).max())
+        length = FRAME_AXIS_AVATAR_FRACTION * animation.avatar_size
+        if extent > 0:
+            length = min(length, FRAME_AXIS_EXTENT_FRACTION * extent)
+    picked = np.arange(0, n, every)
+    if n - 1 - picked[-1] >= every / 2:
+        picked = np.append(picked, n - 1)
+    if animation.path_frame is not None:
+        forward, up = animation.path_frame.local_axes
+    else:
+        forward, up = np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0])
+    local = {"forward": forward, "up": up, "side": np.cross(forward, up)}
+    location = np.asarray(samples.location, dtype=np.float64)[picked]
+    rotation = np.asarray(samples.rotation, dtype=np.float64)[picked]
+    axes = {}
+    for name in FRAME_AXIS_NAMES:
+        tip = location + length * core_rotations.rotate_vectors(rotation, local[name])
+        axes[name] = np.stack([location, tip], axis=1)
+    return np.asarray(samples.frame)[picked], axes
 
 
 def key_kinds(motion: core_motion.Motion | core_animation.Animation) -> tuple[str, ...]:
@@ -380,7 +463,7 @@ def dots(
         bm.free()
     mesh.materials.append(guide_material(colour))
     obj = bpy.data.objects.new(name, mesh)
-    obj.color = (*COLOURS[colour], 1.0)
+    obj.color = (*palette(colour), 1.0)
     collection.objects.link(obj)
     return obj
 
@@ -403,7 +486,7 @@ def poly_curve(
     *,
     bevel: float = 0.0,
 ) -> bpy.types.Object:
-    """A curve object with one POLY spline per ``(m, 3)`` array, coloured ``COLOURS[colour]``, linked to
+    """A curve object with one POLY spline per ``(m, 3)`` array, coloured ``palette(colour)``, linked to
     ``collection``. ``bevel`` > 0 gives the lines a round section of that radius (visible in solid shading)."""
     curve = bpy.data.curves.new(name, "CURVE")
     curve.dimensions = "3D"
@@ -419,19 +502,25 @@ def poly_curve(
         spline.points.foreach_set("co", co.ravel())
     curve.materials.append(guide_material(colour))
     obj = bpy.data.objects.new(name, curve)
-    obj.color = (*COLOURS[colour], 1.0)
+    obj.color = (*palette(colour), 1.0)
     collection.objects.link(obj)
     return obj
 
 
+def palette(colour: str) -> tuple[float, float, float]:
+    """The RGB of a guide colour: :data:`canned_animations.viz.COLOURS`' or, for the path frame's axes,
+    :data:`FRAME_COLOURS`'."""
+    return COLOURS[colour] if colour in COLOURS else FRAME_COLOURS[colour]
+
+
 def guide_material(colour: str) -> bpy.types.Material:
-    """The shared guide material of ``COLOURS[colour]`` (made once, reused by every guide of that colour)."""
+    """The shared guide material of ``palette(colour)`` (made once, reused by every guide of that colour)."""
     name = f"{GUIDES_PREFIX}.{colour}"
     material = bpy.data.materials.get(name)
     if material is None or GUIDE_PROPERTY not in material:
         material = bpy.data.materials.new(name)
         material[GUIDE_PROPERTY] = True
-    material.diffuse_color = (*COLOURS[colour], 1.0)
+    material.diffuse_color = (*palette(colour), 1.0)
     return material
 
 

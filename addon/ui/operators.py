@@ -262,7 +262,9 @@ class CANIM_OT_bake(bpy.types.Operator):
         settings.last_report = result.summary()
         if settings.show_guides:  # guides follow re-bakes
             settings.guides_error = ""
-            guides.show_guides(context.scene, motion, result.object, handles=settings.show_handles)
+            guides.show_guides(
+                context.scene, motion, result.object, handles=settings.show_handles, frames=settings.show_frames
+            )
         self.report({"INFO"}, result.summary())
         return {"FINISHED"}
 

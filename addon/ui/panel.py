@@ -10,9 +10,13 @@ from ..blender import bake
 from ..core import animation as core_animation
 from ..core import splines
 from .properties import (
+    LOOP_NOTES,
+    MINIMAL_UP_NOTE,
     OPTION_NAMES,
     TCB_NAMES,
     animation_fps,
+    curve_field_reasons,
+    curve_problems,
     easing_parameters,
     frame_label,
     key_field_reasons,
@@ -319,14 +323,44 @@ class VIEW3D_PT_canim_curves(_SubPanel, bpy.types.Panel):
         col.prop(settings, "constant_speed")
         if settings.constant_speed and settings.easing != "linear":
             col.label(text="Constant speed needs linear easing", icon="ERROR")
-        col.prop(settings, "loop")
-        if settings.loop:
-            col.label(text="The last key must repeat the first", icon="INFO")
+        reasons = curve_field_reasons(settings)
+        _draw_loop(col, context, settings, reasons)
         col.separator()
         col.prop(settings, "rotation_mode")
         col.prop(settings, "euler_order")
+        _draw_path_frame(col, context, settings, reasons)
+        for problem in curve_problems(settings):
+            _wrapped_labels(col, context, f"Cannot bake: {problem}", "ERROR")
         col.separator()
         col.prop(settings, "fps")
+
+
+def _draw_loop(col, context, settings, reasons) -> None:
+    """The loop mode and its repeat (disabled, with the reason, when the loop is off), and what the mode asks of the
+    keys."""
+    col.prop(settings, "loop")
+    row = col.row()
+    _state(row, reasons.get("repeat"))
+    row.prop(settings, "repeat")
+    _reasons(col, context, (reasons.get("repeat"),))
+    if settings.loop in LOOP_NOTES:
+        _wrapped_labels(col, context, LOOP_NOTES[settings.loop], "INFO")
+
+
+def _draw_path_frame(col, context, settings, reasons) -> None:
+    """Follow Path's options, each field in its own row greyed out where it does not apply, the reasons under them
+    (each once): all disabled under another rotation mode; under the Minimal frame a note that the up vector sets
+    only the start."""
+    for name in ("forward_axis", "frame", "up", "bank", "max_bank", "offset_interpolation"):
+        row = col.row()
+        _state(row, reasons.get(name))
+        if name == "bank":
+            row.prop(settings, name, slider=True)
+        else:
+            row.prop(settings, name)
+        if name == "up" and settings.rotation_mode == "follow_path" and settings.frame == "minimal":
+            _wrapped_labels(col, context, MINIMAL_UP_NOTE, "INFO")
+    _reasons(col, context, [reasons.get(name) for name in core_animation.PATH_FRAME_FIELDS])
 
 
 class VIEW3D_PT_canim_bake(_SubPanel, bpy.types.Panel):
@@ -363,9 +397,10 @@ class VIEW3D_PT_canim_guides(_SubPanel, bpy.types.Panel):
         row = layout.row(align=True)
         row.prop(settings, "show_guides", toggle=True, icon="CURVE_PATH")
         row.operator("canim.remove_guides", text="", icon="TRASH")
-        row = layout.row()
-        row.active = settings.show_guides
-        row.prop(settings, "show_handles")
+        col = layout.column()
+        col.active = settings.show_guides
+        col.prop(settings, "show_handles")
+        col.prop(settings, "show_frames")
         if settings.guides_error:  # why Show Guides drew nothing (set by its update callback)
             _wrapped_labels(layout, context, f"No guides: {settings.guides_error}", "ERROR")
 

@@ -1,15 +1,18 @@
 """The panel's data: ``scene.canim`` (:class:`CANIM_PG_settings`) holding the key list (:class:`CANIM_PG_key`).
 
 The properties mirror the preset format (version 2: per-key segment, tangent, velocities, TCB and easing with its
-parameters) one to one, so a preset loaded into the panel and saved again gives the same JSON
-(:func:`apply_animation` / :func:`settings_to_dict`). Nothing is computed here beyond the Euler <-> quaternion
-display sync, and that goes through :mod:`canned_animations.core.rotations`.
+parameters; the loop modes and repeat; follow_path with its path-frame options) one to one, so a preset loaded into
+the panel and saved again gives the same JSON (:func:`apply_animation` / :func:`settings_to_dict`). Nothing is
+computed here beyond the Euler <-> quaternion display sync, and that goes through
+:mod:`canned_animations.core.rotations`.
 
 A per-key field that does not apply where it is (:func:`key_field_reasons`) carries its reason, which the panel shows
 under it: *refused* (the loader would refuse it here, e.g. per-key TCB without Kochanek-Bartels): the field is
 disabled and not written, as a family option the family does not read is not; *no effect* (the loader accepts it,
 the curve does not use it, e.g. the seam key's tangent in a loop): the field is drawn inactive, stays editable and
-is written as given.
+is written as given. The animation-wide fields of the Curves panel do the same (:func:`curve_field_reasons`: the
+repeat without a loop, the path-frame options without Follow Path), and :func:`curve_problems` says what the loader
+will refuse of their combination (Follow Path with Ping-pong).
 """
 
 from __future__ import annotations
@@ -34,7 +37,7 @@ from bpy.props import (
 from ..blender import guides
 from ..core import animation as core_animation
 from ..core import easing as easings
-from ..core import rotations, splines
+from ..core import limits, path_frames, rotations, splines
 from ..core.animation import PresetError
 
 _LABELS = {
@@ -44,6 +47,7 @@ _LABELS = {
     "euler_shortest": "Euler (shortest)",
     "slerp": "Slerp",
     "squad": "Squad",
+    "follow_path": "Follow Path",
 }
 _DESCRIPTIONS = {
     "linear": "Straight segments between the keys",
@@ -58,6 +62,8 @@ _DESCRIPTIONS = {
     "squad": "Spherical spline through the key orientations (smooth angular velocity)",
     "euler": "Interpolate the Euler angles as typed (may wobble, shows gimbal effects)",
     "euler_shortest": "Interpolate Euler angles, each angle the short way round",
+    "follow_path": "The avatar's forward axis along the path and its up near the up vector (the path-frame options "
+    "below); the keys' orientations are offsets in that frame",
 }
 OPTION_NAMES = ("tension", "continuity", "bias")
 #: Per-key TCB (Kochanek-Bartels at that key), the same three names as the family options.
@@ -138,7 +144,47 @@ _PARAMETER_DESCRIPTIONS = {
     "amplitude": "The elastic swing relative to the segment's change (1: the plain wave; below 1 damped, above wider)",
     "period": "The elastic wave's period as a fraction of the segment's duration",
 }
-ROTATION_MODE_ITEMS = _items(rotations.ROTATION_MODES)
+ROTATION_MODE_ITEMS = _items(core_animation.ROTATION_MODES)
+#: The key interpolations alone: the offsets' interpolation under Follow Path.
+OFFSET_MODE_ITEMS = _items(rotations.ROTATION_MODES)
+_LOOP_ITEMS = {
+    "none": ("Off", "Plays once, from the first key to the last", "NONE"),
+    "cycle": (
+        "Cycle",
+        "The last key is the seam and repeats the first: the closed path plays round and round (true in a preset)",
+        "FILE_REFRESH",
+    ),
+    "ping_pong": (
+        "Ping-pong",
+        "Plays forward, then back; each there-and-back is one repeat (starts and ends on whole frames)",
+        "ARROW_LEFTRIGHT",
+    ),
+    "offset": (
+        "Offset",
+        "Each cycle starts where the last ended, moved by the change from the first pose to the last (location and "
+        "rotation; scale not accumulated)",
+        "FORWARD",
+    ),
+}
+# Numbered in the core's order: none 0 and cycle 1, as the v1 Loop toggle's False / True (a saved .blend stores the
+# number, so an old file's ticked Loop reads as Cycle).
+LOOP_ITEMS = [(n, *_LOOP_ITEMS[n], i) for i, n in enumerate(core_animation.LOOP_MODES)]
+FORWARD_AXIS_ITEMS = [
+    (axis, axis, f"The avatar's local {axis if axis.startswith('-') else '+' + axis} points along the path")
+    for axis in path_frames.AXES
+]
+_FRAME_ITEMS = {
+    "up": (
+        "Up Vector",
+        "The avatar's up stays as near the up vector as the path allows (it holds where the path runs along it)",
+    ),
+    "minimal": (
+        "Minimal",
+        "A rotation-minimising frame: it turns as little as the path allows and never flips where the path passes "
+        "vertical; the up vector sets only its start",
+    ),
+}
+FRAME_ITEMS = [(n, *_FRAME_ITEMS[n]) for n in path_frames.FRAMES]
 EULER_ORDER_ITEMS = [
     (o, o, f"Euler angles applied {' then '.join(o)} about fixed axes") for o in core_animation.EULER_ORDERS
 ]
@@ -254,9 +300,9 @@ def _velocity(name: str, description: str) -> FloatVectorProperty:
 
 
 def on_show_guides_changed(self, _context):
-    """The Guides toggle (and Handles): draw the guides of the panel's keys, or remove them. Keys the validator
-    refuses leave no guides and their reason in ``guides_error``, which the Guides panel shows; drawing or switching
-    off clears it."""
+    """The Guides toggle (and Handles, Path Frames): draw the guides of the panel's keys, or remove them. Keys the
+    validator refuses leave no guides and their reason in ``guides_error``, which the Guides panel shows; drawing or
+    switching off clears it."""
     scene = self.id_data
     self.guides_error = ""
     if not self.show_guides:
@@ -268,7 +314,7 @@ def on_show_guides_changed(self, _context):
         guides.remove_guides(scene)
         self.guides_error = panel_error(exc)
         return
-    guides.show_guides(scene, animation, handles=self.show_handles)
+    guides.show_guides(scene, animation, handles=self.show_handles, frames=self.show_frames)
 
 
 def euler_degrees(quaternion, order: str) -> list[float]:
@@ -412,8 +458,63 @@ class CANIM_PG_settings(bpy.types.PropertyGroup):
     constant_speed: BoolProperty(
         name="Constant Speed", description="Re-time the path so the avatar moves at constant speed (no easing)"
     )
-    loop: BoolProperty(name="Loop", description="The last key is the seam and repeats the first key")
+    loop: EnumProperty(name="Loop", description="How the clip repeats", items=LOOP_ITEMS, default="none")
+    repeat: IntProperty(
+        name="Repeat",
+        description="Cycles baked (Ping-pong: each there-and-back is one); only with a loop",
+        default=1,
+        min=1,
+        max=limits.MAX_FRAMES,
+        soft_max=20,
+    )
     rotation_mode: EnumProperty(name="Rotation", items=ROTATION_MODE_ITEMS, default="slerp")
+    # Follow Path's options (the preset's rotation.forward_axis, up, frame, bank, max_bank, offset_interpolation).
+    forward_axis: EnumProperty(
+        name="Forward",
+        description="The avatar's axis that points along the path (Follow Path only)",
+        items=FORWARD_AXIS_ITEMS,
+        default="Y",
+    )
+    up: FloatVectorProperty(
+        name="Up",
+        description="The world direction the avatar's up (local +Z; +Y when forward is Z or -Z) stays nearest to; "
+        "with the Minimal frame only the start's (Follow Path only)",
+        size=3,
+        subtype="XYZ",
+        default=(0.0, 0.0, 1.0),
+        precision=4,
+    )
+    frame: EnumProperty(
+        name="Frame",
+        description="How the up is carried along the path (Follow Path only)",
+        items=FRAME_ITEMS,
+        default="up",
+    )
+    bank: FloatProperty(
+        name="Bank",
+        description="Roll into the turns: this share of a vehicle's lean atan(v² κ / g) (0: none, 1: all; Follow "
+        "Path only)",
+        subtype="FACTOR",
+        min=0.0,
+        max=1.0,
+        default=0.0,
+    )
+    # Degrees, as the preset gives it (an ANGLE property would hold radians and change 30 to 29.999998).
+    max_bank: FloatProperty(
+        name="Max Bank °",
+        description="The bank's cap in degrees, 0 to 90 (Follow Path only)",
+        min=0.0,
+        max=90.0,
+        default=90.0,
+        precision=2,
+        step=100,
+    )
+    offset_interpolation: EnumProperty(
+        name="Offsets",
+        description="How the keys' orientations, offsets in the path's frame, are interpolated (Follow Path only)",
+        items=OFFSET_MODE_ITEMS,
+        default="slerp",
+    )
     euler_order: EnumProperty(
         name="Euler Mode",
         description="Euler mode of the Euler interpolations and the default mode of new keys",
@@ -439,6 +540,13 @@ class CANIM_PG_settings(bpy.types.PropertyGroup):
     show_handles: BoolProperty(
         name="Tangent Handles",
         description="Also draw each Bezier piece's tangent handles with the guides",
+        default=False,
+        update=on_show_guides_changed,
+    )
+    show_frames: BoolProperty(
+        name="Path Frames",
+        description="Also draw the avatar's axes (forward, up, side) every few frames along the path through the keys, "
+        "as the bake will turn it",
         default=False,
         update=on_show_guides_changed,
     )
@@ -544,7 +652,7 @@ def key_field_reasons(settings: CANIM_PG_settings, index: int, *, keys=None) -> 
     ``keys``: ``list(settings.keys)``, for callers that go over every key (a collection's ``[i]`` walks its list)."""
     keys = list(settings.keys) if keys is None else keys
     n, key = len(keys), keys[index]
-    family, loop = settings.interpolating, settings.loop
+    family, loop = settings.interpolating, settings.loop == "cycle"  # only a cycle closes the path
     last = index == n - 1
     reasons: dict[str, Reason] = {}
 
@@ -699,6 +807,78 @@ def key_problems(settings: CANIM_PG_settings, index: int) -> list[str]:
     return problems
 
 
+#: The animation-wide fields :func:`curve_field_reasons` speaks of: the repeat and Follow Path's options.
+CURVE_FIELDS = ("repeat", *core_animation.PATH_FRAME_FIELDS)
+REPEAT_NEEDS_LOOP = "repeat repeats a loop: choose Cycle, Ping-pong or Offset"
+PATH_FRAME_NEEDS_FOLLOW_PATH = "the path-frame options need the rotation Follow Path"
+NO_BANK = "no bank: nothing to cap"
+NO_OFFSETS = "no key turns the avatar in the path's frame: no offsets to interpolate"
+#: The loader's refusal (core.animation), in its words: the panel says it before the bake does.
+PING_PONG_FOLLOW_PATH = (
+    "loop: ping_pong with follow_path would turn the avatar round in one frame at each end; use cycle"
+)
+#: Under Up when the frame is Minimal: the up vector is not ignored there, it sets the start.
+MINIMAL_UP_NOTE = (
+    "Minimal frame: the up vector sets only the start (the first frame's up is the nearest to it); from there "
+    "the frame turns as little as the path allows"
+)
+#: What each loop mode asks of the keys, said under the Loop field.
+LOOP_NOTES = {
+    "cycle": "The last key must repeat the first",
+    "ping_pong": "The first and the last key on whole frames; each there-and-back is one repeat",
+    "offset": "The first and the last key on whole frames; each cycle goes on from where the last one ended",
+}
+
+
+def _turns(key: CANIM_PG_key) -> bool:
+    """The key gives an orientation other than the identity (an offset in the path's frame under Follow Path)."""
+    if key.rotation_input == "HOLD":
+        return False
+    return abs(abs(float(key.quaternion[0])) - 1.0) > 1e-7 or any(abs(float(c)) > 1e-7 for c in key.quaternion[1:])
+
+
+def curve_field_reasons(settings: CANIM_PG_settings) -> dict[str, Reason]:
+    """The :data:`CURVE_FIELDS` that do not apply, each with its :class:`Reason` (as :func:`key_field_reasons` does
+    for a key's): refused (drawn disabled, not written) are the repeat without a loop and the path-frame options
+    without Follow Path; of no effect (drawn inactive, written as given) the bank's cap without a bank and the
+    offsets' interpolation when no key turns the avatar."""
+    reasons: dict[str, Reason] = {}
+    if settings.loop == "none":
+        reasons["repeat"] = Reason(REPEAT_NEEDS_LOOP, True)
+    if settings.rotation_mode != "follow_path":
+        for name in core_animation.PATH_FRAME_FIELDS:
+            reasons[name] = Reason(PATH_FRAME_NEEDS_FOLLOW_PATH, True)
+        return reasons
+    if _f(settings.bank) == 0.0:
+        reasons["max_bank"] = Reason(NO_BANK, False)
+    if not any(_turns(key) for key in settings.keys):
+        reasons["offset_interpolation"] = Reason(NO_OFFSETS, False)
+    return reasons
+
+
+def curve_problems(settings: CANIM_PG_settings) -> list[str]:
+    """What the loader will refuse of the Curves panel's loop and rotation together, in the words the bake reports
+    (:func:`panel_error`), so the panel says it while they are chosen."""
+    if settings.rotation_mode == "follow_path" and settings.loop == "ping_pong":
+        return [PING_PONG_FOLLOW_PATH]
+    return []
+
+
+def path_frame_to_dict(settings: CANIM_PG_settings) -> dict:
+    """Follow Path's options as the preset's ``rotation`` writes them (every one, as ``core.animation.to_dict``
+    does); nothing under another rotation mode (the loader refuses them there)."""
+    if settings.rotation_mode != "follow_path":
+        return {}
+    return {
+        "forward_axis": settings.forward_axis,
+        "up": _vec(settings.up),
+        "frame": settings.frame,
+        "bank": _f(settings.bank),
+        "max_bank": _f(settings.max_bank),
+        "offset_interpolation": settings.offset_interpolation,
+    }
+
+
 def settings_to_dict(settings: CANIM_PG_settings, *, name: str | None = None) -> dict:
     """The preset JSON object described by the panel (not validated: :func:`animation_from_settings` does that)."""
     interpolating, approximating = settings.interpolating, settings.approximating
@@ -729,14 +909,19 @@ def settings_to_dict(settings: CANIM_PG_settings, *, name: str | None = None) ->
         "description": settings.description,
         "avatar": {"shape": settings.avatar_shape, "size": _f(settings.avatar_size)},
         "fps": int(fps) if fps.is_integer() else fps,
-        "loop": settings.loop,
+        "loop": {"none": False, "cycle": True}.get(settings.loop, settings.loop),
+        **({"repeat": settings.repeat} if settings.loop != "none" and settings.repeat != 1 else {}),
         "position": {
             "interpolating": interpolating,
             "approximating": approximating,
             "options": options,
             "constant_speed": settings.constant_speed,
         },
-        "rotation": {"interpolation": settings.rotation_mode, "euler_order": settings.euler_order},
+        "rotation": {
+            "interpolation": settings.rotation_mode,
+            "euler_order": settings.euler_order,
+            **path_frame_to_dict(settings),
+        },
         "timing": {"easing": easing_json(settings, settings.easing)},
         "keys": keys,
     }
@@ -755,7 +940,8 @@ def apply_animation(settings: CANIM_PG_settings, animation: core_animation.Anima
         settings.avatar_shape = animation.avatar_shape
         settings.avatar_size = animation.avatar_size
         settings.fps = animation.fps
-        settings.loop = animation.loop
+        settings.loop = animation.loop_mode
+        settings.repeat = animation.repeat
         settings.interpolating = animation.interpolating
         settings.approximating = animation.approximating
         for option in OPTION_NAMES:
@@ -764,6 +950,9 @@ def apply_animation(settings: CANIM_PG_settings, animation: core_animation.Anima
         settings.constant_speed = animation.constant_speed
         settings.rotation_mode = animation.rotation_mode
         settings.euler_order = animation.euler_order
+        frame = animation.path_frame or path_frames.PathFrame()  # the defaults, for a switch to Follow Path
+        for name in core_animation.PATH_FRAME_FIELDS:
+            setattr(settings, name, getattr(frame, name))
         _set_easing(settings, animation.easing, default="linear")
         settings.keys.clear()
         for key in animation.keys:

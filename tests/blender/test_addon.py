@@ -436,9 +436,9 @@ def test_bake_refuses_bad_input_with_a_report(canim):
     canim.name = "Bad Name"
     assert "cannot bake: name: 'Bad Name' must match [a-z0-9_]+" in error_of("bake")
     canim.name = "ok"
-    canim.loop = True
+    canim.loop = "cycle"
     assert "in a loop the last key is the seam" in error_of("bake")
-    canim.loop = False
+    canim.loop = "none"
     assert "plays no baked animation" in error_of("set_playing")
     assert not bpy.data.actions
     assert bpy.ops.canim.bake() == {"FINISHED"}
@@ -562,6 +562,15 @@ def test_guides_follow_the_panel_and_rebakes_and_go_with_one_click(canim):
     with_handles = sorted(o.name for o in bpy.data.collections["CANIM_guides"].all_objects)
     assert set(with_handles) > set(before)
     scene.canim.show_handles = False
+    assert sorted(o.name for o in bpy.data.collections["CANIM_guides"].all_objects) == before
+    scene.canim.show_frames = True  # so does the path frame (the avatar's axes along the path)
+    with_frames = {o.name for o in bpy.data.collections["CANIM_guides"].all_objects}
+    assert with_frames - set(before) == {
+        f"CANIM_guides.frame_{axis}.{scene.canim.name}" for axis in canned_animations.blender.guides.FRAME_AXIS_NAMES
+    }
+    assert bpy.ops.canim.bake() == {"FINISHED"}  # a re-bake redraws them too
+    assert {o.name for o in bpy.data.collections["CANIM_guides"].all_objects} == with_frames
+    scene.canim.show_frames = False
     assert sorted(o.name for o in bpy.data.collections["CANIM_guides"].all_objects) == before
     assert bpy.ops.canim.bake() == {"FINISHED"}  # a re-bake redraws: same guides, not stacked
     assert sorted(o.name for o in bpy.data.collections["CANIM_guides"].all_objects) == before

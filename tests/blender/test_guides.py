@@ -16,6 +16,7 @@ from fixtures import readers  # noqa: E402
 from canned_animations.blender import bake, export, guides  # noqa: E402
 from canned_animations.core import animation as core_animation  # noqa: E402
 from canned_animations.core import examples, motion  # noqa: E402
+from canned_animations.viz import COLOURS  # noqa: E402
 
 pytestmark = pytest.mark.blender
 
@@ -230,7 +231,8 @@ def _render(scene, path: Path) -> np.ndarray:
 
 @pytest.mark.parametrize("name", [PRESET, "key_tour"])
 def test_guides_are_excluded_from_render(scene, tmp_path, name):
-    """The guides (for the key tour also its corner crosses, step frames and jumps) never show in a render."""
+    """The guides (for the key tour also its corner crosses, step frames and jumps; the path frame's axes for both)
+    never show in a render."""
     pytest.importorskip("PIL")
     animation = _animation(name)
     obj = bake.bake_animation(animation, scene=scene).object
@@ -245,10 +247,11 @@ def test_guides_are_excluded_from_render(scene, tmp_path, name):
     cam.location = (*((low + high) / 2)[:2], 20.0)  # looking down -z at the keys
     obj.hide_render = True
     without = _render(scene, tmp_path / "without.png")
-    g = guides.show_guides(scene, animation, handles=True)
+    g = guides.show_guides(scene, animation, handles=True, frames=True)
     if name == "key_tour":
         assert g.corners is not None and g.steps is not None and set(g.jumps) == set(core_animation.VARIANTS)
         assert {g.corners, g.steps, *g.jumps.values()} <= set(g.collection.all_objects)
+    assert set(g.frames) == set(guides.FRAME_AXIS_NAMES) and set(g.frames.values()) <= set(g.collection.all_objects)
     assert g.collection.hide_render
     with_guides = _render(scene, tmp_path / "with.png")
     assert np.abs(with_guides - without).max() <= SAME_RENDER_TOL
@@ -259,10 +262,12 @@ def test_guides_are_excluded_from_render(scene, tmp_path, name):
 
 @pytest.fixture(params=[PRESET, "key_tour"])
 def exported(request, scene, tmp_path):
-    """Both exports of a baked preset with its guides (the key tour's: with corner, step and jump marks) selected."""
+    """Both exports of a baked preset with its guides (the key tour's: with corner, step and jump marks; both with the
+    path frame's axes) selected."""
     animation = _animation(request.param)
     avatar = bake.bake_animation(animation, scene=scene).object
-    g = guides.show_guides(scene, animation, avatar, handles=True)
+    g = guides.show_guides(scene, animation, avatar, handles=True, frames=True)
+    assert len(g.frames) == 3
     if request.param == "key_tour":
         assert g.corners is not None and g.steps is not None and g.jumps
     for obj in g.objects:
@@ -302,7 +307,9 @@ def test_the_panel_toggle_draws_and_removes(baked, monkeypatch):
     from canned_animations.ui import properties
 
     monkeypatch.setattr(properties, "animation_from_settings", lambda settings: baked.animation)
-    settings = SimpleNamespace(id_data=baked.scene, show_guides=True, show_handles=False, guides_error="old")
+    settings = SimpleNamespace(
+        id_data=baked.scene, show_guides=True, show_handles=False, show_frames=False, guides_error="old"
+    )
     properties.on_show_guides_changed(settings, bpy.context)
     assert guides.guides_collection(baked.scene) is not None
     assert settings.guides_error == "", "drawn guides clear the error"
@@ -327,7 +334,9 @@ def test_the_panel_toggle_with_bad_keys_draws_nothing_and_says_why(baked, monkey
 
     monkeypatch.setattr(properties, "animation_from_settings", refuse)
     guides.show_guides(baked.scene, baked.animation)
-    settings = SimpleNamespace(id_data=baked.scene, show_guides=True, show_handles=False, guides_error="")
+    settings = SimpleNamespace(
+        id_data=baked.scene, show_guides=True, show_handles=False, show_frames=False, guides_error=""
+    )
     properties.on_show_guides_changed(settings, bpy.context)
     assert guides.guides_collection(baked.scene) is None
     assert settings.guides_error == shown  # in the panel's words: keys counted from 1, as in its list
@@ -453,3 +462,51 @@ def test_a_loops_seam_is_a_corner_of_a_linear_path(scene):
     kinds = guides.key_kinds(animation)
     assert animation.loop and kinds[0] == kinds[-1] == "corner"
     assert set(kinds) == {"corner"}  # a linear path turns at every key
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# The path frame (issue 12): the avatar's axes every few frames along the path through the keys
+
+
+def test_the_path_frame_is_drawn_from_the_samples_on_request(baked):
+    plain = guides.show_guides(baked.scene, baked.animation, baked.obj)
+    assert plain.frames == {} and plain.frame_numbers == ()
+    g = guides.show_guides(baked.scene, baked.animation, baked.obj, frames=True)
+    assert set(g.frames.values()) <= set(g.objects)
+    numbers, axes = guides.frame_axes(baked.animation)
+    assert g.frame_numbers == tuple(numbers)
+    samples = motion.sample(baked.animation)["interpolating"]
+    assert numbers[0] == samples.frame[0] and numbers[-1] == samples.frame[-1]
+    assert len(numbers) <= guides.MAX_FRAME_AXES + 1
+    every = max(guides.FRAME_AXES_EVERY, -(-len(samples) // guides.MAX_FRAME_AXES))
+    assert (np.diff(numbers)[:-1] == every).all()
+    length = min(
+        guides.FRAME_AXIS_AVATAR_FRACTION * baked.animation.avatar_size,
+        guides.FRAME_AXIS_EXTENT_FRACTION * np.ptp([k.location for k in baked.animation.keys], axis=0).max(),
+    )
+    for axis in guides.FRAME_AXIS_NAMES:
+        obj = g.frames[axis]
+        assert obj.name == f"CANIM_guides.frame_{axis}.{baked.animation.name}" and export.is_guide(obj)
+        assert obj.name in g.collection.objects and obj.show_in_front
+        np.testing.assert_allclose(np.array(_splines(obj)), axes[axis], atol=POINT_TOL)
+        np.testing.assert_allclose(np.linalg.norm(axes[axis][:, 1] - axes[axis][:, 0], axis=1), length)
+        np.testing.assert_allclose(obj.color[:3], guides.FRAME_COLOURS[f"frame_{axis}"], atol=1e-6)
+        assert obj.data.bevel_depth < g.paths["interpolating"].data.bevel_depth
+    # Three distinct colours, none of them one the other guides (or the plots) use for something else.
+    frame_colours = set(guides.FRAME_COLOURS.values())
+    assert len(frame_colours) == 3 and not frame_colours & set(COLOURS.values())
+    # A right-handed frame: side = forward x up, all three unit and square to each other.
+    f, u, s = (axes[a][:, 1] - axes[a][:, 0] for a in guides.FRAME_AXIS_NAMES)
+    np.testing.assert_allclose(np.cross(f, u) / length, s, atol=1e-9)
+    np.testing.assert_allclose(np.sum(f * u, axis=1), 0.0, atol=1e-9)
+    guides.remove_guides(baked.scene)
+    assert _data_counts() == baked.counts, "the axes leave no orphans"
+
+
+def test_frame_axes_checks_its_step():
+    animation = _animation()
+    numbers, _ = guides.frame_axes(animation, every=1)
+    np.testing.assert_array_equal(numbers, motion.sample(animation)["interpolating"].frame)
+    for bad in (0, -2, 1.5, True):
+        with pytest.raises(ValueError, match="every"):
+            guides.frame_axes(animation, every=bad)

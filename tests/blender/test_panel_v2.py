@@ -318,7 +318,7 @@ def _keys(canim, family, *, loop=False):
     """The V2 keys in the panel under ``family`` (the panel holds what the loader would refuse for it)."""
     load(canim, V2)
     canim.interpolating = family
-    canim.loop = loop
+    canim.loop = "cycle" if loop else "none"
 
 
 @pytest.mark.parametrize("family", core_animation.INTERPOLATING_FAMILIES)
