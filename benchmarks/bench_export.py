@@ -2,11 +2,13 @@
 
 Runs ``blender_scripts/bake_all.py`` (all presets, all formats, plus the --library file) as a fresh process REPEAT
 times and splits each run by its progress lines: start (interpreter + bpy import), reset (empty file per preset),
-bake, blend, fbx, glb, csv, library, and "other" (what no line accounts for: preset loading and checks, the
-summary, interpreter exit). The bare interpreter's start-up, timed separately, is counted in start.
-Prints the median of each over the runs.
+bake, blend, fbx, glb, csv, usd, library, and "other" (what no line accounts for: preset loading and checks, the
+summary, interpreter exit). The bare interpreter's start-up, timed separately, is counted in start. The usd stage
+includes the one import of USD's Python bindings (pxr), in its first preset. Prints the median of each over the
+runs. Issue 14's budget: the whole process under 2 s.
 
     .venv/bin/python benchmarks/bench_export.py [--repeat 3] [--python CMD] [--key-mode sampled|exact]
+        [--formats blend,fbx,glb,csv,usd]
 """
 
 from __future__ import annotations
@@ -25,7 +27,9 @@ REPO = Path(__file__).resolve().parents[1]
 SCRIPT = REPO / "blender_scripts" / "bake_all.py"
 STAGE = re.compile(r"^\[(?:\d+/\d+|library)\] (\S+) (\S+) ([0-9.]+) s")
 READY = re.compile(r"ready after ([0-9.]+) s")
-ORDER = ("start", "reset", "bake", "blend", "fbx", "glb", "csv", "library", "other")
+ORDER = ("start", "reset", "bake", "blend", "fbx", "glb", "csv", "usd", "library", "other")
+#: Every format bake_preset.py writes per preset (the default formats and usd).
+FORMATS = "blend,fbx,glb,csv,usd"
 
 
 def interpreter_start(python: list[str]) -> float:
@@ -35,9 +39,9 @@ def interpreter_start(python: list[str]) -> float:
     return time.perf_counter() - t
 
 
-def one_run(python: list[str], key_mode: str, bare: float) -> tuple[float, dict[str, float], int, int]:
+def one_run(python: list[str], key_mode: str, bare: float, formats: str) -> tuple[float, dict[str, float], int, int]:
     with tempfile.TemporaryDirectory(prefix="bench_export.") as out:
-        cmd = [*python, str(SCRIPT), "--out-dir", out, "--library", "--key-mode", key_mode]
+        cmd = [*python, str(SCRIPT), "--out-dir", out, "--library", "--key-mode", key_mode, "--formats", formats]
         t = time.perf_counter()
         proc = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO)
         wall = time.perf_counter() - t
@@ -62,14 +66,16 @@ def main() -> int:
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--python", default=sys.executable, help="interpreter to run the script with")
     parser.add_argument("--key-mode", choices=("sampled", "exact"), default="sampled")
+    parser.add_argument("--formats", default=FORMATS, help=f"bake_all.py's --formats (default {FORMATS})")
     args = parser.parse_args()
     python = args.python.split()
     bare = statistics.median(interpreter_start(python) for _ in range(3))
-    runs = [one_run(python, args.key_mode, bare) for _ in range(args.repeat)]
+    runs = [one_run(python, args.key_mode, bare, args.formats) for _ in range(args.repeat)]
     walls = [r[0] for r in runs]
     n_presets, n_files = runs[0][2], runs[0][3]
     print(
-        f"bake_all.py --library, {n_presets} shipped presets, {n_files} files, key mode {args.key_mode}, "
+        f"bake_all.py --library --formats {args.formats}, {n_presets} shipped presets, {n_files} files, "
+        f"key mode {args.key_mode}, "
         f"median of {args.repeat} runs; whole process {statistics.median(walls):.3f} s "
         f"(min {min(walls):.3f}, max {max(walls):.3f})"
     )

@@ -1,18 +1,20 @@
-"""Bake canned-animation presets headless and save them for later use: .blend assets, Unity .fbx, .glb, CSV.
+"""Bake canned-animation presets headless and save them for later use: .blend assets, Unity .fbx, .glb, CSV, USD.
 
     python blender_scripts/bake_preset.py PRESET.json [PRESET.json ...] --out-dir DIR
-        [--formats blend,fbx,glb,csv] [--avatar cube|sphere] [--key-mode sampled|exact] [--force]
+        [--formats blend,fbx,glb,csv,usd] [--avatar cube|sphere] [--key-mode sampled|exact] [--force]
     blender --background --python blender_scripts/bootstrap.py --python blender_scripts/bake_preset.py -- \
         PRESET.json ... --out-dir DIR
 
-Per preset NAME: NAME.blend, NAME.fbx, NAME.glb, NAME.interpolating.csv, NAME.approximating.csv. Every preset is
-validated and every target path checked before anything is written, so bad input leaves the output folder as it was.
-Progress goes to stderr, one line per preset and stage: ``[i/n] NAME STAGE SECONDS s: detail`` (benchmarks parse it).
+Per preset NAME: NAME.blend, NAME.fbx, NAME.glb, NAME.interpolating.csv, NAME.approximating.csv; with --formats usd
+also NAME.usdc (both animations as its variant set ``animation``, see docs/engines.md). Every preset is validated and
+every target path checked before anything is written, so bad input leaves the output folder as it was. Progress goes
+to stderr, one line per preset and stage: ``[i/n] NAME STAGE SECONDS s: detail`` (benchmarks parse it).
 
-Exit codes: 0 done; 2 bad input (invalid preset, unknown option, an output exists without --force), with one message
-naming file, field and reason; 1 any other failure (a full disk, a writer that broke), with one line naming what failed
-and the log file that holds the traceback (``--debug`` prints it instead). Every file is checked whole before it gets
-its final name, so a failed run never replaces a good file with a worse one.
+Exit codes: 0 done; 2 bad input (invalid preset, unknown option, an output exists without --force, a format this
+Blender cannot write: the message names what to install), with one message naming file, field and reason; 1 any other
+failure (a full disk, a writer that broke), with one line naming what failed and the log file that holds the traceback
+(``--debug`` prints it instead). Every file is checked whole before it gets its final name, so a failed run never
+replaces a good file with a worse one.
 """
 
 from __future__ import annotations
@@ -84,7 +86,9 @@ def _write_glb(baked, targets, overwrite, _args):
     from canned_animations.blender import export
 
     (path,) = targets.values()
-    export.export_glb(path, [baked.object], overwrite=overwrite, fps=baked.animation.fps)
+    # --key-mode exact: location and scale from the motion's curves (CUBICSPLINE), not the per-frame samples
+    motions = {baked.object.name: baked.motion} if baked.key_mode == "exact" else None
+    export.export_glb(path, [baked.object], overwrite=overwrite, fps=baked.animation.fps, motions=motions)
     return path.name
 
 
@@ -94,13 +98,35 @@ def _write_csv(baked, targets, overwrite, _args):
     return ", ".join(p.name for p in targets.values())
 
 
+def _write_usd(baked, targets, overwrite, _args):
+    from canned_animations.blender import usd_export
+
+    (path,) = targets.values()
+    usd_export.export_usd(
+        path, [baked.object], overwrite=overwrite, fps=baked.animation.fps, frame_range=baked.frame_range
+    )
+    return f"{path.name} (variant set {usd_export.VARIANT_SET}: {', '.join(usd_export.VARIANTS)})"
+
+
+def _usd_missing() -> str | None:
+    try:
+        from canned_animations.blender import usd_export  # imports bpy (the slow part), only when usd is asked for
+    except ImportError as exc:
+        return f"needs Blender's bpy module ({exc})"
+    return usd_export.missing()
+
+
 OUTPUTS: dict[str, Output] = {
     "blend": Output("blend", (".blend",), _write_blend),
     "fbx": Output("fbx", (".fbx",), _write_fbx),
     "glb": Output("glb", (".glb",), _write_glb),
     "csv": Output("csv", tuple(f".{v}.csv" for v in VARIANTS), _write_csv),
+    "usd": Output("usd", (".usdc",), _write_usd),  # both animations in one file: the variant set "animation"
 }
 DEFAULT_FORMATS = ("blend", "fbx", "glb", "csv")
+#: Formats that need more than every run has: a function naming what is missing (None: nothing), asked when
+#: --formats names the format, so that a run that could not write it is refused before anything is baked.
+FORMAT_NEEDS = {"usd": _usd_missing}
 
 
 def _write_plots(baked, targets, overwrite, _args):
@@ -186,6 +212,10 @@ def _formats(text: str) -> tuple[str, ...]:
         raise argparse.ArgumentTypeError(
             f"unknown format {', '.join(unknown) or '(none given)'}; choose from {','.join(OUTPUTS)}"
         )
+    for word in words:
+        problem = FORMAT_NEEDS[word]() if word in FORMAT_NEEDS else None
+        if problem:
+            raise argparse.ArgumentTypeError(f"{word}: {problem}")
     return tuple(dict.fromkeys(words))
 
 

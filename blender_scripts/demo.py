@@ -1,5 +1,5 @@
-"""`make demo`: bake every shipped preset into --out-dir with every format, plots and previews, the asset library
-`canned_animations.blend`, and a short report of what the math did.
+"""`make demo`: bake every shipped preset into --out-dir with every format (USD too, where this Blender writes it),
+plots and previews, the asset library `canned_animations.blend`, and a short report of what the math did.
 
     python blender_scripts/demo.py --out-dir out [--no-pictures]
 
@@ -68,6 +68,15 @@ def picture_flags() -> list[str]:
     return flags
 
 
+def usd_formats() -> list[str]:
+    """``["usd"]`` when this Blender can write USD (bake_preset.FORMAT_NEEDS says what it needs), else [] and a note."""
+    problem = bp.FORMAT_NEEDS["usd"]()
+    if problem:
+        print(f"demo: skipping usd: {problem}", file=sys.stderr)
+        return []
+    return ["usd"]
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="demo.py", description=__doc__.splitlines()[0])
     parser.add_argument("--out-dir", type=Path, default=Path("out"))
@@ -75,7 +84,9 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     args.out_dir.mkdir(parents=True, exist_ok=True)
     flags = [] if args.no_pictures else picture_flags()
+    formats = ",".join((*bp.DEFAULT_FORMATS, *usd_formats()))
     command = [sys.executable, str(HERE / "bake_all.py"), "--out-dir", str(args.out_dir), "--library", "--force"]
+    command += ["--formats", formats]
     log_path = args.out_dir / "bake.log"
     with log_path.open("w", encoding="utf-8") as log:
         # Progress lines (stderr) stay on the terminal; the software GL's harmless "EGL Error" lines join the log.

@@ -15,12 +15,13 @@ import math
 import os
 import sys
 import tempfile
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
 
 import bpy
 import numpy as np
 
+from ..core.animation import VARIANTS
 from ..core.fileio import atomic_output
 from ..formats import gltf_fixups, integrity
 from . import compat
@@ -82,7 +83,7 @@ GLB_OPTIONS = dict(
 )
 
 
-def _known(operator, options: dict) -> dict:
+def known_options(operator, options: dict) -> dict:
     """The options this Blender's exporter knows. Older exporters (4.2 LTS) lack some newer options, whose defaults
     there already behave as we ask (e.g. 4.2's glTF exporter has no sampling-interpolation fallback: it samples
     LINEAR)."""
@@ -131,7 +132,7 @@ def is_guide(obj: bpy.types.Object) -> bool:
     return any(c.name.startswith(GUIDES_PREFIX) for c in obj.users_collection)
 
 
-def _exportable(objects: Iterable[bpy.types.Object], *, kinds=("MESH",)) -> list[bpy.types.Object]:
+def exportable(objects: Iterable[bpy.types.Object], *, kinds=("MESH",)) -> list[bpy.types.Object]:
     result = []
     for obj in objects:
         if obj is None or obj in result or is_guide(obj) or obj.type not in kinds:
@@ -162,7 +163,7 @@ def object_actions(obj: bpy.types.Object) -> list[tuple[bpy.types.Action, object
 
 
 @contextlib.contextmanager
-def _selected(objects: list[bpy.types.Object]) -> Iterator[None]:
+def selected(objects: list[bpy.types.Object]) -> Iterator[None]:
     """Select exactly ``objects`` (the first active) for an operator's ``use_selection``; restore afterwards."""
     view_layer = bpy.context.view_layer
     view_layer.update()  # its object list syncs lazily: an object linked just now is missing until then
@@ -417,20 +418,61 @@ def _draw_preview(id_block: bpy.types.ID, locations: np.ndarray) -> None:
 
 def export_fbx(path: str | os.PathLike, objects: Iterable[bpy.types.Object], *, overwrite: bool = False) -> Path:
     """Export ``objects`` (meshes; guides skipped) to a Unity-ready FBX: one take per action, named by the action."""
-    objects = _exportable(objects)
+    objects = exportable(objects)
     target = Path(path)
     with atomic_output(target, overwrite=overwrite, verify=integrity.check_fbx) as tmp:
-        with _animation_state(objects), _selected(objects):
+        with _animation_state(objects), selected(objects):
             takes = _takes_as_strips(objects)
             if not takes:
                 raise ValueError(f"{target}: the objects have no action to export")
             with _operator_stderr():
                 result = bpy.ops.export_scene.fbx(
-                    filepath=str(tmp), use_selection=True, **_known(bpy.ops.export_scene.fbx, FBX_OPTIONS)
+                    filepath=str(tmp), use_selection=True, **known_options(bpy.ops.export_scene.fbx, FBX_OPTIONS)
                 )
         if "FINISHED" not in result:
             raise RuntimeError(f"{target}: the FBX exporter failed ({result})")
     return target
+
+
+#: The channels a motion gives the glTF file exactly: Blender's data path and the glTF target path.
+_NATIVE_GLTF_PATHS = (("location", "translation"), ("scale", "scale"))
+
+
+def glb_native_samplers(objects: Iterable[bpy.types.Object], motions: Mapping[str, object]) -> dict:
+    """``{(animation name, node name, glTF path): gltf_fixups.NativeSampler}`` (Y up) for the location and scale of
+    each object named in ``motions`` (``{object name: core Motion}``; the motion's bake is on that object), both
+    variants: the channels :func:`export_glb` writes from the motion instead of the exporter's samples. A channel the
+    core samples (``motion.native_channels`` gives None) or that needs more keys than
+    ``gltf_fixups.DENSE_MAX_DEPTH`` allows is left out (it stays sampled).
+
+    The object must have no parent and no delta transforms: the glTF node's translation and scale are then the
+    object's ``location`` and ``scale``."""
+    by_name = {obj.name: obj for obj in objects}
+    unknown = sorted(set(motions) - set(by_name))
+    if unknown:
+        raise ValueError(f"motions for objects that are not exported: {', '.join(unknown)}")
+    samplers = {}
+    for name, motion in motions.items():
+        obj = by_name[name]
+        if obj.parent is not None:
+            raise ValueError(f"{name}: exact glTF channels need an object without a parent (it has {obj.parent.name})")
+        deltas = (
+            tuple(obj.delta_location) != (0.0, 0.0, 0.0)
+            or tuple(obj.delta_scale) != (1.0, 1.0, 1.0)
+            or tuple(obj.delta_rotation_quaternion) != (1.0, 0.0, 0.0, 0.0)
+            or tuple(obj.delta_rotation_euler) != (0.0, 0.0, 0.0)
+        )
+        if deltas:
+            raise ValueError(f"{name}: exact glTF channels need an object without delta transforms")
+        for variant in VARIANTS:
+            channels = motion.native_channels(variant)
+            for channel, path in _NATIVE_GLTF_PATHS:
+                native = channels.get(channel)
+                sampler = None if native is None else gltf_fixups.native_sampler(native)
+                if sampler is not None:
+                    key = (motion.animation.action_name(variant), name, path)
+                    samplers[key] = sampler.mapped(gltf_fixups.Y_UP[path])
+    return samplers
 
 
 def export_glb(
@@ -439,6 +481,7 @@ def export_glb(
     *,
     overwrite: bool = False,
     fps: float | None = None,
+    motions: Mapping[str, object] | None = None,
 ) -> Path:
     """Export ``objects`` (meshes; guides skipped) to a binary glTF: one animation per action, named by the action,
     sampled every frame with LINEAR interpolation, key times ``frame / fps``, rotations as sign-continuous
@@ -446,18 +489,24 @@ def export_glb(
     :mod:`canned_animations.formats.gltf_fixups`).
 
     ``fps``: the clips' frame rate; default the scene's, ``render.fps / render.fps_base`` (what Blender plays and the
-    FBX exporter writes). A bake's own ``animation.fps`` differs from it by float32 rounding of the base only."""
-    objects = _exportable(objects)
+    FBX exporter writes). A bake's own ``animation.fps`` differs from it by float32 rounding of the base only.
+
+    ``motions`` (``{object name: core Motion}``, the motions baked on those objects): the exact file. Location and
+    scale come from the motion's curves (:func:`glb_native_samplers`: CUBICSPLINE, or LINEAR / STEP where a whole
+    channel is so) instead of the exporter's per-frame samples, checked against those samples first; rotations stay
+    sampled LINEAR. Without it (the default) every channel is sampled."""
+    objects = exportable(objects)
     target = Path(path)
     render = bpy.context.scene.render
     written_rates = gltf_fixups.exporter_rates(render.fps, render.fps_base)
     if fps is None:
         fps = render.fps / render.fps_base
+    samplers = glb_native_samplers(objects, motions) if motions else {}
     with atomic_output(target, overwrite=overwrite, verify=integrity.check_glb) as tmp:
-        with _animation_state(objects), _selected(objects):
+        with _animation_state(objects), selected(objects):
             # 4.2's exporter (no export_merge_animation) merges NLA animations by track name and names them after
             # the track; a track named after its action makes that the same as 4.4+'s merge by action.
-            by_track = "export_merge_animation" not in _known(bpy.ops.export_scene.gltf, GLB_OPTIONS)
+            by_track = "export_merge_animation" not in known_options(bpy.ops.export_scene.gltf, GLB_OPTIONS)
             for obj in objects:
                 adt = obj.animation_data
                 for track in adt.nla_tracks if adt is not None else ():
@@ -467,13 +516,16 @@ def export_glb(
                         track.name = track.strips[0].action.name  # _animation_state puts the name back
             with _operator_stderr():
                 result = bpy.ops.export_scene.gltf(
-                    filepath=str(tmp), use_selection=True, **_known(bpy.ops.export_scene.gltf, GLB_OPTIONS)
+                    filepath=str(tmp), use_selection=True, **known_options(bpy.ops.export_scene.gltf, GLB_OPTIONS)
                 )
         if "FINISHED" not in result:
             raise RuntimeError(f"{target}: the glTF exporter failed ({result})")
         # Before the rename: key times made frame / fps (the exporter divides by fps * fps_base, wrong whenever the
-        # base is not 1: 12.5 fps played at 11.52), rotations made sign-continuous (it canonicalises each sample on
-        # its own, so q and -q alternate), and the interpolating clip put first (the one engines play by default).
+        # base is not 1: 12.5 fps played at 11.52), the motions' exact channels put in place of the samples (after
+        # the retime, which needs whole frames), rotations made sign-continuous (it canonicalises each sample on its
+        # own, so q and -q alternate), and the interpolating clip put first (the one engines play by default).
         gltf_fixups.retime_glb(tmp, fps, written_rates=written_rates)
+        if samplers:
+            gltf_fixups.replace_samplers(tmp, samplers)
         gltf_fixups.fix_glb(tmp)
     return target

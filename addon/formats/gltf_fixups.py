@@ -14,10 +14,19 @@
   are recovered from the written times at the rate the exporter used (the slowest of the candidate rates at which
   every time is a whole frame, so a file already right is only re-rounded), and the accessors' min/max set to match.
 
+- **Exact channels** (:func:`replace_samplers`, exact key mode). :func:`native_sampler` turns a core native channel
+  (``motion.native_channels``) into a CUBICSPLINE sampler (LINEAR / STEP where the whole channel is so) that plays
+  the core's curve between the frames too; :func:`replace_samplers` puts such samplers in place of the exporter's
+  per-frame ones (checked against them first), drops the data no longer used and rebuilds the BIN chunk. It runs
+  after :func:`retime_glb` (which needs whole-frame times) and before :func:`fix_glb`. See docs/engines.md.
+
+Sign continuity applies to rotation samplers only, LINEAR, STEP and CUBICSPLINE alike (a CUBICSPLINE key's tangents
+are negated with its value, never recomputed); other samplers are not touched.
+
 Pure ``struct`` / ``json`` / numpy (no bpy), so it can be tested on hand-made files. Anything it does not understand
-(sparse or quantised rotations or times, CUBICSPLINE samplers, external buffers, compressed views, times that are not
-whole frames at any candidate rate) is refused with a
-:class:`GlbFixupError` naming the file and the accessor, never half-fixed.
+(sparse or quantised rotations or times, a CUBICSPLINE output without three elements a key, external buffers,
+compressed views, times that are not whole frames at any candidate rate) is refused with a :class:`GlbFixupError`
+naming the file and the accessor, never half-fixed.
 """
 
 from __future__ import annotations
@@ -232,27 +241,45 @@ def _check_not_aliased(
 
 def _fix_rotations(doc: dict, binary: bytearray | None, *, source: str) -> tuple[int, int, float]:
     rotations: list[int] = []
+    cubic: dict[int, bool] = {}  # output accessor -> whether it holds (in-tangent, value, out-tangent) triplets
     for a, anim in enumerate(doc.get("animations", [])):
         for c, channel in enumerate(anim.get("channels", [])):
             if channel.get("target", {}).get("path") != "rotation":
                 continue
             sampler = anim["samplers"][channel["sampler"]]
             interpolation = sampler.get("interpolation", "LINEAR")
-            if interpolation not in ("LINEAR", "STEP"):
-                _refuse(source, f"animations[{a}].channels[{c}]", f"{interpolation} sampler (tangents)")
+            what = f"animations[{a}].channels[{c}]"
+            if interpolation not in INTERPOLATIONS:
+                _refuse(source, what, f"unknown interpolation {interpolation!r}")
+            is_cubic = interpolation == "CUBICSPLINE"
+            if cubic.setdefault(sampler["output"], is_cubic) != is_cubic:
+                _refuse(source, what, f"output accessors[{sampler['output']}] is shared with another interpolation")
+            if is_cubic:
+                keys = int(doc["accessors"][sampler["input"]].get("count", 0))
+                count = int(doc["accessors"][sampler["output"]].get("count", 0))
+                if count != 3 * keys:
+                    _refuse(
+                        source,
+                        what,
+                        f"CUBICSPLINE sampler with {count} output elements for {keys} times, not 3 × {keys} "
+                        "(in-tangent, value, out-tangent per key)",
+                    )
             if sampler["output"] not in rotations:
                 rotations.append(sampler["output"])
     views = {index: _rotation_view(doc, binary, index, source=source) for index in rotations}
     _check_not_aliased(doc, binary, rotations, source=source)
     flipped, min_dot = 0, 1.0
     for index, values in views.items():
-        if len(values) > 1:
-            q = values.astype(np.float64)
+        keys = values[1::3] if cubic[index] else values  # the key values; a CUBICSPLINE key's tangents follow it
+        if len(keys) > 1:
+            q = keys.astype(np.float64)
             min_dot = min(min_dot, float(np.einsum("ij,ij->i", q[1:], q[:-1]).min()))
-        signs = sign_continuity_flips(values)
+        signs = sign_continuity_flips(keys)
         negative = signs < 0
         if negative.any():
-            values[negative] *= np.float32(-1.0)  # exact; writes through the strided view into the BIN chunk
+            # exact; writes through the strided view into the BIN chunk. A negated CUBICSPLINE key's tangents are
+            # negated with it (not recomputed): where both ends of a piece flip, the piece is -q(t), one rotation.
+            values[np.repeat(negative, 3) if cubic[index] else negative] *= np.float32(-1.0)
             flipped += int(negative.sum())
             acc = doc["accessors"][index]
             if "min" in acc or "max" in acc:
@@ -352,6 +379,626 @@ def order_animations(animations: list[dict]) -> list[dict]:
         first.setdefault(base, position)
         keyed.append((first[base], rank, position, anim))
     return [anim for *_, anim in sorted(keyed, key=lambda k: k[:3])]
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Exact samplers: the core's native channels as CUBICSPLINE (or LINEAR / STEP) samplers
+
+INTERPOLATIONS = ("LINEAR", "STEP", "CUBICSPLINE")
+#: Blender's Z up to glTF's Y up as the exporter converts them (a linear map, so tangents map the same way):
+#: translation (x, y, z) -> (x, z, -y), scale (x, y, z) -> (x, z, y).
+Y_UP = {
+    "translation": np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]]),
+    "scale": np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]]),
+}
+#: Largest deviation (value units: metres, scale factors) of an eased piece whose easing is not a cubic from the
+#: denser cubic pieces that stand for it.
+DENSE_TOLERANCE = 1e-6
+#: Bisections of such a piece (per stretch between its breakpoints) before giving up: the channel stays sampled.
+DENSE_MAX_DEPTH = 24
+#: A value change at a time where the core's curve is discontinuous (a step's end, elastic's resting end) bigger than
+#: this (relative to the values) is written as a jump over one float32 tick of the time.
+_JUMP_TOL = 1e-7
+#: A fitted piece is exact (its easing is a cubic there) when it is off by at most this fraction of its change.
+_EXACT_FIT = 1e-10
+#: Check points per fitted piece (inside it, ends excluded).
+_CHECKS = np.linspace(0.0, 1.0, 18)[1:-1]
+#: The parabolas of Blender's bounce (``BLI_easing_bounce_ease_out``) meet at these v.
+_BOUNCE_OUT_JOINTS = (1.0 / 2.75, 2.0 / 2.75, 2.5 / 2.75)
+#: Check tolerance of :func:`replace_samplers` against the clip the exporter sampled (relative to its values).
+CHECK_TOLERANCE = 1e-4
+
+
+@dataclass(frozen=True)
+class NativeSampler:
+    """One glTF animation sampler as plain arrays: ``times (n,)`` seconds, ``values (n, d)`` and, for CUBICSPLINE,
+    ``in_tangents`` / ``out_tangents (n, d)`` in units per **second** (glTF multiplies them by the piece's duration
+    when it evaluates: p(s) = (2s³ − 3s² + 1) v_k + (s³ − 2s² + s) Δt b_k + (−2s³ + 3s²) v_{k+1} + (s³ − s²) Δt a_{k+1},
+    with b_k key k's out-tangent and a_{k+1} key k+1's in-tangent).
+
+    ``exact``: every piece is the core's own polynomial (False when an eased piece whose easing is no cubic stands
+    as denser cubic pieces within ``fit_error``); ``jumps``: discontinuities written as a change over one float32 tick
+    of the time."""
+
+    interpolation: str
+    times: np.ndarray
+    values: np.ndarray
+    in_tangents: np.ndarray | None = None
+    out_tangents: np.ndarray | None = None
+    exact: bool = True
+    fit_error: float = 0.0
+    unresolved: float = 0.0
+    jumps: int = 0
+
+    def __post_init__(self):
+        if self.interpolation not in INTERPOLATIONS:
+            raise ValueError(f"interpolation must be one of {', '.join(INTERPOLATIONS)}, got {self.interpolation!r}")
+        times = np.asarray(self.times, dtype=np.float64)
+        values = np.asarray(self.values, dtype=np.float64)
+        if times.ndim != 1 or times.size == 0 or values.ndim != 2 or values.shape[0] != times.size:
+            raise ValueError(f"need times (n,) and values (n, d), got {times.shape} and {values.shape}")
+        stored = times.astype(np.float32)
+        if not (np.all(np.isfinite(stored)) and np.all(np.diff(stored) > 0)):
+            raise ValueError("times must be finite and strictly increasing (also as float32)")
+        tangents = (self.in_tangents, self.out_tangents)
+        if self.interpolation == "CUBICSPLINE":
+            if any(t is None or np.shape(t) != values.shape for t in tangents):
+                raise ValueError(f"a CUBICSPLINE sampler needs in and out tangents of shape {values.shape}")
+            tangents = tuple(np.asarray(t, dtype=np.float64) for t in tangents)
+        elif any(t is not None for t in tangents):
+            raise ValueError(f"a {self.interpolation} sampler has no tangents")
+        arrays = [values, *(t for t in tangents if t is not None)]
+        if not all(np.all(np.isfinite(a.astype(np.float32))) for a in arrays):
+            raise ValueError("values and tangents must be finite (also as float32)")
+        object.__setattr__(self, "times", times)
+        object.__setattr__(self, "values", values)
+        object.__setattr__(self, "in_tangents", tangents[0])
+        object.__setattr__(self, "out_tangents", tangents[1])
+
+    def __len__(self) -> int:
+        return len(self.times)
+
+    def mapped(self, matrix) -> NativeSampler:
+        """The sampler with values and tangents mapped by ``matrix (d', d)`` (``Y_UP[path]``)."""
+        m = np.asarray(matrix, dtype=np.float64)
+        apply = None if self.in_tangents is None else (lambda a: a @ m.T)
+        return NativeSampler(
+            self.interpolation,
+            self.times,
+            self.values @ m.T,
+            None if apply is None else apply(self.in_tangents),
+            None if apply is None else apply(self.out_tangents),
+            exact=self.exact,
+            fit_error=self.fit_error,
+            unresolved=self.unresolved,
+            jumps=self.jumps,
+        )
+
+    def output(self) -> np.ndarray:
+        """The output accessor's elements, float32: ``(n, d)``, or ``(3n, d)`` as in-tangent, value, out-tangent."""
+        if self.interpolation != "CUBICSPLINE":
+            return self.values.astype(np.float32)
+        triplets = np.stack([self.in_tangents, self.values, self.out_tangents], axis=1)
+        return triplets.reshape(-1, self.values.shape[1]).astype(np.float32)
+
+    def evaluate(self, t) -> np.ndarray:
+        """The sampler at ``t`` (seconds; held outside its keys) as a player reads the file: the glTF 2.0 formulas on
+        the float32 data, ``(m, d)``."""
+        return evaluate_sampler(
+            self.times.astype(np.float32), self.output(), self.interpolation, np.asarray(t, dtype=np.float64)
+        )
+
+
+def evaluate_sampler(times, output, interpolation: str, t) -> np.ndarray:
+    """A glTF sampler (``times (n,)``, output accessor ``(n, d)`` or ``(3n, d)``) at ``t (m,)``, per the glTF 2.0
+    spec's appendix C, in float64; outside ``times`` the first / last value holds."""
+    times = np.asarray(times, dtype=np.float64).reshape(-1)
+    output = np.asarray(output, dtype=np.float64)
+    t = np.asarray(t, dtype=np.float64).reshape(-1)
+    n = len(times)
+    if interpolation == "CUBICSPLINE":
+        triplets = output.reshape(n, 3, -1)
+        values, in_t, out_t = triplets[:, 1], triplets[:, 0], triplets[:, 2]
+    else:
+        values = output
+    if n == 1:
+        return np.repeat(values[:1], len(t), axis=0)
+    k = np.clip(np.searchsorted(times, t, side="right") - 1, 0, n - 2)
+    dt = times[k + 1] - times[k]
+    s = np.clip((t - times[k]) / dt, 0.0, 1.0)[:, None]
+    if interpolation == "STEP":
+        return np.where((t >= times[-1])[:, None], values[-1], values[k])
+    if interpolation == "LINEAR":
+        return values[k] + s * (values[k + 1] - values[k])
+    s2, s3 = s * s, s * s * s
+    return (
+        (2 * s3 - 3 * s2 + 1) * values[k]
+        + (s3 - 2 * s2 + s) * dt[:, None] * out_t[k]
+        + (-2 * s3 + 3 * s2) * values[k + 1]
+        + (s3 - s2) * dt[:, None] * in_t[k + 1]
+    )
+
+
+@dataclass
+class _Stretch:
+    """One cubic stretch of a channel between two times: values (right limit at ``t0``, left limit at ``t1``) and
+    velocities per second there."""
+
+    t0: float
+    t1: float
+    v0: np.ndarray
+    v1: np.ndarray
+    d0: np.ndarray
+    d1: np.ndarray
+
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """The stretch's cubic and its velocity at ``t`` (beyond its ends too: a key on a float32 time next to them)."""
+        h = self.t1 - self.t0
+        s = (t - self.t0) / h
+        value = (
+            (2 * s**3 - 3 * s**2 + 1) * self.v0
+            + (s**3 - 2 * s**2 + s) * h * self.d0
+            + (-2 * s**3 + 3 * s**2) * self.v1
+            + (s**3 - s**2) * h * self.d1
+        )
+        velocity = (
+            (6 * s**2 - 6 * s) * self.v0 / h
+            + (3 * s**2 - 4 * s + 1) * self.d0
+            + (-6 * s**2 + 6 * s) * self.v1 / h
+            + (3 * s**2 - 2 * s) * self.d1
+        )
+        return value, velocity
+
+
+def _easing_breaks(easing) -> list[float]:
+    """Where ``easing`` (a ``core.easing.Easing``) is not smooth inside (0, 1): its in-out half-way point, bounce's
+    parabola joints, elastic's damping ramp (amplitude < 1). A missing one only costs bisections."""
+    family, direction = getattr(easing, "family", None), getattr(easing, "direction", None)
+    if direction is None:
+        return []
+    kind = getattr(easing, "kind", "")
+    if family == "bounce":
+        ins = [1.0 - v for v in _BOUNCE_OUT_JOINTS]
+        outs = list(_BOUNCE_OUT_JOINTS)
+    elif family == "elastic" and getattr(easing, "amplitude", 1.0) < 1.0:
+        ins, outs = [1.0 - easing.period / 4.0], [easing.period / 4.0]
+    else:
+        ins, outs = [], []
+    if direction == "in":
+        breaks = ins
+    elif direction == "out":
+        breaks = outs
+    else:
+        breaks = [b / 2.0 for b in ins] + [0.5] + [0.5 + b / 2.0 for b in outs]
+    if kind == "smoothstep":  # one cubic over the whole segment
+        breaks = []
+    return sorted(b for b in set(breaks) if 0.0 < b < 1.0)
+
+
+def _slope(f, u: float, step: float) -> float:
+    """f'(u) by the fourth-order one-sided difference towards ``u + 4 step`` (``step`` signed): exact for a quartic,
+    and it reads the side of a discontinuity it looks into."""
+    f0, f1, f2, f3, f4 = f(u + step * np.arange(5.0))
+    return float((-25.0 * f0 + 48.0 * f1 - 36.0 * f2 + 16.0 * f3 - 3.0 * f4) / (12.0 * step))
+
+
+def _fit_eased(easing, ua: float, ub: float, tolerance: float, depth: int, shortest: float, out: list):
+    """Append to ``out`` the (u0, u1, e0, e1, slope0, slope1) of cubic stretches that follow ``easing`` over
+    [ua, ub] within ``tolerance`` (normalised units), bisecting down to ``shortest``; returns ``(largest deviation,
+    width over the tolerance)``, None past ``depth`` bisections.
+
+    A stretch no longer than ``shortest`` (two ticks of float32 time) is kept even when it is off by more: float32
+    times cannot place keys closer. Only an infinite slope needs that (circ's vertical tangent at its in-out middle)."""
+
+    def f(u):
+        return np.asarray(easing(np.clip(u, 0.0, 1.0)), dtype=np.float64)
+
+    width = ub - ua
+    inside = (np.nextafter(ua, ub), np.nextafter(ub, ua))  # the limits from inside (elastic's ends jump)
+    e0, e1 = float(f(inside[0])), float(f(inside[1]))
+    m0, m1 = _slope(f, inside[0], 1e-3 * width / 4.0), _slope(f, inside[1], -1e-3 * width / 4.0)
+    s = _CHECKS
+    hermite = (
+        (2 * s**3 - 3 * s**2 + 1) * e0
+        + (s**3 - 2 * s**2 + s) * width * m0
+        + (-2 * s**3 + 3 * s**2) * e1
+        + (s**3 - s**2) * width * m1
+    )
+    error = float(np.abs(hermite - f(ua + s * width)).max())
+    if error <= tolerance:
+        out.append((ua, ub, e0, e1, m0, m1))
+        return error, 0.0
+    if width <= shortest:  # the chord: an infinite slope's finite difference would overshoot
+        chord = (e1 - e0) / width
+        out.append((ua, ub, e0, e1, chord, chord))
+        return float(np.abs(e0 + s * (e1 - e0) - f(ua + s * width)).max()), width
+    if depth <= 0:
+        return None
+    mid = 0.5 * (ua + ub)
+    left = _fit_eased(easing, ua, mid, tolerance, depth - 1, shortest, out)
+    right = None if left is None else _fit_eased(easing, mid, ub, tolerance, depth - 1, shortest, out)
+    return None if right is None else (max(left[0], right[0]), left[1] + right[1])
+
+
+def _stretches(channel, tolerance: float, max_depth: int):
+    """The channel's cubic stretches in time order, whether all are exact, the largest fit error and the seconds
+    over the tolerance; None when an eased piece needs more than ``max_depth`` bisections."""
+    times = np.asarray(channel.chain.times, dtype=np.float64)
+    cps = np.asarray(channel.chain.control_points, dtype=np.float64)
+    stretches: list[_Stretch] = []
+    exact, worst, unresolved = True, 0.0, 0.0
+    for i, kind in enumerate(channel.kinds):
+        t0, t1 = times[i], times[i + 1]
+        h = t1 - t0
+        p0, p1, p2, p3 = cps[i]
+        zero = np.zeros_like(p0)
+        if kind == "curve":
+            stretches.append(_Stretch(t0, t1, p0, p3, 3.0 * (p1 - p0) / h, 3.0 * (p3 - p2) / h))
+        elif kind == "linear":  # on its chord at constant speed; its own control points all the same
+            stretches.append(_Stretch(t0, t1, p0, p3, 3.0 * (p1 - p0) / h, 3.0 * (p3 - p2) / h))
+        elif kind == "step":  # holds its start; the next key's value shows from the next key's time
+            stretches.append(_Stretch(t0, t1, p0, p0, zero, zero))
+        elif kind == "eased":  # a linear piece re-timed: p0 + (p3 - p0) * easing(u)
+            change = p3 - p0
+            size = float(np.abs(change).max())
+            if size == 0.0:
+                stretches.append(_Stretch(t0, t1, p0, p0, zero, zero))
+                continue
+            easing = channel.easings[i]
+            if easing is None:
+                raise ValueError(f"piece {i} is eased but has no easing")
+            tick = float(np.spacing(np.float32(max(abs(t0), abs(t1)))))
+            pieces: list = []
+            bounds = [0.0, *_easing_breaks(easing), 1.0]
+            for ua, ub in zip(bounds[:-1], bounds[1:], strict=True):
+                fit = _fit_eased(easing, ua, ub, tolerance / size, max_depth, 2.0 * tick / h, pieces)
+                if fit is None:
+                    return None
+                worst = max(worst, fit[0] * size)
+                unresolved += fit[1] * h
+                exact &= fit[0] <= _EXACT_FIT
+            for ua, ub, e0, e1, m0, m1 in pieces:
+                stretches.append(
+                    _Stretch(
+                        t0 + ua * h, t0 + ub * h, p0 + e0 * change, p0 + e1 * change, m0 * change / h, m1 * change / h
+                    )
+                )
+        else:
+            raise ValueError(f"piece {i}: unknown kind {kind!r}")
+    return stretches, exact, (0.0 if exact else worst), unresolved
+
+
+def _float32_time(t: float, side: int, *, strict: bool = False) -> float:
+    """A float32 time next to ``t``: the nearest (``side`` 0), the nearest at or before it (-1) or at or after it
+    (+1); ``strict``: the next float32 beyond ``t`` (itself a float32) on that side."""
+    t32 = np.float32(t)
+    toward = np.float32(-np.inf if side < 0 else np.inf)
+    if strict:
+        return float(np.nextafter(t32, toward))
+    if (side < 0 and float(t32) > t) or (side > 0 and float(t32) < t):
+        t32 = np.nextafter(t32, toward)
+    return float(t32)
+
+
+def native_sampler(
+    channel, *, tolerance: float = DENSE_TOLERANCE, max_depth: int = DENSE_MAX_DEPTH
+) -> NativeSampler | None:
+    """``channel`` (a ``core.motion.NativeChannel``: chain times in seconds, control points ``(K, 4, d)``, a kind and
+    an easing per piece) as a glTF sampler that plays the core's curve (Blender's Z up; map with
+    ``NativeSampler.mapped(Y_UP[path])``).
+
+    - only ``"linear"`` pieces, no jump: LINEAR, one key per piece boundary; only ``"step"`` pieces: STEP (exact);
+    - otherwise CUBICSPLINE with a key at every piece boundary: ``"curve"`` and ``"linear"`` pieces are their own
+      cubic Hermite (tangents = the piece's velocities there), ``"step"`` a hold (equal values, zero tangents);
+    - ``"eased"`` (a linear piece re-timed by an easing): a cubic Hermite per stretch between the easing's breakpoints
+      where the easing is a cubic there (quad, cubic, back and bounce families, the v1 ``ease_*``, smoothstep): exact;
+      for the others (sine, quart, quint, expo, circ, elastic) the stretches are bisected until the cubic is within
+      ``tolerance`` (value units) of the easing at 16 points of each (``exact`` False, ``fit_error`` the largest
+      deviation found); None when that takes more than ``max_depth`` bisections (then sample the channel). Circ's
+      infinite slope (its in-out middle, its resting end) cannot be followed closer than float32 times allow: the
+      last two ticks (µs) next to it stay off by more (``unresolved``: their seconds, ``fit_error`` includes them);
+    - where the core's curve jumps (a step's end, an elastic's resting end) the key at the time holds the core's
+      value there and one more key one float32 tick (2⁻²⁴ relative) to the other side holds the limit: the jump takes
+      that tick (``jumps`` counts them). Such a key sits on the float32 time at or before (a jump into it) or at or
+      after (a jump out of it) the core's key time, so the key time itself reads the key's value; other keys at the
+      nearest float32 time.
+
+    What is left: float32 rounding of values and tangents (~1e-7 relative) and of key times the float32 cannot hold
+    (a time off by up to half a tick moves the curve by velocity × that, ~3e-6 m at 4 m/s next to 25.7 s)."""
+    found = _stretches(channel, tolerance, max_depth)
+    if found is None:
+        return None
+    stretches, exact, worst, unresolved = found
+    cps = np.asarray(channel.chain.control_points, dtype=np.float64)
+    kinds = tuple(channel.kinds)
+    values_at_keys = np.concatenate([cps[:, 0], cps[-1:, 3]])
+    key_times = np.asarray(channel.chain.times, dtype=np.float64)
+    if set(kinds) == {"step"}:  # each key at or before its time, so that the time itself shows the key's pose
+        return NativeSampler("STEP", np.array([_float32_time(t, -1) for t in key_times]), values_at_keys)
+    scale = 1.0 + float(np.abs(values_at_keys).max())
+
+    def differs(a, b) -> bool:
+        return bool(np.abs(a - b).max() > _JUMP_TOL * scale)
+
+    # The core's value at each key time: key i's (P0 of piece i; the last key P3 of the last piece).
+    key_value = {float(t): v for t, v in zip(key_times, values_at_keys, strict=True)}
+    rows: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []  # (time, value, in-tangent, out-tangent)
+    jumps = 0
+    zero = np.zeros(cps.shape[2])
+
+    def side(stretch: _Stretch | None, t: float, fallback: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return (fallback, zero) if stretch is None else stretch.at(t)
+
+    # Every key sits on a float32 time and holds the core's curve there: the mean of its two stretches' cubics there
+    # (one value where the curve is smooth, so a key time float32 cannot hold costs nothing; at a corner each side
+    # is off by at most half the velocity jump times the time's rounding), with each stretch's own velocity there as
+    # the tangents.
+    for j in range(len(stretches) + 1):
+        left = stretches[j - 1] if j else None
+        right = stretches[j] if j < len(stretches) else None
+        t = right.t0 if right is not None else left.t1
+        value = key_value.get(float(t), right.v0 if left is None else left.v1)
+        arrive = left is not None and differs(left.v1, value)  # a jump into the key's value (a step's end)
+        leave = right is not None and differs(value, right.v0)  # a jump out of it (elastic's resting start)
+        if not (arrive or leave):
+            at = _float32_time(t, 0)
+            v_left, d_in = side(left, at, value)
+            v_right, d_out = side(right, at, value)
+            rows.append((at, 0.5 * (v_left + v_right), d_in, d_out))
+            continue
+        # The jump takes one float32 tick on its side of the key; the key itself goes to the float32 time on the
+        # key's side of t (at or before it for a jump into it, at or after it for one out of it), so that t itself,
+        # in float64, reads the key's value.
+        if arrive:
+            at = _float32_time(t, -1)
+            before = _float32_time(at, -1, strict=True)
+            rows.append((before, *left.at(before), zero))
+            v_right, d_out = (value, zero) if leave else side(right, at, value)
+            rows.append((at, v_right, zero, d_out))
+            jumps += 1
+        if leave:
+            at = _float32_time(t, +1)
+            if not arrive:
+                v_left, d_in = side(left, at, value)
+                rows.append((at, v_left, d_in, zero))
+            elif at != rows[-1][0]:
+                rows.append((at, value, zero, zero))
+            after = _float32_time(at, +1, strict=True)
+            v_after, d_after = right.at(after)
+            rows.append((after, v_after, zero, d_after))
+            jumps += 1
+    times = np.array([r[0] for r in rows])
+    stored = times.astype(np.float32)
+    if not np.all(np.diff(stored) > 0):  # stretches shorter than float32 can tell apart
+        return None
+    thirds = np.stack([2.0 * cps[:, 0] + cps[:, 3], cps[:, 0] + 2.0 * cps[:, 3]], axis=1) / 3.0
+    straight = np.abs(cps[:, 1:3] - thirds).max() <= _JUMP_TOL * scale  # LINEAR draws the chord
+    if set(kinds) == {"linear"} and jumps == 0 and straight:
+        return NativeSampler("LINEAR", key_times, values_at_keys)
+    return NativeSampler(
+        "CUBICSPLINE",
+        times,
+        np.array([r[1] for r in rows]),
+        np.array([r[2] for r in rows]),
+        np.array([r[3] for r in rows]),
+        exact=exact,
+        fit_error=worst,
+        unresolved=unresolved,
+        jumps=jumps,
+    )
+
+
+@dataclass(frozen=True)
+class ExactChannel:
+    """One channel :func:`replace_samplers` rewrote."""
+
+    animation: str
+    node: str
+    path: str
+    interpolation: str
+    keys: int
+    exact: bool
+    #: Largest difference from the exporter's samples at their times (the check that the clip is this motion's).
+    difference: float
+
+
+@dataclass(frozen=True)
+class ReplaceReport:
+    """What :func:`replace_samplers` changed."""
+
+    channels: tuple[ExactChannel, ...]
+    #: Accessors and buffer views no longer used and dropped (the exporter's samples of the replaced channels).
+    dropped_accessors: int
+    dropped_views: int
+
+
+#: Extensions whose data never names an accessor or a buffer view (so the compaction knows every reference).
+_COMPACTABLE_EXTENSIONS = ("KHR_materials_", "KHR_texture_transform", "KHR_lights_punctual", "KHR_mesh_quantization")
+_TARGET_WIDTH = {"translation": "VEC3", "scale": "VEC3", "rotation": "VEC4"}
+
+
+def _accessor_slots(doc: dict) -> Iterable[tuple[dict, str]]:
+    """Every (container, key) of the document that holds an accessor index."""
+    for mesh in doc.get("meshes", []):
+        for primitive in mesh.get("primitives", []):
+            attributes = primitive.get("attributes", {})
+            yield from ((attributes, name) for name in attributes)
+            if "indices" in primitive:
+                yield primitive, "indices"
+            for target in primitive.get("targets", []):
+                yield from ((target, name) for name in target)
+    for anim in doc.get("animations", []):
+        for sampler in anim.get("samplers", []):
+            yield sampler, "input"
+            yield sampler, "output"
+    for skin in doc.get("skins", []):
+        if "inverseBindMatrices" in skin:
+            yield skin, "inverseBindMatrices"
+
+
+def _view_slots(doc: dict) -> Iterable[tuple[dict, str]]:
+    """Every (container, key) of the document that holds a buffer view index."""
+    for acc in doc.get("accessors", []):
+        if "bufferView" in acc:
+            yield acc, "bufferView"
+        for part in ("indices", "values"):
+            sparse = acc.get("sparse", {}).get(part, {})
+            if "bufferView" in sparse:
+                yield sparse, "bufferView"
+    for image in doc.get("images", []):
+        if "bufferView" in image:
+            yield image, "bufferView"
+
+
+def _renumber(items: list, slots: list[tuple[dict, str]]) -> tuple[list, int]:
+    """Keep the items some slot names (in their order), point the slots at their new indices; ``(kept, dropped)``."""
+    used = sorted({int(container[key]) for container, key in slots})
+    new = {old: position for position, old in enumerate(used)}
+    for container, key in slots:
+        container[key] = new[int(container[key])]
+    return [items[i] for i in used], len(items) - len(used)
+
+
+def _compact(doc: dict, binary: bytes, *, source: str) -> tuple[bytearray, int, int]:
+    """Drop the samplers, accessors and buffer views nothing uses any more and rebuild the BIN chunk from the views
+    left (each 4-aligned, in their order); ``(new BIN, accessors dropped, views dropped)``."""
+    for anim in doc.get("animations", []):
+        channels = anim.get("channels", [])
+        anim["samplers"], _ = _renumber(anim.get("samplers", []), [(c, "sampler") for c in channels])
+    doc["accessors"], dropped_accessors = _renumber(doc.get("accessors", []), list(_accessor_slots(doc)))
+    views = doc.get("bufferViews", [])
+    doc["bufferViews"], dropped_views = _renumber(views, list(_view_slots(doc)))
+    out = bytearray()
+    for v, view in enumerate(doc["bufferViews"]):
+        if view.get("buffer", 0) != 0 or view.get("extensions"):
+            _refuse(source, f"bufferViews[{v}]", "not a plain view of the BIN chunk")
+        start, length = int(view.get("byteOffset", 0)), int(view["byteLength"])
+        if start + length > len(binary):
+            _refuse(source, f"bufferViews[{v}]", "runs past the BIN chunk")
+        out += b"\0" * (-len(out) % 4)
+        view["byteOffset"] = len(out)
+        out += binary[start : start + length]
+    doc["buffers"][0]["byteLength"] = len(out)
+    return out, dropped_accessors, dropped_views
+
+
+def _append_accessor(
+    doc: dict, binary: bytearray, data: np.ndarray, kind: str, *, bounds: bool, written: dict | None = None
+) -> int:
+    """Append ``data`` (float32 ``(n, width)``) to ``binary`` in a view of its own and an accessor for it; ``written``
+    (``{(kind, bytes): accessor}``) shares one accessor among equal data (the key times of a clip's channels)."""
+    payload = np.ascontiguousarray(data, dtype="<f4").tobytes()
+    if written is not None and (kind, payload) in written:
+        return written[(kind, payload)]
+    binary += b"\0" * (-len(binary) % 4)
+    doc.setdefault("bufferViews", []).append({"buffer": 0, "byteOffset": len(binary), "byteLength": len(payload)})
+    binary += payload
+    acc = {"bufferView": len(doc["bufferViews"]) - 1, "componentType": FLOAT, "count": len(data), "type": kind}
+    if bounds:
+        acc["min"] = [float(v) for v in data.min(axis=0)]
+        acc["max"] = [float(v) for v in data.max(axis=0)]
+    doc.setdefault("accessors", []).append(acc)
+    if written is not None:
+        written[(kind, payload)] = len(doc["accessors"]) - 1
+    return len(doc["accessors"]) - 1
+
+
+def _targets(doc: dict, keys, *, source: str) -> dict:
+    """``{(animation name, node name, path): (animation, channel)}`` for ``keys``; refuses a missing or doubled one."""
+    found: dict = {}
+    nodes = doc.get("nodes", [])
+    for anim in doc.get("animations", []):
+        for channel in anim.get("channels", []):
+            target = channel.get("target", {})
+            node = target.get("node")
+            if node is None or not 0 <= node < len(nodes):
+                continue
+            key = (anim.get("name", ""), nodes[node].get("name", ""), target.get("path"))
+            if key in keys:
+                if key in found:
+                    _refuse(source, f"{key[0]} / {key[1]} / {key[2]}", "two channels of one animation drive it")
+                found[key] = (anim, channel)
+    missing = [" / ".join(k) for k in keys if k not in found]
+    if missing:
+        _refuse(source, "animations", f"no channel {', '.join(missing)} to replace")
+    return found
+
+
+def replace_samplers_bytes(
+    data: bytes | bytearray,
+    samplers: dict[tuple[str, str, str], NativeSampler],
+    *,
+    check_tolerance: float = CHECK_TOLERANCE,
+    source: str = "GLB",
+) -> tuple[bytes, ReplaceReport]:
+    """The file's bytes with the channels ``samplers`` names (``(animation name, node name, path)``: "translation",
+    "scale" or "rotation") driven by those samplers (values as glTF has them: Y up), and what changed.
+
+    Each new sampler must agree with the one it replaces at that one's times to ``check_tolerance`` (relative to the
+    values): the clip must be the motion's. The replaced samplers' data is dropped with everything else no longer
+    used, and the BIN chunk rebuilt. Raises :class:`GlbFixupError` before changing anything it cannot."""
+    doc, binary, rest = split_glb(data, source=source)
+    if not samplers:
+        return join_glb(doc, binary, rest), ReplaceReport((), 0, 0)
+    for name in doc.get("extensionsUsed", []):
+        if not name.startswith(_COMPACTABLE_EXTENSIONS):
+            _refuse(source, "extensionsUsed", f"{name} may name accessors or buffer views")
+    buffers = doc.get("buffers", [])
+    if len(buffers) != 1 or "uri" in buffers[0] or binary is None:
+        _refuse(source, "buffers", "the data is not all in the GLB's BIN chunk")
+    for key, sampler in samplers.items():
+        if key[2] not in _TARGET_WIDTH or sampler.values.shape[1] != _WIDTH[_TARGET_WIDTH[key[2]]]:
+            raise ValueError(f"{source}: {' / '.join(key)}: a {sampler.values.shape[1]}-wide sampler for it")
+    found = _targets(doc, samplers, source=source)
+    new_binary = bytearray(binary)
+    channels = []
+    written: dict = {}
+    for key, sampler in samplers.items():
+        anim, channel = found[key]
+        what = f"{key[0]} / {key[1]} / {key[2]}"
+        old = anim["samplers"][channel["sampler"]]
+        old_times = _float_view(doc, binary, old["input"], "SCALAR", what=f"{what} input", source=source)[:, 0]
+        old_out = _float_view(doc, binary, old["output"], _TARGET_WIDTH[key[2]], what=f"{what} output", source=source)
+        old_values = old_out[1::3] if old.get("interpolation") == "CUBICSPLINE" else old_out
+        if len(old_values) != len(old_times):
+            _refuse(source, what, f"{len(old_out)} output elements for {len(old_times)} times")
+        difference = 0.0
+        if len(old_times):
+            difference = float(np.abs(sampler.evaluate(old_times) - old_values).max())
+            allowed = check_tolerance * (1.0 + float(np.abs(old_values).max()))
+            if not difference <= allowed:
+                _refuse(
+                    source, what, f"the new sampler is {difference:.3g} off the exported one (more than {allowed:.3g})"
+                )
+        times = sampler.times.astype(np.float32)[:, None]
+        new = {
+            "input": _append_accessor(doc, new_binary, times, "SCALAR", bounds=True, written=written),
+            "output": _append_accessor(
+                doc, new_binary, sampler.output(), _TARGET_WIDTH[key[2]], bounds=False, written=written
+            ),
+            "interpolation": sampler.interpolation,
+        }
+        anim["samplers"].append(new)
+        channel["sampler"] = len(anim["samplers"]) - 1
+        channels.append(ExactChannel(*key, sampler.interpolation, len(sampler), sampler.exact, difference))
+    compacted, dropped_accessors, dropped_views = _compact(doc, new_binary, source=source)
+    return join_glb(doc, compacted, rest), ReplaceReport(tuple(channels), dropped_accessors, dropped_views)
+
+
+def replace_samplers(
+    path: str | os.PathLike,
+    samplers: dict[tuple[str, str, str], NativeSampler],
+    *,
+    check_tolerance: float = CHECK_TOLERANCE,
+) -> ReplaceReport:
+    """Rewrite the GLB at ``path`` (a temporary file of :func:`export.export_glb`) with ``samplers`` in place of the
+    exporter's (see :func:`replace_samplers_bytes`)."""
+    path = Path(path)
+    fixed, report = replace_samplers_bytes(
+        path.read_bytes(), samplers, check_tolerance=check_tolerance, source=str(path)
+    )
+    path.write_bytes(fixed)
+    return report
 
 
 # --------------------------------------------------------------------------------------------------------------------

@@ -19,7 +19,7 @@ ALLOWED_EXTERNAL = {
     "core": set(),
     "formats": {"zstandard"},  # optional: decodes a .blend where it is installed (the bpy wheel has it)
     "viz": {"matplotlib", "PIL"},
-    "blender": BLENDER_MODULES | {"PIL"},
+    "blender": BLENDER_MODULES | {"PIL", "pxr"},  # pxr: the USD library bundled in Blender (or usd-core)
     "ui": BLENDER_MODULES,
 }
 
@@ -84,7 +84,7 @@ def wrong_way_imports() -> list[str]:
             top = target.split(".")[0]
             if theirs is not None and LAYERS.index(theirs) > LAYERS.index(mine):
                 wrong.append(f"{path.relative_to(ADDON)}:{line}: {mine} imports {target}")
-            if top in BLENDER_MODULES | {"matplotlib", "PIL", "zstandard"} and top not in ALLOWED_EXTERNAL[mine]:
+            if top in BLENDER_MODULES | {"matplotlib", "PIL", "zstandard", "pxr"} and top not in ALLOWED_EXTERNAL[mine]:
                 wrong.append(f"{path.relative_to(ADDON)}:{line}: {mine} imports {top}")
     return wrong
 

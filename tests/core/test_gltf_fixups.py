@@ -1,0 +1,319 @@
+"""The glTF post-pass without Blender (formats.gltf_fixups): native channels as CUBICSPLINE / LINEAR / STEP samplers
+(checked against the channel's own meaning between the keys, with readers.sample_channel, the spec's formulas), the
+sampler replacement on a hand-made GLB (compaction, the check against the exported samples, refusals) and the
+rotation fix-up on CUBICSPLINE and STEP samplers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from fixtures import readers
+
+from canned_animations.core import easing as core_easing
+from canned_animations.core import motion as core_motion
+from canned_animations.core import splines
+from canned_animations.formats import gltf_fixups
+
+Easing = core_easing.Easing
+KINDS = ("curve", "linear", "step", "eased", "curve", "eased", "eased", "eased", "eased", "step", "eased", "linear")
+EASINGS = {
+    3: Easing("quad_in"),  # a cubic: exact
+    5: Easing("sine_in_out"),  # no cubic: dense
+    6: Easing("back_out", overshoot=2.5),  # a cubic: exact
+    7: Easing("bounce_out"),  # four parabolas: exact between their joints
+    8: Easing("elastic_out", period=0.25),  # no cubic, and its resting end jumps by amplitude * 2^-10
+    10: Easing("ease_in_out"),  # v1: two cubic halves
+}
+
+
+#: What the samplers may be off by: float32 values and key times (a key time float32 does not hold is up to half a
+#: tick off, which moves a curve by its velocity times that: these random channels move at up to ~30 m/s).
+FLOAT32_TIMES = 5e-6
+
+
+def make_channel(kinds=KINDS, easings=None, *, seed=3, grid=24):
+    """A NativeChannel as the core builds one: a Catmull-Rom chain whose linear and eased pieces lie on the chord
+    (P1, P2 at its thirds) and whose steps hold their start. Key times on multiples of 1 / ``grid`` s (whole frames
+    at 24 fps: most of them are no float32)."""
+    rng = np.random.default_rng(seed)
+    easings = EASINGS if easings is None else easings
+    n = len(kinds)
+    times = np.concatenate([[0], np.cumsum(np.round(rng.uniform(0.5, 1.5, n) * grid))]) / grid  # k / grid exactly
+    points = rng.normal(size=(n + 1, 3))
+    cps = splines.catmull_rom(times, points).control_points.copy()
+    for i, kind in enumerate(kinds):
+        p0, p3 = cps[i, 0], cps[i, 3]
+        if kind in ("linear", "eased"):
+            cps[i, 1], cps[i, 2] = (2 * p0 + p3) / 3, (p0 + 2 * p3) / 3
+        elif kind == "step":
+            cps[i, 1:] = p0
+    chain = splines.CubicBezierChain(times, cps)
+    return core_motion.NativeChannel(chain, tuple(kinds), tuple(easings.get(i) for i in range(n)), (False,) * (n + 1))
+
+
+def meaning(channel, t):
+    """What the channel means at ``t``: the chain's cubic (curve, linear), P0 held until the next key's time (step),
+    p0 + change * easing(u) (eased); the last key's value from its time on."""
+    chain = channel.chain
+    t = np.clip(t, chain.times[0], chain.times[-1])
+    out = np.array(chain.evaluate(t))
+    cps = chain.control_points
+    piece = np.clip(np.searchsorted(chain.times, t, side="right") - 1, 0, len(channel.kinds) - 1)
+    for i, kind in enumerate(channel.kinds):
+        mask = piece == i
+        u = (t[mask] - chain.times[i]) / (chain.times[i + 1] - chain.times[i])
+        if kind == "step":
+            out[mask] = np.where((u >= 1.0)[:, None], cps[i, 3], cps[i, 0])
+        elif kind == "eased":
+            out[mask] = cps[i, 0] + (cps[i, 3] - cps[i, 0]) * channel.easings[i](u)[:, None]
+    return out
+
+
+def dense(channel, per_second=240):
+    return np.arange(0, round(channel.chain.times[-1] * per_second) + 1) / per_second
+
+
+def test_every_piece_kind_plays_the_channel_between_the_keys():
+    channel = make_channel()
+    sampler = gltf_fixups.native_sampler(channel)
+    assert sampler.interpolation == "CUBICSPLINE" and not sampler.exact  # the sine and the elastic are dense
+    assert 0 < sampler.fit_error <= gltf_fixups.DENSE_TOLERANCE and sampler.unresolved == 0
+    # both steps' ends and the elastic's resting end: each a jump over one float32 tick before the key
+    assert sampler.jumps == 3
+    t = dense(channel)
+    want = meaning(channel, t)
+    got = readers.sample_channel(sampler.times.astype(np.float32), sampler.output(), "CUBICSPLINE", t)
+    assert np.abs(got - want).max() < FLOAT32_TIMES
+    np.testing.assert_allclose(sampler.evaluate(t), got, atol=1e-12)  # its own evaluator is the spec's
+    keys = channel.chain.times  # at each key time the key's value (a step shows the next pose at its end)
+    np.testing.assert_allclose(sampler.evaluate(keys), meaning(channel, keys), atol=1e-6)
+
+
+@pytest.mark.parametrize(
+    "easing", ["quad_in", "cubic_out", "ease_in_out", "smoothstep", "back_in_out", "bounce_in_out", "bounce_in"]
+)
+def test_easings_that_are_cubics_are_exact_with_a_key_per_stretch(easing):
+    channel = make_channel(("curve", "eased", "curve"), {1: Easing(easing)})
+    sampler = gltf_fixups.native_sampler(channel)
+    breaks = {"quad_in": 0, "cubic_out": 0, "ease_in_out": 1, "smoothstep": 0, "back_in_out": 1}.get(easing, None)
+    assert sampler.exact and sampler.fit_error == 0.0 and sampler.jumps == 0
+    if breaks is not None:
+        assert len(sampler) == 4 + breaks
+    t = dense(channel, 960)
+    assert np.abs(sampler.evaluate(t) - meaning(channel, t)).max() < FLOAT32_TIMES
+
+
+@pytest.mark.parametrize("easing", ["sine_in", "expo_out", "quart_in_out", "circ_in", "elastic_in", "circ_in_out"])
+def test_other_easings_are_denser_cubics_within_the_tolerance(easing):
+    # key times float32 holds: circ's infinite slope at a key, read at a time float32 rounds, would be off
+    channel = make_channel(("linear", "eased", "linear"), {1: Easing(easing)}, grid=8)
+    sampler = gltf_fixups.native_sampler(channel)
+    assert sampler is not None and not sampler.exact
+    t = dense(channel, 960)
+    error = np.abs(sampler.evaluate(t) - meaning(channel, t)).max()
+    if easing.startswith("circ"):  # an infinite slope (its middle, its end): off by more over float32's last ticks
+        assert 0 < sampler.unresolved < 1e-4
+    else:
+        assert sampler.unresolved == 0 and sampler.fit_error <= gltf_fixups.DENSE_TOLERANCE
+    assert error < FLOAT32_TIMES
+    assert gltf_fixups.native_sampler(channel, max_depth=1) is None  # too few bisections: the channel is sampled
+
+
+def test_whole_channels_of_one_kind_use_that_interpolation():
+    linear = make_channel(("linear",) * 4)
+    sampler = gltf_fixups.native_sampler(linear)
+    assert sampler.interpolation == "LINEAR" and len(sampler) == 5 and sampler.in_tangents is None
+    np.testing.assert_array_equal(sampler.times, linear.chain.times)
+    step = make_channel(("step",) * 3)
+    sampler = gltf_fixups.native_sampler(step)
+    assert sampler.interpolation == "STEP" and len(sampler) == 4
+    t = dense(step)
+    got = readers.sample_channel(sampler.times, sampler.output(), "STEP", t)
+    np.testing.assert_allclose(got, meaning(step, t), atol=1e-6)
+    with_a_step = make_channel(("linear", "step", "linear"))  # a jump: cubic pieces (straight ones) around it
+    assert gltf_fixups.native_sampler(with_a_step).interpolation == "CUBICSPLINE"
+
+
+def test_cubicspline_output_and_y_up():
+    sampler = gltf_fixups.native_sampler(make_channel(("curve", "curve")))
+    out = sampler.output()
+    assert out.dtype == np.float32 and out.shape == (3 * len(sampler), 3)
+    np.testing.assert_array_equal(out[1::3], sampler.values.astype(np.float32))
+    np.testing.assert_array_equal(out[0::3], sampler.in_tangents.astype(np.float32))
+    y_up = sampler.mapped(gltf_fixups.Y_UP["translation"])
+    np.testing.assert_array_equal(y_up.values, readers.y_up(sampler.values))
+    np.testing.assert_array_equal(y_up.out_tangents, readers.y_up(sampler.out_tangents))
+    np.testing.assert_array_equal(sampler.mapped(gltf_fixups.Y_UP["scale"]).values, readers.y_up_scale(sampler.values))
+    with pytest.raises(ValueError, match="strictly increasing"):
+        gltf_fixups.NativeSampler("LINEAR", [0.0, 0.0], [[0.0], [1.0]])
+    with pytest.raises(ValueError, match="tangents"):
+        gltf_fixups.NativeSampler("CUBICSPLINE", [0.0, 1.0], [[0.0], [1.0]])
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Replacing samplers in a file
+
+
+def toy_glb(channel, *, fps=24):
+    """One node ``toy`` with one clip ``toy.interpolating`` as the exporter writes it: translation (Y up) and
+    rotation sampled at every frame, one shared times accessor, LINEAR."""
+    frames = np.arange(0, round(channel.chain.times[-1] * fps) + 1)
+    times = (frames / fps).astype("<f4")
+    translation = readers.y_up(meaning(channel, frames / fps)).astype("<f4")  # Blender evaluates whole frames
+    angle = np.linspace(0.0, 2.0, len(times))
+    rotation = np.column_stack([0 * angle, np.sin(angle / 2), 0 * angle, np.cos(angle / 2)]).astype("<f4")
+    parts = [times.tobytes(), translation.tobytes(), rotation.tobytes()]
+    offsets = np.cumsum([0] + [len(p) for p in parts])
+    n = len(times)
+    doc = {
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"name": "toy"}],
+        "buffers": [{"byteLength": int(offsets[-1])}],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": int(o), "byteLength": len(p)} for o, p in zip(offsets, parts, strict=False)
+        ],
+        "accessors": [
+            {
+                "bufferView": 0,
+                "componentType": 5126,
+                "count": n,
+                "type": "SCALAR",
+                "min": [0.0],
+                "max": [float(times[-1])],
+            },
+            {"bufferView": 1, "componentType": 5126, "count": n, "type": "VEC3"},
+            {"bufferView": 2, "componentType": 5126, "count": n, "type": "VEC4"},
+        ],
+        "animations": [
+            {
+                "name": "toy.interpolating",
+                "samplers": [
+                    {"input": 0, "output": 1, "interpolation": "LINEAR"},
+                    {"input": 0, "output": 2, "interpolation": "LINEAR"},
+                ],
+                "channels": [
+                    {"sampler": 0, "target": {"node": 0, "path": "translation"}},
+                    {"sampler": 1, "target": {"node": 0, "path": "rotation"}},
+                ],
+            }
+        ],
+    }
+    return doc, b"".join(parts)
+
+
+def test_replace_samplers_writes_the_exact_channel_and_drops_the_samples(tmp_path):
+    channel = make_channel()
+    doc, binary = toy_glb(channel)
+    path = readers.write_glb(tmp_path / "toy.glb", doc, binary)
+    sampler = gltf_fixups.native_sampler(channel).mapped(gltf_fixups.Y_UP["translation"])
+    report = gltf_fixups.replace_samplers(path, {("toy.interpolating", "toy", "translation"): sampler})
+    (done,) = report.channels
+    assert (done.interpolation, done.keys, done.exact) == ("CUBICSPLINE", len(sampler), False)
+    assert done.difference < 1e-5 and (report.dropped_accessors, report.dropped_views) == (1, 1)
+    new_doc, new_binary = readers.load_glb(path)
+    assert len(new_doc["accessors"]) == 4 and len(new_doc["bufferViews"]) == 4
+    assert new_doc["buffers"][0]["byteLength"] <= len(new_binary) < new_doc["buffers"][0]["byteLength"] + 4
+    anims = readers.animations(new_doc, new_binary)["toy.interpolating"]
+    times, values, interpolation = anims[("toy", "translation")]
+    t = dense(channel)
+    got = readers.sample_channel(times, values, interpolation, t)
+    assert interpolation == "CUBICSPLINE" and np.abs(got - readers.y_up(meaning(channel, t))).max() < FLOAT32_TIMES
+    np.testing.assert_array_equal(anims[("toy", "rotation")][1], readers.accessor(doc, binary, 2))  # kept as it was
+    if readers.gltf_validator_dir() is not None:
+        issues = readers.validate_gltf(path)["issues"]
+        assert (issues["numErrors"], issues["numWarnings"]) == (0, 0), issues["messages"]  # info: the node is empty
+    # the rotation pass accepts the file and leaves the CUBICSPLINE translation alone
+    before = readers.load_glb(path)[1]
+    assert gltf_fixups.fix_glb(path).flipped_samples == 0 and readers.load_glb(path)[1] == before
+
+
+def test_replace_samplers_refuses_a_sampler_that_is_not_the_clip_and_leaves_the_file(tmp_path):
+    channel = make_channel()
+    doc, binary = toy_glb(channel)
+    path = readers.write_glb(tmp_path / "toy.glb", doc, binary)
+    before = path.read_bytes()
+    other = gltf_fixups.native_sampler(make_channel(seed=4)).mapped(gltf_fixups.Y_UP["translation"])
+    right = gltf_fixups.native_sampler(channel).mapped(gltf_fixups.Y_UP["translation"])
+    cases = [
+        ({("toy.interpolating", "toy", "translation"): other}, "off the exported one"),
+        ({("toy.interpolating", "toy", "scale"): right}, "no channel toy.interpolating / toy / scale"),
+        ({("toy.approximating", "toy", "translation"): right}, "no channel"),
+    ]
+    for samplers, words in cases:
+        with pytest.raises(gltf_fixups.GlbFixupError, match="refusing") as caught:
+            gltf_fixups.replace_samplers(path, samplers)
+        assert words in str(caught.value) and str(path) in str(caught.value)
+        assert path.read_bytes() == before
+    doc["extensionsUsed"] = ["KHR_draco_mesh_compression"]
+    path = readers.write_glb(tmp_path / "draco.glb", doc, binary)
+    with pytest.raises(gltf_fixups.GlbFixupError, match="KHR_draco_mesh_compression"):
+        gltf_fixups.replace_samplers(path, {("toy.interpolating", "toy", "translation"): right})
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# The rotation pass on CUBICSPLINE and STEP samplers
+
+
+def cubic_rotation_glb(signs, interpolation="CUBICSPLINE"):
+    n = len(signs)
+    times = (np.arange(n) / 24).astype("<f4")
+    angle = np.linspace(0.0, 1.0, n)
+    q = np.column_stack([0 * angle, 0 * angle, np.sin(angle / 2), np.cos(angle / 2)])
+    dq = np.column_stack([0 * angle, 0 * angle, np.cos(angle / 2), -np.sin(angle / 2)]) / 2
+    s = np.asarray(signs, float)[:, None]
+    if interpolation == "CUBICSPLINE":
+        out = np.stack([dq * s, q * s, dq * s], axis=1).reshape(-1, 4).astype("<f4")
+    else:
+        out = (q * s).astype("<f4")
+    doc = {
+        "asset": {"version": "2.0"},
+        "nodes": [{"name": "toy"}],
+        "buffers": [{"byteLength": 4 * n + out.nbytes}],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": 4 * n},
+            {"buffer": 0, "byteOffset": 4 * n, "byteLength": out.nbytes},
+        ],
+        "accessors": [
+            {
+                "bufferView": 0,
+                "componentType": 5126,
+                "count": n,
+                "type": "SCALAR",
+                "min": [0.0],
+                "max": [float(times[-1])],
+            },
+            {"bufferView": 1, "componentType": 5126, "count": len(out), "type": "VEC4"},
+        ],
+        "animations": [
+            {
+                "name": "toy.interpolating",
+                "samplers": [{"input": 0, "output": 1, "interpolation": interpolation}],
+                "channels": [{"sampler": 0, "target": {"node": 0, "path": "rotation"}}],
+            }
+        ],
+    }
+    return doc, times.tobytes() + out.tobytes(), out
+
+
+@pytest.mark.parametrize("interpolation", ["CUBICSPLINE", "STEP"])
+def test_fix_glb_makes_cubic_and_step_rotations_sign_continuous(tmp_path, interpolation):
+    signs = [1, 1, -1, -1, 1, -1]
+    doc, binary, stored = cubic_rotation_glb(signs, interpolation)
+    path = readers.write_glb(tmp_path / "toy.glb", doc, binary)
+    report = gltf_fixups.fix_glb(path)
+    assert report.rotation_accessors == 1 and report.flipped_samples == 3 and report.min_dot_before < 0
+    _, fixed_binary = readers.load_glb(path)
+    fixed = readers.accessor(doc, fixed_binary, 1)
+    per_key = 3 if interpolation == "CUBICSPLINE" else 1
+    # each flipped key negated with its tangents: (in, value, out) as one
+    np.testing.assert_array_equal(fixed, stored * np.repeat(signs, per_key)[:, None])
+
+
+def test_fix_glb_refuses_a_cubic_rotation_without_three_elements_a_key(tmp_path):
+    doc, binary, _ = cubic_rotation_glb([1, -1, 1], "CUBICSPLINE")
+    doc["accessors"][1]["count"] = 6
+    path = readers.write_glb(tmp_path / "toy.glb", doc, binary)
+    with pytest.raises(gltf_fixups.GlbFixupError, match="not 3 × 3"):
+        gltf_fixups.fix_glb(path)
