@@ -176,7 +176,9 @@ def exported(tmp_path_factory):
 
 def test_the_reader_is_usd_core_not_blenders_usd(exported):
     _, _, data = exported
-    assert "bpy" not in Path(data["module"]).parts, data["module"]  # not inside the bpy package (a venv may be named so)
+    assert "bpy" not in Path(data["module"]).parts, data[
+        "module"
+    ]  # not inside the bpy package (a venv may be named so)
     assert Path(data["module"]) != Path(sys.modules["pxr"].__file__)  # the writer's: Blender's own, where it has them
 
 
