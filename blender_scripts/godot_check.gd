@@ -1,17 +1,24 @@
 # godot_check.gd: what a Godot 4 game sees of an exported canned animation (.glb or .fbx).
 #
-#   godot --headless --script /project/blender_scripts/godot_check.gd -- IN.glb|IN.fbx OUT.json [FPS]
+#   godot --headless --script /project/blender_scripts/godot_check.gd -- IN.glb|IN.fbx OUT.json [FPS [BAKE_FPS [EXPECTED.json]]]
 #
 # Loads the file at run time the way a game would (GLTFDocument + GLTFState, or FBXDocument + FBXState, Godot 4.3+),
-# generate_scene(state, FPS), adds the scene to the tree, finds the AnimationPlayer and the node its transform tracks
+# generate_scene(state, BAKE_FPS) (default FPS; Godot re-samples every imported track at BAKE_FPS, linear between
+# its keys, so BAKE_FPS bounds what survives of the file's curves between frames), adds the scene to the tree, finds the AnimationPlayer and the node its transform tracks
 # drive (the avatar), and for every animation plays it and seeks to every frame time k / FPS, k = 0 .. length * FPS,
 # with update = true: the AnimationPlayer applies the pose to the node as in a running game, and the node's transform
 # is read back. "samples" holds the avatar's global transform (the scene root is at the world origin, so this is what
 # a game's renderer uses), "local" its local transform, "tracks" the transform tracks evaluated directly
 # (Animation.*_track_interpolate) as a cross-check of the player.
 # Each sample: [time, px, py, pz, qx, qy, qz, qw, sx, sy, sz] (Godot's Y-up frame, quaternion xyzw).
+# With EXPECTED.json ({"animations": {"NAME.variant": {"times": [...], "location": [[x, y, z], ...]}}}, Godot's time
+# and frame, written by godot_check.py --oversample from the core's motion.sample), every animation whose name matches
+# a key (the same, '.' -> '_', or ending in it) is also seeked to each of those times: "between" holds the avatar's
+# global transform there, "between_pos_max" / "between_pos_max_time" the largest distance from the expected location.
 # Also written: the rest transform (before any animation) of the avatar and of every node above it, the mesh's
-# bounding box, and each animation's name, length and loop mode. Used by godot_check.py; a developer check, not CI.
+# bounding box, and each animation's name, length and loop mode (as imported: Godot loops a clip whose name begins
+# or ends with "loop" or "cycle", any case; the sampling itself runs with looping off, so that the clip's last pose
+# is read at its length). Used by godot_check.py; a developer check, not CI.
 extends SceneTree
 
 
@@ -27,12 +34,24 @@ func _process(_delta: float) -> bool:
 	var code := 1
 	var args := OS.get_cmdline_user_args()
 	if args.size() < 2:
-		printerr("usage: godot --headless --script godot_check.gd -- IN.glb|IN.fbx OUT.json [FPS]")
+		printerr("usage: godot --headless --script godot_check.gd -- IN.glb|IN.fbx OUT.json [FPS [BAKE_FPS [EXPECTED.json]]]")
 	else:
 		var fps := 24.0
 		if args.size() > 2:
 			fps = float(args[2])
-		code = run(args[0], args[1], fps)
+		var bake_fps := fps
+		if args.size() > 3:
+			bake_fps = float(args[3])
+		var expected := {}
+		if args.size() > 4:
+			var parsed = JSON.parse_string(FileAccess.get_file_as_string(args[4]))
+			if parsed is Dictionary and parsed.get("animations") is Dictionary:
+				expected = parsed["animations"]
+			else:
+				printerr("cannot read the expected samples in ", args[4])
+				quit(1)
+				return false
+		code = run(args[0], args[1], fps, bake_fps, expected)
 	quit(code)
 	return false
 
@@ -57,8 +76,20 @@ func write_json(out_path: String, data: Dictionary) -> int:
 	return 0
 
 
-func run(in_path: String, out_path: String, fps: float) -> int:
-	var result := {"file": in_path, "fps": fps, "godot": Engine.get_version_info()["string"], "error": ""}
+# The expected samples for the Godot animation ``anim_name`` (see EXPECTED.json above), or {}.
+func expected_for(expected: Dictionary, anim_name: String) -> Dictionary:
+	for key in expected:
+		if anim_name == key or anim_name == key.replace(".", "_"):
+			return expected[key]
+	for key in expected:
+		if anim_name.ends_with(key) or anim_name.ends_with(key.replace(".", "_")):
+			return expected[key]
+	return {}
+
+
+func run(in_path: String, out_path: String, fps: float, bake_fps: float, expected: Dictionary) -> int:
+	var result := {"file": in_path, "fps": fps, "bake_fps": bake_fps, "godot": Engine.get_version_info()["string"],
+			"error": ""}
 	var ext := in_path.get_extension().to_lower()
 	var doc = null
 	var state = null
@@ -81,7 +112,7 @@ func run(in_path: String, out_path: String, fps: float) -> int:
 		result["error"] = "append_from_file: " + error_string(err)
 		write_json(out_path, result)
 		return 1
-	var scene: Node = doc.generate_scene(state, fps)
+	var scene: Node = doc.generate_scene(state, bake_fps)
 	if scene == null:
 		result["error"] = "generate_scene returned null"
 		write_json(out_path, result)
@@ -167,6 +198,10 @@ func run(in_path: String, out_path: String, fps: float) -> int:
 		var samples := []
 		var local := []
 		var direct := []
+		# Sampled with looping off (the imported mode is reported): a looping clip seeked to its length shows its
+		# first pose, which for a clip whose end is not its start (a name Godot loops by) hides the last one.
+		var imported_loop := anim.loop_mode
+		anim.loop_mode = Animation.LOOP_NONE
 		player.play(anim_name)
 		var count := int(round(anim.length * fps))
 		for k in count + 1:
@@ -184,8 +219,30 @@ func run(in_path: String, out_path: String, fps: float) -> int:
 			if tracks.has(Animation.TYPE_SCALE_3D):
 				s = anim.scale_track_interpolate(tracks[Animation.TYPE_SCALE_3D], t)
 			direct.append([t, p.x, p.y, p.z, q.x, q.y, q.z, q.w, s.x, s.y, s.z])
+		var entry := {"name": String(anim_name), "length": anim.length, "loop_mode": imported_loop,
+				"first_key": first_key, "tracks": track_list, "samples": samples, "local": local, "tracks_direct": direct}
+		var want := expected_for(expected, String(anim_name))
+		if not want.is_empty():
+			var between := []
+			var worst := 0.0
+			var worst_time := 0.0
+			var times: Array = want["times"]
+			var locations: Array = want["location"]
+			for i in times.size():
+				var t: float = times[i]
+				player.seek(t, true)
+				var g := avatar.global_transform
+				between.append([t] + trs(g))
+				var e: Array = locations[i]
+				var d := Vector3(g.origin.x - e[0], g.origin.y - e[1], g.origin.z - e[2]).length()
+				if d > worst:
+					worst = d
+					worst_time = t
+			entry["between"] = between
+			entry["between_pos_max"] = worst
+			entry["between_pos_max_time"] = worst_time
 		player.stop()
-		animations.append({"name": String(anim_name), "length": anim.length, "loop_mode": anim.loop_mode,
-				"first_key": first_key, "tracks": track_list, "samples": samples, "local": local, "tracks_direct": direct})
+		anim.loop_mode = imported_loop
+		animations.append(entry)
 	result["animations"] = animations
 	return write_json(out_path, result)
