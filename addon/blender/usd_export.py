@@ -32,6 +32,7 @@ import contextlib
 import glob
 import importlib
 import importlib.util
+import math
 import os
 import stat
 import sys
@@ -272,6 +273,7 @@ def compose(Sdf, layers: dict[str, Path], out: Path, *, fps: float, first: int, 
         owner.RemoveProperty(owner.properties[prop.name])
     root.variantSetNameList.Prepend(VARIANT_SET)
     root.variantSelections[VARIANT_SET] = DEFAULT_VARIANT
+    _orients_in_double(Sdf, layer)
     layer.timeCodesPerSecond = fps
     layer.framesPerSecond = fps
     layer.startTimeCode, layer.endTimeCode = float(first), float(last)
@@ -281,6 +283,43 @@ def compose(Sdf, layers: dict[str, Path], out: Path, *, fps: float, first: int, 
     )
     if not layer.Export(str(out)):
         raise RuntimeError(f"{out.name}: USD did not write the file")
+
+
+#: Below this |x, y, z| (a turn of 2e-3 rad) a float32 w is 1 or one step from it; it is recomputed from x, y, z.
+SMALL_TURN = 1e-3
+
+
+def _orients_in_double(Sdf, layer) -> None:
+    """Blender writes ``xformOp:orient`` as float32 quaternions: a small turn then stores w as exactly 1, and readers
+    that build a rotation from it (``Gf.Rotation``) see none (a 2e-4 rad pitch read as 0). The same values as
+    double quaternions keep the turn their x, y, z carry."""
+    Gf = __import__(Sdf.__name__.rsplit(".", 1)[0] + ".Gf", fromlist=["Gf"])
+    found = []
+    layer.Traverse(Sdf.Path.absoluteRootPath, lambda path: found.append(path))
+    for path in found:
+        if not (path.IsPropertyPath() and path.name.endswith("xformOp:orient")):
+            continue
+        spec = layer.GetAttributeAtPath(path)
+        if spec is None or spec.typeName != Sdf.ValueTypeNames.Quatf:
+            continue
+        samples = {t: layer.QueryTimeSample(path, t) for t in layer.ListTimeSamplesForPath(path)}
+        default = spec.default if spec.HasDefaultValue() else None
+        prim, variability = layer.GetPrimAtPath(path.GetPrimPath()), spec.variability
+        prim.RemoveProperty(spec)  # a spec's type cannot change: a new one in its place
+        spec = Sdf.AttributeSpec(prim, path.name, Sdf.ValueTypeNames.Quatd, variability)
+        for t, q in samples.items():
+            layer.SetTimeSample(path, t, _unit_double(Gf, q))
+        if default is not None:
+            spec.default = _unit_double(Gf, default)
+
+
+def _unit_double(Gf, q):
+    """A float32 quaternion as a unit double one whose real part is recomputed from the imaginary: readers take the
+    angle as 2·acos(w), and a w rounded to 1 (or off by float32's step) would lose a small turn entirely."""
+    v = Gf.Vec3d(q.GetImaginary())
+    if v.GetLength() > SMALL_TURN:  # float32 keeps w well: the stored quaternion, normalised in double
+        return Gf.Quatd(q).GetNormalized()
+    return Gf.Quatd(math.copysign(math.sqrt(1.0 - v.GetLength() ** 2), q.GetReal()), v)
 
 
 def _specs(layer, root_path) -> list:

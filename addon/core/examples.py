@@ -2,8 +2,9 @@
 
 Every file in ``presets/`` (except ``schema.json``) is exactly ``preset_text(EXAMPLES[name]())``: the generators are
 the one source of truth and ``blender_scripts/make_presets.py`` writes (or ``--check``\\s) the files. Numbers are
-rounded to :data:`DECIMALS` places so the files are readable and stable; anything derived from the keys (the bug's
-heading) is computed *after* rounding, from the curve the loader will build, so the promise holds for the file.
+rounded to :data:`DECIMALS` places so the files are readable and stable; anything derived from the keys (the yaw keys
+of ``crawling_bug(heading="keys")``, the roll that gives back the loop-the-loop's holonomy) is computed *after*
+rounding, from the curve the loader will build, so the promise holds for the file.
 
 Conventions (see ``core.animation``): the avatar's origin is its centre; z is up; Euler angles in degrees, mode
 ``XYZ``; in a loop the last key is the seam and repeats the first key.
@@ -17,24 +18,29 @@ from collections.abc import Callable
 
 import numpy as np
 
-from . import animation, splines
+from . import animation, motion, rotations, splines
 from .easing import V1_KINDS as V1_EASINGS
 
 __all__ = [
+    "BUG_HEADINGS",
     "DECIMALS",
     "EXAMPLES",
+    "FIGURE_EIGHT_MAX_BANK",
     "G",
     "bouncing_ball",
     "crawling_bug",
+    "crawling_bug_offset",
     "figure_eight",
     "gimbal_lock",
     "heading_angles",
     "jacobi_sn_cn_dn",
     "KEY_TOUR_EASINGS",
     "key_tour",
+    "loop_the_loop",
     "pendulum",
     "pendulum_motion",
     "pendulum_period",
+    "ping_pong_platform",
     "preset_text",
     "tumbling_cube",
 ]
@@ -96,32 +102,61 @@ def _preset(
     shape: str,
     size: float,
     fps: float = 24,
-    loop: bool = False,
+    loop: bool | str = False,
+    repeat: int = 1,
     interpolating: str = "catmull_rom",
     approximating: str = "bspline",
     options: dict | None = None,
     rotation: str = "slerp",
+    path_frame: dict | None = None,
     easing: str | dict = "linear",
 ) -> dict:
     """The full preset dict, every field written out, in the layout of ``core.animation.to_dict`` (so that
-    ``to_dict(from_dict(p)) == p``: a shipped file is already canonical)."""
+    ``to_dict(from_dict(p)) == p``: a shipped file is already canonical). ``loop`` is False, True (a cycle) or a loop
+    mode of format version 2 (``"ping_pong"``, ``"offset"``) and ``repeat`` its cycles; ``path_frame`` the options
+    of ``rotation="follow_path"`` (:func:`_path_frame`)."""
+    if (rotation == "follow_path") != (path_frame is not None):
+        raise ValueError("rotation follow_path and path_frame go together")
+    version_2 = _uses_version_2(keys, easing) or interpolating == "monotone" or rotation == "follow_path"
+    version_2 = version_2 or not isinstance(loop, bool) or repeat != 1
     return {
         "format": animation.FORMAT,
-        "version": 2 if _uses_version_2(keys, easing) or interpolating == "monotone" else 1,
+        "version": 2 if version_2 else 1,
         "name": name,
         "description": description,
         "avatar": {"shape": shape, "size": _r(size)},
         "fps": int(fps) if float(fps).is_integer() else _r(fps),
         "loop": loop,
+        **({"repeat": repeat} if repeat != 1 else {}),
         "position": {
             "interpolating": interpolating,
             "approximating": approximating,
             "options": {k: _r(v) for k, v in (options or {}).items()},
             "constant_speed": False,
         },
-        "rotation": {"interpolation": rotation, "euler_order": "XYZ"},
+        "rotation": {"interpolation": rotation, "euler_order": "XYZ", **(path_frame or {})},
         "timing": {"easing": easing},
         "keys": keys,
+    }
+
+
+def _path_frame(
+    forward_axis: str = "X",
+    *,
+    frame: str = "up",
+    bank: float = 0.0,
+    max_bank: float = 90.0,
+    offset_interpolation: str = "slerp",
+) -> dict:
+    """The ``follow_path`` options of a preset, every one written out (``core.animation.to_dict``'s order); the
+    world up is +z."""
+    return {
+        "forward_axis": forward_axis,
+        "up": [0.0, 0.0, 1.0],
+        "frame": frame,
+        "bank": _r(bank),
+        "max_bank": _r(max_bank),
+        "offset_interpolation": offset_interpolation,
     }
 
 
@@ -324,6 +359,10 @@ def _ball_key(time: float, z: float, drift: float, scale, radius: float, what: s
 # crawling bug
 
 
+#: How the crawling bug faces along its path: the path's own frame (follow_path), or yaw keys (the previous release).
+BUG_HEADINGS = ("follow_path", "keys")
+
+
 def crawling_bug(
     *,
     radius: float = 1.2,
@@ -337,20 +376,22 @@ def crawling_bug(
     size: float = 0.2,
     body: tuple[float, float, float] = (1.5, 0.8, 0.35),
     fps: float = 24,
+    heading: str = "follow_path",
 ) -> dict:
     """A small flattened cube (``size`` scaled by ``body``: long along its local x, its forward) crawling once
     around a winding loop on the ground, ``radius (1 + wobble sin(lobes s)) (cos s, sin s)``, at a steady pace.
 
     The gait: ``strides`` strides per lap, each two steps; the body bobs up by ``bob`` metres once per step
-    (``bob sin²``) and sways (rolls about its forward axis) ``sway`` degrees to either side once per stride, so the
-    sway leaves the heading alone. The keys sample this at ``keys_per_stride`` evenly spaced times per stride (a
-    multiple of 4 puts keys on the top of each bob and the ends of each sway); the last key is the seam and repeats
-    the first (``loop``).
+    (``bob sin²``, in the location) and sways (rolls about its forward axis) ``sway`` degrees to either side once per
+    stride. The keys sample this at ``keys_per_stride`` evenly spaced times per stride (a multiple of 4 puts keys on
+    the top of each bob and the ends of each sway); the last key is the seam and repeats the first (a cycle loop).
 
-    The heading: after rounding, the loader's curve (closed ``catmull_rom`` through the keys) is built and each key's
-    yaw is the direction of that curve's analytic velocity at the key's time (unwrapped: the last key has the first
-    key's yaw plus 360°). Slerp between keys then keeps the heading within about a degree of the direction of travel
-    (the tests measure it at every frame).
+    The heading (``heading="follow_path"``, the shipped preset): rotation ``follow_path`` with the body's forward
+    axis X, so the body faces along the curve's analytic velocity at every instant by construction; each key's
+    rotation is only its sway, a roll about local X (an offset in the path's frame), interpolated by squad (C1, and
+    rolls about one axis stay about it, so the sway never tilts the heading). ``heading="keys"`` is the previous
+    release's construction, kept to measure against: each key's yaw is the direction of the loader's (rounded)
+    curve's velocity at the key's time, slerp between keys (within 0.65° of the direction of travel).
     """
     radius = _positive(radius, "radius")
     duration = _positive(duration, "duration")
@@ -362,6 +403,8 @@ def crawling_bug(
         raise ValueError(f"wobble must be in [0, 0.5) (more makes the loop cross itself), got {wobble!r}")
     if len(body) != 3 or not all(b > 0 for b in body):
         raise ValueError(f"body must be 3 positive scale factors, got {body!r}")
+    if heading not in BUG_HEADINGS:
+        raise ValueError(f"heading must be one of {', '.join(BUG_HEADINGS)}, got {heading!r}")
 
     n = strides * keys_per_stride
     u = np.arange(n + 1) / n  # fraction of the lap; u = 1 is the seam
@@ -370,28 +413,131 @@ def crawling_bug(
     centre = np.stack([rho * np.cos(s), rho * np.sin(s)], axis=1)
     z = size * body[2] / 2 + bob * np.sin(2 * np.pi * strides * u) ** 2  # two bobs per stride: one per step
     roll = sway * np.sin(2 * np.pi * strides * u)  # one sway per stride
+    roll[-1] = roll[0]  # the seam repeats the first key exactly
     locations = np.column_stack([centre, z])
-    locations[-1] = locations[0]  # the seam repeats the first key exactly
+    locations[-1] = locations[0]
     times = np.array([_r(t) for t in u * duration])
     locations = np.array([_vec(p) for p in locations])
 
-    curve = splines.make_curve("catmull_rom", times, locations, closed=True)
-    yaw, _ = heading_angles(curve, times)
-    turns = (yaw[-1] - yaw[0]) / 360
-    yaw[-1] = yaw[0] + 360 * round(turns)  # the seam's velocity is the first key's: exact whole turns
+    yaw = np.zeros(n + 1)
+    if heading == "keys":
+        curve = splines.make_curve("catmull_rom", times, locations, closed=True)
+        yaw, _ = heading_angles(curve, times)
+        turns = (yaw[-1] - yaw[0]) / 360
+        yaw[-1] = yaw[0] + 360 * round(turns)  # the seam's velocity is the first key's: exact whole turns
 
     keys = []
     for i in range(n + 1):
         scale = list(body) if i == 0 else None  # the body shape is held by every later key
         keys.append(_key(times[i], locations[i], euler=[roll[i], 0.0, yaw[i]], scale=scale))
-    description = (
+    gait = (
         f"A small flattened cube crawling once around a winding {lobes}-lobed loop on the ground in {duration:g} s "
-        f"({strides} strides: a {bob * 100:g} cm bob per step, a {sway:g}° sway per stride). Its "
-        "heading (yaw) at each key is the direction of the interpolating curve's velocity at that key, so it always "
-        f"faces where it goes; {n} keys keep slerp within a couple of degrees of it. Loops seamlessly (C1 at the "
-        "seam: the last key repeats the first)."
+        f"({strides} strides: a {bob * 100:g} cm bob per step, a {sway:g}° sway per stride)."
     )
-    return _preset("crawling_bug", description, keys, shape="cube", size=size, fps=fps, loop=True)
+    if heading == "keys":
+        description = (
+            f"{gait} Its heading (yaw) at each key is the direction of the interpolating curve's velocity at that "
+            f"key, so it faces where it goes; {n} keys keep slerp within a degree of it. Loops seamlessly (C1 at "
+            "the seam: the last key repeats the first)."
+        )
+        return _preset("crawling_bug", description, keys, shape="cube", size=size, fps=fps, loop=True)
+    description = (
+        f"{gait} Rotation follow_path: its forward axis (local x) is along the curve's velocity at every instant, so "
+        "it always faces where it goes; the keys hold only the sway, a roll about that axis in the path's frame "
+        "(squad between them). Loops seamlessly (C1 at the seam: the last key repeats the first)."
+    )
+    frame = _path_frame("X", offset_interpolation="squad")
+    return _preset(
+        "crawling_bug",
+        description,
+        keys,
+        shape="cube",
+        size=size,
+        fps=fps,
+        loop=True,
+        rotation="follow_path",
+        path_frame=frame,
+    )
+
+
+def crawling_bug_offset(
+    *,
+    radius: float = 1.2,
+    turn: float = 30.0,
+    stride_time: float = 1.0,
+    repeat: int = 6,
+    keys_per_stride: int = 8,
+    bob: float = 0.01,
+    sway: float = 6.0,
+    size: float = 0.2,
+    body: tuple[float, float, float] = (1.5, 0.8, 0.35),
+    fps: float = 24,
+) -> dict:
+    """The crawling bug's gait on one stride that turns ``turn`` degrees to the left on a circle of ``radius``, played
+    ``repeat`` times with loop ``offset``: each cycle starts where the last ended, moved by the rigid transform from
+    the first pose to the last (a turn of ``turn`` about z and the shift along the arc), so the strides chain into a
+    longer crawl (6 × 30°: half a circle) that keeps facing along its path (rotation ``follow_path``).
+
+    The stride runs from the middle of the first step's rise to the same phase one stride later (``keys_per_stride``
+    keys, a multiple of 8, and the end key): the bob ``bob sin²(2π φ)`` and the sway ``sway sin(2π φ)`` (φ in
+    strides) are periodic, so the first and last poses differ by the turn and the shift alone, and at mid-rise the
+    bob is odd-symmetric about the end keys: the first two keys rise as much as the last two, so even the
+    approximating B-spline (whose ends leave along the chord to the next key) starts and ends at one pitch and its
+    chain stays on the ground too. The first and last keys carry the arc's exact velocity (the arc's speed and the
+    bob's rise), the last one the first's turned by ``turn``: the interpolating chain is C1 across every joint.
+    """
+    radius = _positive(radius, "radius")
+    stride_time = _positive(stride_time, "stride_time")
+    size = _positive(size, "size")
+    fps = _positive(fps, "fps")
+    repeat = _count(repeat, "repeat", minimum=1)
+    count = _count(keys_per_stride, "keys_per_stride", minimum=8)
+    if count % 8:
+        raise ValueError(f"keys_per_stride must be a multiple of 8 (keys on each bob's top and foot), got {count!r}")
+    if not 0 < turn < 180:
+        raise ValueError(f"turn must be in (0, 180) degrees, got {turn!r}")
+    if abs(stride_time * fps - round(stride_time * fps)) > 1e-9:
+        raise ValueError(f"stride_time must be a whole number of frames at {fps:g} fps, got {stride_time!r}")
+    if len(body) != 3 or not all(b > 0 for b in body):
+        raise ValueError(f"body must be 3 positive scale factors, got {body!r}")
+
+    theta = math.radians(turn)
+    fraction = np.arange(count + 1) / count  # along the stride
+    phase = 1 / 8 + fraction  # the gait's phase in strides: mid-rise of the first step
+    angle = theta * fraction
+    speed = radius * theta / stride_time
+    z = size * body[2] / 2 + bob * np.sin(2 * np.pi * phase) ** 2
+    locations = np.column_stack([radius * np.sin(angle), -radius * np.cos(angle), z])
+    rise = bob * 2 * np.pi * np.sin(4 * np.pi * phase[0]) / stride_time  # d/dt of the bob at mid-rise
+    roll = sway * np.sin(2 * np.pi * phase)
+    roll[-1] = roll[0]
+    times = fraction * stride_time
+    keys = []
+    for i in range(count + 1):
+        controls = {}
+        if i in (0, count):
+            controls["velocity"] = [speed * math.cos(angle[i]), speed * math.sin(angle[i]), rise]
+        scale = list(body) if i == 0 else None
+        keys.append(_key(times[i], locations[i], euler=[roll[i], 0.0, 0.0], scale=scale, **controls))
+    description = (
+        f"The crawling bug's gait (a {bob * 100:g} cm bob per step, a {sway:g}° sway per stride) on one stride "
+        f"that turns {turn:g}° to the left, played {repeat} times with loop offset: each cycle starts where the last "
+        f"ended, turned and moved by the transform from the first pose to the last, so the strides chain into one "
+        f"crawl round {turn * repeat:g}° of a {radius:g} m circle. Rotation follow_path: it faces along its path all "
+        "the way, across the joints too (the end keys carry the arc's velocity, so the chain is C1)."
+    )
+    return _preset(
+        "crawling_bug_offset",
+        description,
+        keys,
+        shape="cube",
+        size=size,
+        fps=fps,
+        loop="offset",
+        repeat=repeat,
+        rotation="follow_path",
+        path_frame=_path_frame("X", offset_interpolation="squad"),
+    )
 
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -523,28 +669,30 @@ def pendulum(
     return _preset("pendulum", description, keys, shape="sphere", size=size, fps=fps, loop=True, rotation="squad")
 
 
+#: The figure-eight's banking: the whole coordinated-turn roll atan(v² κ / g), capped at this many degrees.
+FIGURE_EIGHT_MAX_BANK = 15.0
+
+
 def figure_eight() -> dict:
-    """A cube flying a closed figure-eight (lemniscate of Gerono ``x = A sin s``, ``y = A sin s cos s``, rising and
-    sinking so the crossing has 1 m between its two passes), 8 keys and the seam, Kochanek-Bartels with tension 0.3
-    (tighter than Catmull-Rom: the lobes' keys are sharper) and continuity 0 (C1). It faces its direction of travel
-    (yaw and pitch from the curve's velocity at the keys, squad between them)."""
+    """A flat cube flying a closed figure-eight (lemniscate of Gerono ``x = A sin s``, ``y = A sin s cos s``, rising and
+    sinking so the crossing has 1 m between its two passes), 8 keys and the seam, through a periodic ``natural``
+    spline: C2, the seam included, so the curvature, and with it the bank, is continuous (a C1 family's curvature
+    jumps at every key, and so would the roll). Rotation ``follow_path``: it faces its direction of travel (local x
+    along the velocity) and banks into the turns like a coordinated turn, ``atan(v² κ / g)`` (v the horizontal speed,
+    κ the curvature of the path seen from above), capped at :data:`FIGURE_EIGHT_MAX_BANK` degrees at the lobes' tips.
+    """
     a, height, rise, duration, n = 2.0, 2.0, 0.5, 8.0, 8
-    options = {"tension": 0.3, "continuity": 0.0, "bias": 0.0}
     s = 2 * np.pi * np.arange(n + 1) / n
     locations = np.stack([a * np.sin(s), a * np.sin(s) * np.cos(s), height + rise * np.cos(s)], axis=1)
     locations[-1] = locations[0]
-    times = np.array([_r(t) for t in np.arange(n + 1) * duration / n])
-    locations = np.array([_vec(p) for p in locations])
-    curve = splines.make_curve("kochanek_bartels", times, locations, closed=True, **options)
-    yaw, pitch = heading_angles(curve, times)
-    yaw[-1] = yaw[0] + 360 * round((yaw[-1] - yaw[0]) / 360)
-    pitch[-1] = pitch[0]
-    keys = [_key(times[0], locations[0], euler=[0.0, -pitch[0], yaw[0]], scale=[1.4, 0.7, 0.3])]
-    keys += [_key(times[i], locations[i], euler=[0.0, -pitch[i], yaw[i]]) for i in range(1, n + 1)]
+    times = np.arange(n + 1) * duration / n
+    keys = [_key(times[0], locations[0], scale=[1.4, 0.7, 0.3])]
+    keys += [_key(times[i], locations[i]) for i in range(1, n + 1)]
     description = (
         "A flat cube flying a closed figure-eight (a lemniscate, 8 keys) that rises and sinks so the crossing passes "
-        "1 m apart. Kochanek-Bartels with tension 0.3 tightens the curve at the keys compared with Catmull-Rom; "
-        "continuity 0 keeps it C1, the seam included. It faces its direction of travel (squad between the keys)."
+        "1 m apart. A periodic natural spline keeps it C2, the seam included. Rotation follow_path: it faces its "
+        "direction of travel and banks into the turns as a coordinated turn does, atan(v² κ / g), capped at "
+        f"{FIGURE_EIGHT_MAX_BANK:g}° at the tips of the lobes; the bank is continuous because the curvature is."
     )
     return _preset(
         "figure_eight",
@@ -553,9 +701,196 @@ def figure_eight() -> dict:
         shape="cube",
         size=0.4,
         loop=True,
-        interpolating="kochanek_bartels",
-        options=options,
-        rotation="squad",
+        interpolating="natural",
+        rotation="follow_path",
+        path_frame=_path_frame("X", bank=1.0, max_bank=FIGURE_EIGHT_MAX_BANK),
+    )
+
+
+def _loop_track(transition: float, grid: int) -> dict[str, np.ndarray]:
+    """The vertical loop's shape on a fine grid of its fraction ``u`` in [0, 1] (of its length in its plane), for a
+    loop of unit length: the heading angle in the x-z plane ``φ(u)`` climbs 0 → 2π with the curvature ``φ'`` easing in
+    over the first ``transition`` of the loop (sin², as a clothoid entry does: no jump of curvature from the straight),
+    constant in the middle and easing out symmetrically; ``x, z`` its integrals; ``y`` the sideways shift, 0 → 1 with
+    ``dy/du`` sin² over the middle, where the curvature is constant."""
+    u = np.linspace(0.0, 1.0, grid)
+    du = u[1] - u[0]
+
+    def integral(f: np.ndarray) -> np.ndarray:
+        return np.concatenate([[0.0], np.cumsum((f[1:] + f[:-1]) / 2) * du])
+
+    ease = np.ones(grid)
+    ramp = u < transition
+    ease[ramp] = np.sin(np.pi * u[ramp] / (2 * transition)) ** 2
+    ease[u > 1 - transition] = ease[::-1][u > 1 - transition]
+    curvature = 2 * np.pi * ease / integral(ease)[-1]
+    heading = integral(curvature)
+    middle = (u > transition) & (u < 1 - transition)
+    side = np.where(middle, np.sin(np.pi * (u - transition) / (1 - 2 * transition)) ** 2, 0.0)
+    return {
+        "u": u,
+        "heading": heading,
+        "curvature": curvature,
+        "x": integral(np.cos(heading)),
+        "z": integral(np.sin(heading)),
+        "y": integral(side) / integral(side)[-1],
+    }
+
+
+def loop_the_loop(
+    *,
+    length: float = 9.5,
+    transition: float = 0.2,
+    shift: float = 0.6,
+    approach: float = 4.0,
+    top_speed_margin: float = 1.25,
+    key_spacing: float = 0.4,
+    size: float = 0.5,
+    body: tuple[float, float, float] = (1.6, 0.8, 0.6),
+    fps: float = 24,
+) -> dict:
+    """A cart riding a roller-coaster loop: ``approach`` metres of straight track along +x, a vertical loop
+    ``length`` metres long (in its plane), and the straight out again, shifted ``shift`` metres sideways so the track
+    does not run into itself (as real loops are built). Rotation ``follow_path`` with the ``minimal`` frame (local x
+    forward, local z up): a rotation-minimising frame never flips where the track passes vertical, so the cart rides
+    over the top upside down (the ``up`` frame would turn it right side up there, half a turn in an instant).
+
+    The loop's curvature eases in and out over ``transition`` of its length (sin², as a clothoid entry does: no
+    jump of curvature from the straight) and is constant in between, where the sideways shift happens (sin²). A loop
+    that is not planar brings a rotation-minimising frame back rolled about the track by its holonomy (for this one
+    about the shift times the top's curvature, 28°): the generator measures that roll on the loader's own curve
+    (:mod:`core.motion`) and gives it back as key rotations (rolls about local x, offsets in the path's frame) spread
+    over the loop's round part in proportion to its turning, so the cart leaves upright; the twist adds at most
+    half a percent to the frame's turning rate there.
+
+    The time law is the energy's: frictionless, ``v² = v₀² − 2 g Δz``, with ``v₀`` chosen so that the speed over
+    the top is ``top_speed_margin`` times the least that keeps the cart on the track (``v² κ ≥ g``). The keys sit
+    about ``key_spacing`` metres apart, timed by that law, on a ``natural`` (C2) spline: the curvature, and with it
+    the frame's turning, is continuous.
+    """
+    length = _positive(length, "length")
+    approach = _positive(approach, "approach")
+    key_spacing = _positive(key_spacing, "key_spacing")
+    size = _positive(size, "size")
+    fps = _positive(fps, "fps")
+    if not 0 < transition < 0.5:
+        raise ValueError(f"transition is a share of the loop and must be in (0, 0.5), got {transition!r}")
+    if len(body) != 3 or not all(b > 0 for b in body):
+        raise ValueError(f"body must be 3 positive scale factors, got {body!r}")
+    if not shift >= body[1] * size:
+        raise ValueError(f"shift must clear the cart's width ({body[1] * size:g} m), got {shift!r}")
+    if not top_speed_margin >= 1:
+        raise ValueError(f"top_speed_margin below 1 lets the cart fall off the top, got {top_speed_margin!r}")
+
+    track = _loop_track(transition, 20001)
+    u = track["u"]
+    rest = size * body[2] / 2
+    loop_points = np.column_stack([length * track["x"], shift * track["y"], rest + length * track["z"]])
+    exit_x = loop_points[-1, 0]
+    height = loop_points[:, 2].max() - rest
+
+    # the keys: about key_spacing apart round the loop (in its plane) and twice that along the straights
+    n_loop = max(8, round(length / key_spacing))
+    n_straight = max(2, round(approach / (2 * key_spacing)))
+    fraction = np.arange(n_loop + 1) / n_loop
+    entry_x = np.linspace(-approach, 0.0, n_straight + 1)[:-1]
+    exit_at = np.linspace(exit_x, exit_x + approach, n_straight + 1)[1:]
+    points = np.concatenate(
+        [
+            np.column_stack([entry_x, np.zeros(n_straight), np.full(n_straight, rest)]),
+            np.column_stack([np.interp(fraction, u, loop_points[:, k]) for k in range(3)]),
+            np.column_stack([exit_at, np.full(n_straight, shift), np.full(n_straight, rest)]),
+        ]
+    )
+
+    # the time law: energy conservation along the track (its 3-D length on the fine grid)
+    kappa_top = track["curvature"][len(u) // 2] / length
+    v_top = math.sqrt(top_speed_margin * G / kappa_top)
+    v0 = math.sqrt(v_top**2 + 2 * G * height)
+    speed = np.sqrt(v0**2 - 2 * G * (loop_points[:, 2] - rest))
+    ds = np.linalg.norm(np.diff(loop_points, axis=0), axis=1)
+    clock = np.concatenate([[0.0], np.cumsum(ds * (1 / speed[1:] + 1 / speed[:-1]) / 2)])
+    in_loop = approach / v0 + np.interp(fraction, u, clock)
+    times = np.concatenate([(entry_x + approach) / v0, in_loop, in_loop[-1] + (exit_at - exit_x) / v0])
+
+    # the roll the minimal frame comes out with (its holonomy), measured on the loader's curve, given back as offsets
+    # over the round part (constant curvature) in proportion to the turning there
+    turning = np.interp(fraction, u, track["heading"])
+    a, b = np.interp([transition, 1 - transition], u, track["heading"])
+    share = np.concatenate([np.zeros(n_straight), np.clip((turning - a) / (b - a), 0, 1), np.ones(n_straight)])
+
+    def preset(roll: np.ndarray, description: str) -> dict:
+        keys = [_key(times[0], points[0], euler=[roll[0], 0.0, 0.0], scale=list(body))]
+        keys += [_key(t, p, euler=[r, 0.0, 0.0]) for t, p, r in zip(times[1:], points[1:], roll[1:], strict=True)]
+        return _preset(
+            "loop_the_loop",
+            description,
+            keys,
+            shape="cube",
+            size=size,
+            fps=fps,
+            interpolating="natural",
+            rotation="follow_path",
+            path_frame=_path_frame("X", frame="minimal", offset_interpolation="slerp"),
+        )
+
+    bare = motion.compile(animation.from_dict(preset(np.zeros(len(times)), "")))
+    q = bare.sample(times[-1:])["interpolating"].rotation
+    forward = rotations.rotate_vectors(q, np.array([1.0, 0.0, 0.0]))[0]
+    up = rotations.rotate_vectors(q, np.array([0.0, 0.0, 1.0]))[0]
+    level = np.array([0.0, 0.0, 1.0]) - forward[2] * forward
+    level /= np.linalg.norm(level)
+    holonomy = math.degrees(math.atan2(np.dot(forward, np.cross(up, level)), np.dot(up, level)))
+    description = (
+        f"A cart riding a roller-coaster loop {height:.2f} m high: {approach:g} m of straight track, the loop "
+        f"(its curvature easing in and out like a clothoid's) and the straight out again, {shift:g} m to the side so "
+        "the track does not meet itself. Rotation follow_path with the minimal (rotation-minimising) frame: it rides "
+        "over the top upside down, no flip. The loop is not planar, so that frame alone would leave it rolled "
+        f"{abs(holonomy):.1f}° (its holonomy); the keys roll that back over the loop's round part, so it leaves "
+        f"upright. Timed by energy: {v0:.2f} m/s on the flat, {v_top:.2f} m/s over the top ({top_speed_margin:g} "
+        "times the least that keeps it on the track)."
+    )
+    return preset(holonomy * share, description)
+
+
+def ping_pong_platform(
+    *,
+    start: tuple[float, float, float] = (-1.5, 0.0, 0.1),
+    stop: tuple[float, float, float] = (1.5, 0.0, 1.6),
+    travel: float = 2.5,
+    wait: float = 1.0,
+    repeat: int = 2,
+    fps: float = 24,
+) -> dict:
+    """A platform shuttling between two stops with loop ``ping_pong`` (each cycle there and back, ``repeat``
+    cycles): it waits ``wait`` seconds at each stop (half at each end of the keys' span: the span plays forward then
+    backward, so the two halves meet at a turnaround) and travels in ``travel`` seconds. All four keys carry
+    ``velocity`` 0, so it leaves and arrives at rest (the Hermite cubic from rest to rest) and the turnarounds, where
+    the playback reverses, are C1: the velocity is 0 on both sides. Rotation slerp (``follow_path`` would have to
+    turn the platform round in one frame at each end, and is refused with ping_pong): the platform does not turn."""
+    travel = _positive(travel, "travel")
+    wait = _positive(wait, "wait")
+    repeat = _count(repeat, "repeat", minimum=1)
+    fps = _positive(fps, "fps")
+    half = wait / 2
+    span = 2 * half + travel
+    for name, value in (("wait / 2", half), ("wait + travel", span)):
+        if abs(value * fps - round(value * fps)) > 1e-9:
+            raise ValueError(f"{name} must be a whole number of frames at {fps:g} fps (ping_pong turns on frames)")
+    rest = [0.0, 0.0, 0.0]
+    times = [0.0, half, half + travel, span]
+    locations = [start, start, stop, stop]
+    keys = [_key(times[0], locations[0], scale=[1.0, 1.0, 0.1], velocity=rest)]
+    keys += [_key(t, p, velocity=rest) for t, p in zip(times[1:], locations[1:], strict=True)]
+    distance = float(np.linalg.norm(np.subtract(stop, start)))
+    description = (
+        f"A platform shuttling {distance:.2f} m between two stops with loop ping_pong, {repeat} times there and "
+        f"back: it waits {wait:g} s at each stop and travels in {travel:g} s, leaving and arriving at rest (every key "
+        "has velocity 0), so it is C1 where the playback turns round. The approximating B-spline treats the four "
+        "keys as control points: one smooth run from rest to rest, no waiting."
+    )
+    return _preset(
+        "ping_pong_platform", description, keys, shape="cube", size=1.0, fps=fps, loop="ping_pong", repeat=repeat
     )
 
 
@@ -647,4 +982,7 @@ EXAMPLES: dict[str, Callable[..., dict]] = {
     "pendulum": pendulum,
     "figure_eight": figure_eight,
     "key_tour": key_tour,
+    "crawling_bug_offset": crawling_bug_offset,
+    "loop_the_loop": loop_the_loop,
+    "ping_pong_platform": ping_pong_platform,
 }

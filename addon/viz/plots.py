@@ -36,6 +36,7 @@ STILL_DEG_PER_S = 1e-3
 #: More keys than this and the plots mark them lightly (see ``PlotData.dense``).
 DENSE_KEYS = 40
 SHEET_SIZE = (12.0, 14.0)  # inches; the PNG is SHEET_SIZE * dpi pixels
+TITLE_LINE = 118  # characters of the sheet's title on one line (13 pt across SHEET_SIZE[0]); longer: two lines
 DEFAULT_DPI = 90
 PLANES = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}
 VIEW_NAMES = {"xy": "from above (x–y)", "xz": "from the side (x–z)", "yz": "from the front (y–z)"}
@@ -49,6 +50,12 @@ SAME_POINT = 1e-6
 #: Where a key's label may sit, in points from the key, in order of preference (up-right first).
 LABEL_OFFSETS = ((4, 4), (0, 8), (-4, 4), (4, -4), (0, -8), (-4, -4), (8, 0), (-8, 0))
 COMPONENT_STYLES = ("-", "--", ":")  # x, y, z
+#: With rotation follow_path the path views draw the avatar's axes (the path's frame, with any key offsets) at about
+#: this many places along the path, each axis this share of the view's extent long.
+FRAME_MARKS = 20
+FRAME_AXIS_SHARE = 0.06
+#: The three axes drawn, in draw_frame's colours (forward red, side green, up blue: x, y, z for forward_axis X).
+FRAME_AXES = (("forward", "#d62728"), ("side", "#2ca02c"), ("up", "#1f77b4"))
 
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -110,6 +117,36 @@ def angular_speed(samples) -> tuple[np.ndarray, np.ndarray]:
     return samples.time[:-1] + dt / 2, np.degrees(np.linalg.norm(omega, axis=1))
 
 
+def turning_rate(samples) -> tuple[np.ndarray, np.ndarray]:
+    """``(t, v κ)`` in degrees per second: how fast the direction of travel turns, from the samples alone (the angle
+    between the directions of consecutive intervals over the time between their midpoints; NaN where it rests). A
+    rotation-minimising frame turns at exactly this rate."""
+    t_mid, velocity = midpoint_velocity(samples)
+    speed = np.linalg.norm(velocity, axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        direction = velocity / speed[:, None]
+        angle = 2 * np.arctan2(
+            np.linalg.norm(direction[1:] - direction[:-1], axis=1),
+            np.linalg.norm(direction[1:] + direction[:-1], axis=1),
+        )
+    angle[(speed[1:] == 0) | (speed[:-1] == 0)] = np.nan
+    return (t_mid[1:] + t_mid[:-1]) / 2, np.degrees(angle / np.diff(t_mid))
+
+
+def frame_marks(data: PlotData, variant: str = "interpolating", *, marks: int = FRAME_MARKS):
+    """``(points (k, 3), axes {"forward" | "side" | "up": (k, 3) unit vectors})``: the avatar's own axes at about
+    ``marks`` samples spread evenly in time over the clip. forward is the ``follow_path`` forward axis (local +Y
+    without follow_path), up the avatar's up (local +Z; +Y when forward is ±Z), side = up × forward (its left)."""
+    samples = data.samples[variant]
+    index = np.unique(np.linspace(0, len(samples) - 1, max(2, marks)).round().astype(int))
+    frame = data.animation.path_frame
+    forward_axis, up_axis = frame.local_axes if frame is not None else (np.array([0.0, 1.0, 0.0]), np.eye(3)[2])
+    rotation = samples.rotation[index]
+    forward = rotations.rotate_vectors(rotation, forward_axis)
+    up = rotations.rotate_vectors(rotation, up_axis)
+    return samples.location[index], {"forward": forward, "side": np.cross(up, forward), "up": up}
+
+
 def junctions(curve) -> tuple[list, list]:
     """``(c1, c0)`` junctions of ``curve`` (the core's ``continuity()``), split by :data:`C1_TOLERANCE`."""
     found = curve.continuity()
@@ -127,7 +164,8 @@ def with_rotation_mode(animation: core_animation.Animation, mode: str) -> core_a
 
 
 def comparison_mode(mode: str) -> str:
-    """The rotation mode to contrast ``mode`` with: naive Euler for slerp, slerp for the others."""
+    """The rotation mode to contrast ``mode`` with: naive Euler for slerp, slerp for the others (follow_path is
+    compared with its path's turning rate instead: :func:`draw_angular_speed`)."""
     return "euler" if mode == "slerp" else "slerp"
 
 
@@ -162,35 +200,53 @@ def plot_sheet(
     oversample: int = OVERSAMPLE,
 ) -> Path:
     """Write the sheet ``NAME.plots.png`` of ``motion`` (an animation is compiled here) to ``path``
-    (``SHEET_SIZE * dpi`` pixels).
+    (``SHEET_SIZE * dpi`` pixels): :func:`sheet_figure`."""
+    fig = sheet_figure(motion, dpi=dpi, oversample=oversample)
+    return save_figure(fig, path, overwrite=overwrite)
+
+
+def sheet_figure(
+    motion: core_motion.Motion | core_animation.Animation, *, dpi: int = DEFAULT_DPI, oversample: int = OVERSAMPLE
+):
+    """The plot sheet as a matplotlib ``Figure`` (``SHEET_SIZE`` at ``dpi``).
 
     Rows: the path from above (x–y) and from the side (x–z) with keys and control polygons of both variants (for a
-    flat path, its own plane once per variant instead: :func:`sheet_views`); position against time; speed against
-    time with the key times and C0 / C1 junctions; angular speed of the chosen rotation interpolation (against a
-    contrasting one) and each key's distance from both curves.
+    flat path, its own plane once per variant instead: :func:`sheet_views`), and with rotation ``follow_path`` the
+    avatar's axes along the path (:func:`frame_marks`); position against time; speed against time with the key
+    times and C0 / C1 junctions; angular speed of the chosen rotation interpolation (against a contrasting one, or
+    for follow_path the path's own turning rate) and each key's distance from both curves.
     """
     if isinstance(dpi, bool) or not isinstance(dpi, int) or not 20 <= dpi <= 600:
         raise ValueError(f"dpi must be an integer between 20 and 600, got {dpi!r}")
     data = plot_data(motion, oversample=oversample)
     fig = new_figure(SHEET_SIZE, dpi=dpi)
     grid = fig.add_gridspec(4, 2, height_ratios=(1.5, 1.0, 1.0, 1.0))
+    frames = data.animation.path_frame is not None
     for column, view in enumerate(sheet_views(data)):
-        draw_path(fig.add_subplot(grid[0, column]), data, view.plane, variants=view.variants, **view.options)
+        ax = fig.add_subplot(grid[0, column])
+        draw_path(ax, data, view.plane, variants=view.variants, frames=frames, **view.options)
     draw_position(fig.add_subplot(grid[1, :]), data)
     draw_speed(fig.add_subplot(grid[2, :]), data)
     draw_angular_speed(fig.add_subplot(grid[3, 0]), data)
     draw_key_distances(fig.add_subplot(grid[3, 1]), data)
     fig.suptitle(_title(data.animation), fontsize=13)
-    return save_figure(fig, path, overwrite=overwrite)
+    return fig
 
 
 def _title(animation: core_animation.Animation) -> str:
-    loop = ", loop" if animation.loop else ""
-    return (
+    loop = {"none": "", "cycle": ", loop"}.get(animation.loop_mode, f", loop {animation.loop_mode}")
+    if animation.repeat != 1:
+        loop += f" × {animation.repeat}"
+    rotation = animation.rotation_mode
+    frame = animation.path_frame
+    if frame is not None:
+        rotation += f" ({frame.frame} frame" + (f", bank {frame.bank:g})" if frame.bank else ")")
+    head = (
         f"{animation.name}: {len(animation.keys)} keys over {animation.duration:.2f} s at {animation.fps:g} fps{loop}"
-        f" — {animation.interpolating} (through the keys) / {animation.approximating} (near them),"
-        f" rotation {animation.rotation_mode}"
     )
+    tail = f"{animation.interpolating} (through the keys) / {animation.approximating} (near them), rotation {rotation}"
+    joint = "\n" if len(head) + 3 + len(tail) > TITLE_LINE else " — "  # a long title on two lines, not cut at the edges
+    return head + joint + tail
 
 
 @dataclasses.dataclass(frozen=True)
@@ -313,10 +369,20 @@ def _label_offset(point: np.ndarray, curves: np.ndarray, extent: float) -> tuple
 
 
 def draw_path(
-    ax, data: PlotData, plane: str = "xy", *, variants=VARIANTS, reference=(), control=True, legend=True, title=None
+    ax,
+    data: PlotData,
+    plane: str = "xy",
+    *,
+    variants=VARIANTS,
+    reference=(),
+    control=True,
+    legend=True,
+    title=None,
+    frames=False,
 ) -> None:
     """The paths of ``variants`` projected on ``plane`` ("xy", "xz", "yz"), their control polygons and the keys
-    (labelled by :func:`key_labels`); the ``reference`` variants thin grey behind them."""
+    (labelled by :func:`key_labels`); the ``reference`` variants thin grey behind them. ``frames``: the avatar's
+    forward, side and up axes along the first of ``variants`` (:func:`draw_frame_marks`)."""
     if plane not in PLANES:
         raise ValueError(f"plane must be one of {', '.join(PLANES)}, got {plane!r}")
     i, j = PLANES[plane]
@@ -333,6 +399,8 @@ def draw_path(
         ax.plot(loc[:, i], loc[:, j], color="0.6", lw=1.0, label=f"{variant} (for comparison)", zorder=1)
     keys = data.keys
     ax.plot(keys[:, i], keys[:, j], "o", color=hex_colour("keys"), ms=2 if data.dense else 5, label="keys", zorder=4)
+    if frames and variants:
+        draw_frame_marks(ax, data, plane, variant=variants[0])
     for x, y, text, (dx, dy) in key_labels(data, plane, variants=tuple(variants) + tuple(reference)):
         if dx == 0:  # straight above or below: a long label ("0 = 8, 4") goes higher to clear curves beside the key
             dy = float(np.copysign(max(abs(dy), 2.0 * len(text)), dy))
@@ -350,6 +418,27 @@ def draw_path(
     if legend:
         ax.plot([], [], "s--", color=hex_colour("control"), ms=3, lw=0.8, label="control polygons")
         ax.legend(fontsize=8, loc="best")
+
+
+def draw_frame_marks(ax, data: PlotData, plane: str = "xy", *, variant: str = "interpolating") -> list:
+    """The avatar's axes (:func:`frame_marks`) projected on ``plane`` as short lines from the path, one colour per
+    axis (:data:`FRAME_AXES`), each :data:`FRAME_AXIS_SHARE` of the view's extent long (an axis across the view
+    looks shorter). Returns the three ``LineCollection``\\s, ``gid`` ``"frame-forward"`` and so on."""
+    from matplotlib.collections import LineCollection
+
+    i, j = PLANES[plane]
+    points, axes = frame_marks(data, variant)
+    extent = max(float(np.ptp(data.samples[variant].location[:, [i, j]], axis=0).max()), 1e-9)
+    length = FRAME_AXIS_SHARE * extent
+    drawn = []
+    for name, colour in FRAME_AXES:
+        ends = points + length * axes[name]
+        segments = np.stack([points[:, [i, j]], ends[:, [i, j]]], axis=1)
+        lines = LineCollection(segments, colors=colour, linewidths=1.3, zorder=3.5, label=f"avatar's {name} axis")
+        lines.set_gid(f"frame-{name}")
+        ax.add_collection(lines)
+        drawn.append(lines)
+    return drawn
 
 
 def mark_key_times(ax, data: PlotData) -> None:
@@ -413,6 +502,10 @@ def draw_angular_speed(ax, data: PlotData, *, compare: str | None = "auto") -> N
     t, w = angular_speed(data.samples["interpolating"])
     ax.plot(t, w, color="black", lw=1.8, label=f"{mode} (this preset)")
     other = comparison_mode(mode) if compare == "auto" else compare
+    if mode == "follow_path" and compare == "auto":  # the keys are offsets in the path's frame: compare the path
+        tt, turn = turning_rate(data.samples["interpolating"])
+        ax.plot(tt, turn, "--", color=hex_colour("handles"), lw=1.4, label="the path's turning rate v·κ")
+        other = None
     if other and other != mode:
         fps = data.samples["interpolating"].fps
         alt = core_motion.sample(with_rotation_mode(data.animation, other), fps=fps)["interpolating"]

@@ -29,7 +29,12 @@ PATHS = {"translation": ("location", readers.y_up), "scale": ("scale", readers.y
 #: Channels that stay sampled (the core samples them: key_tour's approximating curve is re-timed by its easings) and
 #: channels written as denser cubic pieces within gltf_fixups.DENSE_TOLERANCE (easings that are no cubic); every
 #: other location and scale channel of the shipped presets is exact.
-SAMPLED = {("key_tour", "approximating", "translation"), ("key_tour", "approximating", "scale")}
+SAMPLED = {("key_tour", "approximating", "translation"), ("key_tour", "approximating", "scale")} | {
+    # repeated cycles (offset, ping_pong) have no exact curves: the core samples them (a constant scale is 2 keys)
+    (name, variant, "translation")
+    for name in ("crawling_bug_offset", "ping_pong_platform")
+    for variant in ("interpolating", "approximating")
+}
 DENSE = {("key_tour", "interpolating", "translation")}
 #: name -> {"sampled bytes", "exact bytes", (variant, path) -> (exact error, sampled error, interpolation, keys)}
 FIGURES: dict[str, dict] = {}

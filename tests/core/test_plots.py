@@ -172,3 +172,71 @@ def test_the_sheet_of_a_flat_path_keeps_its_size(tmp_path):
     path = plots.plot_sheet(_animation("bouncing_ball"), tmp_path / "b.plots.png", dpi=DPI)
     with Image.open(path) as im:
         assert im.size == (round(plots.SHEET_SIZE[0] * DPI), round(plots.SHEET_SIZE[1] * DPI))
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# follow_path: the avatar's axes along the path, and the path's turning rate
+
+FOLLOW_PATH = sorted(n for n in examples.EXAMPLES if _animation(n).rotation_mode == "follow_path")
+FRAME_GIDS = {f"frame-{name}" for name, _ in plots.FRAME_AXES}
+FORWARD_TOL_DEG = 0.01  # a drawn forward axis is along the path's velocity (follow_path: by construction)
+TURNING_RTOL = 0.01  # the turning rate from the samples' differences against |v × a| / |v|² of the curve
+
+
+def _frame_collections(ax) -> dict:
+    return {c.get_gid(): c for c in ax.collections if c.get_gid() in FRAME_GIDS}
+
+
+def test_there_are_follow_path_presets_to_draw():
+    assert {"crawling_bug", "figure_eight", "loop_the_loop"} <= set(FOLLOW_PATH)
+
+
+@pytest.mark.parametrize("name", FOLLOW_PATH)
+def test_the_path_views_draw_the_avatars_axes_for_follow_path(name):
+    animation = _animation(name)
+    fig = plots.sheet_figure(animation, dpi=DPI)
+    data = plots.plot_data(animation)
+    views = plots.sheet_views(data)
+    for ax, view in zip(fig.axes[:2], views, strict=True):
+        drawn = _frame_collections(ax)
+        assert set(drawn) == FRAME_GIDS, name
+        points, axes = plots.frame_marks(data, view.variants[0])
+        assert len(points) >= plots.FRAME_MARKS // 2
+        i, j = plots.PLANES[view.plane]
+        for axis_name, _ in plots.FRAME_AXES:
+            segments = np.array(drawn[f"frame-{axis_name}"].get_segments())
+            assert segments.shape == (len(points), 2, 2)
+            np.testing.assert_allclose(segments[:, 0], points[:, [i, j]])  # each starts on the path
+            extent = np.ptp(data.samples[view.variants[0]].location[:, [i, j]], axis=0).max()
+            want = (plots.FRAME_AXIS_SHARE * extent * axes[axis_name])[:, [i, j]]  # the axis, projected on the view
+            np.testing.assert_allclose(segments[:, 1] - segments[:, 0], want, atol=1e-12)
+    labels = [t.get_text() for t in fig.axes[4].get_legend().get_texts()]  # the angular speed panel
+    assert "the path's turning rate v·κ" in labels
+
+
+def test_no_axes_are_drawn_without_follow_path():
+    fig = plots.sheet_figure(_animation("pendulum"), dpi=DPI)
+    assert all(not _frame_collections(ax) for ax in fig.axes)
+
+
+def test_the_drawn_forward_axis_is_along_the_path():
+    data = plots.plot_data(_animation("figure_eight"))
+    points, axes = plots.frame_marks(data, "interpolating")
+    samples = data.samples["interpolating"]
+    index = [int(np.argmin(np.linalg.norm(samples.location - p, axis=1))) for p in points]
+    velocity = data.curves["interpolating"].velocity(samples.time[index])
+    direction = velocity / np.linalg.norm(velocity, axis=1)[:, None]
+    angle = np.degrees(np.arccos(np.clip(np.sum(axes["forward"] * direction, axis=1), -1, 1)))
+    assert angle.max() <= FORWARD_TOL_DEG
+    np.testing.assert_allclose(np.cross(axes["up"], axes["forward"]), axes["side"], atol=1e-12)
+    np.testing.assert_allclose(np.sum(axes["up"] * axes["forward"], axis=1), 0, atol=1e-12)
+
+
+def test_turning_rate_is_the_curves_own():
+    data = plots.plot_data(_animation("loop_the_loop"))
+    t, rate = plots.turning_rate(data.samples["interpolating"])
+    moving = t < data.animation.times[-1]
+    curve = data.curves["interpolating"]
+    v, a = curve.velocity(t[moving]), curve.acceleration(t[moving])
+    exact = np.degrees(np.linalg.norm(np.cross(v, a), axis=1) / np.sum(v * v, axis=1))
+    assert np.abs(rate[moving] - exact).max() <= TURNING_RTOL * exact.max()

@@ -30,7 +30,8 @@ KEY_TOL = 1e-6  # a promise about key values, up to that rounding
 VOLUME_TOL = 4e-6  # sx*sy*sz of rounded factors (each off by ROUNDING, the smallest factor about 0.65)
 VISIBLY_OFF = 1e-3  # an approximating curve misses some key by more than this (metres)
 BALL_VISIBLY_OFF = 0.05  # ... and the ball's B-spline misses its apexes / contacts by more than this
-HEADING_TOL_DEG = 2.0  # the bug faces its direction of travel
+HEADING_TOL_DEG = 2.0  # the bug with yaw keys (the previous release's construction) faces its direction of travel
+FOLLOW_HEADING_TOL_DEG = 0.01  # ... and with rotation follow_path, by construction
 KEY_HEADING_TOL_DEG = 1e-5  # ... exactly at the keys, up to the rounding of the yaw in degrees
 FD_STEP = 1e-5  # seconds, finite differences at a seam
 C1_TOL = 1e-3  # |velocity jump| across a seam, m/s (finite differences of a C1 curve differ by ~acceleration * step)
@@ -270,21 +271,41 @@ def heading_errors_deg(animation, variant: str, *, fps=None) -> np.ndarray:
 
 @pytest.mark.parametrize("variant", anim.VARIANTS)
 def test_bug_heading_follows_its_velocity_at_every_frame(variant):
+    """The shipped bug follows its path (rotation follow_path): its ground heading is the velocity's to
+    FOLLOW_HEADING_TOL_DEG (tests/core/test_path_presets.py measures the full 3-D direction and the rest)."""
     animation = load("crawling_bug")
+    assert animation.loop and animation.rotation_mode == "follow_path"
+    assert heading_errors_deg(animation, variant).max() <= FOLLOW_HEADING_TOL_DEG
+    assert heading_errors_deg(animation, variant, fps=10 * animation.fps).max() <= FOLLOW_HEADING_TOL_DEG
+
+
+@pytest.mark.parametrize("variant", anim.VARIANTS)
+def test_bug_with_yaw_keys_follows_its_velocity_within_a_couple_of_degrees(variant):
+    """The previous release's construction (yaw keys from the curve's velocity, slerp between them), kept as
+    ``crawling_bug(heading="keys")`` to measure against: within HEADING_TOL_DEG (0.65° measured), not exactly."""
+    animation = anim.from_dict(examples.crawling_bug(heading="keys"))
     assert animation.loop and animation.rotation_mode == "slerp"
-    assert heading_errors_deg(animation, variant).max() <= HEADING_TOL_DEG
-    assert heading_errors_deg(animation, variant, fps=10 * animation.fps).max() <= HEADING_TOL_DEG  # between frames
+    errors = [heading_errors_deg(animation, variant, fps=f * animation.fps).max() for f in (1, 10)]
+    assert max(errors) <= HEADING_TOL_DEG
+    assert max(errors) > 10 * FOLLOW_HEADING_TOL_DEG  # what follow_path removes
 
 
-def test_bug_heading_is_exact_at_the_keys_and_needs_its_key_count():
-    animation = load("crawling_bug")
+def test_bug_with_yaw_keys_is_exact_at_the_keys_and_needs_its_key_count():
+    animation = anim.from_dict(examples.crawling_bug(heading="keys"))
     curve = motion.compile(animation).curves["interpolating"]
     v = curve.velocity(animation.times)
     forward = rotations.rotate_vectors(key_array(animation, "rotation"), np.array([1.0, 0.0, 0.0]))
     diff = np.arctan2(forward[:, 1], forward[:, 0]) - np.arctan2(v[:, 1], v[:, 0])
     assert np.abs(np.degrees(np.angle(np.exp(1j * diff)))).max() <= KEY_HEADING_TOL_DEG
-    sparse = anim.from_dict(examples.crawling_bug(keys_per_stride=4))  # fewer keys: slerp cuts the corners
+    sparse = anim.from_dict(examples.crawling_bug(keys_per_stride=4, heading="keys"))  # slerp cuts the corners
     assert heading_errors_deg(sparse, "interpolating").max() > HEADING_TOL_DEG
+    follows = anim.from_dict(examples.crawling_bug(keys_per_stride=4))  # the path's frame needs no key count
+    assert heading_errors_deg(follows, "interpolating").max() <= FOLLOW_HEADING_TOL_DEG
+
+
+def test_bug_refuses_an_unknown_heading():
+    with pytest.raises(ValueError, match="heading"):
+        examples.crawling_bug(heading="yaw")
 
 
 def seam_velocity_jump(curve, start: float, end: float) -> tuple[float, float]:
@@ -318,7 +339,8 @@ def test_loops_repeat_their_first_key_and_are_c1_at_the_seam(name):
 
 def test_seam_check_notices_a_kink():
     data = examples.figure_eight()
-    data["position"]["options"]["continuity"] = 0.5  # TCB continuity != 0 breaks C1 at every key, the seam too
+    data["position"]["interpolating"] = "kochanek_bartels"
+    data["position"]["options"] = {"continuity": 0.5}  # TCB continuity != 0 breaks C1 at every key, the seam too
     animation = anim.from_dict(data)
     curve = motion.compile(animation).curves["interpolating"]
     jump, _ = seam_velocity_jump(curve, 0.0, animation.times[-1])
@@ -433,10 +455,10 @@ def test_pendulum_slows_to_rest_at_its_turning_points():
     assert turning_ratios(slerp)[1] > SLERP_TURN_RATIO  # slerp turns at a constant rate into the turning point
 
 
-def test_figure_eight_is_a_closed_tcb_flight_that_does_not_hit_itself():
+def test_figure_eight_is_a_closed_c2_flight_that_does_not_hit_itself():
     animation = load("figure_eight")
-    assert animation.loop and animation.interpolating == "kochanek_bartels" and animation.options
-    assert animation.options.get("continuity", 0.0) == 0.0  # C1
+    assert animation.loop and animation.interpolating == "natural" and not animation.options  # periodic: C2
+    assert animation.rotation_mode == "follow_path" and animation.path_frame.bank == 1.0
     loc = key_array(animation, "location")
     crossing = np.flatnonzero(np.linalg.norm(loc[:-1, :2], axis=1) <= KEY_TOL)
     assert len(crossing) == 2 and abs(loc[crossing[0], 2] - loc[crossing[1], 2]) >= 0.5
