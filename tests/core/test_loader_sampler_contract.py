@@ -586,7 +586,7 @@ if 2 in VERSIONS:
         "back": lambda p: any("back" in str(k.get("easing")) for k in p["keys"]),
         "bounce": lambda p: any("bounce" in str(k.get("easing")) for k in p["keys"]),
     }
-COVERAGE_EXAMPLES = 600
+COVERAGE_EXAMPLES = 1000
 
 
 def test_the_strategy_reaches_the_edges():
