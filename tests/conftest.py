@@ -22,7 +22,7 @@ def pytest_sessionfinish(session, exitstatus):
 
 def pytest_unconfigure(config):
     bpy = sys.modules.get("bpy")
-    if _EXIT_STATUS and bpy is not None and getattr(bpy.app, "is_module", False):
+    if _EXIT_STATUS and bpy is not None and not bpy.app.binary_path:  # the pip module (the binary owns its exit)
         sys.stdout.flush()
         sys.stderr.flush()
         os._exit(_EXIT_STATUS[-1])
