@@ -25,3 +25,28 @@ def new_object(scene):
         return obj
 
     return make
+
+
+@pytest.fixture
+def user_presets(tmp_path, monkeypatch):
+    """The user presets folder, redirected so the developer's own Blender config is never touched."""
+    from canned_animations.ui import presets_ui
+
+    folder = tmp_path / "user_presets"
+    folder.mkdir()
+    monkeypatch.setattr(presets_ui, "user_presets_dir", lambda: folder)
+    return folder
+
+
+@pytest.fixture
+def canim(user_presets):
+    """A fresh empty scene with the add-on registered; yields ``scene.canim``."""
+    bpy = pytest.importorskip("bpy")
+    import canned_animations
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    canned_animations.register()
+    try:
+        yield bpy.context.scene.canim
+    finally:
+        canned_animations.unregister()

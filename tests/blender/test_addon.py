@@ -162,26 +162,6 @@ V2 = {
 }
 
 
-@pytest.fixture
-def user_presets(tmp_path, monkeypatch):
-    """The user presets folder, redirected so the developer's own Blender config is never touched."""
-    folder = tmp_path / "user_presets"
-    folder.mkdir()
-    monkeypatch.setattr(presets_ui, "user_presets_dir", lambda: folder)
-    return folder
-
-
-@pytest.fixture
-def canim(user_presets):
-    """A fresh empty scene with the add-on registered; yields ``scene.canim``."""
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    canned_animations.register()
-    try:
-        yield bpy.context.scene.canim
-    finally:
-        canned_animations.unregister()
-
-
 def write_preset(folder, data, name=None):
     path = folder / f"{name or data['name']}.json"
     path.write_text(json.dumps(data, indent=2), encoding="utf-8")

@@ -14,15 +14,15 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
+from fixtures.panel import load, saved  # noqa: E402
 from test_addon import V2, assert_json_close, draw, list_row, write_preset  # noqa: E402
 
-import canned_animations  # noqa: E402
 from canned_animations.blender import guides  # noqa: E402
 from canned_animations.core import animation as core_animation  # noqa: E402
 from canned_animations.core import easing as core_easing  # noqa: E402
 from canned_animations.core import examples  # noqa: E402
 from canned_animations.core import motion as core_motion  # noqa: E402
-from canned_animations.ui import panel, presets_ui, properties  # noqa: E402
+from canned_animations.ui import panel, properties  # noqa: E402
 
 pytestmark = pytest.mark.blender
 
@@ -61,36 +61,6 @@ NATURAL = {
     ],
 }
 PRESETS = {"v2": V2, "monotone_loop": MONOTONE_LOOP, "natural": NATURAL}
-
-
-@pytest.fixture
-def user_presets(tmp_path, monkeypatch):
-    folder = tmp_path / "user_presets"
-    folder.mkdir()
-    monkeypatch.setattr(presets_ui, "user_presets_dir", lambda: folder)
-    return folder
-
-
-@pytest.fixture
-def canim(user_presets):
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    canned_animations.register()
-    try:
-        yield bpy.context.scene.canim
-    finally:
-        canned_animations.unregister()
-
-
-def load(canim, data) -> core_animation.Animation:
-    """``data`` into the panel as the loader reads it (no file)."""
-    animation = core_animation.from_dict(copy.deepcopy(data), source=data["name"])
-    properties.apply_animation(canim, animation)
-    return animation
-
-
-def saved(canim) -> dict:
-    """What saving the panel writes: settings_to_dict -> from_dict -> to_dict."""
-    return core_animation.to_dict(properties.animation_from_settings(canim))
 
 
 # --------------------------------------------------------------------------------------------------------------------
