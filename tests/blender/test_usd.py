@@ -175,11 +175,14 @@ def exported(tmp_path_factory):
 
 
 def test_the_reader_is_usd_core_not_blenders_usd(exported):
+    """The reader is usd-core from PyPI, in its own process: never inside the bpy package. Where Blender ships its own
+    USD bindings (5.x), the writer used those, so reader and writer are different builds; the 4.2 wheel has none and
+    both are usd-core (still an independent reader: the file is opened fresh, without bpy)."""
     _, _, data = exported
-    assert "bpy" not in Path(data["module"]).parts, data[
-        "module"
-    ]  # not inside the bpy package (a venv may be named so)
-    assert Path(data["module"]) != Path(sys.modules["pxr"].__file__)  # the writer's: Blender's own, where it has them
+    assert "bpy" not in Path(data["module"]).parts, data["module"]
+    writer = Path(sys.modules["pxr"].__file__)
+    if "bpy" in writer.parts:  # Blender's own bindings wrote the file
+        assert Path(data["module"]) != writer
 
 
 def test_every_preset_is_one_file_and_nothing_else_is_written(exported):
