@@ -13,6 +13,8 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
+from fixtures.native import native_channel  # noqa: E402
+
 from canned_animations.blender import bake, compat, keys  # noqa: E402
 from canned_animations.core import easing as core_easing  # noqa: E402
 from canned_animations.core import motion as core_motion  # noqa: E402
@@ -44,16 +46,7 @@ def make_channel(rng, kinds=KINDS, easings=None, *, t0=0.0, scale=1.0, corners=N
     n = len(kinds)
     times = t0 + np.concatenate([[0.0], np.cumsum(rng.uniform(0.3, 1.5, n))])
     points = scale * rng.normal(size=(n + 1, 3))
-    cps = splines.catmull_rom(times, points).control_points.copy()
-    for i, kind in enumerate(kinds):
-        p0, p3 = cps[i, 0], cps[i, 3]
-        if kind in ("linear", "eased"):
-            cps[i, 1], cps[i, 2] = (2 * p0 + p3) / 3, (p0 + 2 * p3) / 3
-        elif kind == "step":
-            cps[i, 1:] = p0
-    chain = splines.CubicBezierChain(times, cps)
-    corners = tuple(bool(c) for c in (corners if corners is not None else np.zeros(n + 1)))
-    return core_motion.NativeChannel(chain, tuple(kinds), tuple(easings.get(i) for i in range(n)), corners)
+    return native_channel(times, points, kinds, easings, corners)
 
 
 def with_points(channel, control_points, times=None):

@@ -8,10 +8,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from fixtures import readers
+from fixtures.native import native_channel
 
 from canned_animations.core import easing as core_easing
-from canned_animations.core import motion as core_motion
-from canned_animations.core import splines
 from canned_animations.formats import gltf_fixups
 
 Easing = core_easing.Easing
@@ -40,15 +39,7 @@ def make_channel(kinds=KINDS, easings=None, *, seed=3, grid=24):
     n = len(kinds)
     times = np.concatenate([[0], np.cumsum(np.round(rng.uniform(0.5, 1.5, n) * grid))]) / grid  # k / grid exactly
     points = rng.normal(size=(n + 1, 3))
-    cps = splines.catmull_rom(times, points).control_points.copy()
-    for i, kind in enumerate(kinds):
-        p0, p3 = cps[i, 0], cps[i, 3]
-        if kind in ("linear", "eased"):
-            cps[i, 1], cps[i, 2] = (2 * p0 + p3) / 3, (p0 + 2 * p3) / 3
-        elif kind == "step":
-            cps[i, 1:] = p0
-    chain = splines.CubicBezierChain(times, cps)
-    return core_motion.NativeChannel(chain, tuple(kinds), tuple(easings.get(i) for i in range(n)), (False,) * (n + 1))
+    return native_channel(times, points, kinds, easings)
 
 
 def meaning(channel, t):
