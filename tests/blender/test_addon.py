@@ -6,12 +6,13 @@ from __future__ import annotations
 import json
 import math
 import re
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
 bpy = pytest.importorskip("bpy")
+
+from fixtures.panel import assert_json_close, draw, list_row, write_preset  # noqa: E402
 
 import canned_animations  # noqa: E402
 from canned_animations.blender import bake, guides  # noqa: E402
@@ -162,12 +163,6 @@ V2 = {
 }
 
 
-def write_preset(folder, data, name=None):
-    path = folder / f"{name or data['name']}.json"
-    path.write_text(json.dumps(data, indent=2), encoding="utf-8")
-    return path
-
-
 def error_of(call, **props) -> str:
     """Run ``bpy.ops.canim.<call>`` expecting an ERROR report; bpy raises it as RuntimeError("Error: ...")."""
     with pytest.raises(RuntimeError) as info:
@@ -211,23 +206,6 @@ def three_keys(canim):
     add_key(scene, 12, (1, 0, 2), euler=(0, 0, 45))
     add_key(scene, 24, (2, 0, 0), euler=(0, 0, 90))
     return canim.avatar
-
-
-def assert_json_close(got, want, path="$"):
-    """Same JSON up to float formatting (the panel stores float32)."""
-    if isinstance(want, dict):
-        assert isinstance(got, dict) and set(got) == set(want), f"{path}: {sorted(got)} != {sorted(want)}"
-        for name in want:
-            assert_json_close(got[name], want[name], f"{path}.{name}")
-    elif isinstance(want, list):
-        assert isinstance(got, list) and len(got) == len(want), f"{path}: {got} != {want}"
-        for i, (g, w) in enumerate(zip(got, want, strict=True)):
-            assert_json_close(g, w, f"{path}[{i}]")
-    elif isinstance(want, bool) or isinstance(want, str) or want is None:
-        assert got == want and type(got) is type(want), f"{path}: {got!r} != {want!r}"
-    else:
-        assert isinstance(got, (int, float)) and not isinstance(got, bool), f"{path}: {got!r} is not a number"
-        assert math.isclose(got, want, rel_tol=1e-6, abs_tol=1e-6), f"{path}: {got!r} != {want!r}"
 
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -562,65 +540,6 @@ def test_guides_follow_the_panel_and_rebakes_and_go_with_one_click(canim):
 
 # --------------------------------------------------------------------------------------------------------------------
 # The panel's drawing (draw() called with a recording layout: the bpy module has no window to draw into)
-
-
-class _Layout:
-    """Stands in for a UILayout: every container is itself; records the labels with their icons."""
-
-    def __init__(self):
-        self.labels = []
-        self.props = []  # (property name, its text or None)
-
-    def row(self, *_args, **_kwargs):
-        return self
-
-    column = box = split = row
-
-    def label(self, *, text="", icon="NONE"):
-        self.labels.append((text, icon))
-
-    def prop(self, _data, name, *_args, text=None, **_kwargs):
-        self.props.append((name, text))
-
-    def template_list(self, *_args, **_kwargs):
-        pass
-
-    def separator(self, *_args, **_kwargs):
-        pass
-
-    def operator(self, *_args, **_kwargs):
-        return SimpleNamespace()
-
-    def menu(self, *_args, **_kwargs):
-        pass
-
-    def text(self, icon=None) -> str:
-        """The labels' texts joined (wrapped lines rejoined), only those whose first line has ``icon``."""
-        found, keep = [], False
-        for line, line_icon in self.labels:
-            keep = line_icon == icon if line_icon != "BLANK1" else keep
-            if keep:
-                found.append(line)
-        return " ".join(found)
-
-
-def draw(panel_class, scene=None, *, width=2000) -> _Layout:
-    layout = _Layout()
-    context = SimpleNamespace(
-        scene=scene or bpy.context.scene,
-        region=SimpleNamespace(width=width),
-        preferences=SimpleNamespace(view=SimpleNamespace(ui_scale=1.0)),
-    )
-    panel_class.draw(SimpleNamespace(layout=layout), context)
-    return layout
-
-
-def list_row(canim, index) -> list[str]:
-    layout = _Layout()
-    item = canim.keys[index]
-    ui_list = SimpleNamespace(layout_type="DEFAULT")
-    panel.CANIM_UL_keys.draw_item(ui_list, bpy.context, layout, canim, item, 0, canim, "key_index", index)
-    return [text for text, _icon in layout.labels]
 
 
 def test_keys_and_frames_count_at_the_animations_fps_not_the_scenes(canim, tmp_path):

@@ -14,8 +14,7 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
-from fixtures.panel import load, saved  # noqa: E402
-from test_addon import assert_json_close, draw, write_preset  # noqa: E402
+from fixtures.panel import assert_json_close, draw, load, saved, write_preset  # noqa: E402
 from test_panel_v2 import capitalised, tree  # noqa: E402
 
 from canned_animations.blender import export, guides  # noqa: E402

@@ -14,8 +14,8 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
-from fixtures.panel import load, saved  # noqa: E402
-from test_addon import V2, assert_json_close, draw, list_row, write_preset  # noqa: E402
+from fixtures.panel import assert_json_close, draw, list_row, load, saved, write_preset  # noqa: E402
+from test_addon import V2  # noqa: E402
 
 from canned_animations.blender import guides  # noqa: E402
 from canned_animations.core import animation as core_animation  # noqa: E402
@@ -456,7 +456,7 @@ def test_the_key_list_shows_how_a_key_shapes_the_curve(canim):
 
 
 def draw_item(canim, index):
-    from test_addon import _Layout
+    from fixtures.panel import _Layout
 
     layout = _Layout()
     ui_list = SimpleNamespace(layout_type="DEFAULT")
