@@ -6,7 +6,8 @@ computed here: the core samples, this module writes keys.
 Layout after a bake (what the exporters rely on):
 - the avatar (rotation mode QUATERNION) plays ``<name>.interpolating`` as its active action;
 - ``<name>.approximating`` is a strip on a **muted** NLA track ``canim.approximating``, so both are saved and exported;
-- both actions have a fake user; re-baking rewrites their F-curves in place (never stacks new actions or tracks).
+- both actions have a fake user; re-baking rewrites their F-curves in place (never stacks new actions or tracks);
+- an action the object played before that is not ours gets a fake user (it is unassigned, never lost on save).
 """
 
 from __future__ import annotations
@@ -80,6 +81,7 @@ def bake_animation(
     total = 0
     fallback = {}  # variant -> its "variant.channel" entries
     adt = obj.animation_data or obj.animation_data_create()
+    _keep_own_action(adt)
     # Each action is written while assigned to the avatar, so that its slot is the avatar's.
     for variant in reversed(core_animation.VARIANTS):  # approximating first: interpolating ends up active
         action = _ensure_action(animation.action_name(variant), variant, animation)
@@ -111,6 +113,14 @@ def bake_animation(
         motion=motion,
         sampled_fallback=tuple(entry for variant in core_animation.VARIANTS for entry in fallback[variant]),
     )
+
+
+def _keep_own_action(adt: bpy.types.AnimData) -> None:
+    """The object's own action (not one of ours), which the bake unassigns, gets a fake user: an action without
+    users is not saved, so an artist's action baked over (keys from an action, an animated avatar) would be lost."""
+    action = adt.action
+    if action is not None and action.library is None and VARIANT_PROPERTY not in action:
+        action.use_fake_user = True
 
 
 def _native_channels(motion: core_motion.Motion, variant: str, fps: float) -> dict:
