@@ -1,0 +1,360 @@
+"""Keys from an artist's action (canned_animations.blender.from_action, the canim.keys_from_action operator) checked
+against Blender's own evaluation: the object's pose (``matrix_basis`` after ``frame_set``) under the artist's action
+and under our baked ``NAME.interpolating`` at every key frame; the artist's action left as it was, also after a bake,
+a save and a reopen."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+bpy = pytest.importorskip("bpy")
+
+from canned_animations.blender import bake, compat, from_action  # noqa: E402
+from canned_animations.core import animation as core_animation  # noqa: E402
+
+pytestmark = pytest.mark.blender
+
+#: Blender's pose from our float32 keys vs from the artist's (matrix entries; locations of a few metres).
+POSE_TOL = 1e-5
+#: Key times * fps vs the artist's frames (float64 arithmetic on float32 frames).
+FRAME_TOL = 1e-9
+FPS = 24
+ROTATION_KEYS = {  # frame -> the rotation channel's value, per rotation mode (keyed at 1 and 15)
+    "euler": {1: (0.0, 0.0, 0.0), 15: (0.5, 1.0, 4.4)},  # z turns 252°: more than half a turn in one segment
+    "QUATERNION": {1: (1.0, 0.0, 0.0, 0.0), 15: (0.3, 0.5, -0.6, 0.55)},  # not unit: Blender normalises
+    "AXIS_ANGLE": {1: (0.2, 0.0, 0.0, 1.0), 15: (2.5, 1.0, 2.0, -0.5)},  # the axis not unit either
+}
+
+
+def key(obj, path: str, frames: dict, *, index: int = -1, interpolation: str | None = None) -> None:
+    """Keyframes of ``obj.path`` (all components, or ``index``) at ``frames`` ({frame: value}), set by hand."""
+    for frame, value in frames.items():
+        if index < 0:
+            setattr(obj, path, value)
+        else:
+            getattr(obj, path)[index] = value
+        obj.keyframe_insert(path, index=index, frame=frame)
+    if interpolation:
+        for fcurve in artist_fcurves(obj):
+            if fcurve.data_path == path and index in (-1, fcurve.array_index):
+                for point in fcurve.keyframe_points:
+                    point.interpolation = interpolation
+
+
+def artist_fcurves(obj, action=None):
+    return compat.action_fcurves(action or obj.animation_data.action, obj)
+
+
+def keyed_object(scene, mode: str, name: str = "Artist"):
+    """Location keys at 1, 10, 20 (and z alone at 13), rotation at 1 and 15, scale at 5 and 20."""
+    obj = bpy.data.objects.new(name, None)
+    scene.collection.objects.link(obj)
+    obj.rotation_mode = mode
+    key(obj, "location", {1: (0.0, 0.0, 0.0), 10: (2.0, 1.0, -1.0), 20: (1.0, 3.0, 2.0)})
+    key(obj, "location", {13: 0.5}, index=2)
+    rotation = ROTATION_KEYS["euler" if mode not in ROTATION_KEYS else mode]
+    key(obj, from_action.rotation_path(obj), rotation)
+    key(obj, "scale", {5: (1.0, 1.0, 1.0), 20: (2.0, 0.5, 1.5)})
+    return obj
+
+
+def key_frames(obj, action=None) -> np.ndarray:
+    """Every frame any of the artist's F-curves has a keyframe at, read straight from the keyframes."""
+    return np.unique([p.co[0] for fc in artist_fcurves(obj, action) for p in fc.keyframe_points])
+
+
+def snapshot(obj, action=None) -> dict:
+    """The artist's keyframes: co, handles, interpolation and easing of every F-curve."""
+    return {
+        (fc.data_path, fc.array_index): [
+            (tuple(p.co), tuple(p.handle_left), tuple(p.handle_right), p.interpolation, p.easing)
+            for p in fc.keyframe_points
+        ]
+        for fc in artist_fcurves(obj, action)
+    }
+
+
+def poses(scene, obj, frames) -> np.ndarray:
+    """Blender's local transform of ``obj`` at each frame (fractional frames through the subframe)."""
+    out = []
+    for frame in frames:
+        whole = math.floor(frame)
+        scene.frame_set(whole, subframe=float(frame - whole))
+        out.append(np.array(obj.matrix_basis))
+    return np.array(out)
+
+
+def bake_keys(obj, **options):
+    animation = core_animation.from_dict(from_action.keys_from_action(obj), source="test")
+    return animation, bake.bake_animation(animation, obj=obj, **options)
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Through every key, the action untouched
+
+
+@pytest.mark.parametrize("mode", ["XYZ", "ZXY", "QUATERNION", "AXIS_ANGLE"])
+def test_the_bake_passes_through_every_artist_key_and_the_action_survives(scene, tmp_path, mode):
+    obj = keyed_object(scene, mode)
+    action = obj.animation_data.action
+    frames = key_frames(obj)
+    np.testing.assert_array_equal(frames, [1, 5, 10, 13, 15, 20])
+    before = snapshot(obj)
+    expected = poses(scene, obj, frames)
+
+    animation, result = bake_keys(obj)
+    np.testing.assert_allclose(animation.times * FPS, frames, rtol=0, atol=FRAME_TOL)
+    assert obj.animation_data.action == result.actions["interpolating"]
+    assert result.frame_range == (1, 20)  # the artist's frames
+    np.testing.assert_allclose(poses(scene, obj, frames), expected, rtol=0, atol=POSE_TOL)
+    assert snapshot(obj, action) == before
+    assert action.use_fake_user
+
+    path, name = str(tmp_path / "artist.blend"), action.name
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    bpy.ops.wm.open_mainfile(filepath=path)
+    action, obj = bpy.data.actions[name], bpy.data.objects["Artist"]
+    assert snapshot(obj, action) == before
+    assert {f"{animation.name}.{v}" for v in core_animation.VARIANTS} <= set(bpy.data.actions.keys())
+    obj.rotation_mode = mode  # the bake made it QUATERNION; the artist's action plays as before
+    compat.assign_action(obj, action)
+    np.testing.assert_allclose(poses(bpy.context.scene, obj, frames), expected, rtol=0, atol=POSE_TOL)
+
+
+def test_fractional_frames_survive_as_exact_keys(scene):
+    obj = bpy.data.objects.new("Artist", None)
+    scene.collection.objects.link(obj)
+    obj.rotation_euler = (0.1, 0.2, 0.3)  # not animated: every key holds it
+    key(obj, "location", {1: (0.0, 0.0, 0.0), 7.5: (1.0, 2.0, 0.5), 20.25: (3.0, -1.0, 1.0)})
+    key(obj, "scale", {3.5: (1.0, 1.0, 1.0), 12: (1.5, 2.0, 0.5)})
+    frames = key_frames(obj)
+    np.testing.assert_array_equal(frames, [1, 3.5, 7.5, 12, 20.25])
+    expected = poses(scene, obj, frames)
+    animation, result = bake_keys(obj, key_mode="exact")
+    np.testing.assert_allclose(animation.times * FPS, frames, rtol=0, atol=FRAME_TOL)
+    assert not result.sampled_fallback
+    np.testing.assert_allclose(poses(scene, obj, frames), expected, rtol=0, atol=POSE_TOL)
+
+
+def test_the_scene_rate_makes_the_times(scene):
+    scene.render.fps, scene.render.fps_base = 30, 1.001  # 29.97 fps
+    obj = keyed_object(scene, "XYZ")
+    rate = scene.render.fps / scene.render.fps_base  # the base is float32: 1.00100004673
+    data = from_action.keys_from_action(obj)
+    assert data["fps"] == rate == pytest.approx(30 / 1.001, rel=1e-7)
+    times = np.array([k["time"] for k in data["keys"]])
+    np.testing.assert_allclose(times * rate, [1, 5, 10, 13, 15, 20], rtol=0, atol=FRAME_TOL)
+
+
+def test_reading_changes_nothing_and_takes_an_unassigned_action(scene):
+    obj = keyed_object(scene, "ZXY")
+    action = obj.animation_data.action
+    before, location = snapshot(obj), tuple(obj.location)
+    data = from_action.keys_from_action(obj)
+    assert snapshot(obj) == before and tuple(obj.location) == location and obj.animation_data.action == action
+    compat.assign_action(obj, None)  # the action given explicitly: found through the object's slot of it
+    assert from_action.keys_from_action(obj, action=action) == data
+
+
+def test_every_key_gives_the_pose_in_the_objects_own_terms(scene):
+    obj = keyed_object(scene, "ZXY")
+    data = from_action.keys_from_action(obj)
+    assert data["name"] == "artist" and data["rotation"] == {"interpolation": "euler", "euler_order": "ZXY"}
+    assert all(k["rotation"]["order"] == "ZXY" for k in data["keys"])
+    # frame 15 is a rotation key: its angles as keyed (252° stays 252°, not -108°)
+    assert data["keys"][4]["rotation"]["euler"] == pytest.approx(np.degrees(ROTATION_KEYS["euler"][15]), abs=1e-4)
+    # frame 13 is a key of location[2] only: the other channels as Blender evaluates them there
+    frame13 = data["keys"][3]
+    fcurves = {(fc.data_path, fc.array_index): fc for fc in artist_fcurves(obj)}
+    assert frame13["location"] == pytest.approx([fcurves["location", i].evaluate(13) for i in range(3)])
+    assert frame13["scale"] == pytest.approx([fcurves["scale", i].evaluate(13) for i in range(3)])
+
+    obj = keyed_object(scene, "AXIS_ANGLE", name="Spinner")
+    keys = from_action.keys_from_action(obj)["keys"]
+    angle, *axis = ROTATION_KEYS["AXIS_ANGLE"][15]
+    axis = np.array(axis) / np.linalg.norm(axis)
+    assert keys[4]["rotation"]["quaternion"] == pytest.approx([math.cos(angle / 2), *(math.sin(angle / 2) * axis)])
+
+
+def test_a_zero_axis_is_the_identity_as_in_blender(scene):
+    obj = bpy.data.objects.new("Artist", None)
+    scene.collection.objects.link(obj)
+    obj.rotation_mode = "AXIS_ANGLE"
+    key(obj, "rotation_axis_angle", {1: (1.0, 0.0, 0.0, 0.0), 10: (1.0, 0.0, 0.0, 1.0)})
+    expected = poses(scene, obj, [1, 10])
+    keys = from_action.keys_from_action(obj)["keys"]
+    assert keys[0]["rotation"]["quaternion"] == [1.0, 0.0, 0.0, 0.0]
+    bake_keys(obj)
+    np.testing.assert_allclose(poses(scene, obj, [1, 10]), expected, rtol=0, atol=POSE_TOL)
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# How the segments move
+
+
+def one_channel_object(scene, frames: dict, kinds: dict[int, tuple]):
+    """location[0] keyed at ``frames``; ``kinds``: frame -> (interpolation, easing, {parameter: value})."""
+    obj = bpy.data.objects.new("Artist", None)
+    scene.collection.objects.link(obj)
+    key(obj, "location", frames, index=0)
+    (fcurve,) = artist_fcurves(obj)
+    for point in fcurve.keyframe_points:
+        interpolation, easing, params = kinds.get(round(point.co[0]), ("BEZIER", "AUTO", {}))
+        point.interpolation, point.easing = interpolation, easing
+        for name, value in params.items():
+            setattr(point, name, value)
+    return obj
+
+
+def test_constant_linear_and_easing_keys_move_as_the_artists(scene):
+    frames = {1: 0.0, 5: 1.0, 9: 3.0, 15: 2.0, 21: 4.0, 27: 1.0, 35: 3.0, 40: 2.5}
+    kinds = {
+        1: ("CONSTANT", "AUTO", {}),
+        5: ("LINEAR", "AUTO", {}),
+        9: ("SINE", "AUTO", {}),  # AUTO: ease in for Sine
+        15: ("BACK", "EASE_OUT", {"back": 2.5}),
+        21: ("BOUNCE", "AUTO", {}),  # AUTO: ease out for Bounce
+        27: ("ELASTIC", "EASE_IN_OUT", {"amplitude": 3.0, "period": 2.0}),
+        35: ("EXPO", "EASE_IN_OUT", {}),
+    }
+    obj = one_channel_object(scene, frames, kinds)
+    keys = from_action.keys_from_action(obj)["keys"]
+    assert [k.get("interpolation", "curve") for k in keys[:-1]] == ["step"] + ["linear"] * 6
+    assert [k.get("easing") for k in keys[:-1]] == [
+        None,
+        None,
+        "sine_in",
+        {"kind": "back_out", "overshoot": 2.5},
+        "bounce_out",
+        {"kind": "elastic_in_out", "amplitude": 1.5, "period": 0.25},  # 3 / |3 - 1|, 2 frames of 8
+        "expo_in_out",
+    ]
+    every_frame = np.arange(1, 41)
+    expected = poses(scene, obj, every_frame)
+    bake_keys(obj)
+    np.testing.assert_allclose(poses(scene, obj, every_frame), expected, rtol=0, atol=POSE_TOL)
+
+
+def test_the_channels_that_move_decide_together(scene):
+    obj = bpy.data.objects.new("Artist", None)
+    scene.collection.objects.link(obj)
+    key(obj, "location", {1: 0.0, 10: 1.0, 20: 2.0, 30: 2.0}, index=0, interpolation="LINEAR")
+    key(obj, "location", {1: 0.0, 10: 0.0, 20: 1.0, 30: 0.0}, index=1, interpolation="CONSTANT")
+    key(obj, "location", {20: 0.0, 30: 1.0}, index=2)  # Bezier, from frame 20 on
+    key(obj, "scale", {1: (1.0, 1.0, 1.0), 5: (1.0, 1.0, 1.0)})  # holds still: no say
+    kinds = [k.get("interpolation", "curve") for k in from_action.keys_from_action(obj)["keys"][:-1]]
+    # 1-5 and 5-10: x linear, y flat; 10-20: x linear, y constant; 20-30: y constant, z Bezier
+    assert kinds == ["linear", "linear", "linear", "curve"]
+
+
+def test_an_easing_split_by_another_channels_key_is_no_easing(scene):
+    obj = one_channel_object(scene, {1: 0.0, 21: 2.0}, {1: ("SINE", "EASE_OUT", {})})
+    key(obj, "location", {1: 0.0, 11: 1.0, 21: 0.0}, index=1, interpolation="LINEAR")
+    keys = from_action.keys_from_action(obj)["keys"]
+    assert "interpolation" not in keys[0] and "easing" not in keys[0]
+    expected = poses(scene, obj, [1, 11, 21])
+    bake_keys(obj)
+    np.testing.assert_allclose(poses(scene, obj, [1, 11, 21]), expected, rtol=0, atol=POSE_TOL)
+
+
+def test_euler_turns_of_half_a_turn_or_more_keep_the_angles(scene):
+    """A linear spin of a whole turn: slerp would not move; the angles' own interpolation spins as Blender does."""
+    obj = bpy.data.objects.new("Spinner", None)
+    scene.collection.objects.link(obj)
+    key(obj, "rotation_euler", {1: 0.0, 25: 2 * math.pi, 31: 2 * math.pi + 1.0}, index=2, interpolation="LINEAR")
+    data = from_action.keys_from_action(obj)
+    # the whole turn keeps the curve (the angles lerped), the single-angle turn of 1 rad is linear (slerp: the same)
+    assert [k.get("interpolation", "curve") for k in data["keys"][:-1]] == ["curve", "linear"]
+    every_frame = np.arange(1, 32)
+    expected = poses(scene, obj, every_frame)
+    bake_keys(obj)
+    np.testing.assert_allclose(poses(scene, obj, every_frame), expected, rtol=0, atol=POSE_TOL)
+
+
+def test_two_angles_turning_in_one_linear_segment_keep_the_angles(scene):
+    obj = bpy.data.objects.new("Tumbler", None)
+    scene.collection.objects.link(obj)
+    key(obj, "rotation_euler", {1: (0.0, 0.0, 0.0), 13: (1.0, 0.0, 2.0)}, interpolation="LINEAR")
+    assert "interpolation" not in from_action.keys_from_action(obj)["keys"][0]
+    every_frame = np.arange(1, 14)
+    expected = poses(scene, obj, every_frame)
+    bake_keys(obj)
+    np.testing.assert_allclose(poses(scene, obj, every_frame), expected, rtol=0, atol=POSE_TOL)
+
+
+def test_quaternion_objects_turn_by_squad_with_bezier_keys_else_slerp(scene):
+    obj = keyed_object(scene, "QUATERNION")
+    assert from_action.keys_from_action(obj)["rotation"]["interpolation"] == "squad"
+    for fcurve in artist_fcurves(obj):
+        for point in fcurve.keyframe_points:
+            point.interpolation = "LINEAR"
+    data = from_action.keys_from_action(obj)
+    assert data["rotation"]["interpolation"] == "slerp"
+    assert all(k["interpolation"] == "linear" for k in data["keys"][:-1])
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Refusals
+
+
+def plain_object(scene, mode="XYZ"):
+    obj = bpy.data.objects.new("Artist", None)
+    scene.collection.objects.link(obj)
+    obj.rotation_mode = mode
+    return obj
+
+
+def refusal(obj) -> str:
+    with pytest.raises(from_action.ActionKeysError) as info:
+        from_action.keys_from_action(obj)
+    return str(info.value)
+
+
+def test_refusals_name_the_object_the_action_and_the_reason(scene):
+    obj = plain_object(scene)
+    assert refusal(obj) == "Artist has no action"
+
+    key(obj, "rotation_quaternion", {1: (1, 0, 0, 0), 5: (0, 1, 0, 0)})  # not the channel an XYZ object turns by
+    message = refusal(obj)
+    assert "has no location, rotation_euler (rotation mode XYZ) or scale keys" in message
+    assert "it has rotation_quaternion keys" in message
+
+    obj = plain_object(scene)
+    key(obj, "location", {3: (0, 0, 0)})
+    assert "every key is at frame 3" in refusal(obj)
+
+    obj = plain_object(scene)
+    key(obj, "location", {-2: (0, 0, 0), 5: (1, 0, 0)})
+    assert "location[0] has a key at frame -2; a preset starts at frame 0" in refusal(obj)
+
+    obj = plain_object(scene)
+    key(obj, "location", {1: 0.0, 10: 1.0}, index=0)
+    key(obj, "scale", {10.05: 1.0, 20: 2.0}, index=1)
+    message = refusal(obj)
+    assert "location[0] has a key at frame 10 and scale[1] at frame 10.05" in message, message
+
+
+def test_a_muted_channel_is_not_read_and_keys_a_frame_apart_merge(scene):
+    obj = plain_object(scene)
+    key(obj, "location", {1: 0.0, 10: 1.0}, index=0)
+    key(obj, "location", {4: 5.0, 7: 6.0}, index=1)
+    key(obj, "scale", {1.0004: 1.0, 10: 2.0}, index=0)  # float noise next to frame 1: the same key
+    next(fc for fc in artist_fcurves(obj) if fc.data_path == "location" and fc.array_index == 1).mute = True
+    obj.location[1] = 0.25
+    keys = from_action.keys_from_action(obj)["keys"]
+    np.testing.assert_allclose([k["time"] * FPS for k in keys], [1, 10], atol=FRAME_TOL)
+    assert [k["location"][1] for k in keys] == [0.25, 0.25]
+
+
+def test_names_from_objects():
+    assert from_action.preset_name("Ball.001") == "ball_001"
+    assert from_action.preset_name("  Über Ball!  ") == "ber_ball"
+    assert from_action.preset_name("***") == "action"
+    assert from_action.preset_name("CON") == "con_keys"
+    assert len(from_action.preset_name("x" * 200)) == core_animation.NAME_MAX
+    for text in ("Ball.001", "  Über Ball!  ", "***", "CON", "x" * 200, "nul"):
+        name = from_action.preset_name(text)
+        assert core_animation.NAME_PATTERN.fullmatch(name) and name not in core_animation.limits.WINDOWS_RESERVED
