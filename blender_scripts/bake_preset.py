@@ -86,9 +86,15 @@ def _write_glb(baked, targets, overwrite, _args):
     from canned_animations.blender import export
 
     (path,) = targets.values()
-    # --key-mode exact: location and scale from the motion's curves (CUBICSPLINE), not the per-frame samples
-    motions = {baked.object.name: baked.motion} if baked.key_mode == "exact" else None
-    export.export_glb(path, [baked.object], overwrite=overwrite, fps=baked.animation.fps, motions=motions)
+    # the clips from the motion (what the bake keyed); --key-mode exact: location and scale from its curves
+    export.export_glb(
+        path,
+        [baked.object],
+        overwrite=overwrite,
+        fps=baked.animation.fps,
+        motions={baked.object.name: baked.motion},
+        exact=baked.key_mode == "exact",
+    )
     return path.name
 
 
@@ -487,10 +493,12 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def exit_with(code: int) -> None:
-    """Exit with ``code``; under the blender binary too (a SystemExit from --python ends Blender with that code)."""
+    """Exit with ``code`` at once, under the blender binary too: every file is written, closed and renamed by now,
+    so Blender's own shutdown (a quarter of a second with bpy loaded, and a crash on the 4.2 module, see
+    bootstrap.clear_typing_caches_for_bpy_42) has nothing left to do."""
     sys.stdout.flush()
     sys.stderr.flush()
-    sys.exit(code)
+    os._exit(code)
 
 
 if __name__ == "__main__":

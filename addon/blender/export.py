@@ -436,34 +436,52 @@ def export_fbx(path: str | os.PathLike, objects: Iterable[bpy.types.Object], *, 
 
 #: The channels a motion gives the glTF file exactly: Blender's data path and the glTF target path.
 _NATIVE_GLTF_PATHS = (("location", "translation"), ("scale", "scale"))
+#: A baked avatar's channels: its Samples field, Blender's data path, the glTF path and the Z-up -> Y-up map.
+_BAKED_CHANNELS = (
+    ("location", "location", "translation", gltf_fixups.Y_UP["translation"]),
+    ("rotation", "rotation_quaternion", "rotation", gltf_fixups.ROTATION_Y_UP),
+    ("scale", "scale", "scale", gltf_fixups.Y_UP["scale"]),
+)
+#: How far (relative to the values) the baked keys may be from the motion written in their place.
+BAKE_CHECK_TOLERANCE = 1e-4
+
+
+def _plain_object(name: str, obj: bpy.types.Object) -> None:
+    """Refuse an object whose glTF node transform is not its ``location`` / ``rotation`` / ``scale``."""
+    if obj.parent is not None:
+        raise ValueError(f"{name}: glTF clips from a motion need an object without a parent (it has {obj.parent.name})")
+    deltas = (
+        tuple(obj.delta_location) != (0.0, 0.0, 0.0)
+        or tuple(obj.delta_scale) != (1.0, 1.0, 1.0)
+        or tuple(obj.delta_rotation_quaternion) != (1.0, 0.0, 0.0, 0.0)
+        or tuple(obj.delta_rotation_euler) != (0.0, 0.0, 0.0)
+    )
+    if deltas:
+        raise ValueError(f"{name}: glTF clips from a motion need an object without delta transforms")
+
+
+def _motion_objects(objects: Iterable[bpy.types.Object], motions: Mapping[str, object]) -> dict:
+    """``{name: object}`` of the objects ``motions`` names (each exported, plain)."""
+    by_name = {obj.name: obj for obj in objects}
+    unknown = sorted(set(motions) - set(by_name))
+    if unknown:
+        raise ValueError(f"motions for objects that are not exported: {', '.join(unknown)}")
+    for name in motions:
+        _plain_object(name, by_name[name])
+    return {name: by_name[name] for name in motions}
 
 
 def glb_native_samplers(objects: Iterable[bpy.types.Object], motions: Mapping[str, object]) -> dict:
     """``{(animation name, node name, glTF path): gltf_fixups.NativeSampler}`` (Y up) for the location and scale of
     each object named in ``motions`` (``{object name: core Motion}``; the motion's bake is on that object), both
-    variants: the channels :func:`export_glb` writes from the motion instead of the exporter's samples. A channel the
-    core samples (``motion.native_channels`` gives None) or that needs more keys than
-    ``gltf_fixups.DENSE_MAX_DEPTH`` allows is left out (it stays sampled).
+    variants: the exact channels. A channel the core samples (``motion.native_channels`` gives None) or that needs
+    more keys than ``gltf_fixups.DENSE_MAX_DEPTH`` allows is left out (it stays sampled).
 
     The object must have no parent and no delta transforms: the glTF node's translation and scale are then the
     object's ``location`` and ``scale``."""
-    by_name = {obj.name: obj for obj in objects}
-    unknown = sorted(set(motions) - set(by_name))
-    if unknown:
-        raise ValueError(f"motions for objects that are not exported: {', '.join(unknown)}")
+    _motion_objects(objects, motions)
     samplers = {}
     for name, motion in motions.items():
-        obj = by_name[name]
-        if obj.parent is not None:
-            raise ValueError(f"{name}: exact glTF channels need an object without a parent (it has {obj.parent.name})")
-        deltas = (
-            tuple(obj.delta_location) != (0.0, 0.0, 0.0)
-            or tuple(obj.delta_scale) != (1.0, 1.0, 1.0)
-            or tuple(obj.delta_rotation_quaternion) != (1.0, 0.0, 0.0, 0.0)
-            or tuple(obj.delta_rotation_euler) != (0.0, 0.0, 0.0)
-        )
-        if deltas:
-            raise ValueError(f"{name}: exact glTF channels need an object without delta transforms")
         for variant in VARIANTS:
             channels = motion.native_channels(variant)
             for channel, path in _NATIVE_GLTF_PATHS:
@@ -475,6 +493,80 @@ def glb_native_samplers(objects: Iterable[bpy.types.Object], motions: Mapping[st
     return samplers
 
 
+def glb_clips(
+    objects: Iterable[bpy.types.Object], motions: Mapping[str, object], *, fps: float, exact: bool = False
+) -> dict:
+    """``{animation name: {(node name, glTF path): NativeSampler}}``: both clips of each object named in ``motions``
+    (``{object name: core Motion}``, each baked on that object), written from the motion: every channel sampled once
+    per frame (LINEAR, times ``frame / fps``; rotations sign-continuous, the first with w >= 0); with ``exact``,
+    location and scale from :func:`glb_native_samplers` where the motion has them exactly.
+
+    Each object's baked actions are checked against its motion first (:func:`check_baked`)."""
+    plain = _motion_objects(objects, motions)
+    native = glb_native_samplers(objects, motions) if exact else {}
+    clips: dict = {}
+    for name, motion in motions.items():
+        check_baked(plain[name], motion)
+        for variant, samples in motion.sample_frames().items():
+            action = motion.animation.action_name(variant)
+            times = samples.frame / float(fps)
+            rotation = samples.rotation * (1.0 if samples.rotation[0, 0] >= 0 else -1.0)
+            values = {"location": samples.location, "rotation": rotation, "scale": samples.scale}
+            clip = clips.setdefault(action, {})
+            for field, _, path, to_y_up in _BAKED_CHANNELS:
+                sampled = gltf_fixups.NativeSampler("LINEAR", times, values[field] @ to_y_up.T)
+                clip[(name, path)] = native.get((action, name, path), sampled)
+    return clips
+
+
+def check_baked(obj: bpy.types.Object, motion) -> None:
+    """Refuse (ValueError) when ``obj``'s baked actions are not ``motion``'s: at each key of their location,
+    quaternion and scale F-curves the value must be the motion's there (to :data:`BAKE_CHECK_TOLERANCE`, relative;
+    quaternions up to sign). A motion edited after its bake would otherwise be exported under the bake's name."""
+    actions = {action.name: action for action, _ in object_actions(obj)}
+    keyed = {}  # (variant, field) -> [(n, 2) frame and value per component]
+    for variant in VARIANTS:
+        name = motion.animation.action_name(variant)
+        if name not in actions:
+            raise ValueError(f"{obj.name}: no baked {name} action to export (bake the animation first)")
+        curves = {(f.data_path, f.array_index): f for f in compat.action_fcurves(actions[name], obj)}
+        for field, data_path, _, _ in _BAKED_CHANNELS:
+            width = 4 if field == "rotation" else 3
+            keyed[variant, field] = [_keys(curves[(data_path, i)]) for i in range(width) if (data_path, i) in curves]
+            if len(keyed[variant, field]) != width:
+                raise ValueError(f"{obj.name}: {name} has no {data_path} keys to check against the motion")
+    frames = np.unique(np.concatenate([k[:, 0] for parts in keyed.values() for k in parts]))
+    expected = motion.sample(frames / motion.animation.fps)  # once for every key of both actions
+    for (variant, field), parts in keyed.items():
+        off = _largest_difference(getattr(expected[variant], field), frames, field, parts)
+        if off > BAKE_CHECK_TOLERANCE:
+            name = f"{motion.animation.action_name(variant)}.{field}"
+            raise ValueError(f"{obj.name}: {name} is {off:.3g} off the motion to export: re-bake it")
+
+
+def _keys(fcurve: bpy.types.FCurve) -> np.ndarray:
+    """``(n, 2)`` frame and value of each key."""
+    co = np.empty(2 * len(fcurve.keyframe_points), dtype=np.float64)
+    fcurve.keyframe_points.foreach_get("co", co)
+    return co.reshape(-1, 2)
+
+
+def _largest_difference(expected: np.ndarray, frames: np.ndarray, field: str, parts: list[np.ndarray]) -> float:
+    """The motion's values (``expected`` at ``frames``) against the keyed ones, relative to their size; a
+    quaternion's four components are keyed on the same frames and compared whole, up to sign."""
+    at = [np.searchsorted(frames, k[:, 0]) for k in parts]
+    if field == "rotation":
+        if not all(np.array_equal(a, at[0]) for a in at):
+            return math.inf
+        q = np.column_stack([k[:, 1] for k in parts])
+        return float(np.abs(1.0 - np.abs(np.einsum("ij,ij->i", q, expected[at[0]]))).max(initial=0.0))
+    off = 0.0
+    for component, (keys, index) in enumerate(zip(parts, at, strict=True)):
+        scale = 1.0 + float(np.abs(keys[:, 1]).max(initial=0.0))
+        off = max(off, float(np.abs(expected[index, component] - keys[:, 1]).max(initial=0.0)) / scale)
+    return off
+
+
 def export_glb(
     path: str | os.PathLike,
     objects: Iterable[bpy.types.Object],
@@ -482,6 +574,7 @@ def export_glb(
     overwrite: bool = False,
     fps: float | None = None,
     motions: Mapping[str, object] | None = None,
+    exact: bool = False,
 ) -> Path:
     """Export ``objects`` (meshes; guides skipped) to a binary glTF: one animation per action, named by the action,
     sampled every frame with LINEAR interpolation, key times ``frame / fps``, rotations as sign-continuous
@@ -491,41 +584,62 @@ def export_glb(
     ``fps``: the clips' frame rate; default the scene's, ``render.fps / render.fps_base`` (what Blender plays and the
     FBX exporter writes). A bake's own ``animation.fps`` differs from it by float32 rounding of the base only.
 
-    ``motions`` (``{object name: core Motion}``, the motions baked on those objects): the exact file. Location and
-    scale come from the motion's curves (:func:`glb_native_samplers`: CUBICSPLINE, or LINEAR / STEP where a whole
-    channel is so) instead of the exporter's per-frame samples, checked against those samples first; rotations stay
-    sampled LINEAR. Without it (the default) every channel is sampled."""
+    ``motions`` (``{object name: core Motion}``, the motions baked on those objects; every exported object that has
+    an action must be named): the clips are written from the motions (:func:`glb_clips`, the same per-frame values
+    the bake keyed, checked against the bake first) and Blender's exporter writes the rest of the file without
+    animation: a third of the time, the exporter's per-frame Python being most of an export. With ``exact``, location
+    and scale come from the motion's curves (CUBICSPLINE, or LINEAR / STEP where a whole channel is so); rotations
+    stay sampled LINEAR. Without ``motions`` (the default) Blender's exporter samples every channel."""
     objects = exportable(objects)
     target = Path(path)
     render = bpy.context.scene.render
     written_rates = gltf_fixups.exporter_rates(render.fps, render.fps_base)
     if fps is None:
         fps = render.fps / render.fps_base
-    samplers = glb_native_samplers(objects, motions) if motions else {}
+    if exact and not motions:
+        raise ValueError("an exact .glb needs the motions baked on the objects")
+    clips = glb_clips(objects, motions, fps=fps, exact=exact) if motions else None
+    if clips is not None:
+        _every_animated_object_named(objects, motions)
+    options = known_options(bpy.ops.export_scene.gltf, GLB_OPTIONS)
+    if clips is not None:
+        options["export_animations"] = False
     with atomic_output(target, overwrite=overwrite, verify=integrity.check_glb) as tmp:
         with _animation_state(objects), selected(objects):
-            # 4.2's exporter (no export_merge_animation) merges NLA animations by track name and names them after
-            # the track; a track named after its action makes that the same as 4.4+'s merge by action.
-            by_track = "export_merge_animation" not in known_options(bpy.ops.export_scene.gltf, GLB_OPTIONS)
-            for obj in objects:
-                adt = obj.animation_data
-                for track in adt.nla_tracks if adt is not None else ():
-                    for strip in track.strips:
-                        strip.mute = False  # ACTIONS mode skips muted strips (not muted tracks)
-                    if by_track and len(track.strips) > 0 and track.strips[0].action is not None:
-                        track.name = track.strips[0].action.name  # _animation_state puts the name back
+            if clips is None:
+                _unmute_strips_for_gltf(objects, by_track="export_merge_animation" not in options)
             with _operator_stderr():
-                result = bpy.ops.export_scene.gltf(
-                    filepath=str(tmp), use_selection=True, **known_options(bpy.ops.export_scene.gltf, GLB_OPTIONS)
-                )
+                result = bpy.ops.export_scene.gltf(filepath=str(tmp), use_selection=True, **options)
         if "FINISHED" not in result:
             raise RuntimeError(f"{target}: the glTF exporter failed ({result})")
-        # Before the rename: key times made frame / fps (the exporter divides by fps * fps_base, wrong whenever the
-        # base is not 1: 12.5 fps played at 11.52), the motions' exact channels put in place of the samples (after
-        # the retime, which needs whole frames), rotations made sign-continuous (it canonicalises each sample on its
-        # own, so q and -q alternate), and the interpolating clip put first (the one engines play by default).
-        gltf_fixups.retime_glb(tmp, fps, written_rates=written_rates)
-        if samplers:
-            gltf_fixups.replace_samplers(tmp, samplers)
+        # Before the rename: the exporter's key times made frame / fps (it divides by fps * fps_base, wrong whenever
+        # the base is not 1: 12.5 fps played at 11.52), or the motions' clips added; rotations made sign-continuous
+        # (the exporter canonicalises each sample on its own, so q and -q alternate), and the interpolating clip put
+        # first (the one engines play by default).
+        if clips is None:
+            gltf_fixups.retime_glb(tmp, fps, written_rates=written_rates)
+        else:
+            gltf_fixups.add_animations(tmp, clips)
         gltf_fixups.fix_glb(tmp)
     return target
+
+
+def _every_animated_object_named(objects: list[bpy.types.Object], motions: Mapping[str, object]) -> None:
+    """Refuse a file whose clips come from motions when another exported object has an action of its own (the
+    exporter runs without animation then, and would drop it)."""
+    unnamed = [o.name for o in objects if o.name not in motions and object_actions(o)]
+    if unnamed:
+        raise ValueError(f"no motion given for the animated objects {', '.join(unnamed)}; give one for each or none")
+
+
+def _unmute_strips_for_gltf(objects: list[bpy.types.Object], *, by_track: bool) -> None:
+    """ACTIONS mode skips muted strips (not muted tracks): unmute ours (``_animation_state`` mutes them back). 4.2's
+    exporter (``by_track``: no export_merge_animation) merges NLA animations by track name and names them after the
+    track; a track named after its action makes that the same as 4.4+'s merge by action."""
+    for obj in objects:
+        adt = obj.animation_data
+        for track in adt.nla_tracks if adt is not None else ():
+            for strip in track.strips:
+                strip.mute = False
+            if by_track and len(track.strips) > 0 and track.strips[0].action is not None:
+                track.name = track.strips[0].action.name  # _animation_state puts the name back

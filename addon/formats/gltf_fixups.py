@@ -14,11 +14,12 @@
   are recovered from the written times at the rate the exporter used (the slowest of the candidate rates at which
   every time is a whole frame, so a file already right is only re-rounded), and the accessors' min/max set to match.
 
-- **Exact channels** (:func:`replace_samplers`, exact key mode). :func:`native_sampler` turns a core native channel
-  (``motion.native_channels``) into a CUBICSPLINE sampler (LINEAR / STEP where the whole channel is so) that plays
-  the core's curve between the frames too; :func:`replace_samplers` puts such samplers in place of the exporter's
-  per-frame ones (checked against them first), drops the data no longer used and rebuilds the BIN chunk. It runs
-  after :func:`retime_glb` (which needs whole-frame times) and before :func:`fix_glb`. See docs/engines.md.
+- **Clips from the motion** (:func:`add_animations`). For a baked avatar :func:`export.export_glb` has Blender's
+  exporter write the file without animation and appends the clips itself, from the core's samples (LINEAR, one key
+  a frame, times ``frame / fps``) or, in exact key mode, with :func:`native_sampler`'s samplers for location and
+  scale: a core native channel (``motion.native_channels``) as a CUBICSPLINE sampler (LINEAR / STEP where the whole
+  channel is so) that plays the core's curve between the frames too. It runs before :func:`fix_glb`. See
+  docs/engines.md.
 
 Sign continuity applies to rotation samplers only, LINEAR, STEP and CUBICSPLINE alike (a CUBICSPLINE key's tangents
 are negated with its value, never recomputed); other samplers are not touched.
@@ -34,7 +35,7 @@ from __future__ import annotations
 import json
 import os
 import struct
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -405,8 +406,6 @@ _EXACT_FIT = 1e-10
 _CHECKS = np.linspace(0.0, 1.0, 18)[1:-1]
 #: The parabolas of Blender's bounce (``BLI_easing_bounce_ease_out``) meet at these v.
 _BOUNCE_OUT_JOINTS = (1.0 / 2.75, 2.0 / 2.75, 2.5 / 2.75)
-#: Check tolerance of :func:`replace_samplers` against the clip the exporter sampled (relative to its values).
-CHECK_TOLERANCE = 1e-4
 
 
 @dataclass(frozen=True)
@@ -788,98 +787,7 @@ def native_sampler(
     )
 
 
-@dataclass(frozen=True)
-class ExactChannel:
-    """One channel :func:`replace_samplers` rewrote."""
-
-    animation: str
-    node: str
-    path: str
-    interpolation: str
-    keys: int
-    exact: bool
-    #: Largest difference from the exporter's samples at their times (the check that the clip is this motion's).
-    difference: float
-
-
-@dataclass(frozen=True)
-class ReplaceReport:
-    """What :func:`replace_samplers` changed."""
-
-    channels: tuple[ExactChannel, ...]
-    #: Accessors and buffer views no longer used and dropped (the exporter's samples of the replaced channels).
-    dropped_accessors: int
-    dropped_views: int
-
-
-#: Extensions whose data never names an accessor or a buffer view (so the compaction knows every reference).
-_COMPACTABLE_EXTENSIONS = ("KHR_materials_", "KHR_texture_transform", "KHR_lights_punctual", "KHR_mesh_quantization")
 _TARGET_WIDTH = {"translation": "VEC3", "scale": "VEC3", "rotation": "VEC4"}
-
-
-def _accessor_slots(doc: dict) -> Iterable[tuple[dict, str]]:
-    """Every (container, key) of the document that holds an accessor index."""
-    for mesh in doc.get("meshes", []):
-        for primitive in mesh.get("primitives", []):
-            attributes = primitive.get("attributes", {})
-            yield from ((attributes, name) for name in attributes)
-            if "indices" in primitive:
-                yield primitive, "indices"
-            for target in primitive.get("targets", []):
-                yield from ((target, name) for name in target)
-    for anim in doc.get("animations", []):
-        for sampler in anim.get("samplers", []):
-            yield sampler, "input"
-            yield sampler, "output"
-    for skin in doc.get("skins", []):
-        if "inverseBindMatrices" in skin:
-            yield skin, "inverseBindMatrices"
-
-
-def _view_slots(doc: dict) -> Iterable[tuple[dict, str]]:
-    """Every (container, key) of the document that holds a buffer view index."""
-    for acc in doc.get("accessors", []):
-        if "bufferView" in acc:
-            yield acc, "bufferView"
-        for part in ("indices", "values"):
-            sparse = acc.get("sparse", {}).get(part, {})
-            if "bufferView" in sparse:
-                yield sparse, "bufferView"
-    for image in doc.get("images", []):
-        if "bufferView" in image:
-            yield image, "bufferView"
-
-
-def _renumber(items: list, slots: list[tuple[dict, str]]) -> tuple[list, int]:
-    """Keep the items some slot names (in their order), point the slots at their new indices; ``(kept, dropped)``."""
-    used = sorted({int(container[key]) for container, key in slots})
-    new = {old: position for position, old in enumerate(used)}
-    for container, key in slots:
-        container[key] = new[int(container[key])]
-    return [items[i] for i in used], len(items) - len(used)
-
-
-def _compact(doc: dict, binary: bytes, *, source: str) -> tuple[bytearray, int, int]:
-    """Drop the samplers, accessors and buffer views nothing uses any more and rebuild the BIN chunk from the views
-    left (each 4-aligned, in their order); ``(new BIN, accessors dropped, views dropped)``."""
-    for anim in doc.get("animations", []):
-        channels = anim.get("channels", [])
-        anim["samplers"], _ = _renumber(anim.get("samplers", []), [(c, "sampler") for c in channels])
-    doc["accessors"], dropped_accessors = _renumber(doc.get("accessors", []), list(_accessor_slots(doc)))
-    views = doc.get("bufferViews", [])
-    doc["bufferViews"], dropped_views = _renumber(views, list(_view_slots(doc)))
-    out = bytearray()
-    for v, view in enumerate(doc["bufferViews"]):
-        if view.get("buffer", 0) != 0 or view.get("extensions"):
-            _refuse(source, f"bufferViews[{v}]", "not a plain view of the BIN chunk")
-        start, length = int(view.get("byteOffset", 0)), int(view["byteLength"])
-        if start + length > len(binary):
-            _refuse(source, f"bufferViews[{v}]", "runs past the BIN chunk")
-        out += b"\0" * (-len(out) % 4)
-        view["byteOffset"] = len(out)
-        out += binary[start : start + length]
-    doc["buffers"][0]["byteLength"] = len(out)
-    return out, dropped_accessors, dropped_views
 
 
 def _append_accessor(
@@ -903,102 +811,65 @@ def _append_accessor(
     return len(doc["accessors"]) - 1
 
 
-def _targets(doc: dict, keys, *, source: str) -> dict:
-    """``{(animation name, node name, path): (animation, channel)}`` for ``keys``; refuses a missing or doubled one."""
-    found: dict = {}
-    nodes = doc.get("nodes", [])
-    for anim in doc.get("animations", []):
-        for channel in anim.get("channels", []):
-            target = channel.get("target", {})
-            node = target.get("node")
-            if node is None or not 0 <= node < len(nodes):
-                continue
-            key = (anim.get("name", ""), nodes[node].get("name", ""), target.get("path"))
-            if key in keys:
-                if key in found:
-                    _refuse(source, f"{key[0]} / {key[1]} / {key[2]}", "two channels of one animation drive it")
-                found[key] = (anim, channel)
-    missing = [" / ".join(k) for k in keys if k not in found]
-    if missing:
-        _refuse(source, "animations", f"no channel {', '.join(missing)} to replace")
-    return found
+#: glTF's quaternions are x, y, z, w in Y-up axes; ours are w, x, y, z in Blender's Z-up: (w, x, y, z) ->
+#: (x, z, -y, w), the vector part mapped like a translation.
+ROTATION_Y_UP = np.array([[0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], [0.0, 0.0, -1.0, 0.0], [1.0, 0.0, 0.0, 0.0]])
 
 
-def replace_samplers_bytes(
-    data: bytes | bytearray,
-    samplers: dict[tuple[str, str, str], NativeSampler],
-    *,
-    check_tolerance: float = CHECK_TOLERANCE,
-    source: str = "GLB",
-) -> tuple[bytes, ReplaceReport]:
-    """The file's bytes with the channels ``samplers`` names (``(animation name, node name, path)``: "translation",
-    "scale" or "rotation") driven by those samplers (values as glTF has them: Y up), and what changed.
-
-    Each new sampler must agree with the one it replaces at that one's times to ``check_tolerance`` (relative to the
-    values): the clip must be the motion's. The replaced samplers' data is dropped with everything else no longer
-    used, and the BIN chunk rebuilt. Raises :class:`GlbFixupError` before changing anything it cannot."""
+def add_animations_bytes(
+    data: bytes | bytearray, clips: Mapping[str, Mapping[tuple[str, str], NativeSampler]], *, source: str = "GLB"
+) -> bytes:
+    """The file's bytes with one animation per ``clips`` entry (``{animation name: {(node name, glTF path):
+    sampler}}``, values as glTF has them: Y up, rotations xyzw) appended after any it has. Equal data (the key times
+    of a clip's channels, a rotation both clips share) is stored once. Every node named must exist once; raises
+    :class:`GlbFixupError` before changing anything it cannot."""
     doc, binary, rest = split_glb(data, source=source)
-    if not samplers:
-        return join_glb(doc, binary, rest), ReplaceReport((), 0, 0)
-    for name in doc.get("extensionsUsed", []):
-        if not name.startswith(_COMPACTABLE_EXTENSIONS):
-            _refuse(source, "extensionsUsed", f"{name} may name accessors or buffer views")
     buffers = doc.get("buffers", [])
-    if len(buffers) != 1 or "uri" in buffers[0] or binary is None:
+    if len(buffers) > 1 or (buffers and "uri" in buffers[0]):
         _refuse(source, "buffers", "the data is not all in the GLB's BIN chunk")
-    for key, sampler in samplers.items():
-        if key[2] not in _TARGET_WIDTH or sampler.values.shape[1] != _WIDTH[_TARGET_WIDTH[key[2]]]:
-            raise ValueError(f"{source}: {' / '.join(key)}: a {sampler.values.shape[1]}-wide sampler for it")
-    found = _targets(doc, samplers, source=source)
-    new_binary = bytearray(binary)
-    channels = []
+    nodes = _nodes_by_name(doc, {node for clip in clips.values() for node, _ in clip}, source=source)
+    binary = bytearray() if binary is None else binary
     written: dict = {}
-    for key, sampler in samplers.items():
-        anim, channel = found[key]
-        what = f"{key[0]} / {key[1]} / {key[2]}"
-        old = anim["samplers"][channel["sampler"]]
-        old_times = _float_view(doc, binary, old["input"], "SCALAR", what=f"{what} input", source=source)[:, 0]
-        old_out = _float_view(doc, binary, old["output"], _TARGET_WIDTH[key[2]], what=f"{what} output", source=source)
-        old_values = old_out[1::3] if old.get("interpolation") == "CUBICSPLINE" else old_out
-        if len(old_values) != len(old_times):
-            _refuse(source, what, f"{len(old_out)} output elements for {len(old_times)} times")
-        difference = 0.0
-        if len(old_times):
-            difference = float(np.abs(sampler.evaluate(old_times) - old_values).max())
-            allowed = check_tolerance * (1.0 + float(np.abs(old_values).max()))
-            if not difference <= allowed:
-                _refuse(
-                    source, what, f"the new sampler is {difference:.3g} off the exported one (more than {allowed:.3g})"
-                )
-        times = sampler.times.astype(np.float32)[:, None]
-        new = {
-            "input": _append_accessor(doc, new_binary, times, "SCALAR", bounds=True, written=written),
-            "output": _append_accessor(
-                doc, new_binary, sampler.output(), _TARGET_WIDTH[key[2]], bounds=False, written=written
-            ),
-            "interpolation": sampler.interpolation,
-        }
-        anim["samplers"].append(new)
-        channel["sampler"] = len(anim["samplers"]) - 1
-        channels.append(ExactChannel(*key, sampler.interpolation, len(sampler), sampler.exact, difference))
-    compacted, dropped_accessors, dropped_views = _compact(doc, new_binary, source=source)
-    return join_glb(doc, compacted, rest), ReplaceReport(tuple(channels), dropped_accessors, dropped_views)
+    for name, channels in clips.items():
+        anim = {"name": name, "channels": [], "samplers": []}
+        for (node, path), sampler in channels.items():
+            kind = _TARGET_WIDTH.get(path)
+            if kind is None or sampler.values.shape[1] != _WIDTH[kind]:
+                raise ValueError(f"{source}: {name} / {node} / {path}: a {sampler.values.shape[1]}-wide sampler")
+            times = sampler.times.astype(np.float32)[:, None]
+            anim["samplers"].append(
+                {
+                    "input": _append_accessor(doc, binary, times, "SCALAR", bounds=True, written=written),
+                    "output": _append_accessor(doc, binary, sampler.output(), kind, bounds=False, written=written),
+                    "interpolation": sampler.interpolation,
+                }
+            )
+            target = {"node": nodes[node], "path": path}
+            anim["channels"].append({"sampler": len(anim["samplers"]) - 1, "target": target})
+        doc.setdefault("animations", []).append(anim)
+    if not buffers:
+        doc["buffers"] = [{}]
+    doc["buffers"][0]["byteLength"] = len(binary)
+    return join_glb(doc, binary, rest)
 
 
-def replace_samplers(
-    path: str | os.PathLike,
-    samplers: dict[tuple[str, str, str], NativeSampler],
-    *,
-    check_tolerance: float = CHECK_TOLERANCE,
-) -> ReplaceReport:
-    """Rewrite the GLB at ``path`` (a temporary file of :func:`export.export_glb`) with ``samplers`` in place of the
-    exporter's (see :func:`replace_samplers_bytes`)."""
+def _nodes_by_name(doc: dict, names: set[str], *, source: str) -> dict[str, int]:
+    """``{node name: index}`` for ``names``; refuses a name no node or two nodes have."""
+    found: dict[str, list[int]] = {}
+    for index, node in enumerate(doc.get("nodes", [])):
+        if node.get("name") in names:
+            found.setdefault(node["name"], []).append(index)
+    bad = sorted(n for n in names if len(found.get(n, ())) != 1)
+    if bad:
+        _refuse(source, "nodes", f"{', '.join(bad)}: not exactly one node of that name")
+    return {name: indices[0] for name, indices in found.items()}
+
+
+def add_animations(path: str | os.PathLike, clips: Mapping[str, Mapping[tuple[str, str], NativeSampler]]) -> None:
+    """Rewrite the GLB at ``path`` (a temporary file of :func:`export.export_glb`) with ``clips`` appended (see
+    :func:`add_animations_bytes`)."""
     path = Path(path)
-    fixed, report = replace_samplers_bytes(
-        path.read_bytes(), samplers, check_tolerance=check_tolerance, source=str(path)
-    )
-    path.write_bytes(fixed)
-    return report
+    path.write_bytes(add_animations_bytes(path.read_bytes(), clips, source=str(path)))
 
 
 # --------------------------------------------------------------------------------------------------------------------

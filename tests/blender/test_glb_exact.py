@@ -1,6 +1,8 @@
-"""The exact .glb (``export_glb(..., motions=...)``, ``bake_preset.py --key-mode exact``): every shipped preset baked
-in exact key mode and exported twice, sampled and exact. Both files pass the Khronos validator with no error and no
-warning; the exact file's location and scale samplers, evaluated here by the glTF spec's formulas
+"""The exact .glb (``export_glb(..., motions=..., exact=True)``, ``bake_preset.py --key-mode exact``): every shipped
+preset baked in exact key mode and exported three times: sampled by Blender's exporter, sampled from the motion (the
+clips written by ``export.glb_clips``, what bake_preset writes in sampled mode) and exact. The two sampled files hold
+the same clips (to float32 rounding); every file passes the Khronos validator with no error and no warning; the
+exact file's location and scale samplers, evaluated here by the glTF spec's formulas
 (``readers.sample_channel``), give the core's curve at ten times the frame rate within 1e-5, where the sampled file
 shows the chord error of its per-frame LINEAR keys; rotations stay sampled LINEAR, one key a frame, sign-continuous.
 
@@ -18,7 +20,6 @@ from fixtures import readers  # noqa: E402
 from canned_animations.blender import bake, export  # noqa: E402
 from canned_animations.core import animation as anim  # noqa: E402
 from canned_animations.core import motion as core_motion  # noqa: E402
-from canned_animations.formats import gltf_fixups  # noqa: E402
 
 pytestmark = pytest.mark.blender
 
@@ -50,10 +51,13 @@ def exports(tmp_path_factory):
         motion = core_motion.compile(anim.load(path))
         result = bake.bake_animation(motion, key_mode="exact")
         fps = motion.animation.fps
+        motions = {result.object.name: motion}
         sampled = export.export_glb(out / f"{name}.sampled.glb", [result.object], fps=fps)
-        exact = export.export_glb(out / f"{name}.glb", [result.object], fps=fps, motions={result.object.name: motion})
-        samplers = export.glb_native_samplers([result.object], {result.object.name: motion})
-        made[name] = dict(motion=motion, node=result.object.name, sampled=sampled, exact=exact, samplers=samplers)
+        from_motion = export.export_glb(out / f"{name}.from_motion.glb", [result.object], fps=fps, motions=motions)
+        exact = export.export_glb(out / f"{name}.glb", [result.object], fps=fps, motions=motions, exact=True)
+        samplers = export.glb_native_samplers([result.object], motions)
+        made[name] = dict(motion=motion, node=result.object.name, samplers=samplers)
+        made[name].update(sampled=sampled, from_motion=from_motion, exact=exact)
     return made
 
 
@@ -65,12 +69,32 @@ def _dense_times(motion) -> np.ndarray:
 
 
 @pytest.mark.parametrize("name", sorted(PRESETS))
-def test_both_files_pass_the_validator(exports, name):
+def test_every_file_passes_the_validator(exports, name):
     if readers.gltf_validator_dir() is None:
         pytest.skip(f"gltf-validator not installed ({readers.INSTALL_HINT})")
-    for kind in ("sampled", "exact"):
+    for kind in ("sampled", "from_motion", "exact"):
         issues = readers.validate_gltf(exports[name][kind])["issues"]
         assert (issues["numErrors"], issues["numWarnings"]) == (0, 0), f"{name} {kind}: {issues['messages'][:5]}"
+
+
+#: The clips written from the motion against the exporter's samples of the bake: float32 rounding of the values
+#: (metres, scale factors, quaternion components); the key times are the same float32 numbers.
+SAME_CLIP_TOL = 2e-6
+
+
+@pytest.mark.parametrize("name", sorted(PRESETS))
+def test_the_clips_written_from_the_motion_are_the_exporters_samples(exports, name):
+    """Independent of our writer: Blender's exporter sampling the baked actions gives the same clips (names, order,
+    channels, interpolation, times, values) as ``export.glb_clips`` writes from the motion."""
+    exporter, ours = (readers.animations(*readers.load_glb(exports[name][kind])) for kind in ("sampled", "from_motion"))
+    assert list(ours) == list(exporter)
+    for clip, channels in exporter.items():
+        assert sorted(ours[clip]) == sorted(channels), clip
+        for key, (times, values, interpolation) in channels.items():
+            our_times, our_values, our_interpolation = ours[clip][key]
+            assert (our_interpolation, our_values.shape) == (interpolation, values.shape), (clip, key)
+            assert np.array_equal(our_times, times), (clip, key)
+            assert np.abs(our_values - values).max() <= SAME_CLIP_TOL * (1 + np.abs(values).max()), (clip, key)
 
 
 @pytest.mark.parametrize("name", sorted(PRESETS))
@@ -117,7 +141,7 @@ def test_rotations_stay_sampled_linear_and_sign_continuous(exports, name):
     frames, times = core_motion.frames_of(motion.animation)
     want = motion.sample_frames()
     exact = readers.animations(*readers.load_glb(made["exact"]))
-    sampled = readers.animations(*readers.load_glb(made["sampled"]))
+    sampled = readers.animations(*readers.load_glb(made["from_motion"]))
     for variant in anim.VARIANTS:
         clip = motion.animation.action_name(variant)
         r_times, rotation, interpolation = exact[clip][(node, "rotation")]
@@ -125,7 +149,7 @@ def test_rotations_stay_sampled_linear_and_sign_continuous(exports, name):
         np.testing.assert_allclose(r_times, times, atol=1e-6)
         got = readers.xyzw_to_wxyz(rotation)
         assert readers.quat_error(got, readers.y_up_quat(want[variant].rotation)) < 1e-5
-        np.testing.assert_array_equal(rotation, sampled[clip][(node, "rotation")][1])  # the same data as sampled
+        np.testing.assert_array_equal(rotation, sampled[clip][(node, "rotation")][1])  # as in the sampled file
     assert all(d.min() >= 0 for d in readers.rotation_dots(exact).values())
     assert [a for a in exact] == [motion.animation.action_name(v) for v in anim.VARIANTS]  # interpolating first
 
@@ -138,8 +162,9 @@ def test_the_exact_file_is_checked_against_the_bake(tmp_path):
     data = anim.to_dict(animation)
     data["keys"][1]["location"] = [v + 0.25 for v in data["keys"][1]["location"]]
     other = core_motion.compile(anim.from_dict(data, source="edited"))
-    with pytest.raises(gltf_fixups.GlbFixupError, match="off the exported one"):
-        export.export_glb(tmp_path / "x.glb", [result.object], motions={result.object.name: other})
+    for exact in (True, False):
+        with pytest.raises(ValueError, match="off the motion to export"):
+            export.export_glb(tmp_path / "x.glb", [result.object], motions={result.object.name: other}, exact=exact)
     assert list(tmp_path.iterdir()) == []
     with pytest.raises(ValueError, match="not exported"):
         export.export_glb(tmp_path / "x.glb", [result.object], motions={"someone else": other})

@@ -433,19 +433,25 @@ def test_any_other_failure_exits_1(tmp_path, monkeypatch):
 
 
 _WITHOUT_INSTALL = """
-import runpy, sys
+import os, runpy, sys
 # hide the editable install, as under a blender binary that never saw this venv
 sys.meta_path[:] = [f for f in sys.meta_path if "__editable__" not in getattr(f, "__module__", "")]
 sys.path_hooks[:] = [h for h in sys.path_hooks if "__editable__" not in getattr(h, "__module__", "")]
 sys.path_importer_cache.clear()
 sys.argv = sys.argv[1:]  # [bootstrap, script, args...]
 bootstrap = sys.argv.pop(0)
-try:
-    # as `blender --python bootstrap.py --python script.py`: neither folder is on sys.path, each file runs as __main__
-    runpy.run_path(bootstrap, run_name="__main__")
-    runpy.run_path(sys.argv[0], run_name="__main__")
-finally:
-    print("PACKAGE", sys.modules["canned_animations"].__file__)
+_exit = os._exit
+
+
+def report_then_exit(code):  # the script ends with os._exit: say where the package came from first
+    print("PACKAGE", sys.modules["canned_animations"].__file__, flush=True)
+    _exit(code)
+
+
+os._exit = report_then_exit
+# as `blender --python bootstrap.py --python script.py`: neither folder is on sys.path, each file runs as __main__
+runpy.run_path(bootstrap, run_name="__main__")
+runpy.run_path(sys.argv[0], run_name="__main__")
 """
 
 

@@ -145,73 +145,52 @@ def test_cubicspline_output_and_y_up():
 # Replacing samplers in a file
 
 
-def toy_glb(channel, *, fps=24):
-    """One node ``toy`` with one clip ``toy.interpolating`` as the exporter writes it: translation (Y up) and
-    rotation sampled at every frame, one shared times accessor, LINEAR."""
-    frames = np.arange(0, round(channel.chain.times[-1] * fps) + 1)
-    times = (frames / fps).astype("<f4")
-    translation = readers.y_up(meaning(channel, frames / fps)).astype("<f4")  # Blender evaluates whole frames
-    angle = np.linspace(0.0, 2.0, len(times))
-    rotation = np.column_stack([0 * angle, np.sin(angle / 2), 0 * angle, np.cos(angle / 2)]).astype("<f4")
-    parts = [times.tobytes(), translation.tobytes(), rotation.tobytes()]
-    offsets = np.cumsum([0] + [len(p) for p in parts])
-    n = len(times)
+def toy_glb(*, nodes=("toy",)):
+    """A file with nodes named ``nodes`` and no animation, as Blender's exporter writes an avatar with
+    ``export_animations=False`` (here without a mesh: its data would only sit in front of the clips' in BIN)."""
     doc = {
         "asset": {"version": "2.0"},
         "scene": 0,
-        "scenes": [{"nodes": [0]}],
-        "nodes": [{"name": "toy"}],
-        "buffers": [{"byteLength": int(offsets[-1])}],
-        "bufferViews": [
-            {"buffer": 0, "byteOffset": int(o), "byteLength": len(p)} for o, p in zip(offsets, parts, strict=False)
-        ],
-        "accessors": [
-            {
-                "bufferView": 0,
-                "componentType": 5126,
-                "count": n,
-                "type": "SCALAR",
-                "min": [0.0],
-                "max": [float(times[-1])],
-            },
-            {"bufferView": 1, "componentType": 5126, "count": n, "type": "VEC3"},
-            {"bufferView": 2, "componentType": 5126, "count": n, "type": "VEC4"},
-        ],
-        "animations": [
-            {
-                "name": "toy.interpolating",
-                "samplers": [
-                    {"input": 0, "output": 1, "interpolation": "LINEAR"},
-                    {"input": 0, "output": 2, "interpolation": "LINEAR"},
-                ],
-                "channels": [
-                    {"sampler": 0, "target": {"node": 0, "path": "translation"}},
-                    {"sampler": 1, "target": {"node": 0, "path": "rotation"}},
-                ],
-            }
-        ],
+        "scenes": [{"nodes": list(range(len(nodes)))}],
+        "nodes": [{"name": name} for name in nodes],
+        "buffers": [{"byteLength": 4}],
+        "bufferViews": [],
+        "accessors": [],
     }
-    return doc, b"".join(parts)
+    return doc, b"\0\0\0\0"  # 4 bytes of someone's data before ours: offsets must account for it
 
 
-def test_replace_samplers_writes_the_exact_channel_and_drops_the_samples(tmp_path):
+def toy_clips(channel, *, fps=24):
+    """Both clips of node ``toy``: the channel's exact translation (CUBICSPLINE) and a LINEAR rotation at every frame,
+    the same rotation in both clips (one shared accessor)."""
+    frames = np.arange(0, round(channel.chain.times[-1] * fps) + 1)
+    angle = np.linspace(0.0, 2.0, len(frames))
+    xyzw = np.column_stack([0 * angle, np.sin(angle / 2), 0 * angle, np.cos(angle / 2)])
+    rotation = gltf_fixups.NativeSampler("LINEAR", frames / fps, xyzw)
+    translation = gltf_fixups.native_sampler(channel).mapped(gltf_fixups.Y_UP["translation"])
+    clip = {("toy", "translation"): translation, ("toy", "rotation"): rotation}
+    return {"toy.interpolating": clip, "toy.approximating": dict(clip)}
+
+
+def test_add_animations_appends_the_clips_as_the_samplers_say(tmp_path):
     channel = make_channel()
-    doc, binary = toy_glb(channel)
-    path = readers.write_glb(tmp_path / "toy.glb", doc, binary)
-    sampler = gltf_fixups.native_sampler(channel).mapped(gltf_fixups.Y_UP["translation"])
-    report = gltf_fixups.replace_samplers(path, {("toy.interpolating", "toy", "translation"): sampler})
-    (done,) = report.channels
-    assert (done.interpolation, done.keys, done.exact) == ("CUBICSPLINE", len(sampler), False)
-    assert done.difference < 1e-5 and (report.dropped_accessors, report.dropped_views) == (1, 1)
-    new_doc, new_binary = readers.load_glb(path)
-    assert len(new_doc["accessors"]) == 4 and len(new_doc["bufferViews"]) == 4
-    assert new_doc["buffers"][0]["byteLength"] <= len(new_binary) < new_doc["buffers"][0]["byteLength"] + 4
-    anims = readers.animations(new_doc, new_binary)["toy.interpolating"]
-    times, values, interpolation = anims[("toy", "translation")]
+    path = readers.write_glb(tmp_path / "toy.glb", *toy_glb())
+    clips = toy_clips(channel)
+    gltf_fixups.add_animations(path, clips)
+    doc, binary = readers.load_glb(path)
+    assert [a["name"] for a in doc["animations"]] == list(clips)
+    # times and outputs stored once: two inputs (the channel's keys, the frames), two outputs
+    assert len(doc["accessors"]) == 4 and doc["buffers"][0]["byteLength"] == len(binary)
+    anims = readers.animations(doc, binary)
     t = dense(channel)
-    got = readers.sample_channel(times, values, interpolation, t)
-    assert interpolation == "CUBICSPLINE" and np.abs(got - readers.y_up(meaning(channel, t))).max() < FLOAT32_TIMES
-    np.testing.assert_array_equal(anims[("toy", "rotation")][1], readers.accessor(doc, binary, 2))  # kept as it was
+    for name in clips:
+        times, values, interpolation = anims[name][("toy", "translation")]
+        got = readers.sample_channel(times, values, interpolation, t)
+        assert interpolation == "CUBICSPLINE" and np.abs(got - readers.y_up(meaning(channel, t))).max() < FLOAT32_TIMES
+        times, values, interpolation = anims[name][("toy", "rotation")]
+        rotation = clips[name][("toy", "rotation")]
+        assert interpolation == "LINEAR" and np.array_equal(times, rotation.times.astype(np.float32))
+        assert np.array_equal(values, rotation.values.astype(np.float32))
     if readers.gltf_validator_dir() is not None:
         issues = readers.validate_gltf(path)["issues"]
         assert (issues["numErrors"], issues["numWarnings"]) == (0, 0), issues["messages"]  # info: the node is empty
@@ -220,27 +199,25 @@ def test_replace_samplers_writes_the_exact_channel_and_drops_the_samples(tmp_pat
     assert gltf_fixups.fix_glb(path).flipped_samples == 0 and readers.load_glb(path)[1] == before
 
 
-def test_replace_samplers_refuses_a_sampler_that_is_not_the_clip_and_leaves_the_file(tmp_path):
-    channel = make_channel()
-    doc, binary = toy_glb(channel)
-    path = readers.write_glb(tmp_path / "toy.glb", doc, binary)
-    before = path.read_bytes()
-    other = gltf_fixups.native_sampler(make_channel(seed=4)).mapped(gltf_fixups.Y_UP["translation"])
-    right = gltf_fixups.native_sampler(channel).mapped(gltf_fixups.Y_UP["translation"])
+def test_add_animations_refuses_what_it_cannot_place_and_leaves_the_file(tmp_path):
+    clips = toy_clips(make_channel())
+    translation = clips["toy.interpolating"][("toy", "translation")]
+    rotation = clips["toy.interpolating"][("toy", "rotation")]
+    external = toy_glb()[0] | {"buffers": [{"byteLength": 4, "uri": "data.bin"}]}
     cases = [
-        ({("toy.interpolating", "toy", "translation"): other}, "off the exported one"),
-        ({("toy.interpolating", "toy", "scale"): right}, "no channel toy.interpolating / toy / scale"),
-        ({("toy.approximating", "toy", "translation"): right}, "no channel"),
+        (toy_glb(nodes=("other",)), clips, gltf_fixups.GlbFixupError, "toy: not exactly one node of that name"),
+        (toy_glb(nodes=("toy", "toy")), clips, gltf_fixups.GlbFixupError, "toy: not exactly one node"),
+        ((external, b""), clips, gltf_fixups.GlbFixupError, "not all in the GLB's BIN chunk"),
+        (toy_glb(), {"toy.x": {("toy", "rotation"): translation}}, ValueError, "a 3-wide sampler"),
+        (toy_glb(), {"toy.x": {("toy", "weights"): rotation}}, ValueError, "toy.x / toy / weights"),
     ]
-    for samplers, words in cases:
-        with pytest.raises(gltf_fixups.GlbFixupError, match="refusing") as caught:
-            gltf_fixups.replace_samplers(path, samplers)
-        assert words in str(caught.value) and str(path) in str(caught.value)
+    for i, ((doc, binary), given, error, words) in enumerate(cases):
+        path = readers.write_glb(tmp_path / f"case{i}.glb", doc, binary)
+        before = path.read_bytes()
+        with pytest.raises(error) as caught:
+            gltf_fixups.add_animations(path, given)
+        assert words in str(caught.value) and str(path) in str(caught.value), caught.value
         assert path.read_bytes() == before
-    doc["extensionsUsed"] = ["KHR_draco_mesh_compression"]
-    path = readers.write_glb(tmp_path / "draco.glb", doc, binary)
-    with pytest.raises(gltf_fixups.GlbFixupError, match="KHR_draco_mesh_compression"):
-        gltf_fixups.replace_samplers(path, {("toy.interpolating", "toy", "translation"): right})
 
 
 # --------------------------------------------------------------------------------------------------------------------
