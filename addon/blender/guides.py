@@ -9,6 +9,18 @@ they show in Solid mode with either colour type.
 - :func:`show_guides` draws (replacing any guides the scene had: never stacks).
 - :func:`remove_guides` removes the objects and the curve, mesh and material data they used (no orphans).
 
+Drawing again over guides of the same animation updates them in place: each guide object carries its role
+(:data:`ROLE_PROPERTY`), so its curve or mesh is refilled (bulk ``foreach_set`` where the point counts hold) and
+only the guides no longer wanted are removed. The key markers are updated in place while the key count holds (a
+marker being dragged is never deleted under the transform) and rebuilt when keys are added or removed.
+
+The key markers are the keys' handles in the viewport: each is selectable (the other guides are not), carries its
+key's index (:data:`MARKER_PROPERTY`) and stands at the key's pose as the key gives it: location, rotation in the
+key's own representation (Euler angles in its order, or a quaternion) and scale, its own size in ``delta_scale``;
+it has the avatar's parent, so its transform is the key's in the space the avatar is animated in. Moving, rotating
+or scaling one is read back by :func:`marker_edits` (against the pose it was placed at, :func:`remember_pose`), so
+only what the user changed goes into the key.
+
 Each key marker is named ``key I @ T s`` (I from 1, as the panel's key list) and draws its name (``show_name``), so no
 text geometry is needed and the label always faces the view. Dense presets stay readable: each marker is no bigger
 than a share of the steps to its neighbouring keys and of the avatar (:func:`marker_radii`), the lines are thinner
@@ -50,6 +62,13 @@ GUIDES_PREFIX = "CANIM_guides"
 COLLECTION_NAME = GUIDES_PREFIX
 #: Custom property on the guides' collection, objects and data: the animation's name. What carries it is ours to delete.
 GUIDE_PROPERTY = "canim_guide"
+#: Custom property on each guide object: its role (the name it was made with), so drawing again finds and refills it.
+ROLE_PROPERTY = "canim_role"
+#: Custom property on each key marker: the index (from 0) of its key in the animation's (and the panel's) key list.
+MARKER_PROPERTY = "canim_key"
+#: Custom property on each key marker: the pose it was placed at (location, rotation values, scale: 10 floats), what
+#: :func:`marker_edits` compares the marker with.
+POSE_PROPERTY = "canim_pose"
 #: The paths are sampled this many times per frame (smooth lines also where the avatar moves fast).
 OVERSAMPLE = 4
 #: Line thickness (bevel radius) and key marker radius, as fractions of the path's largest extent (before the caps).
@@ -141,16 +160,21 @@ def remove_guides(scene: bpy.types.Scene) -> int:
     if collection is None:
         return 0
     objects = list(collection.all_objects)
+    _remove_objects(objects)
+    bpy.data.collections.remove(collection)
+    return len(objects)
+
+
+def _remove_objects(objects: list[bpy.types.Object]) -> None:
+    """Remove guide objects and the curve / mesh / material data only they used; in one batch (removing objects one
+    by one re-scans the file's data each time: 0.19 s for 1,000 markers against 0.01 s)."""
     data = {obj.data for obj in objects if obj.data is not None}
     materials = {slot.material for obj in objects for slot in obj.material_slots if slot.material is not None}
-    for obj in objects:
-        bpy.data.objects.remove(obj)
-    bpy.data.collections.remove(collection)
+    bpy.data.batch_remove(objects)
     for block in data:
         _remove_if_ours(block)
     for material in materials:
         _remove_if_ours(material)
-    return len(objects)
 
 
 def _remove_if_ours(block: bpy.types.ID) -> None:
@@ -178,8 +202,9 @@ def show_guides(
     frames: bool = False,
     oversample: int = OVERSAMPLE,
 ) -> Guides:
-    """Draw the guides of ``motion`` (an animation is compiled here) into the scene's ``CANIM_guides`` collection,
-    replacing what it held.
+    """Draw the guides of ``motion`` (an animation is compiled here) into the scene's ``CANIM_guides`` collection:
+    the guides it holds of the same animation are updated in place (those no longer wanted removed), any others
+    replaced, so guides never stack.
 
     Per variant a path (poly splines through the samples, broken where a step jumps; the jumps drawn apart) and the
     control polygon of its Bezier pieces; one marker per key, named ``key I @ T s`` (I from 1), of
@@ -194,7 +219,6 @@ def show_guides(
         raise ValueError(f"oversample must be a positive integer, got {oversample!r}")
     motion = core_motion.of(motion)
     animation = motion.animation
-    remove_guides(scene)
     obj = obj if obj is not None else find_avatar(scene, animation.name)
     samples = motion.sample_frames(fps=animation.fps * oversample)
     curves, polygons = motion.curves, motion.control_polygons()
@@ -204,40 +228,33 @@ def show_guides(
     line = min(LINE_FRACTION * extent, LINE_MARKER_FRACTION * float(np.median(radii)))
     kinds = key_kinds(motion)
 
-    collection = bpy.data.collections.new(COLLECTION_NAME)
-    collection[GUIDE_PROPERTY] = animation.name
-    collection.hide_render = True
-    collection.hide_select = True  # a click in the viewport picks the avatar, not a guide
-    scene.collection.children.link(collection)
+    collection, old, old_markers, strays = _collection_for(scene, animation.name)
     result = Guides(collection, marker_radii=radii.tolist(), key_kinds=kinds, line=line)
+
+    def curve(role: str, polylines, colour: str, bevel: float) -> bpy.types.Object:
+        name = f"{GUIDES_PREFIX}.{role}"
+        return poly_curve(name, polylines, colour, collection, bevel=bevel, reuse=old.pop(name, None))
+
     for variant in core_animation.VARIANTS:
         tag = f"{animation.name}.{variant}"
         runs, jumps = path_runs(motion, variant, samples[variant])
-        result.paths[variant] = poly_curve(f"{GUIDES_PREFIX}.path.{tag}", runs, variant, collection, bevel=line)
+        result.paths[variant] = curve(f"path.{tag}", runs, variant, line)
         if jumps:
-            result.jumps[variant] = poly_curve(
-                f"{GUIDES_PREFIX}.jumps.{tag}", jumps, MARK_COLOUR, collection, bevel=HANDLE_LINE_FRACTION * line
-            )
-        result.polygons[variant] = poly_curve(
-            f"{GUIDES_PREFIX}.control.{tag}",
-            [polygons[variant]],
-            "control",
-            collection,
-            bevel=POLYGON_LINE_FRACTION * line,
-        )
+            result.jumps[variant] = curve(f"jumps.{tag}", jumps, MARK_COLOUR, HANDLE_LINE_FRACTION * line)
+        result.polygons[variant] = curve(f"control.{tag}", [polygons[variant]], "control", POLYGON_LINE_FRACTION * line)
         if handles:
             # The pieces of the chain through the keys are its segments: a step's piece is only its chord.
             pieces = None if variant != "interpolating" else [i for i, s in enumerate(motion.segments) if s != "step"]
             segments = handle_segments(curves[variant], pieces=pieces)
-            result.handles[variant] = poly_curve(
-                f"{GUIDES_PREFIX}.handles.{tag}", segments, "handles", collection, bevel=HANDLE_LINE_FRACTION * line
-            )
+            result.handles[variant] = curve(f"handles.{tag}", segments, "handles", HANDLE_LINE_FRACTION * line)
+            name = f"{GUIDES_PREFIX}.handle_ends.{tag}"
             result.handle_dots[variant] = dots(
-                f"{GUIDES_PREFIX}.handle_ends.{tag}",
+                name,
                 np.array([seg[-1] for seg in segments]).reshape(-1, 3),
                 "handles",
                 collection,
                 radius=HANDLE_DOT_FRACTION * line,
+                reuse=old.pop(name, None),
             )
             for guide in (result.handles[variant], result.handle_dots[variant]):
                 guide.show_in_front = True  # a handle shorter than its key's marker shows through it
@@ -245,35 +262,60 @@ def show_guides(
     corner_keys = [i for i, kind in enumerate(kinds) if kind == "corner"]
     if corner_keys:
         crosses = [bar for i in corner_keys for bar in _cross(key_points[i], CORNER_ARM_FRACTION * float(radii[i]))]
-        result.corners = poly_curve(
-            f"{GUIDES_PREFIX}.corners.{animation.name}", crosses, MARK_COLOUR, collection, bevel=marks
-        )
+        result.corners = curve(f"corners.{animation.name}", crosses, MARK_COLOUR, marks)
     step_keys = [i for i, kind in enumerate(kinds) if kind == "step"]
     if step_keys:
-        frames = [edge for i in step_keys for edge in _cube_edges(key_points[i], STEP_FRAME_FRACTION * float(radii[i]))]
-        result.steps = poly_curve(
-            f"{GUIDES_PREFIX}.steps.{animation.name}", frames, MARK_COLOUR, collection, bevel=marks
-        )
+        edges = [edge for i in step_keys for edge in _cube_edges(key_points[i], STEP_FRAME_FRACTION * float(radii[i]))]
+        result.steps = curve(f"steps.{animation.name}", edges, MARK_COLOUR, marks)
     if frames:
         numbers, axes = frame_axes(motion)
         result.frame_numbers = tuple(int(f) for f in numbers)
         for axis, segments in axes.items():
-            guide = poly_curve(
-                f"{GUIDES_PREFIX}.frame_{axis}.{animation.name}",
-                list(segments),
-                f"frame_{axis}",
-                collection,
-                bevel=HANDLE_LINE_FRACTION * line,
-            )
+            colour = f"frame_{axis}"
+            guide = curve(f"{colour}.{animation.name}", list(segments), colour, HANDLE_LINE_FRACTION * line)
             guide.show_in_front = True  # the axes inside the avatar show through it
             result.frames[axis] = guide
-    result.markers = key_markers(animation, collection, radii=radii)
+    if len(old_markers) != len(animation.keys):  # keys added or removed: new markers, numbered afresh
+        strays += old_markers
+        old_markers = None
+    _remove_objects([*old.values(), *strays])  # the guides no longer wanted (a step or a toggle gone)
+    result.markers = key_markers(animation, collection, radii=radii, markers=old_markers, avatar=obj)
     space = _parent_space(obj)
     for guide in result.objects:
         guide[GUIDE_PROPERTY] = animation.name
-        if space is not None:
-            guide.matrix_world = space @ guide.matrix_basis
+        if MARKER_PROPERTY not in guide:
+            guide.hide_select = True  # a click in the viewport picks the avatar or a key marker, not a line
+            # The lines' points are in the avatar's parent space: their object transform is that space.
+            guide.matrix_world = space if space is not None else Matrix.Identity(4)
     return result
+
+
+def _collection_for(scene: bpy.types.Scene, name: str) -> tuple[bpy.types.Collection, dict, list, list]:
+    """``(collection, {role: object}, markers, strays)``: the guides collection to draw ``name``'s guides into and
+    what it holds: the guides by role, the key markers in key order and objects of no known role. Guides of another
+    animation are removed first (an empty collection is made when there are none)."""
+    collection = guides_collection(scene)
+    if collection is not None and collection.get(GUIDE_PROPERTY) != name:
+        remove_guides(scene)
+        collection = None
+    if collection is None:
+        collection = bpy.data.collections.new(COLLECTION_NAME)
+        collection[GUIDE_PROPERTY] = name
+        collection.hide_render = True
+        scene.collection.children.link(collection)
+        return collection, {}, [], []
+    collection.hide_select = False  # guides drawn before the markers could be picked: only the lines are unselectable
+    roles, markers, strays = {}, [], []
+    for guide in collection.all_objects:
+        role = guide.get(ROLE_PROPERTY)
+        if MARKER_PROPERTY in guide:
+            markers.append(guide)
+        elif isinstance(role, str) and role not in roles:
+            roles[role] = guide
+        else:
+            strays.append(guide)
+    markers.sort(key=lambda marker: marker[MARKER_PROPERTY])
+    return collection, roles, markers, strays
 
 
 def frame_axes(
@@ -449,20 +491,32 @@ def labelled_keys(points, *, limit: int = MAX_LABELS, spacing: float | None = No
 
 
 def dots(
-    name: str, centres: np.ndarray, colour: str, collection: bpy.types.Collection, *, radius: float
+    name: str,
+    centres: np.ndarray,
+    colour: str,
+    collection: bpy.types.Collection,
+    *,
+    radius: float,
+    reuse: bpy.types.Object | None = None,
 ) -> bpy.types.Object:
-    """One mesh object with a small sphere of ``radius`` at each of ``centres`` ``(m, 3)``, coloured like a guide."""
-    mesh = bpy.data.meshes.new(name)
-    mesh[GUIDE_PROPERTY] = True
+    """One mesh object with a small sphere of ``radius`` at each of ``centres`` ``(m, 3)``, coloured like a guide;
+    ``reuse``: a mesh object made so before, whose mesh is refilled instead."""
     bm = bmesh.new()
     try:
         for centre in np.asarray(centres, dtype=np.float64).reshape(-1, 3):
             bmesh.ops.create_icosphere(bm, subdivisions=1, radius=radius, matrix=Matrix.Translation(centre.tolist()))
+        if reuse is not None and reuse.type == "MESH":
+            bm.to_mesh(reuse.data)
+            reuse.data.update()
+            return reuse
+        mesh = bpy.data.meshes.new(name)
+        mesh[GUIDE_PROPERTY] = True
         bm.to_mesh(mesh)
     finally:
         bm.free()
     mesh.materials.append(guide_material(colour))
     obj = bpy.data.objects.new(name, mesh)
+    obj[ROLE_PROPERTY] = name
     obj.color = (*palette(colour), 1.0)
     collection.objects.link(obj)
     return obj
@@ -485,26 +539,47 @@ def poly_curve(
     collection: bpy.types.Collection,
     *,
     bevel: float = 0.0,
+    reuse: bpy.types.Object | None = None,
 ) -> bpy.types.Object:
     """A curve object with one POLY spline per ``(m, 3)`` array, coloured ``palette(colour)``, linked to
-    ``collection``. ``bevel`` > 0 gives the lines a round section of that radius (visible in solid shading)."""
+    ``collection``. ``bevel`` > 0 gives the lines a round section of that radius (visible in solid shading).
+    ``reuse``: a curve object made so before, refilled instead of making one."""
+    if reuse is not None and reuse.type == "CURVE":
+        reuse.data.bevel_depth = bevel
+        set_polylines(reuse.data, polylines)
+        return reuse
     curve = bpy.data.curves.new(name, "CURVE")
     curve.dimensions = "3D"
     curve.bevel_depth = bevel
     curve.bevel_resolution = 2
     curve[GUIDE_PROPERTY] = True
-    for points in polylines:
-        points = np.asarray(points, dtype=np.float64)
-        spline = curve.splines.new("POLY")
-        spline.points.add(len(points) - 1)
-        co = np.ones((len(points), 4))
-        co[:, :3] = points
-        spline.points.foreach_set("co", co.ravel())
+    set_polylines(curve, polylines)
     curve.materials.append(guide_material(colour))
     obj = bpy.data.objects.new(name, curve)
+    obj[ROLE_PROPERTY] = name
     obj.color = (*palette(colour), 1.0)
     collection.objects.link(obj)
     return obj
+
+
+def set_polylines(curve: bpy.types.Curve, polylines: list[np.ndarray]) -> None:
+    """Make ``curve``'s splines one POLY spline per ``(m, 3)`` array: the points are written in place (one
+    ``foreach_set`` per spline) where the spline and point counts are those already there, else the splines are
+    made afresh (a spline's points can be added to, never removed)."""
+    polylines = [np.asarray(points, dtype=np.float64).reshape(-1, 3) for points in polylines]
+    splines = curve.splines
+    if len(splines) != len(polylines) or any(
+        spline.type != "POLY" or len(spline.points) != len(points)
+        for spline, points in zip(splines, polylines, strict=True)
+    ):
+        splines.clear()
+        for points in polylines:
+            splines.new("POLY").points.add(len(points) - 1)
+    for spline, points in zip(splines, polylines, strict=True):
+        co = np.ones((len(points), 4))
+        co[:, :3] = points
+        spline.points.foreach_set("co", co.ravel())
+    curve.update_tag()  # foreach_set tells the depsgraph nothing: the line is re-evaluated only when tagged
 
 
 def palette(colour: str) -> tuple[float, float, float]:
@@ -529,9 +604,42 @@ def marker_name(index: int, key: core_animation.Key) -> str:
     return f"key {index + 1} @ {key.time:.3f} s"
 
 
-def key_markers(animation: core_animation.Animation, collection, *, radii) -> list[bpy.types.Object]:
-    """One small sphere per key at its location, of its radius in ``radii`` (a shared unit sphere, scaled), named
-    :func:`marker_name`; the markers of :func:`labelled_keys` show that name in the viewport."""
+def key_markers(
+    animation: core_animation.Animation,
+    collection,
+    *,
+    radii,
+    markers: list[bpy.types.Object] | None = None,
+    avatar: bpy.types.Object | None = None,
+) -> list[bpy.types.Object]:
+    """One small sphere per key (a shared unit sphere of its radius in ``radii``: ``delta_scale``) at its pose
+    (:func:`place_marker`), named :func:`marker_name`; the markers of :func:`labelled_keys` show that name in the
+    viewport. ``markers``: one marker per key made so before, renamed and placed in place instead of made;
+    ``avatar``: whose parent the markers take (so they stand where its keys put it)."""
+    names = [marker_name(index, key) for index, key in enumerate(animation.keys)]
+    if markers is None:
+        mesh = _marker_mesh()
+        markers = []
+        for name in names:
+            marker = bpy.data.objects.new(name, mesh)
+            marker.color = (*COLOURS["keys"], 1.0)
+            collection.objects.link(marker)
+            markers.append(marker)
+    else:
+        _rename(markers, names)
+    labelled = set(labelled_keys([k.location for k in animation.keys]))
+    for index, (marker, key) in enumerate(zip(markers, animation.keys, strict=True)):
+        marker[MARKER_PROPERTY] = index
+        # The number and time, drawn beside the marker (viewport only, never rendered), for a readable subset.
+        marker.show_name = index in labelled
+        marker.delta_scale = (float(radii[index]),) * 3
+        _follow_parent(marker, avatar)
+        place_marker(marker, key, animation)
+    return markers
+
+
+def _marker_mesh() -> bpy.types.Mesh:
+    """The unit sphere every key marker shows, in the keys' colour."""
     mesh = bpy.data.meshes.new(f"{GUIDES_PREFIX}.key_marker")
     mesh[GUIDE_PROPERTY] = True
     bm = bmesh.new()
@@ -541,18 +649,118 @@ def key_markers(animation: core_animation.Animation, collection, *, radii) -> li
     finally:
         bm.free()
     mesh.materials.append(guide_material("keys"))
-    labelled = set(labelled_keys([k.location for k in animation.keys]))
-    markers = []
-    for index, key in enumerate(animation.keys):
-        marker = bpy.data.objects.new(marker_name(index, key), mesh)
-        # The number and time, drawn beside the marker (viewport only, never rendered), for a readable subset.
-        marker.show_name = index in labelled
-        marker.location = key.location
-        marker.scale = (float(radii[index]),) * 3
-        marker.color = (*COLOURS["keys"], 1.0)
-        collection.objects.link(marker)
-        markers.append(marker)
-    return markers
+    return mesh
+
+
+def _rename(objects: list[bpy.types.Object], names: list[str]) -> None:
+    """Give each object its name; through a temporary name first where another of them holds it still (Blender would
+    suffix the second holder's name)."""
+    changed = [(obj, name) for obj, name in zip(objects, names, strict=True) if obj.name != name]
+    for obj, _name in changed:
+        obj.name = f"{obj.name}~"
+    for obj, name in changed:
+        obj.name = name
+
+
+def _follow_parent(marker: bpy.types.Object, avatar: bpy.types.Object | None) -> None:
+    """Give ``marker`` the parent relation of ``avatar`` (none without one): its location, rotation and scale are
+    then the key's, in the space the avatar's keys are in."""
+    parent = avatar.parent if avatar is not None else None
+    if marker.parent != parent:
+        marker.parent = parent
+    if parent is None:
+        if marker.matrix_parent_inverse != Matrix.Identity(4):
+            marker.matrix_parent_inverse = Matrix.Identity(4)
+        return
+    marker.parent_type = avatar.parent_type
+    if avatar.parent_type == "BONE":
+        marker.parent_bone = avatar.parent_bone
+    marker.matrix_parent_inverse = avatar.matrix_parent_inverse
+
+
+def marker_rotation(key: core_animation.Key, animation: core_animation.Animation) -> tuple[str, tuple[float, ...]]:
+    """``(rotation mode, values)`` that show ``key``'s orientation as the key gives it: ``("QUATERNION", wxyz)`` for a
+    quaternion, else ``(Euler order, radians)`` (a held orientation as the held Euler angles, the way the panel shows
+    it)."""
+    order = key.euler_order or animation.euler_order
+    if key.rotation_given and key.euler is None:
+        return "QUATERNION", tuple(float(c) for c in key.rotation)
+    degrees = key.euler if key.euler is not None else np.degrees(core_rotations.to_euler(key.rotation, order=order))
+    return order, tuple(float(a) for a in np.radians(degrees))
+
+
+def place_marker(marker: bpy.types.Object, key: core_animation.Key, animation: core_animation.Animation) -> None:
+    """Put ``marker`` at ``key``'s pose (location, rotation in the key's representation, scale) and remember it."""
+    mode, rotation = marker_rotation(key, animation)
+    want = np.float32([*key.location, *rotation, *(0.0,) * (4 - len(rotation)), *key.scale]).tolist()
+    if marker.rotation_mode == mode and _pose(marker) == want and list(marker.get(POSE_PROPERTY, ())) == want:
+        return  # already there: no write, so the depsgraph has nothing to update
+    marker.location = key.location
+    marker.rotation_mode = mode
+    if mode == "QUATERNION":
+        marker.rotation_quaternion = rotation
+    else:
+        marker.rotation_euler = rotation
+    marker.scale = key.scale
+    remember_pose(marker)
+
+
+def _pose(marker: bpy.types.Object) -> list[float]:
+    """The marker's location, rotation values in its mode (an Euler's padded with 0) and scale: 10 floats."""
+    mode = marker.rotation_mode
+    if mode == "QUATERNION":
+        rotation = list(marker.rotation_quaternion)
+    elif mode == "AXIS_ANGLE":
+        rotation = list(marker.rotation_axis_angle)
+    else:
+        rotation = [*marker.rotation_euler, 0.0]
+    return [*marker.location, *rotation, *marker.scale]
+
+
+def remember_pose(marker: bpy.types.Object) -> None:
+    """Take the marker's current pose as the one it was placed at (what :func:`marker_edits` compares with)."""
+    marker[POSE_PROPERTY] = _pose(marker)
+
+
+@dataclass(frozen=True)
+class MarkerEdit:
+    """What the user changed of a key marker since it was placed: each part None where it is unchanged.
+    ``rotation`` is ``(mode, values)`` as the marker holds it (an Euler order with radians, ``"QUATERNION"`` with
+    wxyz or ``"AXIS_ANGLE"`` with angle and axis); :func:`edit_quaternion` turns it into a quaternion."""
+
+    index: int
+    location: tuple[float, float, float] | None = None
+    rotation: tuple[str, tuple[float, ...]] | None = None
+    scale: tuple[float, float, float] | None = None
+
+
+def marker_edits(marker: bpy.types.Object) -> MarkerEdit | None:
+    """How ``marker`` (a key marker) differs from the pose it was placed at, or None when it does not (or is not a
+    key marker). Parts compare exactly: placing stores what the marker holds, float32 and all."""
+    if MARKER_PROPERTY not in marker or POSE_PROPERTY not in marker:
+        return None
+    now, placed = _pose(marker), list(marker[POSE_PROPERTY])
+    if now == placed:
+        return None
+    parts = {}
+    if now[:3] != placed[:3]:
+        parts["location"] = tuple(now[:3])
+    if now[3:7] != placed[3:7]:
+        mode = marker.rotation_mode
+        parts["rotation"] = (mode, tuple(now[3:6] if mode not in ("QUATERNION", "AXIS_ANGLE") else now[3:7]))
+    if now[7:] != placed[7:]:
+        parts["scale"] = tuple(now[7:])
+    return MarkerEdit(int(marker[MARKER_PROPERTY]), **parts)
+
+
+def edit_quaternion(rotation: tuple[str, tuple[float, ...]]) -> np.ndarray:
+    """The unit quaternion (wxyz) of a :class:`MarkerEdit`'s ``rotation``."""
+    mode, values = rotation
+    if mode == "QUATERNION":
+        return core_rotations.normalize(np.asarray(values, dtype=np.float64))
+    if mode == "AXIS_ANGLE":
+        return core_rotations.from_axis_angle(np.asarray(values[1:], dtype=np.float64), values[0])
+    return core_rotations.from_euler(np.asarray(values, dtype=np.float64), order=mode)
 
 
 def _parent_space(obj: bpy.types.Object | None):

@@ -81,10 +81,11 @@ def test_guides_are_drawn_from_the_samples_and_curves(baked):
 
 
 def _radius(obj) -> float:
-    """The largest distance of a mesh object's vertices from its origin, in world units (a marker's radius)."""
+    """The largest distance of a mesh object's vertices from its origin, in world units (a marker's own radius: its
+    ``delta_scale``; its scale is its key's, which the marker shows)."""
     co = np.empty(len(obj.data.vertices) * 3)
     obj.data.vertices.foreach_get("co", co)
-    return float(np.linalg.norm(co.reshape(-1, 3), axis=1).max() * max(obj.scale))
+    return float(np.linalg.norm(co.reshape(-1, 3), axis=1).max() * max(obj.delta_scale))
 
 
 def _dense(scene, name="crawling_bug", **changes):
@@ -134,7 +135,9 @@ def test_dense_presets_label_a_readable_subset(scene):
     assert labelled == list(range(0, 97, step)), "every k-th key (the last is the seam, on key 1's label)"
     # Every marker keeps its name (the outliner shows it), only the label is off.
     assert [m.name for m in g.markers] == [guides.marker_name(i, k) for i, k in enumerate(animation.keys)]
-    assert g.collection.hide_select  # a click picks the avatar, not a guide
+    # A click picks the avatar or a key marker (the keys' handles), never a line.
+    assert all(o.hide_select for o in g.objects if o not in g.markers)
+    assert not any(m.hide_select for m in g.markers) and not g.collection.hide_select
     # Not a loop: the first and the last key are labelled, and each contact (3 keys within 3 cm) once.
     ball, g = _dense(scene, "bouncing_ball")
     labelled = [i for i, m in enumerate(g.markers) if m.show_name]
@@ -218,6 +221,10 @@ def test_guides_follow_the_avatars_parent(baked, new_object):
     g = guides.show_guides(baked.scene, baked.animation, baked.obj)
     np.testing.assert_allclose(np.array(g.paths["interpolating"].matrix_world), np.array(parent.matrix_world))
     key = baked.animation.keys[1]
+    # The markers take the avatar's parent: their own transform is the key's, placed by the depsgraph.
+    assert g.markers[1].parent == parent
+    np.testing.assert_allclose(g.markers[1].location, key.location, atol=POINT_TOL)
+    baked.scene.view_layers[0].update()
     np.testing.assert_allclose(g.markers[1].matrix_world.translation, np.add(key.location, parent.location), atol=1e-6)
 
 
