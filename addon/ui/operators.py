@@ -14,7 +14,7 @@ import bpy
 import numpy as np
 from bpy.props import EnumProperty, IntProperty
 
-from ..blender import bake, guides
+from ..blender import bake, from_action, guides
 from ..blender.avatar import create_avatar
 from ..core import animation as core_animation
 from ..core import motion as core_motion
@@ -23,6 +23,7 @@ from ..core.animation import PresetError
 from .properties import (
     animation_fps,
     animation_from_settings,
+    apply_animation,
     euler_degrees,
     frame_label,
     panel_error,
@@ -234,6 +235,54 @@ def _copy(value):
     return value if isinstance(value, (str, bool, int, float)) else tuple(value)
 
 
+def _no_action_reason(obj) -> str:
+    """Why keys cannot be read from ``obj``'s action ("" when they can be tried)."""
+    if obj is None:
+        return "no active object: select the animated object first"
+    if from_action.object_action(obj) is None:
+        return f"the active object {obj.name} has no action"
+    return ""
+
+
+class CANIM_OT_keys_from_action(bpy.types.Operator):
+    """Fill the key list from the active object's action: a key at every frame one of its location, rotation or
+    scale channels has a key, with the pose Blender evaluates there (the action itself is left as it is)"""
+
+    bl_idname = "canim.keys_from_action"
+    bl_label = "Keys from Action"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        why = _no_action_reason(context.view_layer.objects.active)
+        if why:
+            cls.poll_message_set(why)
+        return not why
+
+    def execute(self, context):
+        obj = context.view_layer.objects.active
+        action = from_action.object_action(obj)
+        try:
+            animation = from_action.animation_from_action(obj, scene=context.scene)
+        except from_action.ActionKeysError as exc:
+            return _fail(self, f"cannot read keys: {exc}")
+        except PresetError as exc:  # a value the preset cannot hold (a zero scale, a huge angle): named by key
+            return _fail(self, f"cannot use the keys of {action.name}: {panel_error(exc)}")
+        settings = context.scene.canim
+        apply_animation(settings, animation)
+        avatar = ""
+        if _avatar(context)[0] is None:  # keep a chosen avatar; else the bake goes onto the artist's object
+            settings.avatar = obj
+            avatar = f"; {obj.name} is the avatar"
+        first, last = animation.times[[0, -1]] * animation.fps
+        self.report(
+            {"INFO"},
+            f"{len(animation.keys)} keys from {action.name} (frames {first:g} to {last:g} at {animation.fps:g} fps), "
+            f"the action left as it is{avatar}",
+        )
+        return {"FINISHED"}
+
+
 class CANIM_OT_bake(bpy.types.Operator):
     """Bake both animations (through the keys and near the keys) onto the avatar; baking again replaces them"""
 
@@ -326,6 +375,7 @@ CLASSES = (
     CANIM_OT_key_add,
     CANIM_OT_key_remove,
     CANIM_OT_key_move,
+    CANIM_OT_keys_from_action,
     CANIM_OT_bake,
     CANIM_OT_set_playing,
     CANIM_OT_remove_guides,

@@ -251,6 +251,7 @@ class VIEW3D_PT_canim_keys(_SubPanel, bpy.types.Panel):
         col.separator()
         col.operator("canim.key_move", icon="TRIA_UP", text="").direction = "UP"
         col.operator("canim.key_move", icon="TRIA_DOWN", text="").direction = "DOWN"
+        layout.operator("canim.keys_from_action", icon="ACTION")
 
         fps = animation_fps(settings)
         if len(settings.keys) < 2:

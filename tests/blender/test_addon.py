@@ -36,6 +36,7 @@ OPERATORS = (
     "key_add",
     "key_remove",
     "key_move",
+    "keys_from_action",
     "bake",
     "set_playing",
     "preset_load",

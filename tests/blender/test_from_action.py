@@ -358,3 +358,55 @@ def test_names_from_objects():
     for text in ("Ball.001", "  Über Ball!  ", "***", "CON", "x" * 200, "nul"):
         name = from_action.preset_name(text)
         assert core_animation.NAME_PATTERN.fullmatch(name) and name not in core_animation.limits.WINDOWS_RESERVED
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# The operator
+
+
+def poll_message(context_object) -> str:
+    bpy.context.view_layer.objects.active = context_object
+    with pytest.raises(RuntimeError) as info:
+        bpy.ops.canim.keys_from_action()
+    return str(info.value)
+
+
+def test_the_operator_fills_the_key_list_and_a_bake_keeps_the_action(canim, tmp_path):
+    scene = canim.id_data
+    assert "no active object" in poll_message(None)
+    obj = plain_object(scene)
+    assert "the active object Artist has no action" in poll_message(obj)
+    obj = keyed_object(scene, "ZXY", name="Hopper")
+    bpy.context.view_layer.objects.active = obj
+    action = obj.animation_data.action
+    before, expected = snapshot(obj), poses(scene, obj, [1, 5, 10, 13, 15, 20])
+
+    assert bpy.ops.canim.keys_from_action() == {"FINISHED"}
+    assert canim.name == "hopper" and canim.avatar == obj  # no avatar before: the artist's object
+    np.testing.assert_allclose([k.time * FPS for k in canim.keys], [1, 5, 10, 13, 15, 20], atol=1e-4)
+    assert {k.rotation_input for k in canim.keys} == {"EULER"} and canim.rotation_mode == "euler"
+    assert bpy.ops.canim.bake() == {"FINISHED"}
+    assert obj.animation_data.action.name == "hopper.interpolating"
+    # the panel holds float32 times: the bake's keys sit on the artist's frames to float32 rounding
+    np.testing.assert_allclose(poses(scene, obj, [1, 5, 10, 13, 15, 20]), expected, rtol=0, atol=POSE_TOL)
+    assert snapshot(obj, action) == before and action.use_fake_user
+
+    other = keyed_object(scene, "XYZ", name="Other")
+    bpy.context.view_layer.objects.active = other
+    assert bpy.ops.canim.keys_from_action() == {"FINISHED"}
+    assert canim.avatar == obj and canim.name == "other"  # a chosen avatar stays
+
+
+def test_the_operator_says_why_it_cannot(canim):
+    scene = canim.id_data
+    obj = plain_object(scene)
+    key(obj, "rotation_quaternion", {1: (1, 0, 0, 0), 5: (0, 1, 0, 0)})
+    bpy.context.view_layer.objects.active = obj
+    with pytest.raises(RuntimeError, match="cannot read keys: the action .* has no location, rotation_euler"):
+        bpy.ops.canim.keys_from_action()
+    obj = plain_object(scene)
+    key(obj, "scale", {1: (1, 1, 1), 5: (0, 1, 1)})  # a zero scale: the preset loader refuses it
+    bpy.context.view_layer.objects.active = obj
+    with pytest.raises(RuntimeError, match=r"cannot use the keys of .*: key 2\.scale\[0\]: a zero scale factor"):
+        bpy.ops.canim.keys_from_action()
+    assert len(canim.keys) == 0
