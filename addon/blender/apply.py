@@ -185,6 +185,7 @@ def scene_fps(scene: bpy.types.Scene) -> float:
 def _distances(objects, active) -> np.ndarray:
     if active is None:
         raise ValueError("order 'distance' needs the active object (the distances are measured from it)")
+    bpy.context.view_layer.update()  # world matrices of objects just made or moved are stale until then
     origin = np.array(active.matrix_world.translation)
     return np.array([np.linalg.norm(np.array(o.matrix_world.translation) - origin) for o in objects])
 
@@ -337,8 +338,9 @@ def _write_object(obj, actions: dict, frames, poses: dict, rotation_channel, j: 
         written += keys.write_sampled(action, obj, "location", frames, location[j], group=keys.GROUP)
         written += keys.write_sampled(action, obj, path, frames, values, group=keys.GROUP)
         written += keys.write_sampled(action, obj, "scale", frames, scale[j], group=keys.GROUP)
-    if obj.animation_data is not None:
-        bake._remove_our_tracks(obj)  # an earlier "both" (or a bake's) track: this apply decides what waits there
+    if obj.animation_data is None:
+        obj.animation_data_create()
+    bake._remove_our_tracks(obj)  # an earlier "both" (or a bake's) track: this apply decides what waits there
     if "approximating" in actions and "interpolating" in actions:
         bake._park_on_muted_track(obj, actions["approximating"], "approximating")
     playing = actions.get("interpolating", actions.get("approximating"))

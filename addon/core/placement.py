@@ -49,6 +49,9 @@ TWO_PI = 2.0 * np.pi
 #: An axis-angle rotation closer than this (|sin(angle/2)|) to the identity has no axis of its own: it keeps the
 #: previous frame's.
 AXIS_EPS = 1e-12
+#: Gimbal lock: |cos| of the middle Euler angle below this (the rotation then moves by at most this times the change
+#: of the last angle when the two outer angles are re-split; to_euler's own split there is arbitrary).
+LOCK_EPS = 1e-9
 #: A time offset within this many frames of a whole frame counts as whole (no extra key for it).
 WHOLE_FRAME_EPS = 1e-9
 
@@ -194,19 +197,69 @@ def continuous_euler(rotation, order: str, reference) -> np.ndarray:
     object's own angles, whatever turns they hold).
 
     Both branches are isometric images of each other under the wrapped distance, so whether frame i changes branch
-    depends only on the principal angles of frames i-1 and i: the choice is a cumulative parity, without a loop.
+    depends only on the principal angles of frame i and of the frame it is compared with: the choice is a cumulative
+    parity, without a loop. At gimbal lock (the middle angle at ±90°, :data:`LOCK_EPS`) only the sum or difference
+    of the outer two angles is defined: a run of locked frames is compared with nothing, and its last-applied angle
+    goes linearly from the frame before the run (or the reference) to the frame after it, the first-applied angle
+    keeping the rotation.
     """
-    principal = rotations.to_euler(np.asarray(rotation, dtype=float), order=order)
+    q = np.asarray(rotation, dtype=float)
+    middle = _euler_axes(order)[1]
+    principal = rotations.to_euler(q, order=order)
     other = other_euler_branch(principal, order)
     reference = np.asarray(reference, dtype=float)
-    switch = np.empty(principal.shape[:2], dtype=bool)
-    switch[:, 0] = _distance(reference, other[:, 0]) < _distance(reference, principal[:, 0])
-    switch[:, 1:] = _distance(principal[:, :-1], other[:, 1:]) < _distance(principal[:, :-1], principal[:, 1:])
+    locked = np.abs(np.cos(principal[..., middle])) < LOCK_EPS
+    before = _last_unlocked_before(locked)  # (M, N): 0 the reference, k frame k - 1
+    compared = np.concatenate([reference[:, None], principal], axis=1)
+    compared = np.take_along_axis(compared, before[..., None], axis=1)
+    switch = (_distance(compared, other) < _distance(compared, principal)) & ~locked
     on_other = (np.cumsum(switch, axis=1) % 2).astype(bool)
     chosen = np.where(on_other[..., None], other, principal)
+    if locked.any():
+        chosen[locked] = _resplit(chosen, q, locked, before, reference, order)
     start = chosen[:, 0] + TWO_PI * np.round((reference - chosen[:, 0]) / TWO_PI)
     steps = _wrap(np.diff(chosen, axis=1))
     return np.concatenate([start[:, None], start[:, None] + np.cumsum(steps, axis=1)], axis=1)
+
+
+def _last_unlocked_before(locked: np.ndarray) -> np.ndarray:
+    """``(M, N)``: for each frame, 1 + the index of the last frame before it that is not locked (0: none, the
+    reference)."""
+    index = np.where(~locked, np.arange(1, locked.shape[1] + 1), 0)
+    running = np.maximum.accumulate(index, axis=1)
+    return np.concatenate([np.zeros((len(locked), 1), dtype=running.dtype), running[:, :-1]], axis=1)
+
+
+def _first_unlocked_after(locked: np.ndarray) -> np.ndarray:
+    """``(M, N)``: for each frame, the index of the first frame after it that is not locked (N: none)."""
+    n = locked.shape[1]
+    index = np.where(~locked, np.arange(n), n)
+    running = np.minimum.accumulate(index[:, ::-1], axis=1)[:, ::-1]
+    return np.concatenate([running[:, 1:], np.full((len(locked), 1), n, dtype=running.dtype)], axis=1)
+
+
+def _resplit(chosen, q, locked, before, reference, order: str) -> np.ndarray:
+    """The locked frames' Euler triples ``(K, 3)``: the last-applied angle interpolated between the unlocked frames
+    around the run (held where the run reaches the end), the first-applied one moved to keep the rotation (the first
+    angle plus or minus the last is what is defined; the sign that reproduces q is taken)."""
+    first, _middle, last = _euler_axes(order)
+    n = locked.shape[1]
+    rows, frames = np.nonzero(locked)
+    after = _first_unlocked_after(locked)[rows, frames]
+    outer = np.concatenate([reference[:, None, last], chosen[..., last]], axis=1)
+    entry = outer[rows, before[rows, frames]]
+    exit_ = np.where(after < n, outer[rows, np.minimum(after, n - 1) + 1], entry)
+    exit_ = entry + _wrap(exit_ - entry)
+    span = np.where(after < n, after - (before[rows, frames] - 1), 1)
+    angle = entry + (exit_ - entry) * (frames - (before[rows, frames] - 1)) / span
+    euler = chosen[rows, frames]
+    change = angle - euler[:, last]
+    candidates = np.repeat(euler[None], 2, axis=0)
+    candidates[..., last] = angle
+    candidates[0, :, first] -= change
+    candidates[1, :, first] += change
+    match = np.abs(np.einsum("ckj,kj->ck", rotations.from_euler(candidates, order=order), q[rows, frames]))
+    return np.where((match[1] > match[0])[:, None], candidates[1], candidates[0])
 
 
 def continuous_axis_angle(rotation, reference) -> np.ndarray:
