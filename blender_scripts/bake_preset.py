@@ -4,6 +4,18 @@
         [--formats blend,fbx,glb,csv,usd] [--avatar cube|sphere] [--key-mode sampled|exact] [--force]
     blender --background --python blender_scripts/bootstrap.py --python blender_scripts/bake_preset.py -- \
         PRESET.json ... --out-dir DIR
+    python blender_scripts/bake_preset.py --from-blend FILE.blend --objects NAME [--write-preset PATH] [--out-dir DIR]
+
+``--from-blend`` makes one more preset from the keys of object NAME's action in FILE.blend (its location, rotation
+and scale keys, see canned_animations.blender.from_action; the file is only read): ``--write-preset`` writes it as a
+preset file, ``--out-dir`` bakes it like the others (one of the two, or both).
+    python blender_scripts/bake_preset.py PRESET.json --apply-to FILE.blend --objects NAME [NAME ...] --out-dir DIR
+        [--relative] [--stagger S] [--stagger-order name|distance] [--random-offset S --seed N]
+
+``--apply-to`` puts the preset's animation onto the named objects of FILE.blend (any kind: meshes, empties,
+curves, armatures) instead of an avatar, as ``canned_animations.blender.apply`` does: both variants, each object's
+previous action kept; DIR/NAME.blend is the file with the animation applied (never the input file itself) and
+NAME.fbx / NAME.glb hold the mesh objects among them (formats blend, fbx, glb).
 
 Per preset NAME: NAME.blend, NAME.fbx, NAME.glb, NAME.interpolating.csv, NAME.approximating.csv; with --formats usd
 also NAME.usdc (both animations as its variant set ``animation``, see docs/engines.md). Every preset is validated and
@@ -246,9 +258,11 @@ def _out_dir(text: str) -> Path:
     return path
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
+def add_arguments(parser: argparse.ArgumentParser, *, out_dir_required: bool = True) -> None:
     """The options both scripts share."""
-    parser.add_argument("--out-dir", required=True, type=_out_dir, help="folder for the files (created if missing)")
+    parser.add_argument(
+        "--out-dir", required=out_dir_required, type=_out_dir, help="folder for the files (created if missing)"
+    )
     parser.add_argument(
         "--formats",
         type=_formats,
@@ -271,8 +285,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog=PROG, description="Bake canned-animation presets and save them (.blend, .fbx, .glb, CSV).")
-    parser.add_argument("presets", nargs="+", type=Path, metavar="PRESET.json")
-    add_arguments(parser)
+    parser.add_argument("presets", nargs="*", type=Path, metavar="PRESET.json")
+    add_arguments(parser, out_dir_required=False)  # --write-preset alone writes no outputs
+    add_from_blend_arguments(parser)
+    add_apply_arguments(parser)
     return parser
 
 
@@ -343,6 +359,121 @@ def load_presets(paths: Sequence[Path]) -> list[Job]:
     if not jobs:
         raise BadInput(f"{', '.join(map(str, paths))}: no preset among the files given")
     return jobs
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# --from-blend: a preset from the keys of an object's action in a .blend file
+
+
+def add_from_blend_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--from-blend", type=Path, metavar="FILE.blend", help="a preset from an object's action")
+    parser.add_argument("--objects", nargs="+", metavar="NAME", help="the object of --from-blend (exactly one)")
+    parser.add_argument("--write-preset", type=Path, metavar="PATH", help="write the --from-blend preset there")
+
+
+#: Objects a refusal lists at most.
+LISTED_OBJECTS = 20
+
+
+def check_sources(args) -> None:
+    """What the arguments ask for makes sense together (before anything is read)."""
+    # --objects also names the targets of --apply-to where that exists (getattr: the option may not be there).
+    if args.objects and args.from_blend is None and getattr(args, "apply_to", None) is None:
+        raise BadInput("--objects: names the object of --from-blend FILE.blend (see --help)")
+    if args.from_blend is not None and len(args.objects or ()) != 1:
+        given = ", ".join(args.objects or ()) or "none"
+        raise BadInput(f"{args.from_blend}: --from-blend: give exactly one object with --objects NAME (got: {given})")
+    if args.write_preset is not None and args.from_blend is None:
+        raise BadInput(f"{args.write_preset}: --write-preset: writes the preset --from-blend makes; give --from-blend")
+    if not args.presets and args.from_blend is None:
+        raise BadInput("give PRESET.json files, or --from-blend FILE.blend --objects NAME (see --help)")
+    if args.out_dir is None and args.write_preset is None:
+        raise BadInput("--out-dir: required (or --write-preset PATH to write only the --from-blend preset)")
+    if args.write_preset is not None:
+        _check_target(args.write_preset, "--write-preset", force=args.force)
+
+
+def _check_target(path: Path, option: str, *, force: bool) -> None:
+    if path.is_dir():
+        raise BadInput(f"{path}: {option}: a folder has this name; give a file name")
+    if not path.parent.is_dir():
+        raise BadInput(f"{path}: {option}: the folder {path.parent} does not exist")
+    if os.path.lexists(path) and not force:
+        raise BadInput(f"{path}: {option}: exists; pass --force to replace it")
+
+
+def load_from_blend(path: Path, name: str) -> Job:
+    """The job of ``--from-blend FILE --objects NAME``: the keys of NAME's action in FILE (opened, never saved)."""
+    if not path.is_file():
+        raise BadInput(f"{path}: --from-blend: {'not a regular file' if path.exists() else 'no such file'}")
+    import bpy
+
+    from canned_animations.blender import from_action
+
+    try:
+        bpy.ops.wm.open_mainfile(filepath=str(path), load_ui=False)
+    except RuntimeError as exc:
+        reason = str(exc).strip().removeprefix("Error: ").split(" in file ")[0]  # Blender's words, without the path
+        raise BadInput(f"{path}: --from-blend: cannot be read as a .blend file ({reason})") from None
+    obj = bpy.data.objects.get(name)
+    if obj is None or from_action.object_action(obj) is None:
+        listed = [o.name for o in bpy.data.objects if obj is None or from_action.object_action(o) is not None]
+        what = f"no object {name!r} in the file" if obj is None else f"{name} has no action"
+        kind = "its objects" if obj is None else "objects with an action"
+        raise BadInput(f"{path}: --objects: {what} ({kind}: {_listed(listed)})")
+    scene = obj.users_scene[0] if obj.users_scene else bpy.context.scene
+    try:
+        animation = from_action.animation_from_action(obj, scene=scene)
+    except from_action.ActionKeysError as exc:
+        raise BadInput(f"{path}: {name}: {exc}") from None
+    except core_animation.PresetError as exc:  # a value a preset cannot hold (a zero scale): named by key
+        raise BadInput(f"{path}: {name}: {exc.path}: {exc.reason}") from None
+    return _sampled_job(path, animation)
+
+
+def _listed(names: Sequence[str]) -> str:
+    names = sorted(names)
+    more = f" and {len(names) - LISTED_OBJECTS} more" if len(names) > LISTED_OBJECTS else ""
+    return (", ".join(names[:LISTED_OBJECTS]) + more) or "none"
+
+
+def _sampled_job(source: Path, animation: core_animation.Animation) -> Job:
+    try:  # sampled now, as the preset files are: nothing is written for a run that cannot be baked
+        motion = core_motion.compile(animation)
+        return Job(source, motion, motion.sample_frames())
+    except ValueError as exc:
+        raise BadInput(f"{source}: keys: cannot be sampled: {exc}") from None
+
+
+def load_jobs(args) -> list[Job]:
+    """The jobs of the preset files, then the one of --from-blend (its name must not clash with theirs)."""
+    check_sources(args)
+    jobs = load_presets(args.presets) if args.presets else []
+    if args.from_blend is not None:
+        job = load_from_blend(args.from_blend, args.objects[0])
+        clash = next((j for j in jobs if j.name == job.name), None)
+        if clash is not None:
+            raise BadInput(
+                f"{args.from_blend}: --objects: the preset name {job.name!r} of {args.objects[0]} is also the name of "
+                f"{clash.source}; their files would clash"
+            )
+        jobs.append(job)
+    return jobs
+
+
+def write_preset(jobs: list[Job], args) -> None:
+    """After plan(): refuse any output at the --from-blend file's path (it is only ever read), then write
+    --write-preset: the --from-blend preset (the last job) as a preset file, atomically."""
+    if args.from_blend is None:
+        return
+    source = args.from_blend.resolve()
+    outputs = [p for job in jobs for p in job.paths()] + ([args.write_preset] if args.write_preset else [])
+    if any(p.resolve() == source for p in outputs):
+        raise BadInput(f"{args.from_blend}: --from-blend: an output has this name; the file is only ever read")
+    if args.write_preset is None:
+        return
+    core_animation.dump(jobs[-1].animation, args.write_preset, overwrite=args.force)
+    log(f"{PROG}: wrote {args.write_preset} ({len(jobs[-1].animation.keys)} keys from {args.from_blend})")
 
 
 def plan(jobs: list[Job], out_dir: Path, formats: Sequence[str], *, force: bool, extra: Sequence[Path] = ()) -> None:
@@ -481,11 +612,164 @@ def _traceback_note(debug: bool, caught: list) -> str:
     return " (--debug prints the traceback)"
 
 
+# --------------------------------------------------------------------------------------------------------------------
+# --apply-to: the animation onto the objects of a .blend file
+
+#: What an apply writes: the file with the animation applied and the exports of its objects.
+APPLY_FORMATS = ("blend", "fbx", "glb")
+
+
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+    if not (value >= 0 and value != float("inf")):
+        raise argparse.ArgumentTypeError(f"{text} must be a finite number of seconds >= 0")
+    return value
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{value} must be 0 or more")
+    return value
+
+
+def add_apply_arguments(parser: argparse.ArgumentParser) -> None:
+    group = parser.add_argument_group("apply to a file's objects")
+    group.add_argument(
+        "--apply-to", type=Path, metavar="FILE.blend", help="apply the animation to objects of this file"
+    )
+    group.add_argument("--relative", action="store_true", help="on top of each object's own transform")
+    group.add_argument("--stagger", type=_seconds, default=0.0, help="seconds each object starts after the one before")
+    group.add_argument(
+        "--stagger-order",
+        choices=("name", "distance"),
+        default="name",
+        help="the objects' order: by name, or by distance from the first object named (default: name)",
+    )
+    group.add_argument("--random-offset", type=_seconds, default=0.0, help="up to this many seconds more per object")
+    group.add_argument(
+        "--seed", type=_seed, default=0, help="the random offsets' seed (the same seed, the same offsets)"
+    )
+
+
+def apply_requested(args) -> bool:
+    """True with --apply-to; BadInput for an apply option without it."""
+    if args.apply_to is not None:
+        return True
+    given = ["--relative"] if args.relative else []
+    given += [f"--{n.replace('_', '-')}" for n in ("stagger", "random_offset", "seed") if getattr(args, n)]
+    given += ["--stagger-order"] if args.stagger_order != "name" else []
+    if given:
+        raise BadInput(f"{' '.join(given)}: only with --apply-to FILE.blend")
+    return False
+
+
+def plan_apply(jobs: list[Job], args) -> tuple[Job, tuple[str, ...]]:
+    """The one job and the formats of an apply; every refusal before Blender starts."""
+    if args.from_blend is not None:
+        raise BadInput("--apply-to and --from-blend: one at a time (--objects names the objects of one file)")
+    if args.out_dir is None:
+        raise BadInput("--out-dir: required with --apply-to (the file with the animation applied goes there)")
+    if len(jobs) != 1:
+        raise BadInput(f"--apply-to applies one animation: give one preset, got {len(jobs)}")
+    if not args.objects:
+        raise BadInput("--apply-to: name the objects to animate with --objects NAME [NAME ...]")
+    source = args.apply_to
+    if not source.is_file() or source.suffix.lower() != ".blend":
+        raise BadInput(f"{source}: --apply-to: {'no such file' if not source.exists() else 'not a .blend file'}")
+    formats = APPLY_FORMATS if args.formats is DEFAULT_FORMATS else args.formats
+    other = [f for f in formats if f not in APPLY_FORMATS]
+    if other:
+        raise BadInput(f"--formats {','.join(other)}: --apply-to writes {','.join(APPLY_FORMATS)} only")
+    plan(jobs, args.out_dir, formats, force=args.force)
+    for path in jobs[0].paths():
+        if path.resolve() == source.resolve() or (path.exists() and os.path.samefile(path, source)):
+            raise BadInput(f"{path}: output: is the input file (--apply-to); choose another --out-dir")
+    return jobs[0], formats
+
+
+def open_objects(source: Path, names: Sequence[str]) -> list:
+    """Open ``source`` and return its objects ``names`` (of the file's scene); BadInput naming the unknown ones and
+    listing the file's objects."""
+    import bpy
+
+    bpy.ops.wm.open_mainfile(filepath=str(source), load_ui=False)
+    scene = bpy.context.scene
+    unknown = [n for n in dict.fromkeys(names) if scene.objects.get(n) is None]
+    if unknown:
+        raise BadInput(
+            f"{source}: --objects: no object {', '.join(map(repr, unknown))} in the scene {scene.name} "
+            f"(its objects: {_listed([o.name for o in scene.objects])})"
+        )
+    return [scene.objects[n] for n in dict.fromkeys(names)]
+
+
+def _write_applied(applied, formats, job: Job, objects: list, force: bool, progress: Progress) -> int:
+    from canned_animations.blender import export
+
+    meshes = [o for o in objects if o.type == "MESH"]
+    actions = [a for per in applied.actions.values() for a in per.values()]
+    writers = {
+        "blend": lambda path: export.save_blend(path, overwrite=force, actions=actions).name,
+        "fbx": lambda path: export.export_fbx(path, meshes, overwrite=force).name,
+        "glb": lambda path: export.export_glb(path, meshes, overwrite=force).name,
+    }
+    for name in formats:
+        t = time.perf_counter()
+        (path,) = job.targets[name].values()
+        progress.stage(1, job.name, name, time.perf_counter() - t, writers[name](path))
+    return len(formats)
+
+
+def run_apply(jobs: list[Job], args) -> str:
+    """Apply the one preset to ``--objects`` of ``--apply-to`` and write the formats; returns the summary."""
+    job, formats = plan_apply(jobs, args)
+    progress = Progress(1)
+    start_blender()
+    t = time.perf_counter()
+    objects = open_objects(args.apply_to, args.objects)
+    if any(f in formats for f in ("fbx", "glb")) and not any(o.type == "MESH" for o in objects):
+        raise BadInput("--formats fbx,glb export meshes and none of --objects is one; use --formats blend")
+    progress.stage(1, job.name, "open", time.perf_counter() - t, f"{args.apply_to} ({len(objects)} objects)")
+    from canned_animations.blender import apply
+
+    t = time.perf_counter()
+    try:
+        applied = apply.apply_motion(
+            job.motion,
+            objects,
+            relative=args.relative,
+            stagger=args.stagger,
+            order=args.stagger_order,
+            active=objects[0],
+            random_offset=args.random_offset,
+            seed=args.seed,
+            variant="both",
+        )
+    except ValueError as exc:  # the options together (a stagger past Blender's last frame)
+        raise BadInput(f"--apply-to: {exc}") from None
+    progress.stage(1, job.name, "apply", time.perf_counter() - t, applied.summary())
+    files = _write_applied(applied, formats, job, objects, args.force, progress)
+    return f"{job.name} applied to {len(objects)} object(s), {files} file(s) in {args.out_dir}"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     def body():
         args = build_parser().parse_args(script_argv(argv))
-        jobs = load_presets(args.presets)
-        plan(jobs, args.out_dir, args.formats, force=args.force)
+        jobs = load_jobs(args)
+        if apply_requested(args):  # --apply-to: onto a file's objects instead of an avatar
+            return run_apply(jobs, args)
+        if args.out_dir is not None:
+            plan(jobs, args.out_dir, args.formats, force=args.force)
+        write_preset(jobs, args)
+        if args.out_dir is None:
+            return f"1 preset written to {args.write_preset}"
         files = run_jobs(jobs, args)
         return f"{len(jobs)} preset(s), {files} file(s) in {args.out_dir}"
 
