@@ -723,7 +723,8 @@ def _write_applied(applied, formats, job: Job, objects: list, force: bool, progr
     for name in formats:
         t = time.perf_counter()
         (path,) = job.targets[name].values()
-        progress.stage(1, job.name, name, time.perf_counter() - t, writers[name](path))
+        detail = writers[name](path)
+        progress.stage(1, job.name, name, time.perf_counter() - t, detail)
     return len(formats)
 
 
