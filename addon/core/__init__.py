@@ -3,7 +3,8 @@
 Nothing in this package imports bpy, mathutils or bmesh; it runs anywhere numpy does.
 """
 
+from . import library  # installs the loader's expansion of presets that name a generator (core.animation)
 from .bezier import bezier, de_casteljau
 from .rotations import slerp
 
-__all__ = ["bezier", "de_casteljau", "slerp"]
+__all__ = ["bezier", "de_casteljau", "library", "slerp"]

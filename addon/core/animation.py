@@ -165,6 +165,18 @@ class Animation:
 # Loading and validation
 
 
+#: Expands a preset that names a ``generator`` into the full preset dict (``f(data, source=...) -> dict``). The
+#: generator library builds its presets with this module, so it installs its expander here when it is imported
+#: (``core/__init__`` imports it) instead of this module importing it: no import cycle.
+_generator_expander = None
+
+
+def set_generator_expander(expander) -> None:
+    """Install ``expander(data, *, source) -> dict`` (:func:`core.library.expand`) for presets naming a generator."""
+    global _generator_expander
+    _generator_expander = expander
+
+
 def load(path: str | os.PathLike) -> Animation:
     """Read and validate a preset file (a regular file of at most ``limits.MAX_FILE_BYTES``)."""
     source = str(path)
@@ -251,7 +263,12 @@ def _parse_int(digits: str):
 
 
 def from_dict(data: Any, *, source: str = "<memory>") -> Animation:
-    """Validate a parsed preset (a dict as from ``json.load``) and return the :class:`Animation`."""
+    """Validate a parsed preset (a dict as from ``json.load``) and return the :class:`Animation`. A preset that names
+    a ``generator`` (and its ``params``) instead of giving keys is expanded first (:func:`core.library.expand`)."""
+    if isinstance(data, dict) and "generator" in data:
+        if _generator_expander is None:
+            raise PresetError(source, "generator", "generator presets need canned_animations.core.library")
+        data = _generator_expander(data, source=source)
     v = _Validator(source)
     top = v.mapping(data, "")
     v.allowed(

@@ -18,7 +18,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from . import animation, motion, rotations, splines
+from . import animation, limits, motion, rotations, splines
 from .easing import V1_KINDS as V1_EASINGS
 
 __all__ = [
@@ -34,6 +34,7 @@ __all__ = [
     "gimbal_lock",
     "heading_angles",
     "jacobi_sn_cn_dn",
+    "loop_seconds",
     "KEY_TOUR_EASINGS",
     "key_tour",
     "loop_the_loop",
@@ -177,6 +178,18 @@ def _count(value, name: str, *, minimum: int) -> int:
     return int(value)
 
 
+def loop_seconds(seconds: float, fps: float, *, minimum_frames: int = 1) -> float:
+    """The loop duration nearest ``seconds``: a whole number of frames at ``fps`` (a frame-based player repeats a
+    loop after whole frames) that is also exact in :data:`DECIMALS` decimals, so the seam's rounded time stays on its
+    frame (the loader allows 1e-6 frame): at 24 fps a multiple of 3 frames, 1/8 s; at least ``minimum_frames``."""
+    fps = _positive(fps, "fps")
+    step = 1
+    if float(fps).is_integer():
+        step = int(fps) // math.gcd(int(fps), 10**DECIMALS)
+    count = max(math.ceil(minimum_frames / step), round(_positive(seconds, "seconds") * fps / step))
+    return count * step / fps
+
+
 def heading_angles(curve, times) -> tuple[np.ndarray, np.ndarray]:
     """Yaw and pitch in degrees of the direction of travel of ``curve`` at ``times``: ``yaw = atan2(vy, vx)``
     (unwrapped, so consecutive keys never differ by a turn) and ``pitch = atan2(vz, |v_xy|)``. Uses the curve's
@@ -206,10 +219,12 @@ def bouncing_ball(
     squash: float = 0.35,
     stretch: float = 0.2,
     stretch_lead: float = 0.25,
+    gravity: float = G,
 ) -> dict:
     """A ball dropped from rest at ``height`` (its bottom above the ground, metres) bouncing ``bounces`` times, every
-    flight an exact parabola under ``G``: apex heights ``h_k = height e^(2k)`` (``e = restitution``), the fall from
-    apex k takes ``sqrt(2 h_k / g)``, impact speed ``v_k = sqrt(2 g h_k)``, lift-off speed ``e v_k = v_(k+1)``.
+    flight an exact parabola under ``g = gravity``: apex heights ``h_k = height e^(2k)`` (``e = restitution``), the
+    fall from apex k takes ``sqrt(2 h_k / g)``, impact speed ``v_k = sqrt(2 g h_k)``, lift-off speed
+    ``e v_k = v_(k+1)``.
 
     Every flight key carries its ballistic velocity (``velocity``: ``(drift, 0, vz)``), so each cubic piece between
     two flight keys is exactly the parabola (a cubic Hermite reproduces a quadratic from its end values and slopes):
@@ -237,99 +252,170 @@ def bouncing_ball(
     time away from each contact, scale ``(1/sqrt(sz), 1/sqrt(sz), sz)`` with ``sz = 1 + stretch · speed / v_0`` and
     ``scale_velocity`` the rate of change of that law (the stretch grows with the speed). Every scale key has
     ``sx·sy·sz = 1`` (volume kept; between keys approximately).
+
+    What keys cannot show is left out (nothing of this applies at the defaults): a flight shorter than one frame
+    (the ball comes to rest after the contact before it, so fewer bounces are shown); a squash phase shorter than
+    the loader's key spacing (:data:`core.limits.MIN_KEY_SPACING_FRAMES`: 5.2 ms at 24 fps), or ``squash``
+    0, makes every contact rigid: one key at the impact whose velocity turns (broken: the impact velocity in, e
+    times it out), and the ball keeps its shape (no squash, no stretch); a stretch key that close to a neighbour, or
+    whose stretched bottom would be under the ground, is not written (that half flight stays round). The last
+    contact's unsquash takes at most a quarter of a second (or the squash's own time, if that is longer).
     """
     height = _positive(height, "height")
     radius = _positive(radius, "radius")
     fps = _positive(fps, "fps")
+    gravity = _positive(gravity, "gravity")
     bounces = _count(bounces, "bounces", minimum=1)
     if not 0 < restitution < 1:
         raise ValueError(f"restitution must be between 0 and 1 (exclusive), got {restitution!r}")
-    if not 0 < squash < 1:
-        raise ValueError(f"squash must be in (0, 1) (0 is no contact at all, 1 flattens the ball), got {squash!r}")
+    if not 0 <= squash < 1:
+        raise ValueError(f"squash must be in [0, 1) (0 is a rigid ball, 1 flattens it), got {squash!r}")
     if not stretch >= 0:
         raise ValueError(f"stretch must be 0 or more, got {stretch!r}")
     if not 0 < stretch_lead < 1:
         raise ValueError(f"stretch_lead is a fraction of the fall time and must be in (0, 1), got {stretch_lead!r}")
     if not math.isfinite(drift):
         raise ValueError(f"drift must be a finite speed in m/s, got {drift!r}")
-
-    e, v0 = restitution, math.sqrt(2 * G * height)  # v0: the first impact speed
-    compress, rebound = radius * squash / v0, radius * squash / (v0 * e)  # the contact's two phases, seconds
-    keys = []
-
-    def flight_key(t: float, apex_t: float, apex_z: float, sz: float, what: str, **controls) -> None:
-        """A key on the parabola with apex ``(apex_t, apex_z)`` at (rounded) time ``t``, with its velocity."""
-        t = _r(t)
-        z, vz = apex_z - G * (t - apex_t) ** 2 / 2, -G * (t - apex_t)
-        keys.append(_ball_key(t, z, drift, _volume_scale(sz), radius, what, velocity=[drift, 0.0, vz], **controls))
-
-    def stretched(k: int) -> tuple[float, float]:
-        """The stretch keys of flight k: their distance in time from the contact and their ``sz``."""
-        fall = math.sqrt(2 * height * e ** (2 * k) / G)
-        lead = stretch_lead * fall
-        return lead, 1 + stretch * (fall - lead) * G / v0  # the speed there is g (fall - lead)
-
-    law = stretch * G / v0  # d sz / dt of sz = 1 + stretch |vz| / v0
-    t_apex = 0.0
-    for k in range(bounces + 1):
-        h = height * e ** (2 * k)
-        fall = math.sqrt(2 * h / G)
-        v = math.sqrt(2 * G * h)  # impact speed; also the launch speed of this flight (k > 0)
-        lead, sz = stretched(k)
-        apex_z = radius + h
-        t_apex = _r(t_apex)  # the apex key's time, which this flight's parabola keeps
-        if k:  # rising from the previous lift-off: stretch key, then the apex
-            flight_key(t_apex - fall + lead, t_apex, apex_z, sz, "stretch", scale_velocity=_volume_rate(sz, -law))
-        keys.append(
-            _ball_key(
-                t_apex, apex_z, drift, [1, 1, 1], radius, "apex", velocity=[drift, 0.0, 0.0], scale_velocity=[0, 0, 0]
-            )
-        )
-        # falling: the stretch key (for the drop on a whole 1/50 s, where its values are exact decimals) and the
-        # touch-down, whose scale arrives along the chord from the stretch key (volume kept between them too)
-        offset = fall - lead if k else max(round((fall - lead) * 50) / 50, 0.02)
-        sz = 1 + stretch * G * offset / v0
-        flight_key(t_apex + offset, t_apex, apex_z, sz, "stretch", scale_velocity=_volume_rate(sz, law))
-        touch = t_apex + fall
-        arrive = _volume_rate(1.0, (1 - sz) / (fall - offset))
-        keys.append(
-            _ball_key(
-                touch,
-                radius,
-                drift,
-                [1, 1, 1],
-                radius,
-                "touch-down",
-                interpolation="linear",
-                in_velocity=[drift, 0.0, -v],
-                scale_velocity=arrive,
-            )
-        )
-        sz = 1 - squash * e**k
-        squashed = math.ceil(_r(sz) * radius * 10**DECIMALS) / 10**DECIMALS  # rounded up: never under the ground
-        keys.append(
-            _ball_key(touch + compress, squashed, drift, _volume_scale(sz), radius, "squash", interpolation="linear")
-        )
-        lift = {}
-        if k < bounces:  # launched at e v; the scale leaves along the chord to the next stretch key
-            lead_up, sz_up = stretched(k + 1)
-            lift = {"out_velocity": [drift, 0.0, e * v], "scale_velocity": _volume_rate(1.0, (sz_up - 1) / lead_up)}
-        keys.append(_ball_key(touch + compress + rebound, radius, drift, [1, 1, 1], radius, "lift-off", **lift))
-        t_apex = touch + compress + rebound + e * fall  # the next apex: the rise takes e times the fall
-    duration = keys[-1]["time"]
-    description = (
-        f"A ball (radius {radius:g} m) dropped from rest at {height:g} m, bouncing {bounces} times with restitution "
-        f"{restitution:g} and drifting {drift:g} m/s along x (a frictionless floor). Every flight is an exact "
-        f"parabola under g = {G:g} m/s²: each key carries its ballistic velocity, so the curve between keys is the "
-        f"free flight itself; apex heights h_k = h_0 e^(2k), first fall sqrt(2 h_0 / g) = "
-        f"{math.sqrt(2 * height / G):.3f} s, {duration:.2f} s in all. Each contact: touch-down (round, arriving at "
-        f"the impact speed), a squash {compress * 1000:.0f} ms later with the bottom on the ground and the volume "
-        "kept, where the velocity turns (a broken key), and lift-off at e times the impact speed "
-        f"{rebound * 1000:.0f} ms after that; linear segments keep the bottom exactly on the ground in between. It "
-        "stretches along z in fast flight. The approximating B-spline floats above the contacts and below the "
-        "apexes."
+    ball = _Ball(
+        height=height, e=restitution, radius=radius, drift=drift, squash=squash, stretch=stretch, g=gravity, fps=fps
     )
+    ball.lead = stretch_lead
+    shown = ball.bounces_shown(bounces)
+    keys = ball.keys(shown)
+    description = ball.description(asked=bounces, shown=shown, duration=keys[-1]["time"])
     return _preset("bouncing_ball", description, keys, shape="sphere", size=2 * radius, fps=fps)
+
+
+class _Ball:
+    """The bouncing ball's physics and its keys (see :func:`bouncing_ball`)."""
+
+    def __init__(self, *, height, e, radius, drift, squash, stretch, g, fps):
+        self.height, self.e, self.radius, self.drift = height, e, radius, drift
+        self.squash, self.stretch, self.g, self.fps = squash, stretch, g, fps
+        self.lead = 0.25
+        self.v0 = math.sqrt(2 * g * height)  # the first impact speed
+        self.compress, self.rebound = radius * squash / self.v0, radius * squash / (self.v0 * e)  # seconds
+        # the loader's key spacing, and room for the rounding of both times to DECIMALS
+        self.spacing = max(limits.MIN_KEY_SPACING, limits.MIN_KEY_SPACING_FRAMES / fps) + 2 * 10**-DECIMALS
+        self.rigid = squash == 0 or self.compress < self.spacing
+        self.law = stretch * g / self.v0  # d sz / dt of sz = 1 + stretch |vz| / v0
+
+    def bounces_shown(self, bounces: int) -> int:
+        """Bounces whose flight lasts a frame or more (flights only get shorter)."""
+        flights = (2 * math.sqrt(2 * self.height * self.e ** (2 * k) / self.g) for k in range(1, bounces + 1))
+        return sum(1 for flight in flights if flight >= 1 / self.fps)
+
+    def stretched(self, k: int) -> tuple[float, float]:
+        """The stretch keys of flight k: their distance in time from the contact and their ``sz``."""
+        fall = math.sqrt(2 * self.height * self.e ** (2 * k) / self.g)
+        lead = self.lead * fall
+        return lead, 1 + self.stretch * (fall - lead) * self.g / self.v0  # the speed there is g (fall - lead)
+
+    def key(self, t: float, z: float, scale, what: str, **controls) -> dict:
+        return _ball_key(t, z, self.drift, scale, self.radius, what, **controls)
+
+    def stretch_key(self, t, t_apex, apex_z, sz, rate, between) -> dict | None:
+        """The stretch key at (rounded) time ``t`` on the parabola with apex ``(t_apex, apex_z)`` with its velocity,
+        or None where it does not fit: a rigid ball, closer than the key spacing to a neighbour (``between``: their
+        times), or its stretched bottom under the ground."""
+        t = _r(t)
+        z, vz = apex_z - self.g * (t - t_apex) ** 2 / 2, -self.g * (t - t_apex)
+        crowded = min(t - between[0], between[1] - t) < self.spacing
+        if self.rigid or crowded or z - self.radius * sz < -0.5 * 10**-DECIMALS:
+            return None
+        controls = {"velocity": [self.drift, 0.0, vz], "scale_velocity": _volume_rate(sz, rate)}
+        return self.key(t, z, _volume_scale(sz), "stretch", **controls)
+
+    def rising_key(self, k: int, t_apex: float) -> dict | None:
+        """Flight k's stretch key on the way up (``t_apex``: its apex key's rounded time)."""
+        fall = math.sqrt(2 * self.height * self.e ** (2 * k) / self.g)
+        lead, sz = self.stretched(k)
+        apex_z = self.radius + self.height * self.e ** (2 * k)
+        return self.stretch_key(t_apex - fall + lead, t_apex, apex_z, sz, -self.law, (t_apex - fall, t_apex))
+
+    def keys(self, bounces: int) -> list[dict]:
+        keys, t_apex, rising = [], 0.0, None
+        for k in range(bounces + 1):
+            t_apex = _r(t_apex)  # the apex key's time, which this flight's parabola keeps
+            keys += [rising] if rising else []
+            falling, touch, arrive = self.falling_keys(k, t_apex)
+            keys += falling
+            contact, t_apex, rising = self.contact_keys(k, touch, arrive, last=k == bounces)
+            keys += contact
+        return keys
+
+    def falling_keys(self, k: int, t_apex: float) -> tuple[list[dict], float, list[float]]:
+        """The apex key, the stretch key on the way down (for the drop on a whole 1/50 s, where its values are exact
+        decimals), the touch-down time and the scale velocity the touch-down arrives with (the chord from the
+        stretch key: volume kept between them too)."""
+        h = self.height * self.e ** (2 * k)
+        fall = math.sqrt(2 * h / self.g)
+        apex_z = self.radius + h
+        apex = self.key(t_apex, apex_z, [1, 1, 1], "apex", velocity=[self.drift, 0.0, 0.0], scale_velocity=[0, 0, 0])
+        lead = self.stretched(k)[0]
+        offset = fall - lead if k else max(round((fall - lead) * 50) / 50, 0.02)
+        sz = 1 + self.stretch * self.g * offset / self.v0
+        stretch = self.stretch_key(t_apex + offset, t_apex, apex_z, sz, self.law, (t_apex, t_apex + fall))
+        if stretch is None:
+            return [apex], t_apex + fall, [0.0, 0.0, 0.0]
+        return [apex, stretch], t_apex + fall, _volume_rate(1.0, (1 - sz) / (fall - offset))
+
+    def contact_keys(self, k: int, touch: float, arrive, *, last: bool) -> tuple[list[dict], float, dict | None]:
+        """Contact k's keys, the next apex's time and the next flight's rising stretch key (None: none)."""
+        h = self.height * self.e ** (2 * k)
+        fall, v = math.sqrt(2 * h / self.g), math.sqrt(2 * self.g * h)  # v: the impact speed
+        impact, launch = [self.drift, 0.0, -v], [self.drift, 0.0, self.e * v]
+        if self.rigid:
+            out = {} if last else {"out_velocity": launch}
+            contact = self.key(touch, self.radius, [1, 1, 1], "contact", in_velocity=impact, **out)
+            return [contact], touch + self.e * fall, None
+        down = self.key(
+            touch,
+            self.radius,
+            [1, 1, 1],
+            "touch-down",
+            interpolation="linear",
+            in_velocity=impact,
+            scale_velocity=arrive,
+        )
+        sz = 1 - self.squash * self.e**k
+        squashed = math.ceil(_r(sz) * self.radius * 10**DECIMALS) / 10**DECIMALS  # rounded up: never under the ground
+        flat = self.key(touch + self.compress, squashed, _volume_scale(sz), "squash", interpolation="linear")
+        rebound = min(self.rebound, max(self.compress, 0.25)) if last else self.rebound
+        lift_time = touch + self.compress + rebound
+        next_apex = lift_time + self.e * fall  # the rise takes e times the fall
+        if last:
+            return [down, flat, self.key(lift_time, self.radius, [1, 1, 1], "lift-off")], next_apex, None
+        rising = self.rising_key(k + 1, _r(next_apex))
+        rate = [0.0, 0.0, 0.0]
+        if rising is not None:  # the scale leaves along the chord to the next stretch key
+            lead_up, sz_up = self.stretched(k + 1)
+            rate = _volume_rate(1.0, (sz_up - 1) / lead_up)
+        up = self.key(lift_time, self.radius, [1, 1, 1], "lift-off", out_velocity=launch, scale_velocity=rate)
+        return [down, flat, up], next_apex, rising
+
+    def description(self, *, asked: int, shown: int, duration: float) -> str:
+        fewer = f" (of the {asked} asked: the next flight would be shorter than a frame)" if shown < asked else ""
+        head = (
+            f"A ball (radius {self.radius:g} m) dropped from rest at {self.height:g} m, bouncing {shown} times{fewer} "
+            f"with restitution {self.e:g} and drifting {self.drift:g} m/s along x (a frictionless floor). Every flight "
+            f"is an exact parabola under g = {self.g:g} m/s²: each key carries its ballistic velocity, so the curve "
+            f"between keys is the free flight itself; apex heights h_k = h_0 e^(2k), first fall sqrt(2 h_0 / g) = "
+            f"{math.sqrt(2 * self.height / self.g):.3f} s, {duration:.2f} s in all. "
+        )
+        if self.rigid:
+            return head + (
+                "Each contact is rigid (no squash): one key at the impact, where the velocity turns (a broken key: "
+                "the impact velocity in, e times it out), and the ball keeps its shape. The approximating B-spline "
+                "floats above the contacts and below the apexes."
+            )
+        return head + (
+            f"Each contact: touch-down (round, arriving at the impact speed), a squash {self.compress * 1000:.0f} ms "
+            "later with the bottom on the ground and the volume kept, where the velocity turns (a broken key), and "
+            f"lift-off at e times the impact speed {self.rebound * 1000:.0f} ms after that; linear segments keep the "
+            "bottom exactly on the ground in between. It stretches along z in fast flight. The approximating B-spline "
+            "floats above the contacts and below the apexes."
+        )
 
 
 def _volume_scale(sz: float) -> list[float]:
@@ -544,15 +630,25 @@ def crawling_bug_offset(
 # hand-authored presets (generators without parameters: one source of truth for every shipped file)
 
 
-def tumbling_cube() -> dict:
+def tumbling_cube(*, size: float = 0.5, distance: float = 4.0, duration: float = 4.0, height: float = 1.15) -> dict:
     """A cube tossed across the floor in three hops, tumbling through Euler keys more than 180° apart
-    (0° → 270° about y, then 200° about z, then 250° about x): slerp turns the short way (90°, 160°, 110°)."""
-    size = 0.5
+    (0° → 270° about y, then 200° about z, then 250° about x): slerp turns the short way (90°, 160°, 110°).
+    ``distance`` along x in ``duration`` seconds; the first hop's top is ``height`` above the resting centre (the
+    others in proportion)."""
+    size, distance = _positive(size, "size"), _positive(distance, "distance")
+    duration, height = _positive(duration, "duration"), _positive(height, "height")
     rest = size / 2
+    x, hops = distance / 4, height / 1.15  # the hand-made keys' steps and heights at the defaults, scaled
     eulers = [[0, 0, 0], [0, 270, 0], [0, 270, 200], [250, 270, 200]]
-    locations = [[0, 0, rest], [1.0, 0.3, 1.4], [2.0, -0.2, rest + 0.2], [3.0, 0.0, 1.2], [4.0, 0.2, rest]]
+    locations = [
+        [0, 0, rest],
+        [x, 0.3, rest + 1.15 * hops],
+        [2 * x, -0.2, rest + 0.2 * hops],
+        [3 * x, 0.0, rest + 0.95 * hops],
+        [4 * x, 0.2, rest],
+    ]
     eulers.append(eulers[-1])  # lands and holds its last orientation
-    times = [0.0, 1.0, 2.0, 3.0, 4.0]
+    times = [i * duration / 4 for i in range(5)]
     keys = [_key(t, p, euler=e) for t, p, e in zip(times, locations, eulers, strict=True)]
     description = (
         "A cube tumbling across the floor with Euler keys more than 180° apart (0° → 270° about y, a further 200° "
@@ -629,7 +725,12 @@ def pendulum_motion(t, length: float, amplitude_deg: float, *, g: float = G) -> 
 
 
 def pendulum(
-    *, nominal_length: float = 1.5, amplitude: float = 35.0, fps: float = 24, keys_per_period: int = 12
+    *,
+    nominal_length: float = 1.5,
+    amplitude: float = 35.0,
+    fps: float = 24,
+    keys_per_period: int = 12,
+    gravity: float = G,
 ) -> dict:
     """A sphere on a rod swinging ``amplitude`` degrees either side, one exact period (``pendulum_period``) per loop,
     ``keys_per_period`` evenly spaced keys (a multiple of 4: keys at the turning points and the bottom) and the seam.
@@ -649,10 +750,12 @@ def pendulum(
         raise ValueError(
             f"keys_per_period must be a multiple of 4 (keys at both turning points and the bottom), got {count!r}"
         )
-    period = round(pendulum_period(nominal_length, amplitude) * fps) / fps
-    length = _r(nominal_length * (period / pendulum_period(nominal_length, amplitude)) ** 2)
+    gravity = _positive(gravity, "gravity")
+    exact = pendulum_period(nominal_length, amplitude, g=gravity)
+    period = loop_seconds(exact, fps)
+    length = _r(nominal_length * (period / exact) ** 2)
     times = np.array([_r(t) for t in np.arange(count + 1) * period / count])  # the motion at the file's times
-    theta, rate = pendulum_motion(times, length, amplitude)
+    theta, rate = pendulum_motion(times, length, amplitude, g=gravity)
     theta[[0, -1]], rate[[0, -1]] = math.radians(amplitude), 0.0  # the turning point at the seam, exactly
     keys = []
     for t, th, w in zip(times, theta, rate, strict=True):
@@ -673,15 +776,25 @@ def pendulum(
 FIGURE_EIGHT_MAX_BANK = 15.0
 
 
-def figure_eight() -> dict:
-    """A flat cube flying a closed figure-eight (lemniscate of Gerono ``x = A sin s``, ``y = A sin s cos s``, rising and
-    sinking so the crossing has 1 m between its two passes), 8 keys and the seam, through a periodic ``natural``
+def figure_eight(
+    *,
+    width: float = 2.0,
+    height: float = 2.0,
+    rise: float = 0.5,
+    duration: float = 8.0,
+    max_bank: float = FIGURE_EIGHT_MAX_BANK,
+    size: float = 0.4,
+) -> dict:
+    """A flat cube flying a closed figure-eight (lemniscate of Gerono ``x = A sin s``, ``y = A sin s cos s`` with
+    ``A = width``, at ``height`` rising and sinking ``rise`` so the crossing has ``2 rise`` between its two passes:
+    1 m at the defaults) once in ``duration`` seconds, 8 keys and the seam, through a periodic ``natural``
     spline: C2, the seam included, so the curvature, and with it the bank, is continuous (a C1 family's curvature
     jumps at every key, and so would the roll). Rotation ``follow_path``: it faces its direction of travel (local x
     along the velocity) and banks into the turns like a coordinated turn, ``atan(v² κ / g)`` (v the horizontal speed,
     κ the curvature of the path seen from above), capped at :data:`FIGURE_EIGHT_MAX_BANK` degrees at the lobes' tips.
     """
-    a, height, rise, duration, n = 2.0, 2.0, 0.5, 8.0, 8
+    a, n = _positive(width, "width"), 8
+    duration, size = _positive(duration, "duration"), _positive(size, "size")
     s = 2 * np.pi * np.arange(n + 1) / n
     locations = np.stack([a * np.sin(s), a * np.sin(s) * np.cos(s), height + rise * np.cos(s)], axis=1)
     locations[-1] = locations[0]
@@ -690,20 +803,20 @@ def figure_eight() -> dict:
     keys += [_key(times[i], locations[i]) for i in range(1, n + 1)]
     description = (
         "A flat cube flying a closed figure-eight (a lemniscate, 8 keys) that rises and sinks so the crossing passes "
-        "1 m apart. A periodic natural spline keeps it C2, the seam included. Rotation follow_path: it faces its "
-        "direction of travel and banks into the turns as a coordinated turn does, atan(v² κ / g), capped at "
-        f"{FIGURE_EIGHT_MAX_BANK:g}° at the tips of the lobes; the bank is continuous because the curvature is."
+        f"{2 * rise:g} m apart. A periodic natural spline keeps it C2, the seam included. Rotation follow_path: it "
+        "faces its direction of travel and banks into the turns as a coordinated turn does, atan(v² κ / g), capped "
+        f"at {max_bank:g}° at the tips of the lobes; the bank is continuous because the curvature is."
     )
     return _preset(
         "figure_eight",
         description,
         keys,
         shape="cube",
-        size=0.4,
+        size=size,
         loop=True,
         interpolating="natural",
         rotation="follow_path",
-        path_frame=_path_frame("X", bank=1.0, max_bank=FIGURE_EIGHT_MAX_BANK),
+        path_frame=_path_frame("X", bank=1.0, max_bank=max_bank),
     )
 
 

@@ -18,21 +18,28 @@ def test_every_core_module_imports_without_bpy():
         for blocked in ("bpy", "mathutils", "bmesh", "bpy_extras"):
             sys.modules[blocked] = None
         import canned_animations.core as core
-        names = [m.name for m in pkgutil.iter_modules(core.__path__)]
+        prefix = "canned_animations.core."
+        names = [m.name.removeprefix(prefix) for m in pkgutil.walk_packages(core.__path__, prefix)]
         for name in names:
-            importlib.import_module(f"canned_animations.core.{name}")
+            importlib.import_module(prefix + name)
         print(",".join(sorted(names)))
         """
     )
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
     assert result.returncode == 0, result.stderr
     imported = set(result.stdout.strip().split(","))
-    on_disk = {p.stem for p in CORE_DIR.glob("*.py") if p.stem != "__init__"}
-    assert imported == on_disk
+    on_disk = {module_name(p) for p in CORE_DIR.rglob("*.py") if "__pycache__" not in p.parts}
+    assert imported == on_disk - {""}
+
+
+def module_name(path: Path) -> str:
+    """``animation``, ``library``, ``library.base``: as ``pkgutil.walk_packages`` names what is under core."""
+    parts = path.relative_to(CORE_DIR).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
 
 
 def test_core_sources_do_not_import_blender_modules():
-    for path in CORE_DIR.glob("*.py"):
+    for path in CORE_DIR.rglob("*.py"):
         for line_number, line in enumerate(path.read_text().splitlines(), 1):
             stripped = line.strip()
             for module in ("bpy", "mathutils", "bmesh"):

@@ -246,8 +246,9 @@ def test_ball_drifts_steadily_through_the_contacts():
         ({"bounces": 0}, "bounces"),
         ({"height": -1.0}, "height"),
         ({"squash": 1.0}, "squash"),
-        ({"squash": 0.0}, "squash"),
-        ({"stretch": 3.0, "bounces": 8}, "under the ground"),
+        ({"squash": -0.1}, "squash"),  # 0 is a rigid ball (tests/core/test_library_physics.py)
+        ({"stretch": -0.5}, "stretch"),
+        ({"gravity": 0.0}, "gravity"),
     ],
 )
 def test_ball_refuses_bad_options(options, message):
