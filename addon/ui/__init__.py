@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import bpy
 
-from . import operators, panel, presets_ui, properties
+from . import live, operators, panel, presets_ui, properties
 
 # Property groups first (the settings hold a collection of keys), the panels last (they draw the rest).
 classes = properties.CLASSES + presets_ui.CLASSES + operators.CLASSES + panel.CLASSES
@@ -20,8 +20,10 @@ _register_classes, _unregister_classes = bpy.utils.register_classes_factory(clas
 def register():
     _register_classes()
     bpy.types.Scene.canim = bpy.props.PointerProperty(type=properties.CANIM_PG_settings)
+    live.register()
 
 
 def unregister():
+    live.unregister()
     del bpy.types.Scene.canim
     _unregister_classes()

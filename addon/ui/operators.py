@@ -20,6 +20,7 @@ from ..core import animation as core_animation
 from ..core import motion as core_motion
 from ..core import rotations
 from ..core.animation import PresetError
+from . import live
 from .properties import (
     animation_fps,
     animation_from_settings,
@@ -139,6 +140,7 @@ class CANIM_OT_key_add(bpy.types.Operator):
         new = len(settings.keys) - 1
         sort_keys(settings, follow=new)
         settings.key_index = next(i for i, k in enumerate(settings.keys) if abs(k.time - time) < TIME_EPSILON)
+        live.keys_changed(scene)  # in this step: the markers renumbered, with Live on the bake too
         where = f"{time:.3f} s ({frame_label(time, fps)} at {fps:g} fps)"
         self.report({"INFO"}, f"added key {settings.key_index + 1} at {where} from {obj.name}")
         return {"FINISHED"}
@@ -196,6 +198,7 @@ class CANIM_OT_key_remove(bpy.types.Operator):
         time = settings.keys[index].time
         settings.keys.remove(index)
         settings.key_index = min(index, max(len(settings.keys) - 1, 0))
+        live.keys_changed(context.scene)
         self.report({"INFO"}, f"removed key {index + 1} (at {time:.3f} s); {len(settings.keys)} keys left")
         return {"FINISHED"}
 
@@ -227,6 +230,7 @@ class CANIM_OT_key_move(bpy.types.Operator):
             for name, value in values.items():
                 setattr(b, name, value)
         settings.key_index = other
+        live.keys_changed(context.scene)
         self.report({"INFO"}, f"moved the pose of key {index + 1} to key {other + 1} (at {b.time:.3f} s)")
         return {"FINISHED"}
 
@@ -274,6 +278,7 @@ class CANIM_OT_keys_from_action(bpy.types.Operator):
         if _avatar(context)[0] is None:  # keep a chosen avatar; else the bake goes onto the artist's object
             settings.avatar = obj
             avatar = f"; {obj.name} is the avatar"
+        live.keys_changed(context.scene)
         first, last = animation.times[[0, -1]] * animation.fps
         self.report(
             {"INFO"},

@@ -16,6 +16,7 @@ from bpy.props import BoolProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from ..core import animation as core_animation
+from . import live
 from .properties import animation_from_settings, apply_animation
 
 PRESET_EXT = ".json"
@@ -56,6 +57,7 @@ def load_into_scene(operator: bpy.types.Operator, context, filepath: str) -> set
     settings = context.scene.canim
     apply_animation(settings, animation)
     settings.last_preset = animation.name
+    live.keys_changed(context.scene)  # the markers follow the new keys (with Live on, the bake too)
     operator.report(
         {"INFO"},
         f"loaded preset {animation.name}: {len(animation.keys)} keys, "

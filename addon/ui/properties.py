@@ -243,6 +243,32 @@ def _time_changed(self, context):
         return
     settings = self.id_data.canim
     sort_keys(settings, follow=key_index(self))
+    _request_live(self.id_data, structure=True)  # a re-sort renumbers the keys: the markers follow
+
+
+def _request_live(scene, *, structure: bool = False) -> None:
+    from . import live  # imported here: live imports this module
+
+    live.request(scene, structure=structure)
+
+
+def _live(update=None):
+    """An update callback: ``update`` (if any), then a re-bake asked of Live (:func:`live.request`; nothing with Live
+    off). On every field of a key (its time through :func:`_time_changed`) and of the Curves panel."""
+
+    def changed(self, context):
+        if update is not None:
+            update(self, context)
+        if not _quiet:
+            _request_live(self.id_data)
+
+    return changed
+
+
+def _on_live_changed(self, context):
+    from . import live
+
+    live.on_live_changed(self, context)
 
 
 def _option_given(name):
@@ -274,6 +300,7 @@ def _easing_parameter(name: str) -> FloatProperty:
         soft_max=hi,
         precision=5,
         step=1,
+        update=_live(),
     )
 
 
@@ -284,18 +311,18 @@ def _tcb_value(name: str) -> FloatProperty:
         default=0.0,
         soft_min=-1.0,
         soft_max=1.0,
-        update=_option_given(name),
+        update=_live(_option_given(name)),
     )
 
 
 def _tcb_given(name: str) -> BoolProperty:
-    return BoolProperty(name=f"Key {name.capitalize()}", description=f"This key sets its own {name}")
+    return BoolProperty(name=f"Key {name.capitalize()}", description=f"This key sets its own {name}", update=_live())
 
 
 def _velocity(name: str, description: str) -> FloatVectorProperty:
     # With a unit the precision is significant digits, as for the location.
     return FloatVectorProperty(
-        name=name, description=description, size=3, subtype="VELOCITY", unit="VELOCITY", precision=6
+        name=name, description=description, size=3, subtype="VELOCITY", unit="VELOCITY", precision=6, update=_live()
     )
 
 
@@ -340,8 +367,10 @@ class CANIM_PG_key(bpy.types.PropertyGroup):
     )
     # With a unit Blender reads the precision as significant digits: 6 shows 4 decimals up to 99.9999 m (trailing zeros
     # dropped), so a keyed 1.1234 m reads 1.1234 m, not 1.12 m.
-    location: FloatVectorProperty(name="Location", size=3, subtype="TRANSLATION", unit="LENGTH", precision=6)
-    rotation_input: EnumProperty(name="Orientation", items=ROTATION_INPUT_ITEMS, default="EULER")
+    location: FloatVectorProperty(
+        name="Location", size=3, subtype="TRANSLATION", unit="LENGTH", precision=6, update=_live()
+    )
+    rotation_input: EnumProperty(name="Orientation", items=ROTATION_INPUT_ITEMS, default="EULER", update=_live())
     # Degrees, not radians: what the user and the preset typed is kept exactly (359 stays 359).
     euler: FloatVectorProperty(
         name="Euler °",
@@ -350,9 +379,9 @@ class CANIM_PG_key(bpy.types.PropertyGroup):
         subtype="XYZ",
         precision=3,
         step=100,
-        update=_euler_changed,
+        update=_live(_euler_changed),
     )
-    euler_order: EnumProperty(name="Mode", items=EULER_ORDER_ITEMS, default="XYZ", update=_order_changed)
+    euler_order: EnumProperty(name="Mode", items=EULER_ORDER_ITEMS, default="XYZ", update=_live(_order_changed))
     quaternion: FloatVectorProperty(
         name="Quaternion",
         description="The key's orientation (w, x, y, z); kept in step with the Euler angles",
@@ -360,14 +389,22 @@ class CANIM_PG_key(bpy.types.PropertyGroup):
         subtype="QUATERNION",
         default=(1.0, 0.0, 0.0, 0.0),
         precision=5,
-        update=_quaternion_changed,
+        update=_live(_quaternion_changed),
     )
     use_scale: BoolProperty(
-        name="Scale", description="The key sets a scale (otherwise it holds the previous key's)", default=False
+        name="Scale",
+        description="The key sets a scale (otherwise it holds the previous key's)",
+        default=False,
+        update=_live(),
     )
-    scale: FloatVectorProperty(name="Scale", size=3, subtype="XYZ", default=(1.0, 1.0, 1.0), precision=4)
+    scale: FloatVectorProperty(
+        name="Scale", size=3, subtype="XYZ", default=(1.0, 1.0, 1.0), precision=4, update=_live()
+    )
     easing: EnumProperty(
-        name="Easing", description="Easing of the segment that starts at this key", items=KEY_EASING_ITEMS
+        name="Easing",
+        description="Easing of the segment that starts at this key",
+        items=KEY_EASING_ITEMS,
+        update=_live(),
     )
     easing_overshoot: _easing_parameter("overshoot")
     easing_amplitude: _easing_parameter("amplitude")
@@ -378,32 +415,36 @@ class CANIM_PG_key(bpy.types.PropertyGroup):
         description="How the segment that starts at this key runs to the next key",
         items=SEGMENT_ITEMS,
         default="curve",
-        update=_choice_given("interpolation", "curve"),
+        update=_live(_choice_given("interpolation", "curve")),
     )
-    interpolation_given: BoolProperty(options={"HIDDEN"})
+    interpolation_given: BoolProperty(options={"HIDDEN"}, update=_live())
     tangent: EnumProperty(
         name="Tangent",
         description="The tangent of the curve at this key",
         items=TANGENT_ITEMS,
         default="auto",
-        update=_choice_given("tangent", "auto"),
+        update=_live(_choice_given("tangent", "auto")),
     )
-    tangent_given: BoolProperty(options={"HIDDEN"})
+    tangent_given: BoolProperty(options={"HIDDEN"}, update=_live())
     use_velocity: BoolProperty(
         name="Velocity",
         description="Set the velocity at this key (m/s): it replaces the tangent and is the final motion's velocity",
+        update=_live(),
     )
     velocity: _velocity("Velocity", "The velocity at this key, both sides (m/s)")
     velocity_broken: BoolProperty(
         name="Broken",
         description="Set the arriving and the leaving velocity apart: a kink with chosen directions and speeds",
+        update=_live(),
     )
-    use_in_velocity: BoolProperty(name="In", description="Set the velocity arriving at this key")
+    use_in_velocity: BoolProperty(name="In", description="Set the velocity arriving at this key", update=_live())
     in_velocity: _velocity("In Velocity", "The velocity arriving at this key (m/s)")
-    use_out_velocity: BoolProperty(name="Out", description="Set the velocity leaving this key")
+    use_out_velocity: BoolProperty(name="Out", description="Set the velocity leaving this key", update=_live())
     out_velocity: _velocity("Out Velocity", "The velocity leaving this key (m/s)")
     use_scale_velocity: BoolProperty(
-        name="Scale Velocity", description="Set the rate of change of the scale at this key (1/s, both sides)"
+        name="Scale Velocity",
+        description="Set the rate of change of the scale at this key (1/s, both sides)",
+        update=_live(),
     )
     scale_velocity: FloatVectorProperty(
         name="Scale Velocity",
@@ -411,6 +452,7 @@ class CANIM_PG_key(bpy.types.PropertyGroup):
         size=3,
         subtype="XYZ",
         precision=4,
+        update=_live(),
     )
     tension: _tcb_value("tension")
     continuity: _tcb_value("continuity")
@@ -435,13 +477,15 @@ class CANIM_PG_settings(bpy.types.PropertyGroup):
     keys: CollectionProperty(type=CANIM_PG_key)
     key_index: IntProperty(name="Active Key", default=0, min=0)
 
-    interpolating: EnumProperty(name="Through", items=INTERPOLATING_ITEMS, default="catmull_rom")
-    approximating: EnumProperty(name="Near", items=APPROXIMATING_ITEMS, default="bspline")
-    tension: FloatProperty(name="Tension", default=0.0, soft_min=-1.0, soft_max=1.0, update=_option_given("tension"))
-    continuity: FloatProperty(
-        name="Continuity", default=0.0, soft_min=-1.0, soft_max=1.0, update=_option_given("continuity")
+    interpolating: EnumProperty(name="Through", items=INTERPOLATING_ITEMS, default="catmull_rom", update=_live())
+    approximating: EnumProperty(name="Near", items=APPROXIMATING_ITEMS, default="bspline", update=_live())
+    tension: FloatProperty(
+        name="Tension", default=0.0, soft_min=-1.0, soft_max=1.0, update=_live(_option_given("tension"))
     )
-    bias: FloatProperty(name="Bias", default=0.0, soft_min=-1.0, soft_max=1.0, update=_option_given("bias"))
+    continuity: FloatProperty(
+        name="Continuity", default=0.0, soft_min=-1.0, soft_max=1.0, update=_live(_option_given("continuity"))
+    )
+    bias: FloatProperty(name="Bias", default=0.0, soft_min=-1.0, soft_max=1.0, update=_live(_option_given("bias")))
     # Whether the preset (or the user) gave each option, so an untouched default is not written into a saved preset.
     tension_given: BoolProperty(options={"HIDDEN"})
     continuity_given: BoolProperty(options={"HIDDEN"})
@@ -451,14 +495,19 @@ class CANIM_PG_settings(bpy.types.PropertyGroup):
         description="The easing of every segment whose key gives none",
         items=EASING_ITEMS,
         default="linear",
+        update=_live(),
     )
     easing_overshoot: _easing_parameter("overshoot")
     easing_amplitude: _easing_parameter("amplitude")
     easing_period: _easing_parameter("period")
     constant_speed: BoolProperty(
-        name="Constant Speed", description="Re-time the path so the avatar moves at constant speed (no easing)"
+        name="Constant Speed",
+        description="Re-time the path so the avatar moves at constant speed (no easing)",
+        update=_live(),
     )
-    loop: EnumProperty(name="Loop", description="How the clip repeats", items=LOOP_ITEMS, default="none")
+    loop: EnumProperty(
+        name="Loop", description="How the clip repeats", items=LOOP_ITEMS, default="none", update=_live()
+    )
     repeat: IntProperty(
         name="Repeat",
         description="Cycles baked (Ping-pong: each there-and-back is one); only with a loop",
@@ -466,14 +515,16 @@ class CANIM_PG_settings(bpy.types.PropertyGroup):
         min=1,
         max=limits.MAX_FRAMES,
         soft_max=20,
+        update=_live(),
     )
-    rotation_mode: EnumProperty(name="Rotation", items=ROTATION_MODE_ITEMS, default="slerp")
+    rotation_mode: EnumProperty(name="Rotation", items=ROTATION_MODE_ITEMS, default="slerp", update=_live())
     # Follow Path's options (the preset's rotation.forward_axis, up, frame, bank, max_bank, offset_interpolation).
     forward_axis: EnumProperty(
         name="Forward",
         description="The avatar's axis that points along the path (Follow Path only)",
         items=FORWARD_AXIS_ITEMS,
         default="Y",
+        update=_live(),
     )
     up: FloatVectorProperty(
         name="Up",
@@ -483,12 +534,14 @@ class CANIM_PG_settings(bpy.types.PropertyGroup):
         subtype="XYZ",
         default=(0.0, 0.0, 1.0),
         precision=4,
+        update=_live(),
     )
     frame: EnumProperty(
         name="Frame",
         description="How the up is carried along the path (Follow Path only)",
         items=FRAME_ITEMS,
         default="up",
+        update=_live(),
     )
     bank: FloatProperty(
         name="Bank",
@@ -498,6 +551,7 @@ class CANIM_PG_settings(bpy.types.PropertyGroup):
         min=0.0,
         max=1.0,
         default=0.0,
+        update=_live(),
     )
     # Degrees, as the preset gives it (an ANGLE property would hold radians and change 30 to 29.999998).
     max_bank: FloatProperty(
@@ -508,20 +562,23 @@ class CANIM_PG_settings(bpy.types.PropertyGroup):
         default=90.0,
         precision=2,
         step=100,
+        update=_live(),
     )
     offset_interpolation: EnumProperty(
         name="Offsets",
         description="How the keys' orientations, offsets in the path's frame, are interpolated (Follow Path only)",
         items=OFFSET_MODE_ITEMS,
         default="slerp",
+        update=_live(),
     )
     euler_order: EnumProperty(
         name="Euler Mode",
         description="Euler mode of the Euler interpolations and the default mode of new keys",
         items=EULER_ORDER_ITEMS,
         default="XYZ",
+        update=_live(),
     )
-    fps: FloatProperty(name="FPS", default=24.0, min=0.01, max=1000.0, precision=3, step=100)
+    fps: FloatProperty(name="FPS", default=24.0, min=0.01, max=1000.0, precision=3, step=100, update=_live())
     key_mode: EnumProperty(
         name="Key Mode",
         description="How the bake writes the actions' keys",
@@ -555,6 +612,14 @@ class CANIM_PG_settings(bpy.types.PropertyGroup):
         description="Why Show Guides drew nothing (the keys the validator refuses); empty while guides are drawn",
         default="",
     )
+    live: BoolProperty(
+        name="Live",
+        description="Re-bake (sampled keys) and redraw the guides after every change of a key, in the list or by "
+        "moving, rotating or scaling its marker (Bake still writes the chosen key mode)",
+        default=False,
+        update=_on_live_changed,
+    )
+    live_report: StringProperty(name="Live Report", description="What the last live re-bake did", default="")
 
 
 CLASSES = (CANIM_PG_key, CANIM_PG_settings)

@@ -1,0 +1,241 @@
+"""Live editing: the key markers and the panel's key list kept in step, and with Live on every key change re-baked
+(sampled keys) and the guides redrawn.
+
+- Marker -> key: :func:`on_depsgraph_update` (a ``depsgraph_update_post`` handler) reads each key marker whose
+  transform changed (:func:`guides.marker_edits`: only what the user changed since the marker was placed) into its
+  key (:func:`apply_edit`). The change comes from the user's transform (G / R / S), an operator that pushes its undo
+  step once it finishes, by which time every step of the drag has gone through the depsgraph and this handler: the
+  key's new value is in the move's undo step, and undo takes marker and key back together.
+- Key -> bake and guides: every field of a key (and the Curves panel's) calls :func:`request` when it changes. With
+  Live on that registers :func:`_tick` as a one-shot timer; the timer runs once the event that changed the key is
+  handled, so all the writes of one step of a drag (the marker's handler, the Euler / quaternion sync) make one
+  re-bake (:func:`refresh`), not one each. The timer is no operator and pushes no undo step; what it writes goes
+  into the next step pushed, and after an undo or redo (:func:`on_undo`) it re-bakes from the keys that came back,
+  so the actions and guides always follow the keys.
+- Key list operators (add, remove, move, load) call :func:`keys_changed` inside their own undo step: with Live on a
+  re-bake there and then, else (guides shown) the guides redrawn, so the markers are renumbered.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import traceback
+from dataclasses import dataclass, field
+
+import bpy
+import numpy as np
+from bpy.app.handlers import persistent
+
+from ..blender import guides, rebake
+from ..core import motion as core_motion
+from ..core.animation import PresetError
+from . import properties
+
+#: Seconds from a key change to its re-bake: 0 runs the timer on the event loop's next pass, after the change's event.
+LIVE_DELAY = 0.0
+
+_pending: dict[str, bool] = {}  # scene name -> a re-bake asked for (False: only the guides to redraw)
+_syncing = [False]  # inside the handler's own writes
+
+
+@dataclass
+class Refresh:
+    """What :func:`refresh` did: seconds per stage (``compile``: validate, compile and sample; ``bake``; ``guides``),
+    whether the bake was in place (None: no avatar to bake onto), and the refusal when the keys do not validate."""
+
+    seconds: dict = field(default_factory=dict)
+    in_place: bool | None = None
+    error: str = ""
+
+    @property
+    def total(self) -> float:
+        return sum(self.seconds.values())
+
+
+def avatar(scene: bpy.types.Scene) -> bpy.types.Object | None:
+    """The panel's avatar when it is in ``scene``, else None."""
+    obj = scene.canim.avatar
+    return obj if obj is not None and scene.objects.get(obj.name) == obj else None
+
+
+def refresh(scene: bpy.types.Scene, *, bake: bool = True) -> Refresh:
+    """Re-bake the panel's keys onto its avatar (sampled keys, in place where the avatar holds a sampled bake of the
+    same frames: :func:`rebake.rebake`) and redraw the guides when they are shown. Keys the validator refuses leave
+    the last bake and guides as they are (a marker may be under the user's transform: never removed mid-drag) and
+    their reason in ``live_report``."""
+    settings = scene.canim
+    result = Refresh()
+    start = time.perf_counter()
+    try:
+        animation = properties.animation_from_settings(settings)
+    except PresetError as exc:
+        result.error = properties.panel_error(exc)
+        _set(settings, "live_report", f"Live: cannot bake: {result.error}")
+        return result
+    motion = core_motion.compile(animation)
+    samples = motion.sample_frames()
+    result.seconds["compile"] = time.perf_counter() - start
+    obj = avatar(scene)
+    if bake and obj is not None:
+        start = time.perf_counter()
+        baked, result.in_place = rebake.rebake(motion, scene=scene, obj=obj, samples=samples)
+        result.seconds["bake"] = time.perf_counter() - start
+        _set(settings, "last_report", baked.summary())
+    if settings.show_guides:
+        start = time.perf_counter()
+        guides.show_guides(scene, motion, obj, handles=settings.show_handles, frames=settings.show_frames)
+        _set(settings, "guides_error", "")
+        result.seconds["guides"] = time.perf_counter() - start
+    ms = 1000.0 * result.total
+    what = "re-baked" if result.in_place is not None else "no avatar to bake onto;"
+    _set(settings, "live_report", f"Live: {what} {len(animation.keys)} keys in {ms:.0f} ms")
+    return result
+
+
+def _set(holder, name: str, value) -> None:
+    """Write a property only when it changes (every write redraws the panel and marks the file changed)."""
+    if getattr(holder, name) != value:
+        setattr(holder, name, value)
+
+
+def request(scene: bpy.types.Scene, *, structure: bool = False) -> None:
+    """A key changed: with Live on, re-bake once the current event is handled (many changes, one re-bake); without,
+    when the change renumbers the keys (``structure``: a time that re-sorts them) and the guides are shown, redraw
+    them then, so each marker keeps its key."""
+    settings = scene.canim
+    if not (settings.live or (structure and settings.show_guides)):
+        return
+    _pending[scene.name] = _pending.get(scene.name, False) or settings.live
+    if not bpy.app.timers.is_registered(_tick):
+        bpy.app.timers.register(_tick, first_interval=LIVE_DELAY)
+
+
+def _tick() -> None:
+    """The timer: each scene asked for, once (a bug is printed and reported, never left to stop the timers)."""
+    pending = dict(_pending)
+    _pending.clear()
+    for name, bake in pending.items():
+        scene = bpy.data.scenes.get(name)
+        if scene is None:
+            continue
+        try:
+            if bake and scene.canim.live:
+                refresh(scene)
+            elif scene.canim.show_guides:
+                refresh(scene, bake=False)
+        except Exception as exc:  # a bug, not an input error: keep the traceback for the console
+            traceback.print_exc()
+            _set(scene.canim, "live_report", f"Live failed ({type(exc).__name__}: {exc}); see the console")
+    return None
+
+
+def keys_changed(scene: bpy.types.Scene) -> None:
+    """Keys were added, removed, moved or loaded (inside an operator, so in its undo step): with Live on re-bake
+    now, else redraw the guides when they are shown (their markers renumbered)."""
+    settings = scene.canim
+    if settings.live:
+        refresh(scene)
+    elif settings.show_guides:
+        properties.on_show_guides_changed(settings, bpy.context)
+
+
+def on_live_changed(settings, _context) -> None:
+    """The Live toggle: on, re-bake now (in the toggle's undo step); off, forget what was asked for."""
+    scene = settings.id_data
+    if settings.live:
+        refresh(scene)
+    else:
+        _pending.pop(scene.name, None)
+        _set(settings, "live_report", "")
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Marker -> key
+
+
+@persistent
+def on_depsgraph_update(scene: bpy.types.Scene, depsgraph: bpy.types.Depsgraph) -> None:
+    """Read the key markers the user moved, rotated or scaled into their keys (see the module's notes)."""
+    if _syncing[0] or getattr(scene, "canim", None) is None:
+        return
+    edited = []
+    for update in depsgraph.updates:
+        if not update.is_updated_transform or not isinstance(update.id, bpy.types.Object):
+            continue
+        marker = update.id.original
+        edit = guides.marker_edits(marker)
+        if edit is not None:
+            edited.append((marker, edit))
+    if not edited:
+        return
+    collection = guides.guides_collection(scene)
+    _syncing[0] = True
+    try:
+        for marker, edit in edited:
+            if collection is not None and collection.objects.get(marker.name) == marker:
+                apply_edit(scene.canim, edit)
+                guides.remember_pose(marker)
+    finally:
+        _syncing[0] = False
+
+
+def apply_edit(settings, edit: guides.MarkerEdit) -> bool:
+    """Write a marker's :class:`guides.MarkerEdit` into its key: the location; the rotation in the key's own
+    representation (a quaternion key's quaternion; else Euler degrees in the key's order, a held orientation
+    becoming an Euler one); the scale (the key then gives one). Their update callbacks follow (the Euler /
+    quaternion sync, Live). False when the marker's key is not in the list."""
+    if not 0 <= edit.index < len(settings.keys):
+        return False
+    key = settings.keys[edit.index]
+    if edit.location is not None:
+        key.location = edit.location
+    if edit.rotation is not None:
+        _set_rotation(key, edit.rotation)
+    if edit.scale is not None:
+        key.use_scale = True
+        key.scale = edit.scale
+    return True
+
+
+def _set_rotation(key, rotation: tuple[str, tuple[float, ...]]) -> None:
+    mode, values = rotation
+    if key.rotation_input == "QUATERNION":
+        key.quaternion = guides.edit_quaternion(rotation).tolist()
+        return
+    if key.rotation_input == "HOLD":
+        key.rotation_input = "EULER"
+    if mode == key.euler_order:  # the angles as the marker holds them (a turn past 180 degrees stays one)
+        key.euler = [math.degrees(a) for a in values]
+    else:
+        key.euler = properties.euler_degrees(np.asarray(guides.edit_quaternion(rotation)), key.euler_order)
+
+
+@persistent
+def on_undo(scene: bpy.types.Scene, *_args) -> None:
+    """After an undo or redo: with Live on, re-bake from the keys that came back (the step may hold a bake one
+    change behind them)."""
+    if getattr(scene, "canim", None) is not None and scene.canim.live:
+        request(scene)
+
+
+_HANDLERS = (
+    (bpy.app.handlers.depsgraph_update_post, on_depsgraph_update),
+    (bpy.app.handlers.undo_post, on_undo),
+    (bpy.app.handlers.redo_post, on_undo),
+)
+
+
+def register() -> None:
+    for handlers, handler in _HANDLERS:
+        if handler not in handlers:
+            handlers.append(handler)
+
+
+def unregister() -> None:
+    for handlers, handler in _HANDLERS:
+        while handler in handlers:
+            handlers.remove(handler)
+    if bpy.app.timers.is_registered(_tick):
+        bpy.app.timers.unregister(_tick)
+    _pending.clear()

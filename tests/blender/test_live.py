@@ -1,0 +1,223 @@
+"""Live (issue 16): with the toggle on, a key change (from the list or a marker) re-bakes the sampled actions and
+redraws the guides once the timer runs, many changes making one re-bake; in place where the avatar holds a sampled
+bake of the same frames (same actions, F-curves, track and current frame), the same keys as a full bake."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+bpy = pytest.importorskip("bpy")
+
+from fixtures.panel import load  # noqa: E402
+
+from canned_animations.blender import bake, compat, guides, rebake  # noqa: E402
+from canned_animations.core import examples  # noqa: E402
+from canned_animations.core import motion as core_motion  # noqa: E402
+from canned_animations.ui import live, properties  # noqa: E402
+
+pytestmark = pytest.mark.blender
+
+#: Keys are float32 in Blender: metres, quaternion components, scale factors.
+KEY_TOL = 2e-5
+
+
+@pytest.fixture
+def baked(canim):
+    """The figure eight (a cycle) in the panel, an avatar baked by the Bake button (sampled keys), Live off."""
+    load(canim, examples.EXAMPLES["figure_eight"]())
+    assert bpy.ops.canim.avatar_create() == {"FINISHED"}
+    assert bpy.ops.canim.bake() == {"FINISHED"}
+    return canim
+
+
+def channel_keys(action, obj) -> dict:
+    """``{(data_path, index): (n, 2) keyframe co}`` of the action's F-curves for ``obj``."""
+    found = {}
+    for fcurve in compat.action_fcurves(action, obj):
+        co = np.empty(2 * len(fcurve.keyframe_points), dtype=np.float32)
+        fcurve.keyframe_points.foreach_get("co", co)
+        found[(fcurve.data_path, fcurve.array_index)] = co.reshape(-1, 2)
+    return found
+
+
+def assert_plays(canim, animation=None) -> None:
+    """Both actions hold the core's samples of the panel's keys at every frame (the oracle: the core sampler)."""
+    obj = canim.avatar
+    animation = animation or properties.animation_from_settings(canim)
+    samples = core_motion.compile(animation).sample_frames()
+    actions = rebake.baked_actions(obj)
+    for variant, s in samples.items():
+        keys = channel_keys(actions[variant], obj)
+        for path, values in (("location", s.location), ("rotation_quaternion", s.rotation), ("scale", s.scale)):
+            for i in range(values.shape[1]):
+                co = keys[(path, i)]
+                np.testing.assert_array_equal(co[:, 0], s.frame)
+                np.testing.assert_allclose(co[:, 1], values[:, i], atol=KEY_TOL, err_msg=f"{variant} {path}[{i}]")
+
+
+def test_toggling_live_on_re_bakes_at_once(baked):
+    baked.keys[2].location = (0.0, 0.0, 3.0)  # Live off: nothing follows
+    assert not bpy.app.timers.is_registered(live._tick)
+    with pytest.raises(AssertionError):
+        assert_plays(baked)
+    baked.live = True
+    assert_plays(baked)
+    assert baked.live_report.startswith("Live: re-baked")
+
+
+def test_a_key_change_re_bakes_in_place_when_the_timer_runs(baked):
+    baked.live = True
+    obj = baked.avatar
+    before = {v: a.as_pointer() for v, a in rebake.baked_actions(obj).items()}
+    fcurves = [f.as_pointer() for f in compat.action_fcurves(obj.animation_data.action, obj)]
+    tracks = [t.as_pointer() for t in obj.animation_data.nla_tracks]
+    bpy.context.scene.frame_set(17)
+    baked.keys[2].location = (0.5, -1.0, 2.0)
+    assert bpy.app.timers.is_registered(live._tick), "a change asks for a re-bake; the timer makes it"
+    live._tick()
+    assert_plays(baked)
+    assert {v: a.as_pointer() for v, a in rebake.baked_actions(obj).items()} == before
+    assert [f.as_pointer() for f in compat.action_fcurves(obj.animation_data.action, obj)] == fcurves
+    assert [t.as_pointer() for t in obj.animation_data.nla_tracks] == tracks
+    assert bpy.context.scene.frame_current == 17, "a live re-bake leaves the playhead where it is"
+    # The cycle still plays on past its range: the Cycles modifiers are those the bake made.
+    assert all(any(m.type == "CYCLES" for m in f.modifiers) for f in compat.action_fcurves(obj.animation_data.action))
+
+
+def test_the_in_place_keys_are_a_full_bakes(baked):
+    """The oracle for the in-place path: bake_animation of the same keys (under another name, so into actions of
+    their own) onto a fresh object: the same frames, values and interpolations on every F-curve."""
+    baked.live = True
+    baked.keys[1].location = (2.0, 2.0, 0.5)
+    baked.keys[3].euler = (0.0, 30.0, 0.0)
+    live._tick()
+    ours = {v: channel_keys(a, baked.avatar) for v, a in rebake.baked_actions(baked.avatar).items()}
+    animation = dataclasses.replace(properties.animation_from_settings(baked), name="oracle")
+    fresh = bpy.data.objects.new("oracle", None)
+    bpy.context.scene.collection.objects.link(fresh)
+    full = bake.bake_animation(animation, scene=bpy.context.scene, obj=fresh)
+    for variant, action in full.actions.items():
+        want = channel_keys(action, fresh)
+        assert set(ours[variant]) == set(want)
+        for channel, co in want.items():
+            np.testing.assert_array_equal(ours[variant][channel], co, err_msg=f"{variant} {channel}")
+    interpolations = {
+        f.keyframe_points[0].interpolation
+        for a in rebake.baked_actions(baked.avatar).values()
+        for f in compat.action_fcurves(a, baked.avatar)
+    }
+    assert interpolations == {"LINEAR"}
+
+
+def test_many_changes_make_one_re_bake(baked, monkeypatch):
+    baked.live = True
+    calls = []
+    real = live.refresh
+    monkeypatch.setattr(live, "refresh", lambda scene, **kw: calls.append(scene.name) or real(scene, **kw))
+    for i in range(5):  # the writes of a drag's steps before a redraw, and each Euler write's quaternion sync
+        baked.keys[1].location = (0.1 * i, 1.0, 0.0)
+        baked.keys[1].euler = (0.0, 0.0, 10.0 * i)
+    live._tick()
+    assert calls == [bpy.context.scene.name]
+    live._tick()  # nothing asked for since
+    assert calls == [bpy.context.scene.name]
+    assert_plays(baked)
+
+
+def test_a_marker_move_re_bakes_and_redraws_the_guides(baked):
+    baked.show_guides = True
+    baked.live = True
+    scene = bpy.context.scene
+    collection = guides.guides_collection(scene)
+    marker = next(o for o in collection.objects if o.get(guides.MARKER_PROPERTY) == 3)
+    path = next(
+        o for o in collection.objects if o.get(guides.ROLE_PROPERTY, "").startswith(f"{guides.GUIDES_PREFIX}.path")
+    )
+    marker.location = (1.0, 2.0, 3.0)
+    bpy.context.view_layer.update()  # the handler writes the key; the key asks for the re-bake
+    np.testing.assert_allclose(baked.keys[3].location, (1.0, 2.0, 3.0), atol=1e-6)
+    live._tick()
+    assert_plays(baked)
+    # The guides were redrawn in place: the same marker and path objects, the path through the new key.
+    assert guides.guides_collection(scene).objects.get(marker.name) == marker
+    spline = path.data.splines[0]
+    co = np.empty(4 * len(spline.points))
+    spline.points.foreach_get("co", co)
+    assert np.min(np.linalg.norm(co.reshape(-1, 4)[:, :3] - (1.0, 2.0, 3.0), axis=1)) < 1e-5
+
+
+def test_a_change_of_frames_re_bakes_in_full(baked):
+    baked.live = True
+    last = baked.keys[len(baked.keys) - 1]
+    last.time = last.time + 1.0  # the range grows: actions, NLA strip and scene range all change
+    result = live.refresh(bpy.context.scene)
+    assert result.in_place is False
+    assert_plays(baked)
+    assert bpy.context.scene.frame_end == round(last.time * baked.fps)
+    # The next change keeps that layout: in place again.
+    baked.keys[1].location = (0.0, 0.0, 1.0)
+    assert live.refresh(bpy.context.scene).in_place is True
+
+
+def test_an_exact_bake_is_replaced_by_a_sampled_one(baked):
+    baked.key_mode = "exact"
+    assert bpy.ops.canim.bake() == {"FINISHED"}
+    obj = baked.avatar
+    animation = properties.animation_from_settings(baked)
+    samples = core_motion.compile(animation).sample_frames()
+    assert rebake.baked_layout(obj, animation, samples, scene=bpy.context.scene) is None
+    baked.live = True
+    assert_plays(baked)  # sampled keys, one per frame
+
+
+def test_the_other_variant_playing_stays_so(baked):
+    assert bpy.ops.canim.set_playing(variant="approximating") == {"FINISHED"}
+    baked.live = True
+    baked.keys[2].location = (0.0, 1.0, 0.0)
+    assert live.refresh(bpy.context.scene).in_place is True
+    assert bake.playing_variant(baked.avatar) == "approximating"
+    assert_plays(baked)
+
+
+def test_keys_the_validator_refuses_keep_the_last_bake_and_say_why(baked):
+    baked.show_guides = True
+    baked.live = True
+    before = channel_keys(baked.avatar.animation_data.action, baked.avatar)
+    baked.keys[2].time = baked.keys[1].time  # two keys at one time
+    live._tick()
+    assert baked.live_report.startswith("Live: cannot bake: key 3.time")
+    after = channel_keys(baked.avatar.animation_data.action, baked.avatar)
+    assert after.keys() == before.keys() and all(np.array_equal(after[k], before[k]) for k in before)
+    assert guides.guides_collection(bpy.context.scene) is not None, "a marker may be under the user's transform"
+
+
+def test_live_off_asks_for_nothing_and_forgets(baked):
+    baked.live = True
+    baked.keys[1].location = (0.0, 0.0, 0.0)
+    assert live._pending
+    baked.live = False
+    assert not live._pending and baked.live_report == ""
+    baked.keys[1].location = (1.0, 0.0, 0.0)
+    assert not live._pending
+
+
+def test_undo_and_redo_re_bake_from_the_keys_that_came_back(baked):
+    baked.live = True
+    live._pending.clear()
+    live.on_undo(bpy.context.scene)
+    assert live._pending == {bpy.context.scene.name: True}
+    baked.live = False
+    live.on_undo(bpy.context.scene)
+    assert not live._pending
+
+
+def test_without_an_avatar_live_redraws_the_guides(canim):
+    load(canim, examples.EXAMPLES["figure_eight"]())
+    canim.show_guides = True
+    canim.live = True
+    result = live.refresh(bpy.context.scene)
+    assert result.in_place is None and set(result.seconds) == {"compile", "guides"}
+    assert "no avatar" in canim.live_report
