@@ -212,14 +212,26 @@ def _raw_rotation(obj: bpy.types.Object) -> list[float]:
 
 
 def _quaternion_of(mode: str, raw) -> np.ndarray:
-    """The unit wxyz of a raw rotation value in ``mode`` (a zero quaternion or axis: the identity, as Blender)."""
+    """The unit wxyz of raw rotation values ``(..., 3|4)`` in ``mode`` (a zero quaternion or axis: the identity, as
+    Blender)."""
     raw = np.asarray(raw, dtype=float)
     if mode == "QUATERNION":
-        length = np.linalg.norm(raw)
-        return raw / length if length > 0 else np.array([1.0, 0.0, 0.0, 0.0])
+        length = np.linalg.norm(raw, axis=-1, keepdims=True)
+        return np.where(length > 0, raw / np.where(length > 0, length, 1.0), np.array([1.0, 0.0, 0.0, 0.0]))
     if mode == "AXIS_ANGLE":
         return placement.axis_angle_quaternions(raw)
     return rotations.from_euler(raw, order=mode)
+
+
+def _base_quaternions(bases: list[dict]) -> np.ndarray:
+    """``(M, 4)`` the bases' rotations, converted per rotation mode at once."""
+    out = np.empty((len(bases), 4))
+    by_mode: dict[str, list[int]] = {}
+    for j, base in enumerate(bases):
+        by_mode.setdefault(base["rotation_mode"], []).append(j)
+    for mode, rows in by_mode.items():
+        out[rows] = _quaternion_of(mode, [bases[j]["rotation"] for j in rows])
+    return out
 
 
 def _plays_applied(obj: bpy.types.Object) -> bool:
@@ -265,20 +277,22 @@ def _first_pose(motion: core_motion.Motion) -> tuple[np.ndarray, np.ndarray, np.
 
 
 def _poses(motion, times: np.ndarray, variants, *, relative: bool, bases: list[dict]) -> dict:
-    """``{variant: (location (M, N, 3), rotation (M, N, 4), scale (M, N, 3))}``: one sampling for every object."""
+    """``{variant: (location (M, N, 3), rotation (M, N, 4), scale (M, N, 3))}``: one sampling for every object (of
+    the distinct instants only)."""
     shape = times.shape
-    samples = motion.sample(times.ravel())
+    instants, index = placement.shared_times(times)
+    samples = motion.sample(instants)
     first = _first_pose(motion) if relative else None
     if relative:
         base = (
             np.array([b["location"] for b in bases], dtype=float),
-            np.array([_quaternion_of(b["rotation_mode"], b["rotation"]) for b in bases]),
+            _base_quaternions(bases),
             np.array([b["scale"] for b in bases], dtype=float),
         )
     poses = {}
     for variant in variants:
         s = samples[variant]
-        pose = (s.location.reshape(*shape, 3), s.rotation.reshape(*shape, 4), s.scale.reshape(*shape, 3))
+        pose = tuple(channel[index].reshape(*shape, -1) for channel in (s.location, s.rotation, s.scale))
         poses[variant] = placement.relative_poses(*pose, first=first, base=base) if relative else pose
     return poses
 
@@ -409,6 +423,7 @@ def apply_motion(
         result.objects.append(obj)
         result.actions[obj.name] = actions
         result.offsets[obj.name] = float(offsets[j])
+    # The objects show the animation at the next depsgraph update (the window's redraw, a frame change): evaluating
+    # it here would cost a third of the whole apply for a thousand objects.
     scene.frame_end = max(scene.frame_end, result.frame_range[1])
-    scene.frame_set(scene.frame_current)
     return result

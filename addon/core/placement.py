@@ -41,6 +41,7 @@ __all__ = [
     "offset_ranks",
     "other_euler_branch",
     "relative_poses",
+    "shared_times",
     "time_offsets",
 ]
 
@@ -52,6 +53,9 @@ AXIS_EPS = 1e-12
 #: Gimbal lock: |cos| of the middle Euler angle below this (the rotation then moves by at most this times the change
 #: of the last angle when the two outer angles are re-split; to_euler's own split there is arbitrary).
 LOCK_EPS = 1e-9
+#: Sample times are rounded to this (2^-30 s, under a nanosecond) so that objects on the same instants share one
+#: sample: a stagger of whole frames, or of a simple fraction of a frame, repeats a few phases only.
+TIME_QUANTUM = 2.0**-30
 #: A time offset within this many frames of a whole frame counts as whole (no extra key for it).
 WHOLE_FRAME_EPS = 1e-9
 
@@ -126,6 +130,13 @@ def frame_grid(frames, offsets, fps: float, *, start: int = 0) -> tuple[np.ndarr
     grid = first[:, None] + np.arange(count)[None, :]
     times = (grid - int(start)) / fps - np.asarray(offsets, dtype=float)[:, None]
     return grid, times
+
+
+def shared_times(times) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct instants of ``times`` (rounded to :data:`TIME_QUANTUM`, sorted) and the index of each entry of
+    ``times`` (raveled) among them: sample the instants once, then ``samples[index].reshape(times.shape + ...)``."""
+    rounded = np.round(np.asarray(times, dtype=float).ravel() / TIME_QUANTUM) * TIME_QUANTUM
+    return np.unique(rounded, return_inverse=True)
 
 
 # --------------------------------------------------------------------------------------------------------------------
