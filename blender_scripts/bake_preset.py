@@ -5,6 +5,15 @@
     blender --background --python blender_scripts/bootstrap.py --python blender_scripts/bake_preset.py -- \
         PRESET.json ... --out-dir DIR
     python blender_scripts/bake_preset.py --from-blend FILE.blend --objects NAME [--write-preset PATH] [--out-dir DIR]
+    python blender_scripts/bake_preset.py --generate GENERATOR [--param NAME=VALUE ...] [--name NAME]
+        [--write-preset PATH] [--out-dir DIR]
+    python blender_scripts/bake_preset.py --list-generators
+
+``--generate`` takes the place of the preset files: the preset a generator of the library makes (core.library, see
+docs/library.md; ``--param`` sets its parameters, the others keep their defaults; the name is the generator's unless
+``--name`` gives one), baked exactly as that preset's file would be. ``--list-generators`` prints every generator with
+its parameters (unit, default, range) to stdout. ``--write-preset PATH`` writes the generated preset, keys and all,
+for further editing (alone it needs no ``--out-dir`` and bakes nothing).
 
 ``--from-blend`` makes one more preset from the keys of object NAME's action in FILE.blend (its location, rotation
 and scale keys, see canned_animations.blender.from_action; the file is only read): ``--write-preset`` writes it as a
@@ -34,6 +43,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import importlib.util
+import json
 import os
 import re
 import sys
@@ -48,6 +58,7 @@ from pathlib import Path
 import bootstrap  # noqa: F401, I001  (first: `import canned_animations` finds addon/, also under the blender binary)
 
 from canned_animations.core import animation as core_animation
+from canned_animations.core import library as core_library
 from canned_animations.core import motion as core_motion
 from canned_animations.formats.samples_csv import write_csv
 
@@ -288,6 +299,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("presets", nargs="*", type=Path, metavar="PRESET.json")
     add_arguments(parser, out_dir_required=False)  # --write-preset alone writes no outputs
     add_from_blend_arguments(parser)
+    add_generate_arguments(parser)
     add_apply_arguments(parser)
     return parser
 
@@ -368,7 +380,9 @@ def load_presets(paths: Sequence[Path]) -> list[Job]:
 def add_from_blend_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--from-blend", type=Path, metavar="FILE.blend", help="a preset from an object's action")
     parser.add_argument("--objects", nargs="+", metavar="NAME", help="the object of --from-blend (exactly one)")
-    parser.add_argument("--write-preset", type=Path, metavar="PATH", help="write the --from-blend preset there")
+    parser.add_argument(
+        "--write-preset", type=Path, metavar="PATH", help="write the --from-blend or --generate preset there"
+    )
 
 
 #: Objects a refusal lists at most.
@@ -383,12 +397,17 @@ def check_sources(args) -> None:
     if args.from_blend is not None and len(args.objects or ()) != 1:
         given = ", ".join(args.objects or ()) or "none"
         raise BadInput(f"{args.from_blend}: --from-blend: give exactly one object with --objects NAME (got: {given})")
-    if args.write_preset is not None and args.from_blend is None:
-        raise BadInput(f"{args.write_preset}: --write-preset: writes the preset --from-blend makes; give --from-blend")
-    if not args.presets and args.from_blend is None:
-        raise BadInput("give PRESET.json files, or --from-blend FILE.blend --objects NAME (see --help)")
+    check_generate(args)
+    if args.write_preset is not None and args.from_blend is None and args.generate is None:
+        raise BadInput(
+            f"{args.write_preset}: --write-preset: writes the preset --from-blend or --generate makes; give one"
+        )
+    if not args.presets and args.from_blend is None and args.generate is None:
+        raise BadInput(
+            "give PRESET.json files, --generate GENERATOR, or --from-blend FILE.blend --objects NAME (see --help)"
+        )
     if args.out_dir is None and args.write_preset is None:
-        raise BadInput("--out-dir: required (or --write-preset PATH to write only the --from-blend preset)")
+        raise BadInput("--out-dir: required (or --write-preset PATH to write only the made preset)")
     if args.write_preset is not None:
         _check_target(args.write_preset, "--write-preset", force=args.force)
 
@@ -458,22 +477,97 @@ def load_jobs(args) -> list[Job]:
                 f"{clash.source}; their files would clash"
             )
         jobs.append(job)
+    if args.generate is not None:  # in place of the preset files (check_generate)
+        jobs.append(load_generated(args.generate, args.param, name=args.name))
     return jobs
 
 
 def write_preset(jobs: list[Job], args) -> None:
     """After plan(): refuse any output at the --from-blend file's path (it is only ever read), then write
-    --write-preset: the --from-blend preset (the last job) as a preset file, atomically."""
-    if args.from_blend is None:
-        return
-    source = args.from_blend.resolve()
-    outputs = [p for job in jobs for p in job.paths()] + ([args.write_preset] if args.write_preset else [])
-    if any(p.resolve() == source for p in outputs):
-        raise BadInput(f"{args.from_blend}: --from-blend: an output has this name; the file is only ever read")
+    --write-preset: the --from-blend or --generate preset (the last job) as a preset file, atomically."""
+    if args.from_blend is not None:
+        source = args.from_blend.resolve()
+        outputs = [p for job in jobs for p in job.paths()] + ([args.write_preset] if args.write_preset else [])
+        if any(p.resolve() == source for p in outputs):
+            raise BadInput(f"{args.from_blend}: --from-blend: an output has this name; the file is only ever read")
     if args.write_preset is None:
         return
     core_animation.dump(jobs[-1].animation, args.write_preset, overwrite=args.force)
-    log(f"{PROG}: wrote {args.write_preset} ({len(jobs[-1].animation.keys)} keys from {args.from_blend})")
+    log(f"{PROG}: wrote {args.write_preset} ({len(jobs[-1].animation.keys)} keys from {jobs[-1].source})")
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# --generate: a preset from a generator of the library (core.library)
+
+
+def add_generate_arguments(parser: argparse.ArgumentParser) -> None:
+    group = parser.add_argument_group("generate a preset (core.library, see docs/library.md)")
+    group.add_argument("--generate", metavar="GENERATOR", help="bake this generator's preset (not preset files)")
+    group.add_argument(
+        "--param", action="append", default=[], metavar="NAME=VALUE", help="a parameter of --generate (repeatable)"
+    )
+    group.add_argument("--name", help="the generated preset's name (default: the generator's)")
+    group.add_argument("--list-generators", action="store_true", help="print the generators and their parameters")
+
+
+def check_generate(args) -> None:
+    """--generate stands in for the preset files; --param and --name go with it."""
+    if args.generate is None:
+        given = [flag for flag, value in (("--param", args.param), ("--name", args.name)) if value]
+        if given:
+            raise BadInput(f"{' / '.join(given)}: only with --generate GENERATOR (see --list-generators)")
+        return
+    if args.presets:
+        raise BadInput(f"{args.presets[0]}: --generate takes the place of PRESET.json files: give one or the other")
+    if args.from_blend is not None:
+        raise BadInput("--generate and --from-blend: one at a time (each makes the one preset of --write-preset)")
+
+
+def parse_params(items: Sequence[str], source: str) -> dict:
+    """``NAME=VALUE`` pairs as a params dict; the values as JSON reads them (2, 2.5, true), else as text (which the
+    generator refuses, naming the type it wants)."""
+    params: dict = {}
+    for item in items:
+        name, equals, text = item.partition("=")
+        name = name.strip()
+        if not equals or not name:
+            raise BadInput(f"{source}: --param: {item!r} must be NAME=VALUE (see --list-generators)")
+        if name in params:
+            raise BadInput(f"{source}: params.{name}: given twice")
+        try:
+            params[name] = json.loads(text)
+        except ValueError:
+            params[name] = text
+    return params
+
+
+def load_generated(generator_name: str, items: Sequence[str], *, name: str | None) -> Job:
+    """The job of ``--generate GENERATOR --param NAME=VALUE ...``: its preset, checked as a preset file's would be."""
+    source = f"--generate {generator_name}"
+    try:
+        generator = core_library.get(generator_name)
+    except ValueError as exc:
+        raise BadInput(f"--generate: {exc}") from None
+    try:
+        animation = generator.animation(parse_params(items, source), name=name, source=source)
+    except core_animation.PresetError as exc:
+        raise BadInput(str(exc)) from None
+    return _sampled_job(Path(source), animation)
+
+
+def generator_listing() -> str:
+    """Every generator, its description and one line per parameter: name, unit, default, range, what it does."""
+    lines = []
+    for generator in core_library.GENERATORS.values():
+        lines += [f"{generator.name}: {generator.description}"]
+        for p in generator.params:
+            default = json.dumps(p.default)
+            lines.append(
+                f"  {p.name:<14} {p.kind.__name__:<5} {p.unit or '-':<5} {default:<8} {p.range_text():<16} "
+                f"{p.description}"
+            )
+        lines.append("")
+    return "\n".join(lines).rstrip("\n")
 
 
 def plan(jobs: list[Job], out_dir: Path, formats: Sequence[str], *, force: bool, extra: Sequence[Path] = ()) -> None:
@@ -763,6 +857,9 @@ def run_apply(jobs: list[Job], args) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     def body():
         args = build_parser().parse_args(script_argv(argv))
+        if args.list_generators:  # needs no preset and writes nothing
+            print(generator_listing(), flush=True)
+            return f"{len(core_library.GENERATORS)} generators listed"
         jobs = load_jobs(args)
         if apply_requested(args):  # --apply-to: onto a file's objects instead of an avatar
             return run_apply(jobs, args)
