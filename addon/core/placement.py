@@ -307,4 +307,6 @@ def axis_angle_quaternions(axis_angle) -> np.ndarray:
     axis_angle = np.asarray(axis_angle, dtype=float)
     half = 0.5 * axis_angle[..., 0]
     axis = _unit_or(axis_angle[..., 1:], np.zeros(3))
-    return np.concatenate([np.cos(half)[..., None], np.sin(half)[..., None] * axis], axis=-1)
+    q = np.concatenate([np.cos(half)[..., None], np.sin(half)[..., None] * axis], axis=-1)
+    no_axis = ~np.any(axis != 0, axis=-1, keepdims=True)
+    return np.where(no_axis, np.array([1.0, 0.0, 0.0, 0.0]), q)
