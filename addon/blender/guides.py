@@ -168,6 +168,8 @@ def remove_guides(scene: bpy.types.Scene) -> int:
 def _remove_objects(objects: list[bpy.types.Object]) -> None:
     """Remove guide objects and the curve / mesh / material data only they used; in one batch (removing objects one
     by one re-scans the file's data each time: 0.19 s for 1,000 markers against 0.01 s)."""
+    if not objects:
+        return  # a batch removal of nothing still makes Blender re-sync every collection and object
     data = {obj.data for obj in objects if obj.data is not None}
     materials = {slot.material for obj in objects for slot in obj.material_slots if slot.material is not None}
     bpy.data.batch_remove(objects)
@@ -281,12 +283,18 @@ def show_guides(
     _remove_objects([*old.values(), *strays])  # the guides no longer wanted (a step or a toggle gone)
     result.markers = key_markers(animation, collection, radii=radii, markers=old_markers, avatar=obj)
     space = _parent_space(obj)
+    space = space if space is not None else Matrix.Identity(4)
+    # Each written only when it changes: hide_select re-syncs the view layer's bases, a transform re-evaluates.
     for guide in result.objects:
-        guide[GUIDE_PROPERTY] = animation.name
-        if MARKER_PROPERTY not in guide:
+        if guide.get(GUIDE_PROPERTY) != animation.name:
+            guide[GUIDE_PROPERTY] = animation.name
+        if MARKER_PROPERTY in guide:
+            continue
+        if not guide.hide_select:
             guide.hide_select = True  # a click in the viewport picks the avatar or a key marker, not a line
-            # The lines' points are in the avatar's parent space: their object transform is that space.
-            guide.matrix_world = space if space is not None else Matrix.Identity(4)
+        # The lines' points are in the avatar's parent space: their object transform is that space.
+        if guide.matrix_world != space:
+            guide.matrix_world = space
     return result
 
 
@@ -304,7 +312,8 @@ def _collection_for(scene: bpy.types.Scene, name: str) -> tuple[bpy.types.Collec
         collection.hide_render = True
         scene.collection.children.link(collection)
         return collection, {}, [], []
-    collection.hide_select = False  # guides drawn before the markers could be picked: only the lines are unselectable
+    if collection.hide_select:  # guides drawn before the markers could be picked: now only the lines are unselectable
+        collection.hide_select = False
     roles, markers, strays = {}, [], []
     for guide in collection.all_objects:
         role = guide.get(ROLE_PROPERTY)
@@ -628,11 +637,16 @@ def key_markers(
     else:
         _rename(markers, names)
     labelled = set(labelled_keys([k.location for k in animation.keys]))
+    sizes = np.float32(radii).tolist()  # as delta_scale holds them, so an unchanged size compares equal
     for index, (marker, key) in enumerate(zip(markers, animation.keys, strict=True)):
-        marker[MARKER_PROPERTY] = index
+        # Each written only when it changes: a write makes the depsgraph evaluate the marker again.
+        if marker.get(MARKER_PROPERTY) != index:
+            marker[MARKER_PROPERTY] = index
         # The number and time, drawn beside the marker (viewport only, never rendered), for a readable subset.
-        marker.show_name = index in labelled
-        marker.delta_scale = (float(radii[index]),) * 3
+        if marker.show_name != (index in labelled):
+            marker.show_name = index in labelled
+        if tuple(marker.delta_scale) != (sizes[index],) * 3:
+            marker.delta_scale = (sizes[index],) * 3
         _follow_parent(marker, avatar)
         place_marker(marker, key, animation)
     return markers
@@ -672,10 +686,12 @@ def _follow_parent(marker: bpy.types.Object, avatar: bpy.types.Object | None) ->
         if marker.matrix_parent_inverse != Matrix.Identity(4):
             marker.matrix_parent_inverse = Matrix.Identity(4)
         return
-    marker.parent_type = avatar.parent_type
-    if avatar.parent_type == "BONE":
+    if marker.parent_type != avatar.parent_type:
+        marker.parent_type = avatar.parent_type
+    if avatar.parent_type == "BONE" and marker.parent_bone != avatar.parent_bone:
         marker.parent_bone = avatar.parent_bone
-    marker.matrix_parent_inverse = avatar.matrix_parent_inverse
+    if marker.matrix_parent_inverse != avatar.matrix_parent_inverse:
+        marker.matrix_parent_inverse = avatar.matrix_parent_inverse
 
 
 def marker_rotation(key: core_animation.Key, animation: core_animation.Animation) -> tuple[str, tuple[float, ...]]:
