@@ -9,10 +9,12 @@ from __future__ import annotations
 
 import bpy
 
-from . import live, operators, panel, presets_ui, properties
+from . import apply_ui, library, live, operators, panel, presets_ui, properties
 
 # Property groups first (the settings hold a collection of keys), the panels last (they draw the rest).
 classes = properties.CLASSES + presets_ui.CLASSES + operators.CLASSES + panel.CLASSES
+# Sub-panels of their own modules (each registers its settings on Scene in its property group's register()).
+classes += library.CLASSES + apply_ui.CLASSES
 
 _register_classes, _unregister_classes = bpy.utils.register_classes_factory(classes)
 
