@@ -314,24 +314,40 @@ class _Ball:
     def key(self, t: float, z: float, scale, what: str, **controls) -> dict:
         return _ball_key(t, z, self.drift, scale, self.radius, what, **controls)
 
-    def stretch_key(self, t, t_apex, apex_z, sz, rate, between) -> dict | None:
+    def stretch_key(self, t, t_apex, apex_z, sz, rate, before, after) -> dict | None:
         """The stretch key at (rounded) time ``t`` on the parabola with apex ``(t_apex, apex_z)`` with its velocity,
-        or None where it does not fit: a rigid ball, closer than the key spacing to a neighbour (``between``: their
-        times), or its stretched bottom under the ground."""
+        or None where it does not fit: a rigid ball, closer than the key spacing to a neighbour, or its stretched
+        bottom under the ground anywhere between the neighbours (``before`` / ``after``: their time, ``sz`` and rate
+        of ``sz``)."""
         t = _r(t)
         z, vz = apex_z - self.g * (t - t_apex) ** 2 / 2, -self.g * (t - t_apex)
-        crowded = min(t - between[0], between[1] - t) < self.spacing
-        if self.rigid or crowded or z - self.radius * sz < -0.5 * 10**-DECIMALS:
+        if self.rigid or min(t - before[0], after[0] - t) < self.spacing:
+            return None
+        here = (t, sz, rate)
+        if not (self.above_ground(before, here, t_apex, apex_z) and self.above_ground(here, after, t_apex, apex_z)):
             return None
         controls = {"velocity": [self.drift, 0.0, vz], "scale_velocity": _volume_rate(sz, rate)}
         return self.key(t, z, _volume_scale(sz), "stretch", **controls)
 
+    def above_ground(self, start, end, t_apex: float, apex_z: float) -> bool:
+        """Whether the bottom ``z - radius sz`` stays on or above the ground between two flight keys ``(time, sz,
+        rate of sz)``: z the parabola, sz the cubic Hermite the scale curve draws between them (at 65 points)."""
+        (t0, s0, r0), (t1, s1, r1) = start, end
+        u = np.linspace(0.0, 1.0, 65)
+        h = t1 - t0
+        sz = (2 * u**3 - 3 * u**2 + 1) * s0 + (u**3 - 2 * u**2 + u) * h * r0 + (3 * u**2 - 2 * u**3) * s1
+        sz += (u**3 - u**2) * h * r1
+        z = apex_z - self.g * (t0 + u * h - t_apex) ** 2 / 2
+        return bool(np.min(z - self.radius * sz) >= -0.5 * 10**-DECIMALS)
+
     def rising_key(self, k: int, t_apex: float) -> dict | None:
-        """Flight k's stretch key on the way up (``t_apex``: its apex key's rounded time)."""
+        """Flight k's stretch key on the way up (``t_apex``: its apex key's rounded time); the lift-off before it
+        leaves along the chord to it."""
         fall = math.sqrt(2 * self.height * self.e ** (2 * k) / self.g)
         lead, sz = self.stretched(k)
         apex_z = self.radius + self.height * self.e ** (2 * k)
-        return self.stretch_key(t_apex - fall + lead, t_apex, apex_z, sz, -self.law, (t_apex - fall, t_apex))
+        lift, apex = (t_apex - fall, 1.0, (sz - 1) / lead), (t_apex, 1.0, 0.0)
+        return self.stretch_key(t_apex - fall + lead, t_apex, apex_z, sz, -self.law, lift, apex)
 
     def keys(self, bounces: int) -> list[dict]:
         keys, t_apex, rising = [], 0.0, None
@@ -355,10 +371,12 @@ class _Ball:
         lead = self.stretched(k)[0]
         offset = fall - lead if k else max(round((fall - lead) * 50) / 50, 0.02)
         sz = 1 + self.stretch * self.g * offset / self.v0
-        stretch = self.stretch_key(t_apex + offset, t_apex, apex_z, sz, self.law, (t_apex, t_apex + fall))
+        chord = (1 - sz) / (fall - offset) if fall > offset else 0.0  # (a crowded key is refused anyway)
+        touch = (t_apex + fall, 1.0, chord)
+        stretch = self.stretch_key(t_apex + offset, t_apex, apex_z, sz, self.law, (t_apex, 1.0, 0.0), touch)
         if stretch is None:
             return [apex], t_apex + fall, [0.0, 0.0, 0.0]
-        return [apex, stretch], t_apex + fall, _volume_rate(1.0, (1 - sz) / (fall - offset))
+        return [apex, stretch], t_apex + fall, _volume_rate(1.0, chord)
 
     def contact_keys(self, k: int, touch: float, arrive, *, last: bool) -> tuple[list[dict], float, dict | None]:
         """Contact k's keys, the next apex's time and the next flight's rising stretch key (None: none)."""
@@ -432,7 +450,7 @@ def _volume_rate(sz: float, rate: float) -> list[float]:
 
 def _ball_key(time: float, z: float, drift: float, scale, radius: float, what: str, **controls) -> dict:
     """A ball key at ``time``; refuses a key whose bottom (``z - radius·sz``) would be below the ground."""
-    bottom = z - radius * scale[2]
+    bottom = z - radius * _r(scale[2])  # as the file has them
     if bottom < -0.5 * 10**-DECIMALS:
         raise ValueError(
             f"the {what} key at t = {time:.3f} s puts the ball's bottom {-bottom:.3g} m under the ground; "

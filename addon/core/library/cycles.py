@@ -16,6 +16,9 @@ from ._common import FPS, _key, _path_frame, _preset, _volume_rate, _volume_scal
 from .base import Generator, Param
 
 KEYS_PER_CYCLE = 8
+#: The orbit's keys per round: Hermite pieces with the exact tangent keep the circle within 6e-5 of the radius
+#: (8 keys: 1e-3).
+ORBIT_KEYS = 16
 
 
 def _period(seconds: float) -> float:
@@ -134,7 +137,7 @@ PULSE = Generator(
 
 def _orbit(*, radius, period, height, incline, clockwise, face_path, size) -> dict:
     period = _period(period)
-    times = cycle_times(period, KEYS_PER_CYCLE)
+    times = cycle_times(period, ORBIT_KEYS)
     sign = -1.0 if clockwise else 1.0
     angle = sign * 2 * math.pi * times / period
     speed = sign * radius * 2 * math.pi / period
@@ -149,7 +152,7 @@ def _orbit(*, radius, period, height, incline, clockwise, face_path, size) -> di
     facing = "faces along its path (follow_path)" if face_path else "keeps its orientation"
     description = (
         f"A cube orbiting a circle of radius {radius:g} m at {height:g} m, inclined {incline:g}°, once every "
-        f"{period:g} s at a constant {abs(speed):.3g} m/s ({KEYS_PER_CYCLE} keys with the exact tangent velocity); it "
+        f"{period:g} s at a constant {abs(speed):.3g} m/s ({ORBIT_KEYS} keys with the exact tangent velocity); it "
         f"{facing}. Loops seamlessly."
     )
     return _preset("orbit", description, keys, shape="cube", size=size, loop=True, **frame)

@@ -8,14 +8,16 @@ import math
 import numpy as np
 
 from .. import examples
-from ._common import _key, _preset, size_param
+from ._common import SPACING, _key, _preset, size_param
 from .ballistic import GRAVITY
 from .base import Generator, Param
 
 #: The wobble ends where its envelope has fallen to this share of the first swing's.
 SETTLED = 0.01
-#: Keys per half swing (a multiple of 2: a key at each extreme's neighbourhood and at each zero crossing).
-KEYS_PER_HALF_SWING = 4
+#: Keys per half swing (a key at every zero crossing), and at least MIN_KEYS in all (a heavily damped wobble is one
+#: half swing, a quick rise and a slow return): squad through them stays within 1.4 % of the amplitude (measured).
+KEYS_PER_HALF_SWING = 6
+MIN_KEYS = 24
 
 
 def wobble_angle(t, *, angle, frequency, damping) -> tuple[np.ndarray, np.ndarray]:
@@ -37,7 +39,10 @@ def wobble_duration(*, frequency, damping) -> float:
 
 def _wobble(*, angle, frequency, damping, pivot, height, size) -> dict:
     duration = wobble_duration(frequency=frequency, damping=damping)
-    count = KEYS_PER_HALF_SWING * round(duration * 2 * frequency * math.sqrt(1 - damping**2))
+    half_swings = round(duration * 2 * frequency * math.sqrt(1 - damping**2))
+    per_half = max(KEYS_PER_HALF_SWING, math.ceil(MIN_KEYS / half_swings))
+    per_half = max(1, min(per_half, math.floor(duration / half_swings / SPACING)))  # keys stay SPACING apart
+    count = half_swings * per_half
     times = np.linspace(0.0, duration, count + 1)
     theta, rate = wobble_angle(times, angle=angle, frequency=frequency, damping=damping)
     theta[-1] = rate[-1] = 0.0  # at rest upright (the residual swing there is under SETTLED of the first)
@@ -52,7 +57,7 @@ def _wobble(*, angle, frequency, damping, pivot, height, size) -> dict:
     about = "its centre" if pivot == 0 else f"a pivot {pivot:g} m below its centre"
     description = (
         f"A cube wobbling about y round {about} after a knock: a damped oscillation θ = A e^(-ζ ω0 t) sin(ωd t) with "
-        f"A = {angle:g}°, {frequency:g} Hz and damping ratio {damping:g}, {KEYS_PER_HALF_SWING} keys per half swing "
+        f"A = {angle:g}°, {frequency:g} Hz and damping ratio {damping:g}, {count // half_swings} keys per half swing "
         f"(squad; the centre's keys carry its exact velocity). It comes to rest upright after {duration:.3g} s, where "
         f"the swing has died down to {SETTLED:.0%}."
     )
