@@ -195,7 +195,61 @@ def _run_checks():
         bpy.ops.canim.bake("EXEC_DEFAULT", True)
         check("a re-bake redraws the guides, never stacks them", state() == drawn, objects=len(drawn["objects"]))
         undo_check("remove guides", lambda: bpy.ops.canim.remove_guides("EXEC_DEFAULT", True))
+        check_library_and_apply()
         select_tab(area)
+
+
+def check_library_and_apply():
+    """The Library's Generate and Apply to Selected (blender.apply) in the real window: each undone by one undo,
+    which takes back the keys, the applied actions, and the objects' own action (an empty keyed by hand and a curve
+    object, made here). Then the Library's Live: a parameter change re-bakes the avatar's action."""
+    scene = bpy.context.scene
+    scene.canim_library.generator = "hover"
+    undo_check("library generate", lambda: bpy.ops.canim.library_generate("EXEC_DEFAULT", True))
+    keys = len(bpy.context.scene.canim.keys)
+    check("library generate filled the keys", keys > 2, keys=keys, animation=bpy.context.scene.canim.name)
+    scene = bpy.context.scene
+    empty = bpy.data.objects.new("ui_check_empty", None)
+    scene.collection.objects.link(empty)
+    empty.keyframe_insert("location", frame=1)
+    curve = bpy.data.objects.new("ui_check_curve", bpy.data.curves.new("ui_check_curve", "CURVE"))
+    scene.collection.objects.link(curve)
+    for obj in bpy.context.view_layer.objects:
+        obj.select_set(obj in (empty, curve))
+    own = empty.animation_data.action.name
+    scene.canim_apply.stagger = 0.25
+    bpy.ops.ed.undo_push(message="ui_check: objects to apply to")
+
+    def playing():
+        return {
+            n: getattr(bpy.data.objects[n].animation_data, "action", None) for n in ("ui_check_empty", "ui_check_curve")
+        }
+
+    undo_check("apply to selected", lambda: bpy.ops.canim.apply_selected("EXEC_DEFAULT", True))
+    applied = {n: a.name if a else None for n, a in playing().items()}
+    check(
+        "apply made one action per object, the own action kept",
+        all(name and name.startswith(f"{bpy.context.scene.canim.name}.") for name in applied.values())
+        and own in bpy.data.actions,
+        applied=applied,
+        own=own,
+    )
+    bpy.ops.ed.undo()
+    back = {n: a.name if a else None for n, a in playing().items()}
+    check(
+        "undo gives the objects their own action back",
+        back == {"ui_check_empty": own, "ui_check_curve": None},
+        back=back,
+    )
+    bpy.ops.ed.redo()
+    library = bpy.context.scene.canim_library
+    avatar = bpy.context.scene.canim.avatar
+    if avatar is not None:
+        bpy.ops.canim.bake("EXEC_DEFAULT", True)
+        library.live = True
+        library.hover__amplitude = 0.6
+        check("library live re-baked", library.report.startswith("Live: hover re-baked"), report=library.report)
+        library.live = False
 
 
 _waited = [0]
