@@ -52,6 +52,8 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_rotations.py
 	$(PY) benchmarks/bench_bake.py
 	$(PY) benchmarks/bench_export.py
+	$(PY) benchmarks/bench_apply.py
+	$(PY) benchmarks/bench_library_live.py
 
 # dist/canned_animations-<version>.zip, built and validated by Blender's own extension tool.
 extension: $(STAMP)
