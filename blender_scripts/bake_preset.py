@@ -379,7 +379,12 @@ def load_presets(paths: Sequence[Path]) -> list[Job]:
 
 def add_from_blend_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--from-blend", type=Path, metavar="FILE.blend", help="a preset from an object's action")
-    parser.add_argument("--objects", nargs="+", metavar="NAME", help="the object of --from-blend (exactly one)")
+    parser.add_argument(
+        "--objects",
+        nargs="+",
+        metavar="NAME",
+        help="the object of --from-blend (exactly one) or the objects of --apply-to",
+    )
     parser.add_argument(
         "--write-preset", type=Path, metavar="PATH", help="write the --from-blend or --generate preset there"
     )

@@ -155,6 +155,21 @@ def test_refusals_write_nothing(scene_file, tmp_path, args, message):
     assert not out.exists() or not any(out.iterdir())
 
 
+def test_a_generated_animation_applies(scene_file, tmp_path):
+    """--generate makes the animation (core.library) that --apply-to puts on the objects."""
+    proc = run(
+        "--generate", "hover", "--param", "amplitude=0.4", "--apply-to", scene_file, "--objects", "Cube",
+        "--formats", "blend", "--out-dir", tmp_path,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    bpy.ops.wm.open_mainfile(filepath=str(tmp_path / "hover.blend"))
+    cube = bpy.data.objects["Cube"]
+    assert cube.animation_data.action.name == "hover.cube.interpolating"
+    heights = [k.co[1] for fc in compat.action_fcurves(cube.animation_data.action, cube) for k in fc.keyframe_points
+               if fc.data_path == "location" and fc.array_index == 2]  # fmt: skip
+    assert max(heights) - min(heights) == pytest.approx(0.8, abs=0.02)  # the bob: twice the amplitude
+
+
 def test_refuses_to_write_over_its_input(scene_file, tmp_path):
     source = tmp_path / "tumbling_cube.blend"
     source.write_bytes(scene_file.read_bytes())
