@@ -127,7 +127,7 @@ class _Names:
 
     def action(self, obj: bpy.types.Object, variant: str) -> tuple[bpy.types.Action, bool]:
         """The action and whether it is an earlier apply's (rewritten in place)."""
-        action = self._playing(obj, variant) or self.owned.get((obj.name, variant))
+        action = self._playing(obj, variant) or self._unused(self.owned.get((obj.name, variant)))
         if action is not None and action.name not in self.taken:
             self.taken.add(action.name)
             return action, True
@@ -138,6 +138,12 @@ class _Names:
             number += 1
         self.taken.add(name)
         return compat.new_action(name), False
+
+    @staticmethod
+    def _unused(action):
+        """An earlier apply's action no object plays or holds any more (another animation replaced it); one still in
+        use belongs to another object (one that was renamed away from this name)."""
+        return action if action is not None and action.users - int(action.use_fake_user) == 0 else None
 
     def _playing(self, obj, variant):
         """The object's own applied action of this animation and variant (found even after the object's rename)."""

@@ -384,6 +384,22 @@ def test_action_names_and_collisions(make):
     assert {n: a["interpolating"].name for n, a in apply.apply_motion(motion, objects).actions.items()} == names
 
 
+def test_reapply_after_another_animation_and_a_rename(make):
+    """An object's actions of an animation are found again after another animation replaced them (by the name they
+    were applied to); a renamed object keeps its own, and the newcomer under its old name gets new ones."""
+    turn = core_motion.compile(animation(TURN))
+    other = core_motion.compile(spin(2, 90.0, 1, name="other"))
+    obj = make("Crate")
+    first = apply.apply_motion(turn, [obj]).actions["Crate"]["interpolating"]
+    apply.apply_motion(other, [obj])
+    assert apply.apply_motion(turn, [obj]).actions["Crate"]["interpolating"] == first
+    obj.name = "Renamed"
+    newcomer = make("Crate")
+    again = apply.apply_motion(turn, [obj, newcomer]).actions
+    assert again["Renamed"]["interpolating"] == first
+    assert again["Crate"]["interpolating"].name == "turn.crate_2.interpolating"
+
+
 def test_long_names_fit(make):
     long_name = "a" * core_animation.NAME_MAX
     data = dict(TURN, name=long_name)
