@@ -1,7 +1,13 @@
 """`make demo`: bake every shipped preset into --out-dir with every format (USD too, where this Blender writes it),
-plots and previews, the asset library `canned_animations.blend`, and a short report of what the math did.
+plots and previews, the asset library `canned_animations.blend`, one preview per generator of the library in
+OUT/library/NAME.preview.png, and a short report of what the math did.
 
     python blender_scripts/demo.py --out-dir out [--no-pictures]
+    python blender_scripts/demo.py --library-figures docs/figures/library     # only the generators' previews
+
+The generators' previews (docs/library.md's gallery) are contact sheets of each generator at its defaults, baked as
+``bake_preset.py --generate NAME`` bakes it and rendered as its ``--preview`` renders (Workbench, 480x270); one
+that stays in place (a spin, a pulse) as a strip of its poses side by side.
 
 It replaces its own previous output (the demo folder is disposable) and ends by listing what it wrote. Blender's own
 chatter (exporter and render logs, software-GL warnings) goes to OUT/bake.log; the progress lines stay on the
@@ -14,6 +20,7 @@ import argparse
 import importlib.util
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import bake_all
@@ -25,6 +32,9 @@ from canned_animations.core import motion
 from canned_animations.core.fileio import write_text_atomic
 
 HERE = Path(__file__).resolve().parent
+#: The generators' previews: small, so that the gallery costs make demo little.
+LIBRARY_PREVIEW_SIZE = (480, 270)
+LIBRARY_PREVIEW_FRAMES = 8
 
 
 def report(out_dir: Path) -> Path:
@@ -77,11 +87,52 @@ def usd_formats() -> list[str]:
     return ["usd"]
 
 
+def render_library_figures(folder: Path) -> list[Path]:
+    """One contact sheet per generator at its defaults, NAME.preview.png in ``folder`` (replaced)."""
+    from canned_animations.blender import preview
+    from canned_animations.core import library
+
+    jobs = [bp.load_generated(name, [], name=None) for name in library.GENERATORS]  # every check before Blender
+    folder.mkdir(parents=True, exist_ok=True)
+    bp.start_blender()
+    written = []
+    for job in jobs:
+        bp.fresh_file()
+        baked = bp.bake_job(job, key_mode="sampled", avatar=None)
+        path = folder / f"{job.name}.preview.png"
+        scene = baked.object.users_scene[0]
+        layout = "strip" if preview.stays_in_place(scene, baked.object) else "path"  # a spin: its poses side by side
+        sheet = {"frames": LIBRARY_PREVIEW_FRAMES, "resolution": LIBRARY_PREVIEW_SIZE, "layout": layout}
+        preview.render_contact_sheet(scene, baked.object, path, overwrite=True, **sheet)
+        written.append(path)
+    return written
+
+
+def library_figures(folder: Path, log) -> int:
+    """Render the generators' previews in a child process (Blender's output to ``log``); its exit code."""
+    command = [sys.executable, str(HERE / "demo.py"), "--library-figures", str(folder)]
+    with subprocess.Popen(command, stdout=log, stderr=subprocess.PIPE, text=True) as proc:
+        for line in proc.stderr:
+            (log if line.startswith("EGL Error") else sys.stderr).write(line)
+    return proc.returncode
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="demo.py", description=__doc__.splitlines()[0])
     parser.add_argument("--out-dir", type=Path, default=Path("out"))
     parser.add_argument("--no-pictures", action="store_true", help="skip plots and preview renders (faster)")
+    parser.add_argument(
+        "--library-figures", type=Path, metavar="DIR", help="only render the generators' previews into DIR"
+    )
     args = parser.parse_args(argv)
+    if args.library_figures is not None:
+        t = time.perf_counter()
+        written = render_library_figures(args.library_figures)
+        print(
+            f"demo: {len(written)} generator previews in {args.library_figures} ({time.perf_counter() - t:.1f} s)",
+            file=sys.stderr,
+        )
+        return 0
     args.out_dir.mkdir(parents=True, exist_ok=True)
     flags = [] if args.no_pictures else picture_flags()
     formats = ",".join((*bp.DEFAULT_FORMATS, *usd_formats()))
@@ -94,14 +145,19 @@ def main(argv=None) -> int:
             for line in proc.stderr:
                 (log if line.startswith("EGL Error") else sys.stderr).write(line)
         code = proc.returncode
+        if code == 0 and "--preview" in flags:  # the pictures are wanted and can be made
+            code = library_figures(args.out_dir / "library", log)
     if code != 0:
-        print(f"demo: bake_all.py failed (exit {code}); Blender's output is in {log_path}", file=sys.stderr)
+        print(f"demo: a bake failed (exit {code}); Blender's output is in {log_path}", file=sys.stderr)
         return code
     report_path = report(args.out_dir)
     print(f"demo: wrote {args.out_dir}/ :")
     for path in sorted(args.out_dir.iterdir()):
         if path.is_file() and not path.name.startswith("."):
             print(f"  {path.name:48s} {path.stat().st_size / 1024:9.1f} KiB")
+    previews = sorted((args.out_dir / "library").glob("*.preview.png"))
+    if previews:
+        print(f"  library/{'*.preview.png':40s} {len(previews)} generator previews")
     print(f"demo: report: {report_path}; Blender's log: {log_path}")
     return 0
 

@@ -2,6 +2,8 @@
 
 - :func:`render_contact_sheet` → ``NAME.preview.png``: one render in which copies of the avatar ("ghosts") stand at
   evenly spaced frames, fading in from the first to the last, with the avatar's path drawn in.
+  With ``layout="strip"`` (a motion that stays in place: a spin, a pulse, a wobble) the ghosts stand side by side
+  instead, each in its own pose, read like text (left to right, then the next row).
 - :func:`render_gif` → ``NAME.gif``: the avatar every ``step`` frames over the scene's frame range (path drawn in),
   rendered with Workbench and assembled with PIL into a GIF that loops at the animation's speed. When the last frame
   repeats the first pose (a loop's seam) it is left out: the GIF starts over there, and would show that pose twice.
@@ -48,6 +50,11 @@ TEMP_COLLECTION = "CANIM_preview"
 #: A ghost is left out when its centre is closer than this share of the avatar's radius to an earlier ghost's.
 GHOST_SPACING = 0.3
 PATH_COLOUR = "interpolating"
+#: Contact sheet layouts: ghosts where the avatar is ("path"), or side by side in time ("strip").
+LAYOUTS = ("path", "strip")
+#: In a strip the ghosts stand this many of the avatar's largest diameters apart, seen from the front, a little above.
+STRIP_SPACING = 1.3
+STRIP_VIEW = (0.0, -1.0, 0.3)
 #: The last frame is a loop's seam when its world matrix differs from the first frame's by less than this (float32
 #: keys of the same pose; any real motion differs by far more).
 SEAM_TOL = 1e-5
@@ -65,12 +72,20 @@ def render_contact_sheet(
     frames: int = 8,
     resolution: tuple[int, int] = DEFAULT_SHEET_RESOLUTION,
     overwrite: bool = False,
+    layout: str = "path",
 ) -> Path:
-    """Render the onion-skin contact sheet of ``obj`` over the scene's frame range to ``path`` (PNG)."""
+    """Render the onion-skin contact sheet of ``obj`` over the scene's frame range to ``path`` (PNG); ``layout``
+    ``"strip"`` puts the ghosts side by side (see the module's docstring)."""
     if isinstance(frames, bool) or not isinstance(frames, int) or frames < 1:
         raise ValueError(f"frames must be a positive integer, got {frames!r}")
+    if layout not in LAYOUTS:
+        raise ValueError(f"layout must be one of {', '.join(LAYOUTS)}, got {layout!r}")
     width, height = _resolution(resolution)
     target = Path(path)
+    if layout == "strip":
+        with atomic_output(target, overwrite=overwrite, verify=integrity.check_png) as tmp:
+            _render_strip(scene, obj, tmp, frames, (width, height))
+        return target
     with atomic_output(target, overwrite=overwrite, verify=integrity.check_png) as tmp:
         with _stage(scene, obj, (width, height)) as stage:
             picks = _distinct_poses(scene, obj, np.linspace(scene.frame_start, scene.frame_end, frames))
@@ -80,6 +95,38 @@ def render_contact_sheet(
             obj.hide_render = True  # the ghosts stand in for it (restored by the stage)
             _render_still(scene, tmp)
     return target
+
+
+def stays_in_place(scene: bpy.types.Scene, obj: bpy.types.Object) -> bool:
+    """Whether the avatar's path over the scene's range is shorter than the avatar is wide (a contact sheet would
+    stack its ghosts: a strip shows the motion)."""
+    frame = scene.frame_current
+    try:
+        points = _evaluated_path(scene, obj)
+        return float(np.ptp(points, axis=0).max()) < 2 * _radius(obj)
+    finally:
+        scene.frame_set(frame)
+
+
+def _render_strip(scene: bpy.types.Scene, obj: bpy.types.Object, path: Path, frames: int, resolution) -> None:
+    """The ghosts at ``frames`` evenly spaced frames, each moved by its place in the strip (along x; from 6 ghosts on,
+    in two rows)."""
+    picks = list(dict.fromkeys(int(f) for f in np.round(np.linspace(scene.frame_start, scene.frame_end, frames))))
+    centres, widest = [], 0.0
+    for frame in picks:
+        scene.frame_set(frame)
+        centres.append(np.array(obj.matrix_world.translation))
+        widest = max(widest, 2 * _radius(obj))
+    columns = len(picks) if len(picks) < 6 else math.ceil(len(picks) / 2)  # two rows fill a wide picture better
+    step = STRIP_SPACING * widest
+    shifts = [Vector(((i % columns) * step, 0.0, -(i // columns) * step)) for i in range(len(picks))]
+    points = np.array([c + np.array(s) for c, s in zip(centres, shifts, strict=True)])
+    with _stage(scene, obj, resolution, points=points, direction=STRIP_VIEW) as stage:
+        for frame, shift in zip(picks, shifts, strict=True):
+            ghost = stage.ghost(frame, 1.0)
+            ghost.matrix_world = Matrix.Translation(shift) @ ghost.matrix_world
+        obj.hide_render = True  # the ghosts stand in for it (restored by the stage)
+        _render_still(scene, path)
 
 
 def render_gif(
@@ -182,9 +229,17 @@ class _Stage:
 
 @contextlib.contextmanager
 def _stage(
-    scene: bpy.types.Scene, obj: bpy.types.Object, resolution: tuple[int, int], *, antialias: str = "8"
+    scene: bpy.types.Scene,
+    obj: bpy.types.Object,
+    resolution: tuple[int, int],
+    *,
+    antialias: str = "8",
+    points: np.ndarray | None = None,
+    direction=None,
 ) -> Iterator[_Stage]:
-    """Set up the preview (path, camera, light, Workbench settings) and undo all of it afterwards."""
+    """Set up the preview (path, camera, light, Workbench settings) and undo all of it afterwards; ``points``: what
+    the camera frames instead of the avatar's path, which is then not drawn (a strip), seen from ``direction``
+    (default: :func:`view_direction` of the points)."""
     frame = scene.frame_current
     settings = _render_settings(scene, resolution, antialias)
     saved = [(owner, attr, getattr(owner, attr)) for owner, attr, _ in settings]
@@ -193,11 +248,12 @@ def _stage(
     collection = bpy.data.collections.new(TEMP_COLLECTION)
     scene.collection.children.link(collection)
     try:
-        points = _evaluated_path(scene, obj)
-        guides.poly_curve(
-            f"{TEMP_COLLECTION}.path", [points], PATH_COLOUR, collection, bevel=0.006 * _extent(points, obj)
-        )
-        camera = _camera(collection, points, obj, resolution)
+        if points is None:
+            points = _evaluated_path(scene, obj)
+            guides.poly_curve(
+                f"{TEMP_COLLECTION}.path", [points], PATH_COLOUR, collection, bevel=0.006 * _extent(points, obj)
+            )
+        camera = _camera(collection, points, obj, resolution, direction)
         _sun(collection, camera)
         for owner, attr, value in settings:
             setattr(owner, attr, value)
@@ -295,10 +351,11 @@ def view_direction(points: np.ndarray) -> np.ndarray:
     return direction / np.linalg.norm(direction)
 
 
-def _camera(collection, points: np.ndarray, obj: bpy.types.Object, resolution) -> bpy.types.Object:
-    """An orthographic camera looking along ``-view_direction(points)`` that frames ``points`` plus the avatar."""
+def _camera(collection, points: np.ndarray, obj: bpy.types.Object, resolution, direction=None) -> bpy.types.Object:
+    """An orthographic camera looking along ``-direction`` (default ``view_direction(points)``) that frames
+    ``points`` plus the avatar."""
     centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
-    direction = Vector(view_direction(points)).normalized()
+    direction = Vector(view_direction(points) if direction is None else direction).normalized()
     rotation = (-direction).to_track_quat("-Z", "Y")
     right, up = rotation @ Vector((1, 0, 0)), rotation @ Vector((0, 1, 0))
     offsets = points - centre
