@@ -152,7 +152,7 @@ class VIEW3D_PT_canim_apply(bpy.types.Panel):
         row.scale_y = 1.3
         row.operator("canim.apply_selected", text=f"Apply to {count} Selected", icon="OBJECT_DATA")
         if options.order == "distance" and context.view_layer.objects.active is None:
-            layout.label(text="Distance needs an active object", icon="ERROR")
+            _wrapped_labels(layout, context, "Distance needs an active object", "ERROR")
         if options.report:
             _wrapped_labels(layout, context, options.report, "CHECKMARK")
 
