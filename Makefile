@@ -54,6 +54,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_export.py
 	$(PY) benchmarks/bench_apply.py
 	$(PY) benchmarks/bench_library_live.py
+	$(PY) benchmarks/bench_library.py
 
 # dist/canned_animations-<version>.zip, built and validated by Blender's own extension tool.
 extension: $(STAMP)
@@ -61,6 +62,7 @@ extension: $(STAMP)
 
 presets: $(STAMP)
 	$(PY) blender_scripts/make_presets.py
+	$(PY) blender_scripts/make_library_docs.py
 
 clean:
 	rm -rf out dist build *.egg-info
