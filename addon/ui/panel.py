@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-import textwrap
-
+import blf
 import bpy
 
 from ..blender import bake
@@ -29,21 +28,65 @@ _ROTATION_ICONS = {"EULER": "ORIENTATION_GIMBAL", "QUATERNION": "CON_ROTLIKE", "
 _SEGMENT_ICONS = {"linear": "IPO_LINEAR", "step": "IPO_CONSTANT"}
 _TANGENT_ICONS = {"clamped": "HANDLE_AUTOCLAMPED", "corner": "HANDLE_VECTOR"}
 #: What the curve near the keys (approximating) makes of the per-key fields, said once under them.
-APPROXIMATING_NOTE = "The path near the keys takes only Step from these; the rest shapes the path through the keys"
+APPROXIMATING_NOTE = "The path near the keys reads only Step"
+#: Under the guides: the key markers are the keys' handles in the viewport.
+GRAB_NOTE = "Move, rotate or scale a key's marker (G, R, S) to edit the key; Live re-bakes as you do"
 #: Two frame rates closer than this (frames per second) are the same rate.
 FPS_TOL = 1e-6
 
 
-def _wrapped_labels(layout, context, text: str, icon: str) -> None:
-    """``text`` as labels wrapped to the sidebar's width (labels do not wrap), ``icon`` on the first line.
+#: Blender's label text size in points at UI scale 1 (UI_DEFAULT_TEXT_POINTS): the size the sidebar's labels are drawn
+#: at, and measured at to wrap them.
+TEXT_POINTS = 11
+#: What a label line in the sidebar loses of the region's width, in pixels at UI scale 1: the tab strip (20), the
+#: panel's margins (2 x 8), a box's (2 x 5), the icon column (20) and the text's padding (2 x 8), with 2 to spare.
+LABEL_MARGIN = 84
 
-    About 7 pixels a character, less the icon column, the panel's margins and the tab strip (a line that does not fit
-    is cut with an ellipsis)."""
-    scale = context.preferences.view.ui_scale
-    chars = max(16, int((context.region.width - 48 * scale) / (7 * scale)))
+
+def _ui_scale(context) -> float:
+    """Pixels per UI unit pixel: the display scale with the screen's DPI (``preferences.system.ui_scale``), or the
+    user's scale alone where that is all there is."""
+    system = getattr(context.preferences, "system", None)
+    return float(getattr(system, "ui_scale", 0.0) or context.preferences.view.ui_scale)
+
+
+def label_width(context) -> float:
+    """The pixels a label line has in the sidebar's region (:data:`LABEL_MARGIN` taken off its width)."""
+    scale = _ui_scale(context)
+    return max(context.region.width - LABEL_MARGIN * scale, 60.0 * scale)
+
+
+def text_width(text: str, scale: float = 1.0) -> float:
+    """``text``'s width in pixels as the sidebar draws labels (Blender's UI font at :data:`TEXT_POINTS`)."""
+    blf.size(0, TEXT_POINTS * scale)
+    return blf.dimensions(0, text)[0]
+
+
+def wrap_text(text: str, width: float, scale: float = 1.0) -> list[str]:
+    """``text`` in lines of at most ``width`` pixels (measured with the UI font), broken between words; a word wider
+    than a line is broken inside."""
+    lines: list[str] = []
+    for word in text.split():
+        line = f"{lines[-1]} {word}" if lines else word
+        if lines and text_width(line, scale) <= width:
+            lines[-1] = line
+            continue
+        while text_width(word, scale) > width and len(word) > 1:
+            cut = next(i for i in range(len(word), 0, -1) if text_width(word[:i], scale) <= width or i == 1)
+            lines.append(word[:cut])
+            word = word[cut:]
+        lines.append(word)
+    return lines
+
+
+def _wrapped_labels(layout, context, text: str, icon: str = "NONE") -> None:
+    """``text`` as labels wrapped to the sidebar's width (a label does not wrap: Blender cuts it with an ellipsis),
+    ``icon`` on the first line, the others indented under it. Every message of the sidebar goes through here."""
+    scale = _ui_scale(context)
     col = layout.column(align=True)
-    for i, line in enumerate(textwrap.wrap(text, chars)):
-        col.label(text=line, icon=icon if i == 0 else "BLANK1")
+    lines = wrap_text(text, label_width(context), scale) or [""]
+    for i, line in enumerate(lines):
+        col.label(text=line, icon=icon if i == 0 else ("BLANK1" if icon != "NONE" else "NONE"))
 
 
 def _duplicate_times(keys) -> list[int]:
@@ -95,9 +138,12 @@ def _state(layout, reason) -> None:
         layout.active = False
 
 
-def _reasons(layout, context, reasons) -> None:
-    """The reasons of a group of fields, each once, under the group (Blender has no per-draw tooltips)."""
-    for text in dict.fromkeys(r.text for r in reasons if r is not None):
+def _reasons(layout, context, reasons, *, said: set | None = None) -> None:
+    """The reasons of a group of fields, each once, under the group (Blender has no per-draw tooltips); ``said``:
+    the reasons said above in the same panel, left out here (and added to)."""
+    said = set() if said is None else said
+    for text in dict.fromkeys(r.text for r in reasons if r is not None and r.text not in said):
+        said.add(text)
         _wrapped_labels(layout, context, _capitalised(text), "INFO")
 
 
@@ -112,6 +158,7 @@ def _draw_key_curve(layout, context, settings, index: int, key) -> None:
     """The active key's version-2 fields: its segment and easing, tangent, velocities, scale velocity and TCB; each
     group's fields that do not apply greyed out with the reason under them; then what the bake will refuse."""
     reasons = key_field_reasons(settings, index)
+    said: set[str] = set()  # a reason shared by two groups (the seam's) is said under the first
     col = _split_column(layout)
     col.separator()
     # The segment that starts at the key.
@@ -123,7 +170,7 @@ def _draw_key_curve(layout, context, settings, index: int, key) -> None:
     sub.prop(key, "easing", text="Easing to Next")
     if key.easing != "DEFAULT":
         draw_easing_parameters(sub, key, key.easing)
-    _reasons(col, context, (reasons.get("interpolation"), reasons.get("easing")))
+    _reasons(col, context, (reasons.get("interpolation"), reasons.get("easing")), said=said)
     col.separator()
     # The tangent, or the velocities that replace it.
     row = col.row()
@@ -131,29 +178,34 @@ def _draw_key_curve(layout, context, settings, index: int, key) -> None:
     row.prop(key, "tangent")
     sub = col.column()
     _state(sub, reasons.get("velocity"))
-    sub.prop(key, "use_velocity")
+    row = sub.row(heading="Velocity")  # the toggle and its Broken on one line (the panel fits the screen)
+    row.prop(key, "use_velocity", text="Set")
     shown = [reasons.get("tangent"), reasons.get("velocity")]
     if key.use_velocity:
-        sub.prop(key, "velocity_broken")
+        row.prop(key, "velocity_broken")
         if not key.velocity_broken:
             sub.prop(key, "velocity")
         else:
+            sides = sub.row(heading="Sides")  # In and Out on one line, each side's vector under them
             for side in ("in", "out"):
-                part = sub.column()
+                part = sides.row()
                 _state(part, reasons.get(f"{side}_velocity"))
                 part.prop(key, f"use_{side}_velocity")
-                if getattr(key, f"use_{side}_velocity"):
-                    part.prop(key, f"{side}_velocity", text="")
                 shown.append(reasons.get(f"{side}_velocity"))
+            for side in ("in", "out"):
+                if getattr(key, f"use_{side}_velocity"):
+                    part = sub.column()
+                    _state(part, reasons.get(f"{side}_velocity"))
+                    part.prop(key, f"{side}_velocity", text=side.capitalize())
             if not (key.use_in_velocity or key.use_out_velocity):
-                sub.label(text="Broken: tick In, Out or both", icon="INFO")
-    _reasons(col, context, shown)
+                _wrapped_labels(sub, context, "Broken: tick In, Out or both", "INFO")
+    _reasons(col, context, shown, said=said)
     sub = col.column()
     _state(sub, reasons.get("scale_velocity"))
     sub.prop(key, "use_scale_velocity")
     if key.use_scale_velocity:
         sub.prop(key, "scale_velocity", text="")
-    _reasons(col, context, (reasons.get("scale_velocity"),))
+    _reasons(col, context, (reasons.get("scale_velocity"),), said=said)
     col.separator()
     # Per-key TCB: each with its own "given" tick (untouched, the animation's option applies).
     tcb = col.column()
@@ -164,10 +216,17 @@ def _draw_key_curve(layout, context, settings, index: int, key) -> None:
         value = row.row()
         value.active = getattr(key, f"{name}_given")
         value.prop(key, name, text="")
-    _reasons(col, context, (reasons.get("tcb"),))
-    for problem in key_problems(settings, index):
-        _wrapped_labels(col, context, f"Cannot bake: {problem}", "ERROR")
+    _reasons(col, context, (reasons.get("tcb"),), said=said)
     _wrapped_labels(col, context, APPROXIMATING_NOTE, "INFO")
+
+
+def _section(layout, idname: str, title: str, *, default_closed: bool):
+    """A collapsible section of a panel (Blender's layout panel, so a panel fits the screen with it closed): its
+    body to draw into, or None while it is closed. ``layout`` is the panel's own (a layout panel needs the panel's
+    full width: not in a box, a column or a split)."""
+    header, body = layout.panel(idname, default_closed=default_closed)
+    header.label(text=title)
+    return body
 
 
 def _split_column(layout):
@@ -199,7 +258,7 @@ class VIEW3D_PT_canim_main(_CannedPanel, bpy.types.Panel):
         col.use_property_decorate = False
         col.prop(settings, "name")
         if not core_animation.NAME_PATTERN.fullmatch(settings.name):
-            col.label(text="Name: use a-z, 0-9 and _ only", icon="ERROR")
+            _wrapped_labels(col, context, "Name: use a-z, 0-9 and _ only", "ERROR")
 
 
 class _SubPanel(_CannedPanel):
@@ -255,45 +314,56 @@ class VIEW3D_PT_canim_keys(_SubPanel, bpy.types.Panel):
 
         fps = animation_fps(settings)
         if len(settings.keys) < 2:
-            layout.label(text="Add at least 2 keys (Add uses the avatar at this frame)", icon="INFO")
+            _wrapped_labels(layout, context, "Add at least 2 keys (Add uses the avatar at this frame)", "INFO")
         if abs(scene_fps(context.scene) - fps) > FPS_TOL:
             # Key times and frames count at the animation's rate; the scene only follows it at the bake.
-            layout.label(
-                text=f"Frames at the animation's {fps:g} fps (scene: {scene_fps(context.scene):g})", icon="INFO"
-            )
+            text = f"Frames at the animation's {fps:g} fps (scene: {scene_fps(context.scene):g})"
+            _wrapped_labels(layout, context, text, "INFO")
         for number in _duplicate_times(settings.keys):
-            layout.label(text=f"Keys {number - 1} and {number} share a time", icon="ERROR")
+            _wrapped_labels(layout, context, f"Keys {number - 1} and {number} share a time", "ERROR")
         if not 0 <= settings.key_index < len(settings.keys):
             return
         key = settings.keys[settings.key_index]
-        box = layout.box()
-        col = _split_column(box)
-        col.prop(key, "time")
-        sub = col.row()
-        sub.alignment = "RIGHT"
-        sub.label(text=f"{frame_label(key.time, fps)} at {fps:g} fps (animation)")
-        col.prop(key, "location")
-        # Full width: the three choices do not fit beside a label in the sidebar.
-        box.row().prop(key, "rotation_input", expand=True)
-        col = _split_column(box)
-        if key.rotation_input == "EULER":
-            col.prop(key, "euler_order")
-            col.prop(key, "euler")
-            shown = col.column()
-            shown.enabled = False  # derived from the angles, shown for reference
-            shown.prop(key, "quaternion")
-        elif key.rotation_input == "QUATERNION":
-            col.prop(key, "quaternion")
-            col.prop(key, "euler_order", text="Show as")
-            shown = col.column()
-            shown.enabled = False
-            shown.prop(key, "euler")
-        else:
-            col.label(text="Holds the previous key's orientation", icon="INFO")
-        col.prop(key, "use_scale")
-        if key.use_scale:
-            col.prop(key, "scale")
-        _draw_key_curve(box, context, settings, settings.key_index, key)
+        # Two sections, so that the panel fits the screen with either open: the pose (open at first) and the curve.
+        # (Layout panels need the panel's full width: never inside a box or a column.)
+        body = _section(layout, "canim_key_pose", f"Key {settings.key_index + 1}", default_closed=False)
+        if body is not None:
+            _draw_key_pose(body, context, key, fps)
+        body = _section(layout, "canim_key_curve", "Segment, Tangent, TCB", default_closed=True)
+        if body is not None:
+            _draw_key_curve(body, context, settings, settings.key_index, key)
+        for problem in key_problems(settings, settings.key_index):  # said with the section closed too
+            _wrapped_labels(layout, context, f"Cannot bake: {problem}", "ERROR")
+
+
+def _draw_key_pose(layout, context, key, fps: float) -> None:
+    """The active key's time (and the frame it falls on), location, orientation as given and scale."""
+    col = _split_column(layout)
+    col.prop(key, "time")
+    sub = col.row()
+    sub.alignment = "RIGHT"
+    _wrapped_labels(sub, context, f"{frame_label(key.time, fps)} at {fps:g} fps (animation)")
+    col.prop(key, "location")
+    # Full width: the three choices do not fit beside a label in the sidebar.
+    layout.row().prop(key, "rotation_input", expand=True)
+    col = _split_column(layout)
+    if key.rotation_input == "EULER":
+        col.prop(key, "euler_order")
+        col.prop(key, "euler")
+        shown = col.column()
+        shown.enabled = False  # derived from the angles, shown for reference
+        shown.prop(key, "quaternion")
+    elif key.rotation_input == "QUATERNION":
+        col.prop(key, "quaternion")
+        col.prop(key, "euler_order", text="Show as")
+        shown = col.column()
+        shown.enabled = False
+        shown.prop(key, "euler")
+    else:
+        _wrapped_labels(col, context, "Holds the previous key's orientation", "INFO")
+    col.prop(key, "use_scale")
+    if key.use_scale:
+        col.prop(key, "scale")
 
 
 class VIEW3D_PT_canim_curves(_SubPanel, bpy.types.Panel):
@@ -323,13 +393,18 @@ class VIEW3D_PT_canim_curves(_SubPanel, bpy.types.Panel):
         draw_easing_parameters(col, settings, settings.easing)
         col.prop(settings, "constant_speed")
         if settings.constant_speed and settings.easing != "linear":
-            col.label(text="Constant speed needs linear easing", icon="ERROR")
+            _wrapped_labels(col, context, "Constant speed needs linear easing", "ERROR")
         reasons = curve_field_reasons(settings)
         _draw_loop(col, context, settings, reasons)
         col.separator()
         col.prop(settings, "rotation_mode")
         col.prop(settings, "euler_order")
-        _draw_path_frame(col, context, settings, reasons)
+        # A layout panel needs the panel's full width: drawn on the panel's layout, between two columns.
+        closed = settings.rotation_mode != "follow_path"  # open at first where it applies
+        body = _section(layout, "canim_follow_path", "Follow Path", default_closed=closed)
+        if body is not None:
+            _draw_path_frame(body.column(), context, settings, reasons)
+        col = layout.column()
         for problem in curve_problems(settings):
             _wrapped_labels(col, context, f"Cannot bake: {problem}", "ERROR")
         col.separator()
@@ -404,6 +479,13 @@ class VIEW3D_PT_canim_guides(_SubPanel, bpy.types.Panel):
         col.prop(settings, "show_frames")
         if settings.guides_error:  # why Show Guides drew nothing (set by its update callback)
             _wrapped_labels(layout, context, f"No guides: {settings.guides_error}", "ERROR")
+        # Live: every key change (in the list or by its marker, G / R / S in the viewport) re-bakes and redraws.
+        layout.prop(settings, "live", toggle=True, icon="REC")
+        if settings.live and settings.live_report:
+            refused = settings.live_report.startswith("Live: cannot") or "failed" in settings.live_report
+            _wrapped_labels(layout, context, settings.live_report, "ERROR" if refused else "INFO")
+        elif settings.show_guides:
+            _wrapped_labels(layout, context, GRAB_NOTE, "INFO")
 
 
 CLASSES = (

@@ -81,6 +81,10 @@ class _Tree:
 
     row = column = box = split = _child
 
+    def panel(self, *_args, **_kwargs):
+        """A layout panel (collapsible section), drawn open: its header and body."""
+        return self._child(), self._child()
+
     def _state(self):
         enabled = active = True
         node = self
