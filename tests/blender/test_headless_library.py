@@ -163,3 +163,33 @@ def test_bad_input_exits_2_naming_the_parameter_with_nothing_written(tmp_path, a
     assert message in last_line(proc), last_line(proc)
     assert not out.exists()
     assert "ready after" not in proc.stderr  # refused before Blender started
+
+
+def test_a_generated_preset_applies_to_a_files_objects(tmp_path):
+    """--generate is one more source of the one preset --apply-to puts onto a file's objects."""
+    bpy.ops.wm.read_factory_settings(use_empty=False)  # the default scene: a Cube
+    scene = tmp_path / "scene.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(scene))
+    out = tmp_path / "out"
+    proc = run(
+        "--generate",
+        "spin",
+        "--param",
+        "period=1",
+        "--apply-to",
+        scene,
+        "--objects",
+        "Cube",
+        "--out-dir",
+        out,
+        "--formats",
+        "blend",
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    bpy.ops.wm.open_mainfile(filepath=str(out / "spin.blend"))
+    cube = bpy.data.objects["Cube"]
+    turns = []
+    for frame in (0, 6, 12):  # a quarter and a half turn about z in 1 s (24 frames)
+        bpy.context.scene.frame_set(frame)
+        turns.append(cube.matrix_world.to_euler("XYZ").z)
+    assert np.degrees(np.unwrap(turns) - turns[0]) == pytest.approx([0.0, 90.0, 180.0], abs=1e-3)
