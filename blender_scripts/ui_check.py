@@ -20,6 +20,7 @@ guides (``--handles``: with the tangent handles) and frames the whole path.
 
 from __future__ import annotations
 
+import functools
 import importlib
 import json
 import math
@@ -163,6 +164,20 @@ def run_checks():
         _run_checks()
     except Exception:
         check("checks ran to the end", False, error=traceback.format_exc(limit=5))
+    # Then the checks that need Blender's event loop between their steps (the depsgraph and the timers run there).
+    bpy.app.timers.register(functools.partial(run_steps, check_markers_and_live()), first_interval=0.5)
+    return None
+
+
+def run_steps(steps):
+    """One step of ``steps`` (a generator that yields the seconds to hand back to Blender's event loop); the checks'
+    end once it is done."""
+    try:
+        return next(steps)
+    except StopIteration:
+        pass
+    except Exception:
+        check("event-loop checks ran to the end", False, error=traceback.format_exc(limit=5))
     bpy.app.timers.register(finish_checks, first_interval=2.0)
     return None
 
@@ -250,6 +265,146 @@ def check_library_and_apply():
         library.hover__amplitude = 0.6
         check("library live re-baked", library.report.startswith("Live: hover re-baked"), report=library.report)
         library.live = False
+
+
+def submodule(name: str):
+    """A module of the loaded add-on (``canned_animations`` from the checkout, ``bl_ext...`` from a zip)."""
+    return importlib.import_module(f"{addon.__name__}.{name}")
+
+
+def marker_of(index: int):
+    guides = submodule("blender.guides")
+    collection = guides.guides_collection(bpy.context.scene)
+    return next(o for o in collection.objects if o.get(guides.MARKER_PROPERTY) == index)
+
+
+def key_pose(index: int) -> tuple:
+    key = bpy.context.scene.canim.keys[index]
+    return tuple(round(v, 5) for v in (*key.location, *key.quaternion, *key.scale))
+
+
+def marker_pose(index: int) -> tuple:
+    marker = marker_of(index)
+    return tuple(round(v, 5) for v in (*marker.location, *marker.matrix_basis.to_quaternion(), *marker.scale))
+
+
+def baked_at_key(index: int) -> dict:
+    """The avatar's action at the key's (nearest whole) frame against the core's sample of the panel's keys there:
+    ``{"action": (x, y, z), "core": (x, y, z)}``."""
+    canim = bpy.context.scene.canim
+    animation = submodule("ui.properties").animation_from_settings(canim)
+    frame = round(canim.keys[index].time * animation.fps)
+    core = submodule("core.motion").compile(animation).sample([frame / animation.fps])["interpolating"].location[0]
+    compat = submodule("blender.compat")
+    fcurves = {
+        f.array_index: f
+        for f in compat.action_fcurves(canim.avatar.animation_data.action, canim.avatar)
+        if f.data_path == "location"
+    }
+    return {"action": tuple(fcurves[i].evaluate(frame) for i in range(3)), "core": tuple(float(c) for c in core)}
+
+
+#: The baked action (float32 keys) against the core's sample, and two bakes of the same keys: metres.
+BAKE_TOL = 1e-4
+
+
+def close(a, b) -> bool:
+    return all(abs(x - y) <= BAKE_TOL for x, y in zip(a, b, strict=True))
+
+
+def check_markers_and_live():
+    """Issue 16 in the real window: a key marker moved, rotated and scaled with the transform operators (as G, R, S
+    do) writes its key once the depsgraph has run, and one undo takes marker and key back (redo brings both again);
+    with Live on, a drag of a key field (five changes, one undo step pushed when it ends, as the UI does) re-bakes
+    after each change, and one undo takes the whole drag back: the re-bakes pushed no undo step of their own."""
+    window, area, region = view3d()
+
+    def override():
+        return bpy.context.temp_override(window=window, area=area, region=region)
+
+    with override():
+        bpy.ops.canim.preset_load("EXEC_DEFAULT", True, filepath=str(PRESET))
+        if bpy.context.scene.canim.avatar is None:
+            bpy.ops.canim.avatar_create("EXEC_DEFAULT", True)
+        bpy.ops.canim.bake("EXEC_DEFAULT", True)
+        bpy.context.scene.canim.show_guides = True
+        bpy.ops.ed.undo_push(message="ui_check: guides shown")
+    yield 0.3
+    index = len(bpy.context.scene.canim.keys) // 2
+    for label, call in (
+        ("move", lambda: bpy.ops.transform.translate("EXEC_DEFAULT", True, value=(0.5, 0.0, 0.25))),
+        ("rotate", lambda: bpy.ops.transform.rotate("EXEC_DEFAULT", True, value=0.6, orient_axis="Z")),
+        ("scale", lambda: bpy.ops.transform.resize("EXEC_DEFAULT", True, value=(1.5, 1.5, 0.75))),
+    ):
+        marker = marker_of(index)
+        for obj in bpy.context.view_layer.objects:
+            obj.select_set(obj == marker)
+        bpy.context.view_layer.objects.active = marker
+        bpy.ops.ed.undo_push(message=f"ui_check: marker selected for {label}")
+        before, marker_before = key_pose(index), marker_pose(index)
+        with override():
+            result = call()
+        yield 0.3  # the depsgraph evaluates, the handler writes the key
+        moved = key_pose(index)
+        check(
+            f"a marker {label} writes its key",
+            result == {"FINISHED"} and moved != before and marker_pose(index) != marker_before,
+            result=sorted(result),
+            before=before,
+            after=moved,
+        )
+        bpy.ops.ed.undo()
+        yield 0.3
+        check(
+            f"undo of a marker {label} takes marker and key back",
+            key_pose(index) == before and marker_pose(index) == marker_before,
+            key=key_pose(index),
+            marker=marker_pose(index),
+            before=before,
+        )
+        bpy.ops.ed.redo()
+        yield 0.3
+        check(f"redo of a marker {label} moves both again", key_pose(index) == moved, key=key_pose(index), moved=moved)
+    canim = bpy.context.scene.canim
+    canim.live = True
+    bpy.ops.ed.undo_push(message="ui_check: Live on")
+    yield 0.3
+    before = (key_pose(index), baked_at_key(index))
+    for _step in range(5):  # a drag of the key's Z: one property write per step, no undo push until it ends
+        bpy.context.scene.canim.keys[index].location[2] += 0.1
+        yield 0.1
+    bpy.ops.ed.undo_push(message="ui_check: live drag released")
+    yield 0.3
+    baked = baked_at_key(index)
+    check(
+        "live re-bakes during a drag: the action follows the key",
+        close(baked["action"], baked["core"]) and not close(baked["action"], before[1]["action"]),
+        baked=baked,
+        before=before[1],
+        report=bpy.context.scene.canim.live_report,
+    )
+    check("live redraws the guides: the marker follows", marker_pose(index)[:3] == key_pose(index)[:3])
+    bpy.ops.ed.undo()
+    yield 0.5  # the undo handler re-bakes from the keys that came back
+    restored = (key_pose(index), baked_at_key(index))
+    check(
+        "one undo takes a whole live drag back (the re-bakes pushed no undo step)",
+        restored[0] == before[0] and close(restored[1]["action"], before[1]["action"]),
+        restored=restored,
+        before=before,
+    )
+    marker = marker_of(index)
+    for obj in bpy.context.view_layer.objects:
+        obj.select_set(obj == marker)
+    bpy.context.view_layer.objects.active = marker
+    with override():
+        bpy.ops.transform.translate("EXEC_DEFAULT", True, value=(0.0, 0.0, 0.5))
+    yield 0.5
+    baked = baked_at_key(index)
+    followed = close(baked["action"], baked["core"]) and not close(baked["action"], before[1]["action"])
+    check("live follows a marker move", followed, baked=baked)
+    bpy.context.scene.canim.live = False
+    yield 0.1
 
 
 _waited = [0]
