@@ -405,7 +405,7 @@ def check_sources(args) -> None:
     check_generate(args)
     if args.write_preset is not None and args.from_blend is None and args.generate is None:
         raise BadInput(
-            f"{args.write_preset}: --write-preset: writes the preset --from-blend or --generate makes; give one"
+            f"{args.write_preset}: --write-preset: writes the preset --from-blend makes (or --generate); give one"
         )
     if not args.presets and args.from_blend is None and args.generate is None:
         raise BadInput(
