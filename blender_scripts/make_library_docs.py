@@ -33,7 +33,7 @@ KIND_NAMES = {float: "number", int: "integer", bool: "boolean"}
 
 
 def _number(value) -> str:
-    return json.dumps(value) if isinstance(value, bool) else f"{value:g}"
+    return json.dumps(value) if isinstance(value, (bool, int)) else f"{value:g}"
 
 
 def param_table(generator: library.Generator) -> list[str]:

@@ -35,7 +35,9 @@ def _shown(value: Any) -> str:
     """A value as a message shows it: numbers in %g, anything else by its JSON kind."""
     if isinstance(value, bool):
         return "true" if value else "false"
-    if isinstance(value, (int, float)):
+    if isinstance(value, int):
+        return str(value)  # whole: 2147483647, not 2.14748e+09
+    if isinstance(value, float):
         return f"{value:g}"
     kinds = {str: "a string", dict: "an object", list: "a list", type(None): "null"}
     return kinds.get(type(value), type(value).__name__)
@@ -73,7 +75,7 @@ class Param:
         if self.kind is bool:
             return "true or false"
         low, high = "(" if self.open_min else "[", ")" if self.open_max else "]"
-        return f"{low}{self.minimum:g}, {self.maximum:g}{high}"
+        return f"{low}{_shown(self.minimum)}, {_shown(self.maximum)}{high}"
 
     def check(self, value: Any, path: str) -> Any:
         """``value`` as this parameter's kind; raises :class:`ParamError` (``path: reason``) for the wrong type, a
