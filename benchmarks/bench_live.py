@@ -6,7 +6,7 @@ A generated path (a Lissajous figure, 3 frames between keys, an Euler turn and a
 the panel (``scene.canim``), an avatar baked by the Bake button, the guides shown and Live on. Each repeat changes
 one key, alternately two places, so every repeat re-bakes:
 
-- ``list``: the key's location written as the panel's field does, then the timer's work (:func:`live._tick`), then
+- ``list``: the key's location written as the panel's field does, then the timer's work (:func:`live_queue._tick`), then
   the depsgraph evaluation that follows (the redrawn curves re-tessellated, the avatar re-evaluated, the markers'
   handler): what happens between the change and the viewport's redraw;
 - ``marker``: the key's marker moved as the viewport's G does, the depsgraph evaluated (the handler writes the key),
@@ -40,7 +40,7 @@ import canned_animations
 from canned_animations.blender import bake, guides
 from canned_animations.core import animation as core_animation
 from canned_animations.core import motion as core_motion
-from canned_animations.ui import live, properties
+from canned_animations.ui import live, live_queue, properties
 
 GOAL_MS = 50.0
 FRAMES_APART = 3
@@ -105,7 +105,7 @@ def run_list(settings, repeat: int) -> dict:
     live.refresh = lambda scene, **kw: _keep(timings, real(scene, **kw))
     try:
         settings.keys[index].location = where
-        live._tick()
+        live_queue._tick()
     finally:
         live.refresh = real
     timings["depsgraph"] = _evaluate()
@@ -121,7 +121,7 @@ def run_marker(settings, repeat: int) -> dict:
     real = live.refresh
     live.refresh = lambda scene, **kw: _keep(timings, real(scene, **kw))
     try:
-        live._tick()
+        live_queue._tick()
     finally:
         live.refresh = real
     timings["depsgraph"] = handler + _evaluate()

@@ -6,12 +6,12 @@
   key (:func:`apply_edit`). The change comes from the user's transform (G / R / S), an operator that pushes its undo
   step once it finishes, by which time every step of the drag has gone through the depsgraph and this handler: the
   key's new value is in the move's undo step, and undo takes marker and key back together.
-- Key -> bake and guides: every field of a key (and the Curves panel's) calls :func:`request` when it changes. With
-  Live on that registers :func:`_tick` as a one-shot timer; the timer runs once the event that changed the key is
+- Key -> bake and guides: every field of a key (and the Curves panel's) asks :func:`live_queue.request` when it
+  changes. With Live on that registers a one-shot timer; the timer runs once the event that changed the key is
   handled, so all the writes of one step of a drag (the marker's handler, the Euler / quaternion sync) make one
-  re-bake (:func:`refresh`), not one each. The timer is no operator and pushes no undo step; what it writes goes
-  into the next step pushed, and after an undo or redo (:func:`on_undo`) it re-bakes from the keys that came back,
-  so the actions and guides always follow the keys.
+  re-bake (:func:`run`, :func:`refresh`), not one each. The timer is no operator and pushes no undo step; what it
+  writes goes into the next step pushed, and after an undo or redo (:func:`on_undo`) it re-bakes from the keys that
+  came back, so the actions and guides always follow the keys.
 - Key list operators (add, remove, move, load) call :func:`keys_changed` inside their own undo step: with Live on a
   re-bake there and then, else (guides shown) the guides redrawn, so the markers are renumbered.
 """
@@ -30,12 +30,8 @@ from bpy.app.handlers import persistent
 from ..blender import guides, rebake
 from ..core import motion as core_motion
 from ..core.animation import PresetError
-from . import properties
+from . import live_queue, properties
 
-#: Seconds from a key change to its re-bake: 0 runs the timer on the event loop's next pass, after the change's event.
-LIVE_DELAY = 0.0
-
-_pending: dict[str, bool] = {}  # scene name -> a re-bake asked for (False: only the guides to redraw)
 _syncing = [False]  # inside the handler's own writes
 
 
@@ -99,22 +95,9 @@ def _set(holder, name: str, value) -> None:
         setattr(holder, name, value)
 
 
-def request(scene: bpy.types.Scene, *, structure: bool = False) -> None:
-    """A key changed: with Live on, re-bake once the current event is handled (many changes, one re-bake); without,
-    when the change renumbers the keys (``structure``: a time that re-sorts them) and the guides are shown, redraw
-    them then, so each marker keeps its key."""
-    settings = scene.canim
-    if not (settings.live or (structure and settings.show_guides)):
-        return
-    _pending[scene.name] = _pending.get(scene.name, False) or settings.live
-    if not bpy.app.timers.is_registered(_tick):
-        bpy.app.timers.register(_tick, first_interval=LIVE_DELAY)
-
-
-def _tick() -> None:
-    """The timer: each scene asked for, once (a bug is printed and reported, never left to stop the timers)."""
-    pending = dict(_pending)
-    _pending.clear()
+def run(pending: dict) -> None:
+    """What :mod:`live_queue`'s timer asked for: each scene once, re-baked (``True``, with Live still on) or its
+    guides redrawn (a bug is printed and reported, never left to stop the timers)."""
     for name, bake in pending.items():
         scene = bpy.data.scenes.get(name)
         if scene is None:
@@ -127,7 +110,6 @@ def _tick() -> None:
         except Exception as exc:  # a bug, not an input error: keep the traceback for the console
             traceback.print_exc()
             _set(scene.canim, "live_report", f"Live failed ({type(exc).__name__}: {exc}); see the console")
-    return None
 
 
 def keys_changed(scene: bpy.types.Scene) -> None:
@@ -138,16 +120,6 @@ def keys_changed(scene: bpy.types.Scene) -> None:
         refresh(scene)
     elif settings.show_guides:
         properties.on_show_guides_changed(settings, bpy.context)
-
-
-def on_live_changed(settings, _context) -> None:
-    """The Live toggle: on, re-bake now (in the toggle's undo step); off, forget what was asked for."""
-    scene = settings.id_data
-    if settings.live:
-        refresh(scene)
-    else:
-        _pending.pop(scene.name, None)
-        _set(settings, "live_report", "")
 
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -216,7 +188,7 @@ def on_undo(scene: bpy.types.Scene, *_args) -> None:
     """After an undo or redo: with Live on, re-bake from the keys that came back (the step may hold a bake one
     change behind them)."""
     if getattr(scene, "canim", None) is not None and scene.canim.live:
-        request(scene)
+        live_queue.request(scene)
 
 
 _HANDLERS = (
@@ -230,12 +202,11 @@ def register() -> None:
     for handlers, handler in _HANDLERS:
         if handler not in handlers:
             handlers.append(handler)
+    live_queue.set_runner(run)
 
 
 def unregister() -> None:
     for handlers, handler in _HANDLERS:
         while handler in handlers:
             handlers.remove(handler)
-    if bpy.app.timers.is_registered(_tick):
-        bpy.app.timers.unregister(_tick)
-    _pending.clear()
+    live_queue.set_runner(None)

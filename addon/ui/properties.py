@@ -39,6 +39,7 @@ from ..core import animation as core_animation
 from ..core import easing as easings
 from ..core import limits, path_frames, rotations, splines
 from ..core.animation import PresetError
+from . import live_queue
 
 _LABELS = {
     "catmull_rom": "Catmull-Rom",
@@ -247,14 +248,12 @@ def _time_changed(self, context):
 
 
 def _request_live(scene, *, structure: bool = False) -> None:
-    from . import live  # imported here: live imports this module
-
-    live.request(scene, structure=structure)
+    live_queue.request(scene, structure=structure)
 
 
 def _live(update=None):
-    """An update callback: ``update`` (if any), then a re-bake asked of Live (:func:`live.request`; nothing with Live
-    off). On every field of a key (its time through :func:`_time_changed`) and of the Curves panel."""
+    """An update callback: ``update`` (if any), then a re-bake asked of Live (:func:`live_queue.request`; nothing
+    with Live off). On every field of a key (its time through :func:`_time_changed`) and of the Curves panel."""
 
     def changed(self, context):
         if update is not None:
@@ -265,10 +264,14 @@ def _live(update=None):
     return changed
 
 
-def _on_live_changed(self, context):
-    from . import live
-
-    live.on_live_changed(self, context)
+def _on_live_changed(self, _context):
+    """The Live toggle: on, re-bake now (in the toggle's undo step); off, forget what was asked for."""
+    if self.live:
+        live_queue.run_now(self.id_data)
+    else:
+        live_queue.forget(self.id_data)
+        if self.live_report:
+            self.live_report = ""
 
 
 def _option_given(name):

@@ -16,7 +16,7 @@ from fixtures.panel import load  # noqa: E402
 from canned_animations.blender import bake, compat, guides, rebake  # noqa: E402
 from canned_animations.core import examples  # noqa: E402
 from canned_animations.core import motion as core_motion  # noqa: E402
-from canned_animations.ui import live, properties  # noqa: E402
+from canned_animations.ui import live, live_queue, properties  # noqa: E402
 
 pytestmark = pytest.mark.blender
 
@@ -60,7 +60,7 @@ def assert_plays(canim, animation=None) -> None:
 
 def test_toggling_live_on_re_bakes_at_once(baked):
     baked.keys[2].location = (0.0, 0.0, 3.0)  # Live off: nothing follows
-    assert not bpy.app.timers.is_registered(live._tick)
+    assert not bpy.app.timers.is_registered(live_queue._tick)
     with pytest.raises(AssertionError):
         assert_plays(baked)
     baked.live = True
@@ -76,8 +76,8 @@ def test_a_key_change_re_bakes_in_place_when_the_timer_runs(baked):
     tracks = [t.as_pointer() for t in obj.animation_data.nla_tracks]
     bpy.context.scene.frame_set(17)
     baked.keys[2].location = (0.5, -1.0, 2.0)
-    assert bpy.app.timers.is_registered(live._tick), "a change asks for a re-bake; the timer makes it"
-    live._tick()
+    assert bpy.app.timers.is_registered(live_queue._tick), "a change asks for a re-bake; the timer makes it"
+    live_queue._tick()
     assert_plays(baked)
     assert {v: a.as_pointer() for v, a in rebake.baked_actions(obj).items()} == before
     assert [f.as_pointer() for f in compat.action_fcurves(obj.animation_data.action, obj)] == fcurves
@@ -93,7 +93,7 @@ def test_the_in_place_keys_are_a_full_bakes(baked):
     baked.live = True
     baked.keys[1].location = (2.0, 2.0, 0.5)
     baked.keys[3].euler = (0.0, 30.0, 0.0)
-    live._tick()
+    live_queue._tick()
     ours = {v: channel_keys(a, baked.avatar) for v, a in rebake.baked_actions(baked.avatar).items()}
     animation = dataclasses.replace(properties.animation_from_settings(baked), name="oracle")
     fresh = bpy.data.objects.new("oracle", None)
@@ -120,9 +120,9 @@ def test_many_changes_make_one_re_bake(baked, monkeypatch):
     for i in range(5):  # the writes of a drag's steps before a redraw, and each Euler write's quaternion sync
         baked.keys[1].location = (0.1 * i, 1.0, 0.0)
         baked.keys[1].euler = (0.0, 0.0, 10.0 * i)
-    live._tick()
+    live_queue._tick()
     assert calls == [bpy.context.scene.name]
-    live._tick()  # nothing asked for since
+    live_queue._tick()  # nothing asked for since
     assert calls == [bpy.context.scene.name]
     assert_plays(baked)
 
@@ -139,7 +139,7 @@ def test_a_marker_move_re_bakes_and_redraws_the_guides(baked):
     marker.location = (1.0, 2.0, 3.0)
     bpy.context.view_layer.update()  # the handler writes the key; the key asks for the re-bake
     np.testing.assert_allclose(baked.keys[3].location, (1.0, 2.0, 3.0), atol=1e-6)
-    live._tick()
+    live_queue._tick()
     assert_plays(baked)
     # The guides were redrawn in place: the same marker and path objects, the path through the new key.
     assert guides.guides_collection(scene).objects.get(marker.name) == marker
@@ -187,7 +187,7 @@ def test_keys_the_validator_refuses_keep_the_last_bake_and_say_why(baked):
     baked.live = True
     before = channel_keys(baked.avatar.animation_data.action, baked.avatar)
     baked.keys[2].time = baked.keys[1].time  # two keys at one time
-    live._tick()
+    live_queue._tick()
     assert baked.live_report.startswith("Live: cannot bake: key 3.time")
     after = channel_keys(baked.avatar.animation_data.action, baked.avatar)
     assert after.keys() == before.keys() and all(np.array_equal(after[k], before[k]) for k in before)
@@ -197,21 +197,21 @@ def test_keys_the_validator_refuses_keep_the_last_bake_and_say_why(baked):
 def test_live_off_asks_for_nothing_and_forgets(baked):
     baked.live = True
     baked.keys[1].location = (0.0, 0.0, 0.0)
-    assert live._pending
+    assert live_queue._pending
     baked.live = False
-    assert not live._pending and baked.live_report == ""
+    assert not live_queue._pending and baked.live_report == ""
     baked.keys[1].location = (1.0, 0.0, 0.0)
-    assert not live._pending
+    assert not live_queue._pending
 
 
 def test_undo_and_redo_re_bake_from_the_keys_that_came_back(baked):
     baked.live = True
-    live._pending.clear()
+    live_queue._pending.clear()
     live.on_undo(bpy.context.scene)
-    assert live._pending == {bpy.context.scene.name: True}
+    assert live_queue._pending == {bpy.context.scene.name: True}
     baked.live = False
     live.on_undo(bpy.context.scene)
-    assert not live._pending
+    assert not live_queue._pending
 
 
 def test_without_an_avatar_live_redraws_the_guides(canim):

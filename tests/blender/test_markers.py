@@ -18,7 +18,7 @@ from fixtures.panel import load  # noqa: E402
 
 from canned_animations.blender import bake, export, guides  # noqa: E402
 from canned_animations.core import rotations  # noqa: E402
-from canned_animations.ui import live, properties  # noqa: E402
+from canned_animations.ui import live, live_queue, properties  # noqa: E402
 
 pytestmark = pytest.mark.blender
 
@@ -231,8 +231,8 @@ def test_keys_added_removed_and_resorted_rebuild_the_markers(shown):
     np.testing.assert_allclose(found[1].location, shown.keys[1].location, atol=F32_TOL)
     # A time that re-sorts the list renumbers the keys: the guides are redrawn once the timer runs.
     shown.keys[0].time = 1.75  # now between keys 3 and 4
-    assert bpy.app.timers.is_registered(live._tick)
-    live._tick()
+    assert bpy.app.timers.is_registered(live_queue._tick)
+    live_queue._tick()
     found = markers(scene)
     times = [k.time for k in shown.keys]
     assert times == sorted(times)
