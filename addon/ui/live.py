@@ -59,7 +59,7 @@ def refresh(scene: bpy.types.Scene, *, bake: bool = True) -> Refresh:
     """Re-bake the panel's keys onto its avatar (sampled keys, in place where the avatar holds a sampled bake of the
     same frames: :func:`rebake.rebake`) and redraw the guides when they are shown. Keys the validator refuses leave
     the last bake and guides as they are (a marker may be under the user's transform: never removed mid-drag) and
-    their reason in ``live_report``."""
+    their reason in ``live_report``. ``bake=False``: only the guides (Live off, the keys renumbered), no report."""
     settings = scene.canim
     result = Refresh()
     start = time.perf_counter()
@@ -67,7 +67,8 @@ def refresh(scene: bpy.types.Scene, *, bake: bool = True) -> Refresh:
         animation = properties.animation_from_settings(settings)
     except PresetError as exc:
         result.error = properties.panel_error(exc)
-        _set(settings, "live_report", f"Live: cannot bake: {result.error}")
+        if bake:
+            _set(settings, "live_report", f"Live: cannot bake: {result.error}")
         return result
     motion = core_motion.compile(animation)
     samples = motion.sample_frames()
@@ -83,9 +84,10 @@ def refresh(scene: bpy.types.Scene, *, bake: bool = True) -> Refresh:
         guides.show_guides(scene, motion, obj, handles=settings.show_handles, frames=settings.show_frames)
         _set(settings, "guides_error", "")
         result.seconds["guides"] = time.perf_counter() - start
-    ms = 1000.0 * result.total
-    what = "re-baked" if result.in_place is not None else "no avatar to bake onto;"
-    _set(settings, "live_report", f"Live: {what} {len(animation.keys)} keys in {ms:.0f} ms")
+    if bake:  # the report of Live (a redraw of the guides alone is no re-bake)
+        ms = 1000.0 * result.total
+        what = "re-baked" if result.in_place is not None else "no avatar to bake onto;"
+        _set(settings, "live_report", f"Live: {what} {len(animation.keys)} keys in {ms:.0f} ms")
     return result
 
 
