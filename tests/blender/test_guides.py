@@ -517,3 +517,10 @@ def test_frame_axes_checks_its_step():
     for bad in (0, -2, 1.5, True):
         with pytest.raises(ValueError, match="every"):
             guides.frame_axes(animation, every=bad)
+
+
+def test_steps_draw_no_path_frame_unless_asked(scene):
+    """The key tour has step keys: their frames round the markers, and no path-frame axes without ``frames`` (the
+    step frames' list once took the toggle's name and drew the axes)."""
+    g = guides.show_guides(scene, _animation("key_tour"))
+    assert g.steps is not None and g.frames == {} and g.frame_numbers == ()
