@@ -237,7 +237,8 @@ def one_sided_rates(compiled: motion.Motion) -> dict[str, tuple[np.ndarray, np.n
         return 2 * SEAM_STEP * float(np.abs(np.diff(rates, axis=0)).max(initial=0.0)) / dt + SEAM_RATE_TOL
 
     q = at.rotation
-    turn = np.array([spin(a, b) * SEAM_STEP / dt for a, b in zip(frames.rotation[:-1], frames.rotation[1:])])
+    pairs = zip(frames.rotation[:-1], frames.rotation[1:], strict=True)
+    turn = np.array([spin(a, b) * SEAM_STEP / dt for a, b in pairs])
     return {
         "location": (
             (at.location[3] - at.location[2]) / SEAM_STEP,
