@@ -11,7 +11,7 @@ from __future__ import annotations
 import traceback
 
 import bpy
-from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 
 from ..blender import apply
 from ..core import motion as core_motion
@@ -61,14 +61,6 @@ class CANIM_PG_apply(bpy.types.PropertyGroup):
     )
     seed: IntProperty(name="Seed", description="The random offsets' seed", default=0, min=0)
     report: StringProperty(name="Apply Report", description="What the last apply did")
-
-    @classmethod
-    def register(cls):
-        bpy.types.Scene.canim_apply = PointerProperty(type=cls)
-
-    @classmethod
-    def unregister(cls):
-        del bpy.types.Scene.canim_apply
 
 
 def _fail(operator, message: str) -> set[str]:

@@ -1,7 +1,7 @@
 """The Library sub-panel: choose a generator of ``core.library``, set its parameters, Generate fills the key list.
 
-The parameters are drawn from the registry: :data:`CANIM_PG_library` is built from ``library.GENERATORS`` when the
-add-on loads, one property per (generator, parameter) named ``<generator>__<parameter>`` (:func:`prop_name`), of the
+The parameters are drawn from the registry: :class:`CANIM_PG_library` gets from ``library.GENERATORS``, when the
+add-on registers, one property per (generator, parameter) named ``<generator>__<parameter>`` (:func:`prop_name`), of the
 parameter's kind, with its default, its range as the hard and soft limits (an open end just inside it), its unit
 (metres, seconds, metres per second (squared) as Blender's units; degrees and hertz as plain numbers with the unit
 in the label, as the panel's other angles: what is typed is what the generator gets) and its description with the
@@ -15,12 +15,14 @@ the guides through ``live.refresh``; ``benchmarks/bench_library_live.py`` measur
 
 from __future__ import annotations
 
+import contextlib
 import time
 import traceback
+from collections.abc import Iterator
 
 import bpy
 import numpy as np
-from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 
 from ..core import library
 from ..core.animation import PresetError
@@ -162,16 +164,8 @@ def _report(holder, text: str, *, refused: bool) -> None:
     holder.report_refused = refused
 
 
-def _register(cls) -> None:
-    bpy.types.Scene.canim_library = PointerProperty(type=cls)
-
-
-def _unregister(cls) -> None:
-    del bpy.types.Scene.canim_library
-
-
-def _library_group() -> type:
-    """:class:`CANIM_PG_library`: the generator, one property per (generator, parameter), Live and its report."""
+def _annotations() -> dict:
+    """:class:`CANIM_PG_library`'s properties: the generator, one per (generator, parameter), Live and its report."""
     annotations = {
         "generator": EnumProperty(
             name="Generator", description="The parametric animation to generate", items=_generator_items()
@@ -188,19 +182,23 @@ def _library_group() -> type:
     for generator in library.GENERATORS.values():
         for param in generator.params:
             annotations[prop_name(generator.name, param.name)] = _property(param)
-    return type(
-        "CANIM_PG_library",
-        (bpy.types.PropertyGroup,),
-        {
-            "__annotations__": annotations,
-            "__doc__": "The Library panel's generator, its parameters (per generator) and Live",
-            "register": classmethod(_register),  # Blender calls these when it (un)registers the class
-            "unregister": classmethod(_unregister),
-        },
-    )
+    return annotations
 
 
-CANIM_PG_library = _library_group()
+@contextlib.contextmanager
+def properties_attached() -> Iterator[None]:
+    """Give :class:`CANIM_PG_library` its properties while it registers, and take them away again: Blender copies
+    them then. Kept on the class, they and their update functions (whose module holds the class) would form a cycle
+    that the 4.2 bpy module's shutdown frees too late (it crashes at exit, after an uninstall too)."""
+    CANIM_PG_library.__annotations__ = _annotations()
+    try:
+        yield
+    finally:
+        CANIM_PG_library.__annotations__ = {}
+
+
+class CANIM_PG_library(bpy.types.PropertyGroup):
+    """The Library panel's generator, its parameters (per generator) and Live (properties: :func:`_annotations`)."""
 
 
 # --------------------------------------------------------------------------------------------------------------------
