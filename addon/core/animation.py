@@ -357,6 +357,7 @@ def from_dict(data: Any, *, source: str = "<memory>") -> Animation:
     for i, raw in enumerate(raw_keys):
         keys.append(_key(v, raw, f"keys[{i}]", keys[-1] if keys else None, euler_order))
         _check_time(v, keys, fps)
+    keys = _with_euler_rotations(keys)
     _check_frame_count(v, keys, fps)
     _check_controls(v, keys, interpolating=interpolating, easing=easing, constant_speed=constant_speed)
     if loop:
@@ -495,8 +496,7 @@ def _key(v: _Validator, raw: Any, path: str, previous: Key | None, default_order
             v.allowed(spec, f"{path}.rotation", required={"euler"}, optional={"order"})
             euler = v.vector(spec["euler"], f"{path}.rotation.euler", 3, limit=limits.MAX_EULER_DEGREES)
             euler_order = v.choice(spec.get("order", default_order), f"{path}.rotation.order", EULER_ORDERS)
-            q = rotations.from_euler(np.radians(euler), order=euler_order)
-            quat = tuple(float(c) for c in q)
+            quat = (1.0, 0.0, 0.0, 0.0)  # from the angles once every key is read: _with_euler_rotations
         else:
             v.fail(f"{path}.rotation", 'give either {"quaternion": [w, x, y, z]} or {"euler": [x, y, z], "order": …}')
         rotation_given = True
@@ -535,6 +535,19 @@ def _key(v: _Validator, raw: Any, path: str, previous: Key | None, default_order
         rotation_given=rotation_given,
         scale_given=scale_given,
     )
+
+
+def _with_euler_rotations(keys: list[Key]) -> list[Key]:
+    """``keys`` with the quaternion of every key that has Euler angles (given, or held from the key before): one
+    ``rotations.from_euler`` call per order for all of them, as a key at a time cost 0.1 ms a key (most of loading
+    a long Euler-keyed preset)."""
+    keys = list(keys)
+    for order in {k.euler_order for k in keys if k.euler is not None}:
+        which = [i for i, k in enumerate(keys) if k.euler is not None and k.euler_order == order]
+        quats = rotations.from_euler(np.radians([keys[i].euler for i in which]), order=order)
+        for i, q in zip(which, quats.tolist(), strict=True):
+            keys[i] = dataclasses.replace(keys[i], rotation=tuple(q))
+    return keys
 
 
 CONTROL_FIELDS = ("interpolation", "tangent", *VELOCITY_FIELDS, "scale_velocity", *TCB)
