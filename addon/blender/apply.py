@@ -26,7 +26,12 @@ the math, vectorised over objects x frames) and writes each object's keys in bul
   track ``canim.approximating``, as after a bake (``bake.set_playing`` switches them).
 - **Re-applying replaces**: the same object's actions of the same animation and variant are rewritten in place, and
   a relative re-apply starts from the basis stored at the first apply (``canim_base`` on the object: the object's
-  own transform is the animation's while an applied action plays). Undo (the operator's) restores everything.
+  own transform is the animation's while an applied action plays). An object renamed since gets its actions
+  renamed after its new name where that name is free. Undo (the operator's) restores everything.
+- **Guides are left out**: key markers and the other guides (``guides.is_guide``) may be in the selection; they are
+  skipped and named in ``ApplyResult.skipped`` (a selection of guides alone is refused).
+- **Checked first**: every option, the objects and the poses are computed before the first write (the stored basis
+  included), so a refused apply changes nothing.
 
 Keys are sampled LINEAR, one per frame, at the scene's frame rate (the scene's fps is not changed; the animation's
 seconds stay seconds). The channels written are the object's own ``location``, rotation and ``scale``: a parent or
@@ -46,10 +51,9 @@ import numpy as np
 from ..core import animation as core_animation
 from ..core import limits, placement, rotations
 from ..core import motion as core_motion
-from . import bake, compat, keys
+from . import bake, compat, guides, keys
 
 VARIANT_CHOICES = ("interpolating", "approximating", "both")
-ORDERS = placement.ORDERS
 #: On our actions: the name of the object the action was applied to (its animation and variant: bake's properties).
 APPLIED_PROPERTY = "canim_applied_to"
 ANIMATION_PROPERTY = "canim_animation"
@@ -73,15 +77,23 @@ class ApplyResult:
     animation: core_animation.Animation
     replaced: int = 0  # actions rewritten in place (an earlier apply's)
     kept: list = field(default_factory=list)  # names of previous actions given a fake user
+    skipped: list = field(default_factory=list)  # names of the objects given that are our guides (left alone)
 
     def summary(self) -> str:
         mode = "relative" if self.relative else "absolute"
         first, last = self.frame_range
         variants = " and ".join(next(iter(self.actions.values()), {}).keys()) or "no"
-        return (
+        text = (
             f"applied {self.animation.name} ({mode}, {variants}) to {len(self.objects)} objects: "
             f"{self.keys_written} keys, frames {first}-{last}"
         )
+        return text + (f"; skipped {_guides_text(self.skipped)}" if self.skipped else "")
+
+
+def _guides_text(names: list[str], shown: int = 3) -> str:
+    """``N guides (a, b, c, ...)``: the first few names of the guides left out."""
+    listed = ", ".join(names[:shown]) + (", ..." if len(names) > shown else "")
+    return f"{len(names)} guide{'s' if len(names) != 1 else ''} ({listed})"
 
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -126,18 +138,23 @@ class _Names:
         self.taken: set[str] = set()
 
     def action(self, obj: bpy.types.Object, variant: str) -> tuple[bpy.types.Action, bool]:
-        """The action and whether it is an earlier apply's (rewritten in place)."""
+        """The action and whether it is an earlier apply's (rewritten in place; renamed after the object's current
+        name where that name is free: the object may have been renamed since)."""
         action = self._playing(obj, variant) or self._unused(self.owned.get((obj.name, variant)))
         if action is not None and action.name not in self.taken:
+            name = action_name(self.animation.name, obj.name, variant)
+            if action.name != name and self._free(name):
+                action.name = name
             self.taken.add(action.name)
             return action, True
         number = 1
-        while (name := action_name(self.animation.name, obj.name, variant, number)) in self.taken or (
-            name in bpy.data.actions
-        ):
+        while not self._free(name := action_name(self.animation.name, obj.name, variant, number)):
             number += 1
         self.taken.add(name)
         return compat.new_action(name), False
+
+    def _free(self, name: str) -> bool:
+        return name not in self.taken and name not in bpy.data.actions
 
     @staticmethod
     def _unused(action):
@@ -172,8 +189,10 @@ def _variants(variant: str) -> tuple[str, ...]:
     return core_animation.VARIANTS if variant == "both" else (variant,)
 
 
-def _checked_objects(objects) -> list[bpy.types.Object]:
-    objects = list(dict.fromkeys(objects))  # each once, in the order given
+def _checked_objects(objects) -> tuple[list[bpy.types.Object], list[str]]:
+    """``(objects to animate, names of the guides left out)``: each object once, in the order given; our guides (key
+    markers, paths: :func:`guides.is_guide`) are drawings of an animation, never animated by one."""
+    objects = list(dict.fromkeys(objects))
     if not objects:
         raise ValueError("objects: none given (select the objects to animate)")
     for obj in objects:
@@ -181,7 +200,11 @@ def _checked_objects(objects) -> list[bpy.types.Object]:
             raise ValueError(f"objects: {obj!r} is not a Blender object")
         if obj.library is not None:
             raise ValueError(f"objects: {obj.name} is linked from {obj.library.filepath}: it cannot be keyed here")
-    return objects
+    chosen = [obj for obj in objects if not guides.is_guide(obj)]
+    skipped = [obj.name for obj in objects if guides.is_guide(obj)]
+    if not chosen:
+        raise ValueError(f"objects: {_guides_text(skipped)} and nothing else (select the objects to animate)")
+    return chosen, skipped
 
 
 def scene_fps(scene: bpy.types.Scene) -> float:
@@ -247,18 +270,22 @@ def _plays_applied(obj: bpy.types.Object) -> bool:
 
 def _base(obj: bpy.types.Object) -> dict:
     """The basis a relative apply starts from: stored at the first apply, while an applied action plays (the
-    object's transform is then the animation's), else the object's own now (and stored)."""
+    object's transform is then the animation's), else the object's own now (stored by :func:`_store_bases` once
+    the apply is sure to go ahead)."""
     stored = obj.get(BASE_PROPERTY)
     if stored is not None and _plays_applied(obj):
         return {key: (str(value) if key == "rotation_mode" else list(value)) for key, value in stored.items()}
-    base = {
+    return {
         "location": list(obj.location),
         "rotation_mode": obj.rotation_mode,
         "rotation": _raw_rotation(obj),
         "scale": list(obj.scale),
     }
-    obj[BASE_PROPERTY] = base
-    return base
+
+
+def _store_bases(objects, bases: list[dict]) -> None:
+    for obj, base in zip(objects, bases, strict=True):
+        obj[BASE_PROPERTY] = base
 
 
 def _reference(obj: bpy.types.Object, base: dict) -> np.ndarray:
@@ -360,9 +387,9 @@ def _write_object(obj, actions: dict, frames, poses: dict, rotation_channel, j: 
         written += keys.write_sampled(action, obj, "scale", frames, scale[j], group=keys.GROUP)
     if obj.animation_data is None:
         obj.animation_data_create()
-    bake._remove_our_tracks(obj)  # an earlier "both" (or a bake's) track: this apply decides what waits there
+    bake.remove_our_tracks(obj)  # an earlier "both" (or a bake's) track: this apply decides what waits there
     if "approximating" in actions and "interpolating" in actions:
-        bake._park_on_muted_track(obj, actions["approximating"], "approximating")
+        bake.park_on_muted_track(obj, actions["approximating"], "approximating")
     playing = actions.get("interpolating", actions.get("approximating"))
     compat.assign_action(obj, playing)
     obj.animation_data.action_extrapolation = "HOLD"
@@ -391,7 +418,7 @@ def apply_motion(
     motion = core_motion.of(motion)
     animation = motion.animation
     variants = _variants(variant)
-    objects = _checked_objects(objects)
+    objects, skipped = _checked_objects(objects)
     distances = _distances(objects, active) if order == "distance" else None
     offsets = placement.time_offsets(
         [o.name for o in objects],
@@ -411,9 +438,12 @@ def apply_motion(
     references = [_reference(obj, base) for obj, base in zip(objects, bases, strict=True)]
     rotation_channel = {v: _rotation_channels(objects, poses[v][1], references) for v in variants}
 
+    # Everything is computed: from here on the objects and actions change.
+    _store_bases(objects, bases)
     names = _Names(animation, variants)
     ranked = np.argsort(offsets, kind="stable")
     result = ApplyResult([], {}, {}, 0, (int(grid.min()), int(grid.max())), bool(relative), animation)
+    result.skipped = skipped
     for j in (int(i) for i in ranked):
         obj = objects[j]
         kept = _keep_previous(obj)

@@ -94,8 +94,8 @@ def bake_animation(
             _cycle_endlessly(action, obj)
         actions[variant] = action
     actions = {variant: actions[variant] for variant in core_animation.VARIANTS}
-    _remove_our_tracks(obj)  # after set_playing the other variant's track may exist: a bake always starts clean
-    _park_on_muted_track(obj, actions["approximating"], "approximating")
+    remove_our_tracks(obj)  # after set_playing the other variant's track may exist: a bake always starts clean
+    park_on_muted_track(obj, actions["approximating"], "approximating")
     compat.assign_action(obj, actions["interpolating"])
     adt.action_extrapolation = "HOLD"
 
@@ -157,7 +157,7 @@ def _ensure_action(name: str, variant: str, animation) -> bpy.types.Action:
     return action
 
 
-def _park_on_muted_track(obj: bpy.types.Object, action: bpy.types.Action, variant: str) -> None:
+def park_on_muted_track(obj: bpy.types.Object, action: bpy.types.Action, variant: str) -> None:
     """Put ``action`` alone on the muted track ``canim.<variant>`` (replacing what the track held)."""
     adt = obj.animation_data
     track_name = TRACK_PREFIX + variant
@@ -175,7 +175,7 @@ def _park_on_muted_track(obj: bpy.types.Object, action: bpy.types.Action, varian
     track.is_solo = False
 
 
-def _remove_our_tracks(obj: bpy.types.Object) -> None:
+def remove_our_tracks(obj: bpy.types.Object) -> None:
     adt = obj.animation_data
     for track in list(adt.nla_tracks):
         if track.name.startswith(TRACK_PREFIX):
@@ -199,8 +199,8 @@ def set_playing(obj: bpy.types.Object, variant: str) -> bpy.types.Action:
             f"{obj.name} does not hold both baked animations (found: {', '.join(sorted(found)) or 'none'})"
         )
     other = "approximating" if variant == "interpolating" else "interpolating"
-    _remove_our_tracks(obj)
-    _park_on_muted_track(obj, found[other], other)
+    remove_our_tracks(obj)
+    park_on_muted_track(obj, found[other], other)
     compat.assign_action(obj, found[variant])
     return found[variant]
 

@@ -146,6 +146,14 @@ class Guides:
 # Finding and removing
 
 
+def is_guide(obj: bpy.types.Object) -> bool:
+    """Whether ``obj`` is one of our guides (a line, a dot, a key marker): marked by us, named so, or in a guides
+    collection. Guides are drawings of an animation, never objects to animate or export."""
+    if GUIDE_PROPERTY in obj or MARKER_PROPERTY in obj or obj.name.startswith(GUIDES_PREFIX):
+        return True
+    return any(c.name.startswith(GUIDES_PREFIX) and GUIDE_PROPERTY in c for c in obj.users_collection)
+
+
 def guides_collection(scene: bpy.types.Scene) -> bpy.types.Collection | None:
     """The scene's guides collection (a child of the scene's master collection), if any."""
     for child in scene.collection.children:
@@ -752,8 +760,9 @@ class MarkerEdit:
 
 def marker_edits(marker: bpy.types.Object) -> MarkerEdit | None:
     """How ``marker`` (a key marker) differs from the pose it was placed at, or None when it does not (or is not a
-    key marker). Parts compare exactly: placing stores what the marker holds, float32 and all."""
-    if MARKER_PROPERTY not in marker or POSE_PROPERTY not in marker:
+    key marker, or is animated: its transform then changes every frame, which is no edit of the user's). Parts
+    compare exactly: placing stores what the marker holds, float32 and all."""
+    if MARKER_PROPERTY not in marker or POSE_PROPERTY not in marker or _animated(marker):
         return None
     now, placed = _pose(marker), list(marker[POSE_PROPERTY])
     if now == placed:
@@ -767,6 +776,14 @@ def marker_edits(marker: bpy.types.Object) -> MarkerEdit | None:
     if now[7:] != placed[7:]:
         parts["scale"] = tuple(now[7:])
     return MarkerEdit(int(marker[MARKER_PROPERTY]), **parts)
+
+
+def _animated(obj: bpy.types.Object) -> bool:
+    """Whether an action or an unmuted NLA strip sets ``obj``'s transform as the frame changes."""
+    adt = obj.animation_data
+    if adt is None:
+        return False
+    return adt.action is not None or any(not t.mute and len(t.strips) for t in adt.nla_tracks)
 
 
 def edit_quaternion(rotation: tuple[str, tuple[float, ...]]) -> np.ndarray:

@@ -15,13 +15,16 @@ from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, St
 
 from ..blender import apply
 from ..core import motion as core_motion
+from ..core import placement
 from ..core.animation import PresetError
 from .properties import animation_from_settings, panel_error
 
-ORDER_ITEMS = [
-    ("name", "Name", "Objects start in the order of their names"),
-    ("distance", "Distance", "Objects start in the order of their distance from the active object (it first)"),
-]
+ORDER_DESCRIPTIONS = {
+    "name": "Objects start in the order of their names",
+    "distance": "Objects start in the order of their distance from the active object (it first)",
+}
+#: One item per order ``blender.apply`` takes (``core.placement.ORDERS``), so the two never part.
+ORDER_ITEMS = [(order, order.capitalize(), ORDER_DESCRIPTIONS[order]) for order in placement.ORDERS]
 VARIANT_ITEMS = [
     ("interpolating", "Through", "The animation through the keys"),
     ("approximating", "Near", "The animation near the keys"),
@@ -122,7 +125,7 @@ class VIEW3D_PT_canim_apply(bpy.types.Panel):
     bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
-        from .panel import _wrapped_labels
+        from .panel import wrapped_labels
 
         options = context.scene.canim_apply
         layout = self.layout
@@ -144,9 +147,9 @@ class VIEW3D_PT_canim_apply(bpy.types.Panel):
         row.scale_y = 1.3
         row.operator("canim.apply_selected", text=f"Apply to {count} Selected", icon="OBJECT_DATA")
         if options.order == "distance" and context.view_layer.objects.active is None:
-            _wrapped_labels(layout, context, "Distance needs an active object", "ERROR")
+            wrapped_labels(layout, context, "Distance needs an active object", "ERROR")
         if options.report:
-            _wrapped_labels(layout, context, options.report, "CHECKMARK")
+            wrapped_labels(layout, context, options.report, "CHECKMARK")
 
 
 CLASSES = (CANIM_PG_apply, CANIM_OT_apply_selected, VIEW3D_PT_canim_apply)

@@ -68,7 +68,6 @@ def _limits(param: library.Param) -> dict:
     high = param.maximum - (OPEN_END * span if param.open_max else 0)
     if param.kind is int:
         low, high = int(max(low, -INT_MAX)), int(min(high, INT_MAX))
-        return {"min": low, "max": high, "soft_min": low, "soft_max": high}
     return {"min": low, "max": high, "soft_min": low, "soft_max": high}
 
 
@@ -253,13 +252,13 @@ class VIEW3D_PT_canim_library(bpy.types.Panel):
     bl_label = "Library"
 
     def draw(self, context):
-        from .panel import _wrapped_labels  # the panel's own wrapping
+        from .panel import wrapped_labels  # the panel's own wrapping
 
         holder = context.scene.canim_library
         layout = self.layout
         layout.prop(holder, "generator", text="")
         generator = library.get(holder.generator)
-        _wrapped_labels(layout, context, generator.description, "INFO")
+        wrapped_labels(layout, context, generator.description, "INFO")
         col = layout.column()
         col.use_property_split = True
         col.use_property_decorate = False
@@ -271,7 +270,7 @@ class VIEW3D_PT_canim_library(bpy.types.Panel):
         row.operator("canim.library_reset", text="", icon="LOOP_BACK")
         layout.prop(holder, "live", toggle=True, icon="REC")
         if holder.report:
-            _wrapped_labels(layout, context, holder.report, "ERROR" if holder.report_refused else "CHECKMARK")
+            wrapped_labels(layout, context, holder.report, "ERROR" if holder.report_refused else "CHECKMARK")
 
 
 CLASSES = (CANIM_PG_library, CANIM_OT_library_generate, CANIM_OT_library_reset, VIEW3D_PT_canim_library)

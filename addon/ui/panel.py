@@ -79,7 +79,7 @@ def wrap_text(text: str, width: float, scale: float = 1.0) -> list[str]:
     return lines
 
 
-def _wrapped_labels(layout, context, text: str, icon: str = "NONE") -> None:
+def wrapped_labels(layout, context, text: str, icon: str = "NONE") -> None:
     """``text`` as labels wrapped to the sidebar's width (a label does not wrap: Blender cuts it with an ellipsis),
     ``icon`` on the first line, the others indented under it. Every message of the sidebar goes through here."""
     scale = _ui_scale(context)
@@ -144,7 +144,7 @@ def _reasons(layout, context, reasons, *, said: set | None = None) -> None:
     said = set() if said is None else said
     for text in dict.fromkeys(r.text for r in reasons if r is not None and r.text not in said):
         said.add(text)
-        _wrapped_labels(layout, context, _capitalised(text), "INFO")
+        wrapped_labels(layout, context, _capitalised(text), "INFO")
 
 
 def draw_easing_parameters(layout, holder, kind: str) -> None:
@@ -198,7 +198,7 @@ def _draw_key_curve(layout, context, settings, index: int, key) -> None:
                     _state(part, reasons.get(f"{side}_velocity"))
                     part.prop(key, f"{side}_velocity", text=side.capitalize())
             if not (key.use_in_velocity or key.use_out_velocity):
-                _wrapped_labels(sub, context, "Broken: tick In, Out or both", "INFO")
+                wrapped_labels(sub, context, "Broken: tick In, Out or both", "INFO")
     _reasons(col, context, shown, said=said)
     sub = col.column()
     _state(sub, reasons.get("scale_velocity"))
@@ -217,7 +217,7 @@ def _draw_key_curve(layout, context, settings, index: int, key) -> None:
         value.active = getattr(key, f"{name}_given")
         value.prop(key, name, text="")
     _reasons(col, context, (reasons.get("tcb"),), said=said)
-    _wrapped_labels(col, context, APPROXIMATING_NOTE, "INFO")
+    wrapped_labels(col, context, APPROXIMATING_NOTE, "INFO")
 
 
 def _section(layout, idname: str, title: str, *, default_closed: bool):
@@ -258,7 +258,7 @@ class VIEW3D_PT_canim_main(_CannedPanel, bpy.types.Panel):
         col.use_property_decorate = False
         col.prop(settings, "name")
         if not core_animation.NAME_PATTERN.fullmatch(settings.name):
-            _wrapped_labels(col, context, "Name: use a-z, 0-9 and _ only", "ERROR")
+            wrapped_labels(col, context, "Name: use a-z, 0-9 and _ only", "ERROR")
 
 
 class _SubPanel(_CannedPanel):
@@ -276,7 +276,7 @@ class VIEW3D_PT_canim_about(_SubPanel, bpy.types.Panel):
         settings = context.scene.canim
         layout = self.layout
         if settings.description:
-            _wrapped_labels(layout, context, settings.description, "INFO")
+            wrapped_labels(layout, context, settings.description, "INFO")
         layout.prop(settings, "description", text="", icon="GREASEPENCIL")
 
 
@@ -314,13 +314,13 @@ class VIEW3D_PT_canim_keys(_SubPanel, bpy.types.Panel):
 
         fps = animation_fps(settings)
         if len(settings.keys) < 2:
-            _wrapped_labels(layout, context, "Add at least 2 keys (Add uses the avatar at this frame)", "INFO")
+            wrapped_labels(layout, context, "Add at least 2 keys (Add uses the avatar at this frame)", "INFO")
         if abs(scene_fps(context.scene) - fps) > FPS_TOL:
             # Key times and frames count at the animation's rate; the scene only follows it at the bake.
             text = f"Frames at the animation's {fps:g} fps (scene: {scene_fps(context.scene):g})"
-            _wrapped_labels(layout, context, text, "INFO")
+            wrapped_labels(layout, context, text, "INFO")
         for number in _duplicate_times(settings.keys):
-            _wrapped_labels(layout, context, f"Keys {number - 1} and {number} share a time", "ERROR")
+            wrapped_labels(layout, context, f"Keys {number - 1} and {number} share a time", "ERROR")
         if not 0 <= settings.key_index < len(settings.keys):
             return
         key = settings.keys[settings.key_index]
@@ -333,7 +333,7 @@ class VIEW3D_PT_canim_keys(_SubPanel, bpy.types.Panel):
         if body is not None:
             _draw_key_curve(body, context, settings, settings.key_index, key)
         for problem in key_problems(settings, settings.key_index):  # said with the section closed too
-            _wrapped_labels(layout, context, f"Cannot bake: {problem}", "ERROR")
+            wrapped_labels(layout, context, f"Cannot bake: {problem}", "ERROR")
 
 
 def _draw_key_pose(layout, context, key, fps: float) -> None:
@@ -342,7 +342,7 @@ def _draw_key_pose(layout, context, key, fps: float) -> None:
     col.prop(key, "time")
     sub = col.row()
     sub.alignment = "RIGHT"
-    _wrapped_labels(sub, context, f"{frame_label(key.time, fps)} at {fps:g} fps (animation)")
+    wrapped_labels(sub, context, f"{frame_label(key.time, fps)} at {fps:g} fps (animation)")
     col.prop(key, "location")
     # Full width: the three choices do not fit beside a label in the sidebar.
     layout.row().prop(key, "rotation_input", expand=True)
@@ -360,7 +360,7 @@ def _draw_key_pose(layout, context, key, fps: float) -> None:
         shown.enabled = False
         shown.prop(key, "euler")
     else:
-        _wrapped_labels(col, context, "Holds the previous key's orientation", "INFO")
+        wrapped_labels(col, context, "Holds the previous key's orientation", "INFO")
     col.prop(key, "use_scale")
     if key.use_scale:
         col.prop(key, "scale")
@@ -387,13 +387,13 @@ class VIEW3D_PT_canim_curves(_SubPanel, bpy.types.Panel):
         # Per-key fields this family refuses: kept in the keys, left out of the bake and of a saved preset.
         for reason, numbers in unused_key_fields(settings):
             which = f"key {numbers[0]}" if len(numbers) == 1 else "keys " + ", ".join(map(str, numbers))
-            _wrapped_labels(col, context, f"Not used on {which}: {reason}", "INFO")
+            wrapped_labels(col, context, f"Not used on {which}: {reason}", "INFO")
         col.separator()
         col.prop(settings, "easing")
         draw_easing_parameters(col, settings, settings.easing)
         col.prop(settings, "constant_speed")
         if settings.constant_speed and settings.easing != "linear":
-            _wrapped_labels(col, context, "Constant speed needs linear easing", "ERROR")
+            wrapped_labels(col, context, "Constant speed needs linear easing", "ERROR")
         reasons = curve_field_reasons(settings)
         _draw_loop(col, context, settings, reasons)
         col.separator()
@@ -406,7 +406,7 @@ class VIEW3D_PT_canim_curves(_SubPanel, bpy.types.Panel):
             _draw_path_frame(body.column(), context, settings, reasons)
         col = layout.column()
         for problem in curve_problems(settings):
-            _wrapped_labels(col, context, f"Cannot bake: {problem}", "ERROR")
+            wrapped_labels(col, context, f"Cannot bake: {problem}", "ERROR")
         col.separator()
         col.prop(settings, "fps")
 
@@ -420,7 +420,7 @@ def _draw_loop(col, context, settings, reasons) -> None:
     row.prop(settings, "repeat")
     _reasons(col, context, (reasons.get("repeat"),))
     if settings.loop in LOOP_NOTES:
-        _wrapped_labels(col, context, LOOP_NOTES[settings.loop], "INFO")
+        wrapped_labels(col, context, LOOP_NOTES[settings.loop], "INFO")
 
 
 def _draw_path_frame(col, context, settings, reasons) -> None:
@@ -435,7 +435,7 @@ def _draw_path_frame(col, context, settings, reasons) -> None:
         else:
             row.prop(settings, name)
         if name == "up" and settings.rotation_mode == "follow_path" and settings.frame == "minimal":
-            _wrapped_labels(col, context, MINIMAL_UP_NOTE, "INFO")
+            wrapped_labels(col, context, MINIMAL_UP_NOTE, "INFO")
     _reasons(col, context, [reasons.get(name) for name in core_animation.PATH_FRAME_FIELDS])
 
 
@@ -459,7 +459,7 @@ class VIEW3D_PT_canim_bake(_SubPanel, bpy.types.Panel):
             op = row.operator("canim.set_playing", text=variant.capitalize(), depress=playing == variant)
             op.variant = variant
         if settings.last_report:
-            _wrapped_labels(layout, context, settings.last_report, "CHECKMARK")
+            wrapped_labels(layout, context, settings.last_report, "CHECKMARK")
 
 
 class VIEW3D_PT_canim_guides(_SubPanel, bpy.types.Panel):
@@ -478,14 +478,14 @@ class VIEW3D_PT_canim_guides(_SubPanel, bpy.types.Panel):
         col.prop(settings, "show_handles")
         col.prop(settings, "show_frames")
         if settings.guides_error:  # why Show Guides drew nothing (set by its update callback)
-            _wrapped_labels(layout, context, f"No guides: {settings.guides_error}", "ERROR")
+            wrapped_labels(layout, context, f"No guides: {settings.guides_error}", "ERROR")
         # Live: every key change (in the list or by its marker, G / R / S in the viewport) re-bakes and redraws.
         layout.prop(settings, "live", toggle=True, icon="REC")
         if settings.live and settings.live_report:
             refused = settings.live_report.startswith("Live: cannot") or "failed" in settings.live_report
-            _wrapped_labels(layout, context, settings.live_report, "ERROR" if refused else "INFO")
+            wrapped_labels(layout, context, settings.live_report, "ERROR" if refused else "INFO")
         elif settings.show_guides:
-            _wrapped_labels(layout, context, GRAB_NOTE, "INFO")
+            wrapped_labels(layout, context, GRAB_NOTE, "INFO")
 
 
 CLASSES = (

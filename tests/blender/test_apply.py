@@ -16,7 +16,7 @@ bpy = pytest.importorskip("bpy", reason="needs the bpy module (real Blender)")
 
 from mathutils import Euler, Matrix, Quaternion, Vector  # noqa: E402
 
-from canned_animations.blender import apply, bake, compat  # noqa: E402
+from canned_animations.blender import apply, bake, compat, guides  # noqa: E402
 from canned_animations.core import animation as core_animation  # noqa: E402
 from canned_animations.core import motion as core_motion  # noqa: E402
 
@@ -397,7 +397,22 @@ def test_reapply_after_another_animation_and_a_rename(make):
     newcomer = make("Crate")
     again = apply.apply_motion(turn, [obj, newcomer]).actions
     assert again["Renamed"]["interpolating"] == first
-    assert again["Crate"]["interpolating"].name == "turn.crate_2.interpolating"
+    assert first.name == "turn.renamed.interpolating", "the reused action takes the object's new name"
+    assert again["Crate"]["interpolating"] != first
+    assert again["Crate"]["interpolating"].name == "turn.crate.interpolating"
+
+
+def test_a_renamed_objects_action_keeps_its_name_where_the_new_one_is_taken(make):
+    turn = core_motion.compile(animation(TURN))
+    obj = make("Cube")
+    action = apply.apply_motion(turn, [obj], variant="both").actions["Cube"]
+    bpy.data.actions.new("turn.ball.interpolating")  # someone's own action under the name the rename would take
+    obj.name = "Ball"
+    again = apply.apply_motion(turn, [obj], variant="both").actions["Ball"]
+    assert again == action
+    assert again["interpolating"].name == "turn.cube.interpolating"
+    assert again["approximating"].name == "turn.ball.approximating"
+    assert [s.action for t in obj.animation_data.nla_tracks for s in t.strips] == [again["approximating"]]
 
 
 def test_long_names_fit(make):
@@ -408,6 +423,56 @@ def test_long_names_fit(make):
     for action in result.actions[obj.name].values():
         assert len(action.name.encode()) <= apply.MAX_ID_NAME
         assert action.name.endswith(action[bake.VARIANT_PROPERTY])
+
+
+def test_guides_in_the_selection_are_skipped(make, scene):
+    """Key markers and the other guides can be selected with the objects: they are left alone and named."""
+    motion = core_motion.compile(animation(TURN))
+    drawn = guides.show_guides(scene, motion)
+    marker, path = drawn.markers[1], drawn.paths["interpolating"]
+    stray = make("Stray")  # the user's own object moved into the guides collection: a guide too
+    drawn.collection.objects.link(stray)
+    scene.collection.objects.unlink(stray)
+    obj = make("Crate")
+    result = apply.apply_motion(motion, [marker, obj, path, stray], relative=True)
+    assert result.skipped == [marker.name, path.name, "Stray"]
+    assert [o.name for o in result.objects] == ["Crate"] and obj.animation_data.action is not None
+    assert "skipped 3 guides (key 2 @ 0.500 s, CANIM_guides.path.turn.interpolating, Stray)" in result.summary()
+    for guide in (marker, path, stray):
+        assert guide.animation_data is None and apply.BASE_PROPERTY not in guide
+    with pytest.raises(ValueError, match=r"objects: 2 guides \(key 1 @ 0.000 s, key 2 @ 0.500 s\) and nothing"):
+        apply.apply_motion(motion, drawn.markers[:2])
+
+
+@pytest.mark.parametrize("stage", ["poses", "rotation"])
+def test_a_failing_apply_changes_nothing(make, monkeypatch, stage):
+    """Everything is computed before the first write: a failure while placing the poses (a first pose of zero
+    scale has no scale ratio) or turning them into rotation channels leaves no stored basis and no action."""
+    motion = core_motion.compile(animation(TURN))
+    keyed = make("Keyed", "MESH", "XYZ")
+    keyed.keyframe_insert("location", frame=1)
+    own = keyed.animation_data.action
+    own.use_fake_user = False
+    objects = [keyed, make("Plain")]
+    if stage == "poses":
+        first_pose = apply._first_pose
+        monkeypatch.setattr(apply, "_first_pose", lambda m: (*first_pose(m)[:2], np.array([1.0, 0.0, 1.0])))
+        failure = "the first pose's scale has a zero component"
+    else:
+
+        def broken(*_args):
+            raise RuntimeError("rotation channels failed")
+
+        monkeypatch.setattr(apply, "_rotation_channels", broken)
+        failure = "rotation channels failed"
+    actions = set(bpy.data.actions)
+    with pytest.raises((ValueError, RuntimeError), match=failure):
+        apply.apply_motion(motion, objects, relative=True, variant="both")
+    assert set(bpy.data.actions) == actions
+    for obj in objects:
+        assert apply.BASE_PROPERTY not in obj and apply.PREVIOUS_PROPERTY not in obj
+    assert keyed.animation_data.action == own and not own.use_fake_user
+    assert objects[1].animation_data is None
 
 
 def test_refusals(make):

@@ -204,6 +204,28 @@ def test_markers_of_another_scene_or_not_ours_are_left_alone(shown):
     np.testing.assert_allclose(shown.keys[2].location, (2, 0, 1), atol=F32_TOL)
 
 
+@pytest.mark.parametrize("how", ["action", "nla"])
+def test_an_animated_marker_writes_nothing(shown, how):
+    """A marker keyed by the user (its action, or a strip on an unmuted NLA track) moves every frame: no edit."""
+    scene = bpy.context.scene
+    marker = markers(scene)[1]
+    marker.keyframe_insert("location", frame=1)
+    marker.location = (9.0, 9.0, 9.0)
+    marker.keyframe_insert("location", frame=11)
+    if how == "nla":
+        action = marker.animation_data.action
+        marker.animation_data.nla_tracks.new().strips.new("moved", 1, action)
+        marker.animation_data.action = None
+    scene.frame_set(6)  # halfway: the marker stands between the two keys
+    np.testing.assert_allclose(marker.location, (5.0, 4.75, 4.5), atol=F32_TOL)
+    assert guides.marker_edits(marker) is None
+    np.testing.assert_allclose(shown.keys[1].location, (1, 0.5, 0), atol=F32_TOL)
+    marker.animation_data_clear()  # not animated any more: the same transform is an edit again
+    marker.location = (9.0, 9.0, 9.0)
+    update()
+    np.testing.assert_allclose(shown.keys[1].location, (9.0, 9.0, 9.0), atol=F32_TOL)
+
+
 def test_redrawing_keeps_the_markers_and_places_them_in_place(shown):
     """Guides drawn again with the same number of keys keep every marker object (a marker under the user's
     transform is never deleted), placed at the keys' new poses."""

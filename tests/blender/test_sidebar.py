@@ -248,7 +248,7 @@ def test_the_check_finds_a_label_that_is_cut(canim):
     assert cut_labels(root, SIDEBAR_WIDTHS[0])
     root = Node()
     hint = "Add at least 2 keys (Add uses the avatar at this frame)"
-    panel._wrapped_labels(root, context_of(SIDEBAR_WIDTHS[0]), hint, "INFO")
+    panel.wrapped_labels(root, context_of(SIDEBAR_WIDTHS[0]), hint, "INFO")
     assert not cut_labels(root, SIDEBAR_WIDTHS[0])
 
 

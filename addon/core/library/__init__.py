@@ -72,7 +72,9 @@ def expand(data: dict, *, source: str) -> dict:
                 f"a preset that names a generator takes only {', '.join(GENERATOR_FIELDS)} (the generator makes "
                 "the rest)",
             )
-    v.allowed(top, "", required={"format", "version", "generator"}, optional=set(GENERATOR_FIELDS))
+    for field in ("format", "version", "generator"):  # every field is known now: only the required ones to check
+        if field not in top:
+            v.fail(field, "required field is missing")
     if top["format"] != animation.FORMAT:
         v.fail("format", f"must be {animation.FORMAT!r}, got {top['format']!r}")
     version = top["version"]
