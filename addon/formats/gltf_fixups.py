@@ -20,6 +20,10 @@
   scale: a core native channel (``motion.native_channels``) as a CUBICSPLINE sampler (LINEAR / STEP where the whole
   channel is so) that plays the core's curve between the frames too. It runs before :func:`fix_glb`. See
   docs/engines.md.
+- **One clip for several objects** (:func:`merge_animations`). Blender's exporter writes one animation per action;
+  an animation applied to several objects (``blender.apply``: one action per object and variant) is merged into
+  one clip per variant, named like a single bake's (``NAME.interpolating``), so that an engine plays the group as
+  one clip. Channels and samplers are concatenated; the key times may differ between objects (a stagger).
 
 Sign continuity applies to rotation samplers only, LINEAR, STEP and CUBICSPLINE alike (a CUBICSPLINE key's tangents
 are negated with its value, never recomputed); other samplers are not touched.
@@ -35,7 +39,7 @@ from __future__ import annotations
 import json
 import os
 import struct
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -380,6 +384,91 @@ def order_animations(animations: list[dict]) -> list[dict]:
         first.setdefault(base, position)
         keyed.append((first[base], rank, position, anim))
     return [anim for *_, anim in sorted(keyed, key=lambda k: k[:3])]
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Merging animations: several objects' clips as one
+
+
+def _group_members(animations: list[dict], groups: Mapping[str, Sequence[str]], *, source: str) -> dict[str, int]:
+    """``{old name: animation index}`` of every name ``groups`` lists; refuses a group without names, a name listed
+    twice, a name no animation or two animations have, and a new name an animation left alone already has."""
+    positions: dict[str, list[int]] = {}
+    for index, anim in enumerate(animations):
+        positions.setdefault(anim.get("name", ""), []).append(index)
+    listed: dict[str, str] = {}
+    for new, olds in groups.items():
+        if isinstance(olds, str) or not olds:
+            raise ValueError(f"{source}: merge into {new!r}: give a list of animation names, got {olds!r}")
+        for old in olds:
+            if old in listed:
+                raise ValueError(f"{source}: animation {old!r}: listed for {listed[old]!r} and {new!r}")
+            listed[old] = new
+    bad = [f"{old!r}" for old in listed if len(positions.get(old, ())) != 1]
+    if bad:
+        _refuse(source, "animations", f"{', '.join(bad)}: not exactly one animation of that name")
+    clashes = [new for new in groups if new in positions and new not in listed]
+    if clashes:
+        _refuse(source, "animations", f"{', '.join(map(repr, clashes))}: already the name of an animation not merged")
+    return {old: positions[old][0] for old in listed}
+
+
+def _target_key(target: dict) -> tuple:
+    """What a channel animates: its node and path (and any extension's pointer, as text)."""
+    return target.get("node"), target.get("path"), json.dumps(target.get("extensions"), sort_keys=True)
+
+
+def _node_label(nodes: list[dict], index) -> str:
+    known = isinstance(index, int) and 0 <= index < len(nodes) and "name" in nodes[index]
+    return f"node {nodes[index]['name']!r}" if known else f"node {index}"
+
+
+def _merged(name: str, members: list[dict], nodes: list[dict], *, source: str) -> dict:
+    """One animation ``name`` with the channels and samplers of ``members`` (the first one's other fields), each
+    channel's sampler index moved past the samplers before its own; refuses two channels with one target."""
+    merged = {key: value for key, value in members[0].items() if key not in ("channels", "samplers")}
+    merged.update(name=name, channels=[], samplers=[])
+    seen: dict[tuple, str] = {}
+    for anim in members:
+        offset = len(merged["samplers"])
+        for channel in anim.get("channels", []):
+            key = _target_key(channel.get("target", {}))
+            if key in seen:
+                what = f"{_node_label(nodes, key[0])} {key[1]}"
+                _refuse(source, f"merge into {name!r}", f"{anim.get('name')!r} and {seen[key]!r} both animate {what}")
+            seen[key] = anim.get("name", "")
+            merged["channels"].append(channel | {"sampler": channel["sampler"] + offset})
+        merged["samplers"].extend(anim.get("samplers", []))
+    return merged
+
+
+def merge_animations_bytes(
+    data: bytes | bytearray, groups: Mapping[str, Sequence[str]], *, source: str = "GLB"
+) -> bytes:
+    """The file's bytes with each group's animations (``{new name: [old names]}``) made one animation named
+    ``new name``: their channels and samplers, in the order named (sampler indices renumbered; accessors and binary
+    data untouched, so channels with different key times are fine), where the group's first animation was; the other
+    animations keep their places. A single name renames. Raises (:class:`GlbFixupError` for what the file holds,
+    ValueError for the groups) before changing anything: a name no animation or two animations have, a name in two
+    groups, an empty group, a new name an animation outside the groups has, two channels of a group with one target
+    (node and path)."""
+    doc, binary, rest = split_glb(data, source=source)
+    animations = doc.get("animations", [])
+    members = _group_members(animations, groups, source=source)
+    nodes = doc.get("nodes", [])
+    placed = {}  # the position of each group's first animation -> the group's merged animation
+    for new, olds in groups.items():
+        placed[members[olds[0]]] = _merged(new, [animations[members[old]] for old in olds], nodes, source=source)
+    merged_away = set(members.values()) - set(placed)
+    doc["animations"] = [placed.get(i, anim) for i, anim in enumerate(animations) if i not in merged_away]
+    return join_glb(doc, binary, rest)
+
+
+def merge_animations(path: str | os.PathLike, groups: Mapping[str, Sequence[str]]) -> None:
+    """Rewrite the GLB at ``path`` (a temporary file of :func:`export.export_glb`) with each group's animations merged
+    into one (see :func:`merge_animations_bytes`)."""
+    path = Path(path)
+    path.write_bytes(merge_animations_bytes(path.read_bytes(), groups, source=str(path)))
 
 
 # --------------------------------------------------------------------------------------------------------------------

@@ -285,3 +285,99 @@ def test_fix_glb_refuses_a_cubic_rotation_without_three_elements_a_key(tmp_path)
     path = readers.write_glb(tmp_path / "toy.glb", doc, binary)
     with pytest.raises(gltf_fixups.GlbFixupError, match="not 3 × 3"):
         gltf_fixups.fix_glb(path)
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Merging animations: one clip for several objects
+
+
+def staggered_glb(tmp_path):
+    """A file as Blender's exporter writes an animation applied to nodes ``a`` and ``b`` (one animation per object and
+    variant, named ``walk.<object>.<variant>``; ``b`` starts 0.25 s later and has fewer keys) with another animation
+    ``idle`` between them."""
+    path = readers.write_glb(tmp_path / "walk.glb", *toy_glb(nodes=("a", "b")))
+    rng = np.random.default_rng(5)
+
+    def clip(node, start, frames):
+        times = start + np.arange(frames) / 24
+        angle = np.linspace(0.0, 1.0, frames)
+        xyzw = np.column_stack([np.sin(angle / 2), 0 * angle, 0 * angle, np.cos(angle / 2)])
+        return {
+            (node, "translation"): gltf_fixups.NativeSampler("LINEAR", times, rng.normal(size=(frames, 3))),
+            (node, "rotation"): gltf_fixups.NativeSampler("LINEAR", times, xyzw),
+        }
+
+    clips = {
+        "walk.a.interpolating": clip("a", 0.0, 20),
+        "idle": {("a", "scale"): gltf_fixups.NativeSampler("STEP", [0.0, 1.0], np.ones((2, 3)))},
+        "walk.b.interpolating": clip("b", 0.25, 14),
+        "walk.a.approximating": clip("a", 0.0, 21),
+        "walk.b.approximating": clip("b", 0.25, 15),
+    }
+    gltf_fixups.add_animations(path, clips)
+    return path
+
+
+WALK_GROUPS = {
+    "walk.interpolating": ["walk.a.interpolating", "walk.b.interpolating"],
+    "walk.approximating": ["walk.a.approximating", "walk.b.approximating"],
+}
+
+
+def test_merge_animations_makes_one_clip_per_group_with_every_channel(tmp_path):
+    path = staggered_glb(tmp_path)
+    before = readers.animations(*readers.load_glb(path))
+    gltf_fixups.merge_animations(path, WALK_GROUPS)
+    doc, binary = readers.load_glb(path)
+    # each group where its first animation was; the others keep their places
+    assert [a["name"] for a in doc["animations"]] == ["walk.interpolating", "idle", "walk.approximating"]
+    after = readers.animations(doc, binary)
+    for new, olds in WALK_GROUPS.items():
+        want = {key: channel for old in olds for key, channel in before[old].items()}
+        assert sorted(after[new]) == sorted(want)  # a and b, translation and rotation
+        for key, (times, values, interpolation) in want.items():  # each channel reads its own sampler
+            got_times, got_values, got_interpolation = after[new][key]
+            assert got_interpolation == interpolation
+            np.testing.assert_array_equal(got_times, times)
+            np.testing.assert_array_equal(got_values, values)
+        assert len(doc["animations"][list(after).index(new)]["samplers"]) == 4
+    times, values, interpolation = after["idle"][("a", "scale")]
+    was_times, was_values, _ = before["idle"][("a", "scale")]
+    assert interpolation == "STEP" and np.array_equal(times, was_times) and np.array_equal(values, was_values)
+    if readers.gltf_validator_dir() is not None:
+        issues = readers.validate_gltf(path)["issues"]
+        assert (issues["numErrors"], issues["numWarnings"]) == (0, 0), issues["messages"]
+    assert gltf_fixups.fix_glb(path).animation_order == ("walk.interpolating", "walk.approximating", "idle")
+
+
+def test_merge_animations_renames_a_single_animation(tmp_path):
+    path = staggered_glb(tmp_path)
+    gltf_fixups.merge_animations(path, {"still": ["idle"]})
+    names = [a["name"] for a in readers.load_glb(path)[0]["animations"]]
+    assert names[:3] == ["walk.a.interpolating", "still", "walk.b.interpolating"] and len(names) == 5
+
+
+def test_merge_animations_refuses_and_leaves_the_file(tmp_path):
+    path = staggered_glb(tmp_path)
+    doc, binary = readers.load_glb(path)
+    doubled = doc | {"animations": doc["animations"] + doc["animations"][:1]}  # two animations of one name
+    twice = readers.write_glb(tmp_path / "twice.glb", doubled, binary)
+    cases = [
+        (path, {"walk.interpolating": ["walk.a.interpolating", "run.b"]}, gltf_fixups.GlbFixupError,
+         "'run.b': not exactly one animation of that name"),
+        (twice, {"walk.interpolating": ["walk.a.interpolating"]}, gltf_fixups.GlbFixupError,
+         "'walk.a.interpolating': not exactly one animation"),
+        (path, {"x": ["idle"], "y": ["idle"]}, ValueError, "animation 'idle': listed for 'x' and 'y'"),
+        (path, {"x": []}, ValueError, "merge into 'x': give a list of animation names"),
+        (path, {"x": "idle"}, ValueError, "merge into 'x': give a list of animation names"),
+        (path, {"idle": ["walk.a.interpolating"]}, gltf_fixups.GlbFixupError,
+         "'idle': already the name of an animation not merged"),
+        (path, {"walk.a": ["walk.a.interpolating", "walk.a.approximating"]}, gltf_fixups.GlbFixupError,
+         "'walk.a.approximating' and 'walk.a.interpolating' both animate node 'a' translation"),
+    ]  # fmt: skip
+    for target, groups, error, words in cases:
+        before = target.read_bytes()
+        with pytest.raises(error) as caught:
+            gltf_fixups.merge_animations(target, groups)
+        assert words in str(caught.value) and str(target) in str(caught.value), caught.value
+        assert target.read_bytes() == before
