@@ -18,9 +18,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 import traceback
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 import bpy
@@ -104,24 +106,35 @@ def run(pending: dict) -> None:
         scene = bpy.data.scenes.get(name)
         if scene is None:
             continue
-        try:
+        with _reported(scene):
             if bake and scene.canim.live:
                 refresh(scene)
             elif scene.canim.show_guides:
                 refresh(scene, bake=False)
-        except Exception as exc:  # a bug, not an input error: keep the traceback for the console
-            traceback.print_exc()
-            _set(scene.canim, "live_report", f"Live failed ({type(exc).__name__}: {exc}); see the console")
+
+
+@contextlib.contextmanager
+def _reported(scene: bpy.types.Scene) -> Iterator[None]:
+    """Catch a bug (not an input error: those are reported by :func:`refresh`) of Live's work: its traceback to the
+    console, a line to ``live_report``. Neither a timer nor the key operator it runs inside may fail for it: the
+    keys have changed either way."""
+    try:
+        yield
+    except Exception as exc:
+        traceback.print_exc()
+        _set(scene.canim, "live_report", f"Live failed ({type(exc).__name__}: {exc}); see the console")
 
 
 def keys_changed(scene: bpy.types.Scene) -> None:
     """Keys were added, removed, moved or loaded (inside an operator, so in its undo step): with Live on re-bake
-    now, else redraw the guides when they are shown (their markers renumbered)."""
+    now, else redraw the guides when they are shown (their markers renumbered). A bug there is reported, never
+    fails the operator."""
     settings = scene.canim
-    if settings.live:
-        refresh(scene)
-    elif settings.show_guides:
-        properties.on_show_guides_changed(settings, bpy.context)
+    with _reported(scene):
+        if settings.live:
+            refresh(scene)
+        elif settings.show_guides:
+            properties.on_show_guides_changed(settings, bpy.context)
 
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -193,10 +206,18 @@ def on_undo(scene: bpy.types.Scene, *_args) -> None:
         live_queue.request(scene)
 
 
+@persistent
+def on_load(*_args) -> None:
+    """Before a file loads: forget what the scenes of the file being left asked for (the queue holds scene names,
+    which the next file may reuse for other scenes)."""
+    live_queue.forget_all()
+
+
 _HANDLERS = (
     (bpy.app.handlers.depsgraph_update_post, on_depsgraph_update),
     (bpy.app.handlers.undo_post, on_undo),
     (bpy.app.handlers.redo_post, on_undo),
+    (bpy.app.handlers.load_pre, on_load),
 )
 
 

@@ -54,6 +54,11 @@ def forget(scene: bpy.types.Scene) -> None:
     _pending.pop(scene.name, None)
 
 
+def forget_all() -> None:
+    """Drop what every scene asked for (a file is loading: its scenes are not the ones that asked)."""
+    _pending.clear()
+
+
 def _tick() -> None:
     """The timer: every scene asked for since it was registered, once."""
     pending = dict(_pending)

@@ -221,3 +221,48 @@ def test_without_an_avatar_live_redraws_the_guides(canim):
     result = live.refresh(bpy.context.scene)
     assert result.in_place is None and set(result.seconds) == {"compile", "guides"}
     assert "no avatar" in canim.live_report
+
+
+def _broken_rebake(*_args, **_kwargs):
+    raise RuntimeError("a bug in the re-bake")
+
+
+@pytest.mark.parametrize(
+    ("operator", "keys"),
+    [
+        (lambda: bpy.ops.canim.key_remove(index=1), -1),
+        (lambda: bpy.ops.canim.key_move(direction="DOWN"), 0),
+        (lambda: bpy.ops.canim.library_generate(), None),
+    ],
+    ids=["remove", "move", "generate"],
+)
+def test_a_bug_in_live_never_fails_a_key_operator(baked, monkeypatch, capsys, operator, keys):
+    """Live's re-bake inside a key operator: a bug there is printed and reported, the operator still finishes."""
+    baked.live = True
+    baked.key_index = 2  # a key inside the loop: moving it keeps the seam (the keys still validate)
+    count = len(baked.keys)
+    monkeypatch.setattr(rebake, "rebake", _broken_rebake)
+    assert operator() == {"FINISHED"}
+    assert baked.live_report == "Live failed (RuntimeError: a bug in the re-bake); see the console"
+    assert "Traceback" in capsys.readouterr().err
+    if keys is not None:
+        assert len(baked.keys) == count + keys
+
+
+def test_a_file_load_forgets_what_the_scenes_asked_for(baked, tmp_path):
+    """The queue holds scene names: the next file's scene of that name never gets the old file's re-bake."""
+    import canned_animations
+
+    path = tmp_path / "live.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    baked.live = True
+    baked.keys[1].location = (0.0, 0.0, 2.0)
+    assert live_queue._pending == {bpy.context.scene.name: True}
+    assert bpy.app.handlers.load_pre[:].count(live.on_load) == 1
+    bpy.ops.wm.open_mainfile(filepath=str(path))
+    assert not live_queue._pending
+    canned_animations.unregister()
+    try:
+        assert live.on_load not in bpy.app.handlers.load_pre
+    finally:
+        canned_animations.register()  # the fixture unregisters
