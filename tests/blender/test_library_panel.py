@@ -11,9 +11,10 @@ bpy = pytest.importorskip("bpy", reason="needs the bpy module (real Blender)")
 
 from fixtures import panel as panel_fixtures  # noqa: E402
 
-from canned_animations.blender import compat  # noqa: E402
+from canned_animations.blender import compat, guides  # noqa: E402
 from canned_animations.core import animation as core_animation  # noqa: E402
 from canned_animations.core import library as core_library  # noqa: E402
+from canned_animations.core import placement  # noqa: E402
 from canned_animations.ui import apply_ui, library  # noqa: E402
 
 pytestmark = pytest.mark.blender
@@ -179,6 +180,23 @@ def test_apply_to_selected(canim, lib):
     layout = draw_apply_panel()
     assert ("canim.apply_selected", "Apply to 2 Selected") in layout.operators
     assert "CHECKMARK" in {icon for _text, icon in layout.labels}
+
+
+def test_apply_skips_the_selected_key_markers_and_offers_every_order(canim, lib):
+    lib.generator = "hover"
+    bpy.ops.canim.library_generate()
+    canim.show_guides = True
+    scene = bpy.context.scene
+    marker = next(o for o in scene.objects if o.get(guides.MARKER_PROPERTY) == 0)
+    obj = bpy.data.objects.new("Thing", None)
+    scene.collection.objects.link(obj)
+    for selected in (obj, marker):
+        selected.select_set(True)
+    assert bpy.ops.canim.apply_selected() == {"FINISHED"}
+    assert obj.animation_data.action is not None and marker.animation_data is None
+    assert scene.canim_apply.report.endswith(f"; skipped 1 guide ({marker.name})")
+    orders = scene.canim_apply.bl_rna.properties["order"].enum_items
+    assert [item.identifier for item in orders] == list(placement.ORDERS)
 
 
 def test_apply_refuses_bad_keys_and_needs_a_selection(canim):

@@ -4,6 +4,7 @@ presets that name a generator (expanded by the loader, refused with the house me
 
 from __future__ import annotations
 
+import hashlib
 import itertools
 import json
 import math
@@ -178,6 +179,51 @@ def test_generators_are_deterministic(name):
     assert first == second
     far = corners(generator)[1]
     assert json.dumps(generator.preset(far)) == json.dumps(generator.preset(dict(far)))
+
+
+#: sha256 of ``json.dumps(generator.preset(params), sort_keys=True)``: each generator at its defaults, and the random
+#: ones at seeds 0 and 7 (``(name, seed)``).
+GOLDEN = {
+    "bounce": "dbf2c16b9b4906b5d687a34f84f53373063e71a1caddda5b862b6a77fe3b3b11",
+    "jump": "11009b9242feb0c7598ed19a9a08b2191cef29aa999ab8862b9822cd9ffda96e",
+    "punch_position": "480022571d91d08b04b4803758130c0b77d01414fd3634696061015d24dc154e",
+    "punch_rotation": "30cf7180f2bbbe8e7e3d9f380d391e1f87c63088c319da43088418f5a49c9b7b",
+    "punch_scale": "16e07125321d12f7088c04733f051a9751fa4866a2be1eb41e1a4779f9fad653",
+    "shake_position": "83a27648d9aa6d0ad48ae04302973ec42bc2fa7252194d0f651383c68fd07b6c",
+    "shake_rotation": "63c6e1ecb38f505220180acf966c6f129c765933bd8915fe928322951101122b",
+    "spin": "f191ae1178b777ce0f1e73b73c741273ade354b0c59748af83c2a91744de92b9",
+    "hover": "3d7cca71886da1a352e0cfbfecc9f03951e8448400a43ecab693c87b84360b59",
+    "pulse": "4c1cac4cc89ad425ff077130fd1d90a4e48e511c483cb92d19bd76dafc121484",
+    "wobble": "9c8b0e2c6d2a4cb06e6642f764cdb2bb1a45b4957ef91487674589ad401179e9",
+    "pendulum": "3b7f209aa78b45e8678516be298d17c0723242e19737dae9d72d756685a41bac",
+    "orbit": "962c14672a1247f0bad487c9769b73a6c6aacd6cf6cab143a0567574c793c37d",
+    "figure_eight": "f33f3b5c1c9e7f5a78a68fb9dc771974b6fa3f1f9a3726025063092340e011cc",
+    "crawl": "10c190d321edd2416452cc20f91b872076a28fe030df18bed61016b42934d224",
+    "tumble": "f10e029c8f8e58941494f07b24f9e269d13cfceaae95d6a4b918a490a2cd4332",
+    ("shake_position", 0): "83a27648d9aa6d0ad48ae04302973ec42bc2fa7252194d0f651383c68fd07b6c",
+    ("shake_position", 7): "b4133b2d50eacaf827ef32d760580a31fb2fd44da1c008ff9a95991366bf6578",
+    ("shake_rotation", 0): "63c6e1ecb38f505220180acf966c6f129c765933bd8915fe928322951101122b",
+    ("shake_rotation", 7): "89f5b5fac71d1ce709af97305ef2090b7b073b6984dd7685acc9679a8854f65c",
+}
+SEEDED = [name for name in NAMES if any(p.name == "seed" for p in library.get(name).params)]
+
+
+def preset_digest(name: str, params: dict) -> str:
+    return hashlib.sha256(json.dumps(library.get(name).preset(params), sort_keys=True).encode()).hexdigest()
+
+
+def test_every_generator_has_its_golden_values():
+    assert set(GOLDEN) == {*NAMES, *((name, seed) for name in SEEDED for seed in (0, 7))}
+
+
+@pytest.mark.parametrize("case", list(GOLDEN), ids=str)
+def test_generators_give_their_golden_presets(case):
+    """Each generator's preset, bit for bit, as it was when :data:`GOLDEN` was recorded: a generator whose output
+    changes fails here. A deliberate change (a new default, a better key) updates its value in :data:`GOLDEN`, printed
+    by ``preset_digest(name, params)``, in the same commit. (json's float repr is exact: the digests differ only where
+    the numbers do, e.g. a libm whose sin differs in the last bit.)"""
+    name, params = (case, {}) if isinstance(case, str) else (case[0], {"seed": case[1]})
+    assert preset_digest(name, params) == GOLDEN[case]
 
 
 @pytest.mark.parametrize("name", ["shake_position", "shake_rotation"])
