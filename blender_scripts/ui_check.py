@@ -15,7 +15,27 @@ The checks write ``out/ui_check.json`` (``{"passed": bool, "checks": [...]}``) a
 the window open on a baked bouncing ball with the sidebar showing the Canned tab. ``--zip PATH`` installs a built
 extension zip (as a user does) instead of loading the add-on from ``addon/``. ``--preset NAME`` bakes another shipped
 preset for the shot (``--shot --preset crawling_bug --guides``: the dense case), ``--guides`` draws its viewport
-guides (``--handles``: with the tangent handles) and frames the whole path.
+guides (``--handles``: with the tangent handles) and frames the whole path. ``--drag-marker`` (guides on) turns Live
+on and drags the marker of key 7 (:data:`DRAG_KEY`) up with the interactive move (``transform.translate`` invoked
+with Z, the pointer warped up :data:`DRAG_PIXELS` pixels), left running for the screenshot; it prints the key's
+location before and during the drag.
+
+The README's sidebar sheet and marker drag (docs/figures/sidebar.png, docs/figures/marker_drag.png) are remade by
+``.venv/bin/python tools/sidebar_figures.py`` (as root, about 5 minutes), which takes these shots one after another
+and puts the sidebar columns side by side. The sheet's shots each fold the six sub-panels open at start (Avatar, Key
+Frames, Curves, Guides, Bake, Library: a click on each header, top to bottom) and open one (its folded header), e.g.
+the Library:
+
+    CLICKS="1400,156 1400,182 1400,208 1400,234 1400,260 1400,286 1400,286" /work/shared/tools/real-blender shot \
+        out/library.png 15 --python /project/blender_scripts/bootstrap.py \
+        --python /project/blender_scripts/ui_check.py -- --shot --guides
+
+(the last click opens: About 130, Avatar 156, Key Frames 182, Curves 208, Guides 234, Bake 260, Library 286, Apply to
+Selected 312; then ``1400,369 1400,395`` fold Key 2 and open Segment, Tangent, TCB under Key Frames, ``1400,486``
+opens Follow Path under Curves), and the drag:
+
+    /work/shared/tools/real-blender shot out/marker_drag.png 15 --python /project/blender_scripts/bootstrap.py \
+        --python /project/blender_scripts/ui_check.py -- --shot --drag-marker
 """
 
 from __future__ import annotations
@@ -40,8 +60,14 @@ argv = sys.argv[sys.argv.index("--") + 1 :] if "--" in sys.argv else []
 SHOT = "--shot" in argv
 ZIP = argv[argv.index("--zip") + 1] if "--zip" in argv else None
 PRESET = ROOT / "presets" / f"{argv[argv.index('--preset') + 1] if '--preset' in argv else 'bouncing_ball'}.json"
-GUIDES = "--guides" in argv or "--handles" in argv
+DRAG_MARKER = "--drag-marker" in argv
+GUIDES = "--guides" in argv or "--handles" in argv or DRAG_MARKER
 HANDLES = "--handles" in argv
+#: ``--drag-marker``: the key whose marker is dragged (the bouncing ball's second apex, key 7 in the panel's list) and
+#: how far the pointer goes up the screen, in pixels, over how many motion events.
+DRAG_KEY = 6
+DRAG_PIXELS = 90
+DRAG_STEPS = 6
 
 draw_errors: list[str] = []
 draws: dict[str, int] = {}
@@ -442,7 +468,7 @@ def prepare_shot():
         bpy.ops.canim.avatar_create()
         bpy.ops.canim.bake()
         scene = bpy.context.scene
-        scene.canim.key_index = 1
+        scene.canim.key_index = min(DRAG_KEY, len(scene.canim.keys) - 1) if DRAG_MARKER else 1
         if GUIDES:
             scene.canim.show_handles = HANDLES
             scene.canim.show_guides = True
@@ -459,7 +485,7 @@ def frame_view():
     _window, area, _region = view3d()
     open_sidebar(area)
     # The whole height for the sidebar: no view header, tool settings or status bar above and below it.
-    area.spaces.active.show_region_header = False
+    area.spaces.active.show_region_header = DRAG_MARKER  # (the move's distance shows there)
     area.spaces.active.show_region_tool_header = False
     bpy.context.window_manager.windows[0].screen.show_statusbar = False
     view = area.spaces.active.region_3d
@@ -486,7 +512,61 @@ def finish_shot():
     _window, area, _region = view3d()
     tab = select_tab(area)
     print(f"ui_check --shot: sidebar tab {tab}")
-    return None if tab == TAB else 1.0
+    if tab != TAB:
+        return 1.0
+    if DRAG_MARKER:
+        bpy.app.timers.register(functools.partial(next_step, drag_marker()), first_interval=0.5)
+    return None
+
+
+def next_step(steps):
+    """Run ``steps`` (a generator yielding the seconds until its next step) from Blender's timers."""
+    return next(steps, None)
+
+
+def drag_marker():
+    """``--drag-marker``: Live on, the marker of key :data:`DRAG_KEY` selected and dragged up by the interactive move
+    (G then Z: ``transform.translate`` invoked, as the G key does), the pointer warped up :data:`DRAG_PIXELS` over
+    :data:`DRAG_STEPS` motion events. The move is left running for the screenshot: each motion event moves the marker,
+    its handler writes the key (the panel's Key fields show the new location) and Live re-bakes and redraws the path
+    through it. Prints the key's location before and during the drag and the modal operators running."""
+    window, area, region = view3d()
+    scene = bpy.context.scene
+    index = min(DRAG_KEY, len(scene.canim.keys) - 1)
+    scene.canim.live = True
+    marker = marker_of(index)
+    for obj in bpy.context.view_layer.objects:
+        obj.select_set(obj == marker)
+    bpy.context.view_layer.objects.active = marker
+    before = tuple(round(c, 4) for c in scene.canim.keys[index].location)
+    x, y = marker_on_window(region, marker)
+    window.cursor_warp(x, y)
+    yield 0.5  # the warp arrives as a motion event: the move starts from the marker
+    with bpy.context.temp_override(window=window, area=area, region=region):
+        started = bpy.ops.transform.translate("INVOKE_DEFAULT", constraint_axis=(False, False, True))
+    for step in range(1, DRAG_STEPS + 1):
+        yield 0.3
+        window.cursor_warp(x, y + round(step * DRAG_PIXELS / DRAG_STEPS))
+    # One more motion event once all is quiet: in Blender 5.2 the marker (and its key) could end one step behind
+    # the move's own distance (D 0.47 m shown, 0.40 m moved), likely a Live re-bake run between a step's move and
+    # the depsgraph putting the marker back at its key's last pose; a step after a quiet second is not raced.
+    yield 1.0
+    window.cursor_warp(x, y + DRAG_PIXELS + 1)
+    yield 1.0
+    during = tuple(round(c, 4) for c in bpy.context.scene.canim.keys[index].location)
+    marker_at = tuple(round(c, 4) for c in marker_of(index).location)
+    running = [op.bl_idname for op in window.modal_operators]
+    print(f"ui_check --drag-marker: key {index + 1} at {before} -> {during}, its marker at {marker_at}", flush=True)
+    print(f"ui_check --drag-marker: translate {sorted(started)}, modal operators {running}", flush=True)
+    print(f"ui_check --drag-marker: {bpy.context.scene.canim.live_report}", flush=True)
+
+
+def marker_on_window(region, marker) -> tuple[int, int]:
+    """Where ``marker`` is drawn, in window pixels (what ``cursor_warp`` takes: from the bottom left)."""
+    from bpy_extras import view3d_utils
+
+    spot = view3d_utils.location_3d_to_region_2d(region, region.data, marker.matrix_world.translation)
+    return region.x + round(spot.x), region.y + round(spot.y)
 
 
 addon = load_addon()
