@@ -24,7 +24,10 @@ preset file, ``--out-dir`` bakes it like the others (one of the two, or both).
 ``--apply-to`` puts the preset's animation onto the named objects of FILE.blend (any kind: meshes, empties,
 curves, armatures) instead of an avatar, as ``canned_animations.blender.apply`` does: both variants, each object's
 previous action kept; DIR/NAME.blend is the file with the animation applied (never the input file itself) and
-NAME.fbx / NAME.glb hold the mesh objects among them (formats blend, fbx, glb).
+NAME.fbx / NAME.glb hold the mesh objects among them (formats blend, fbx, glb). The .glb has one clip per variant
+with every mesh in it, NAME.interpolating and NAME.approximating, as a single bake's; the .fbx one take per object
+and variant (NAME.OBJECT.VARIANT, the actions' names; see docs/apply.md). With ``--generate``, ``--write-preset``
+also writes the generated preset (once the file's objects are found and the animation applied).
 
 Per preset NAME: NAME.blend, NAME.fbx, NAME.glb, NAME.interpolating.csv, NAME.approximating.csv; with --formats usd
 also NAME.usdc (both animations as its variant set ``animation``, see docs/engines.md). Every preset is validated and
@@ -60,6 +63,7 @@ import bootstrap  # noqa: F401, I001  (first: `import canned_animations` finds a
 from canned_animations.core import animation as core_animation
 from canned_animations.core import library as core_library
 from canned_animations.core import motion as core_motion
+from canned_animations.core import placement as core_placement
 from canned_animations.formats.samples_csv import write_csv
 
 T0 = time.perf_counter()
@@ -747,8 +751,8 @@ def add_apply_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--stagger", type=_seconds, default=0.0, help="seconds each object starts after the one before")
     group.add_argument(
         "--stagger-order",
-        choices=("name", "distance"),
-        default="name",
+        choices=core_placement.ORDERS,
+        default=core_placement.ORDERS[0],
         help="the objects' order: by name, or by distance from the first object named (default: name)",
     )
     group.add_argument("--random-offset", type=_seconds, default=0.0, help="up to this many seconds more per object")
@@ -763,7 +767,7 @@ def apply_requested(args) -> bool:
         return True
     given = ["--relative"] if args.relative else []
     given += [f"--{n.replace('_', '-')}" for n in ("stagger", "random_offset", "seed") if getattr(args, n)]
-    given += ["--stagger-order"] if args.stagger_order != "name" else []
+    given += ["--stagger-order"] if args.stagger_order != core_placement.ORDERS[0] else []
     if given:
         raise BadInput(f"{' '.join(given)}: only with --apply-to FILE.blend")
     return False
@@ -788,9 +792,17 @@ def plan_apply(jobs: list[Job], args) -> tuple[Job, tuple[str, ...]]:
         raise BadInput(f"--formats {','.join(other)}: --apply-to writes {','.join(APPLY_FORMATS)} only")
     plan(jobs, args.out_dir, formats, force=args.force)
     for path in jobs[0].paths():
-        if path.resolve() == source.resolve() or (path.exists() and os.path.samefile(path, source)):
+        if _same_file(path, source):
             raise BadInput(f"{path}: output: is the input file (--apply-to); choose another --out-dir")
+    preset = args.write_preset  # --generate's preset (check_sources allows it with no other source)
+    if preset is not None and any(_same_file(preset, p) for p in (source, *jobs[0].paths())):
+        what = "the input file (--apply-to)" if _same_file(preset, source) else "an output of --apply-to"
+        raise BadInput(f"{preset}: --write-preset: is {what}; give another path")
     return jobs[0], formats
+
+
+def _same_file(path: Path, other: Path) -> bool:
+    return path.resolve() == other.resolve() or (path.exists() and other.exists() and os.path.samefile(path, other))
 
 
 def open_objects(source: Path, names: Sequence[str]) -> list:
@@ -798,7 +810,10 @@ def open_objects(source: Path, names: Sequence[str]) -> list:
     listing the file's objects."""
     import bpy
 
-    bpy.ops.wm.open_mainfile(filepath=str(source), load_ui=False)
+    try:
+        bpy.ops.wm.open_mainfile(filepath=str(source), load_ui=False)
+    except RuntimeError as exc:  # not a .blend, or a truncated one ("Missing DNA block")
+        raise BadInput(f"{source}: --apply-to: cannot be read as a .blend file ({_blender_reason(exc)})") from None
     scene = bpy.context.scene
     unknown = [n for n in dict.fromkeys(names) if scene.objects.get(n) is None]
     if unknown:
@@ -809,15 +824,25 @@ def open_objects(source: Path, names: Sequence[str]) -> list:
     return [scene.objects[n] for n in dict.fromkeys(names)]
 
 
+def _blender_reason(exc: RuntimeError) -> str:
+    """Blender's words for a file it cannot open, without its paths: "File format is not supported in file PATH",
+    "Loading PATH failed: Failed to read blend file PATH: Missing DNA block"."""
+    text = str(exc).strip().removeprefix("Error: ").split(" in file ")[0]
+    return text.rsplit(": ", 1)[-1]
+
+
 def _write_applied(applied, formats, job: Job, objects: list, force: bool, progress: Progress) -> int:
     from canned_animations.blender import export
 
     meshes = [o for o in objects if o.type == "MESH"]
     actions = [a for per in applied.actions.values() for a in per.values()]
+    # One glTF clip per variant with every mesh in it, named as a single bake's (NAME.interpolating): an engine plays
+    # the staggered group as one clip. Blender's exporter samples each object's own action (its own key times).
+    clips = {a.name: job.animation.action_name(v) for o in meshes for v, a in applied.actions[o.name].items()}
     writers = {
         "blend": lambda path: export.save_blend(path, overwrite=force, actions=actions).name,
         "fbx": lambda path: export.export_fbx(path, meshes, overwrite=force).name,
-        "glb": lambda path: export.export_glb(path, meshes, overwrite=force).name,
+        "glb": lambda path: export.export_glb(path, meshes, overwrite=force, clip_names=clips).name,
     }
     for name in formats:
         t = time.perf_counter()
@@ -855,6 +880,7 @@ def run_apply(jobs: list[Job], args) -> str:
     except ValueError as exc:  # the options together (a stagger past Blender's last frame)
         raise BadInput(f"--apply-to: {exc}") from None
     progress.stage(1, job.name, "apply", time.perf_counter() - t, applied.summary())
+    write_preset(jobs, args)  # --generate's preset, now that every input is known good
     files = _write_applied(applied, formats, job, objects, args.force, progress)
     return f"{job.name} applied to {len(objects)} object(s), {files} file(s) in {args.out_dir}"
 

@@ -575,6 +575,7 @@ def export_glb(
     fps: float | None = None,
     motions: Mapping[str, object] | None = None,
     exact: bool = False,
+    clip_names: Mapping[str, str] | None = None,
 ) -> Path:
     """Export ``objects`` (meshes; guides skipped) to a binary glTF: one animation per action, named by the action,
     sampled every frame with LINEAR interpolation, key times ``frame / fps``, rotations as sign-continuous
@@ -589,8 +590,14 @@ def export_glb(
     the bake keyed, checked against the bake first) and Blender's exporter writes the rest of the file without
     animation: a third of the time, the exporter's per-frame Python being most of an export. With ``exact``, location
     and scale come from the motion's curves (CUBICSPLINE, or LINEAR / STEP where a whole channel is so); rotations
-    stay sampled LINEAR. Without ``motions`` (the default) Blender's exporter samples every channel."""
+    stay sampled LINEAR. Without ``motions`` (the default) Blender's exporter samples every channel.
+
+    ``clip_names`` (``{action name: clip name}``): the animations of the actions named become one clip per clip name,
+    with every channel of each (:func:`gltf_fixups.merge_animations`): an animation applied to several objects (one
+    action per object and variant, ``blender.apply``) as one clip per variant that plays the whole group. Each action
+    named must be one an exported object plays or holds; two of one clip must animate different objects."""
     objects = exportable(objects)
+    groups = _clip_groups(objects, clip_names or {})
     target = Path(path)
     render = bpy.context.scene.render
     written_rates = gltf_fixups.exporter_rates(render.fps, render.fps_base)
@@ -620,8 +627,23 @@ def export_glb(
             gltf_fixups.retime_glb(tmp, fps, written_rates=written_rates)
         else:
             gltf_fixups.add_animations(tmp, clips)
+        if groups:  # before fix_glb, which orders the merged clips (interpolating first)
+            gltf_fixups.merge_animations(tmp, groups)
         gltf_fixups.fix_glb(tmp)
     return target
+
+
+def _clip_groups(objects: list[bpy.types.Object], clip_names: Mapping[str, str]) -> dict[str, list[str]]:
+    """``{clip name: [action names]}`` of ``clip_names``; refuses an action no exported object plays or holds (it
+    would have no animation in the file to merge)."""
+    exported = {action.name for obj in objects for action, _ in object_actions(obj)}
+    unknown = sorted(set(clip_names) - exported)
+    if unknown:
+        raise ValueError(f"clip_names: no exported object plays or holds the actions {', '.join(unknown)}")
+    groups: dict[str, list[str]] = {}
+    for action, clip in clip_names.items():
+        groups.setdefault(clip, []).append(action)
+    return groups
 
 
 def _every_animated_object_named(objects: list[bpy.types.Object], motions: Mapping[str, object]) -> None:

@@ -15,11 +15,15 @@ import pytest
 
 bpy = pytest.importorskip("bpy", reason="needs the bpy module (real Blender)")
 
+import bake_preset  # noqa: E402
+from fixtures import readers  # noqa: E402
 from mathutils import Quaternion, Vector  # noqa: E402
 
 from canned_animations.blender import compat  # noqa: E402
 from canned_animations.core import animation as core_animation  # noqa: E402
+from canned_animations.core import library as core_library  # noqa: E402
 from canned_animations.core import motion as core_motion  # noqa: E402
+from canned_animations.core import placement  # noqa: E402
 
 pytestmark = [pytest.mark.blender, pytest.mark.slow]
 
@@ -30,6 +34,9 @@ RUN_TIMEOUT = 300
 #: Blender's evaluation of the saved float32 keys vs the float64 closed form (metres, radians).
 LOCATION_TOL = 2e-5
 ANGLE_TOL = 5e-5
+#: A .glb translation (float32, a few metres) against Blender's evaluation of the saved keys at the same frame.
+GLB_TRANSLATION_TOL = 1e-5
+VARIANTS = ("interpolating", "approximating")
 
 
 def run(*args) -> subprocess.CompletedProcess:
@@ -124,14 +131,14 @@ def test_the_saved_file_is_the_closed_form(applied, scene_file):
 
 
 def test_the_glb_holds_the_meshs_clips(applied):
-    """The mesh's two clips, the translation sampled every frame from the saved .blend's keys: the first key where
-    the Cube starts (its own location, relative mode), the last where the motion ends, moved by the Cube's frame."""
-    from fixtures import readers
-
+    """The mesh's two clips, named as a single bake's, the translation sampled every frame from the saved .blend's
+    keys: the first key where the Cube starts (its own location, relative mode), the last where the motion ends,
+    moved by the Cube's frame."""
     doc, binary = readers.load_glb(applied["out"] / "tumbling_cube.glb")
     clips = readers.animations(doc, binary)
-    assert sorted(clips) == ["tumbling_cube.cube.approximating", "tumbling_cube.cube.interpolating"]
-    times, values, _ = clips["tumbling_cube.cube.interpolating"][("Cube", "translation")]
+    assert list(clips) == ["tumbling_cube.interpolating", "tumbling_cube.approximating"]
+    assert {node for clip in clips.values() for node, _ in clip} == {"Cube"}  # the empty and the rig are no meshes
+    times, values, _ = clips["tumbling_cube.interpolating"][("Cube", "translation")]
     np.testing.assert_allclose(readers.z_up(values[:1])[0], (1, 2, 3), atol=1e-5)
     assert times[0] == pytest.approx(0.0) and len(times) > 30
 
@@ -182,3 +189,181 @@ def test_refuses_to_write_over_its_input(scene_file, tmp_path):
 def test_apply_options_need_apply_to(tmp_path):
     proc = run(PRESET, "--relative", "--stagger", "0.5", "--out-dir", tmp_path / "out")
     assert proc.returncode == 2 and "--relative --stagger: only with --apply-to" in last_line(proc)
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Several meshes: one .glb clip per variant for the whole group
+
+
+@pytest.fixture(scope="module")
+def group_file(tmp_path_factory) -> Path:
+    """Three meshes in three rotation modes and an empty, none animated."""
+    path = tmp_path_factory.mktemp("group") / "group.blend"
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    for name, mode, location in (("Crate", "XYZ", (0, 0, 0)), ("Crate.001", "QUATERNION", (2, 0, 0)),
+                                 ("Ball", "AXIS_ANGLE", (0, 3, 1))):  # fmt: skip
+        mesh = bpy.data.meshes.new(name)
+        mesh.from_pydata([(0, 0, 0), (1, 0, 0), (0, 1, 0)], [], [(0, 1, 2)])
+        obj = bpy.data.objects.new(name, mesh)
+        scene.collection.objects.link(obj)
+        obj.rotation_mode = mode
+        obj.location = location
+    scene.collection.objects.link(bpy.data.objects.new("Marker", None))
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    return path
+
+
+GROUP_RUNS = {
+    # two meshes (and the empty, which no export holds), relative, whole-frame stagger in name order: Ball, Crate
+    "2 meshes": (["Crate", "Ball", "Marker"], ["--relative", "--stagger", "0.25"], {"Ball": 0.0, "Crate": 0.25}),
+    # three meshes, absolute, by distance from Crate, random parts off the frame grid (offsets not checked)
+    "3 meshes": (
+        ["Crate", "Crate.001", "Ball"],
+        ["--stagger", "0.1", "--stagger-order", "distance", "--random-offset", "0.05", "--seed", "2"],
+        None,
+    ),
+}
+
+
+@pytest.fixture(scope="module", params=list(GROUP_RUNS))
+def group(request, group_file, tmp_path_factory):
+    names, options, offsets = GROUP_RUNS[request.param]
+    out = tmp_path_factory.mktemp("group_out") / "out"
+    proc = run(PRESET, "--apply-to", group_file, "--objects", *names, *options, "--out-dir", out)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    meshes = [n for n in names if n != "Marker"]
+    return {"out": out, "meshes": meshes, "offsets": offsets}
+
+
+def variant_action(obj, variant: str):
+    """The applied action of ``variant``: the active one (interpolating) or the muted NLA track's strip."""
+    adt = obj.animation_data
+    action = adt.action if variant == "interpolating" else adt.nla_tracks["canim.approximating"].strips[0].action
+    assert action["canim_variant"] == variant
+    return action
+
+
+def test_the_glb_has_one_clip_per_variant_driving_every_mesh(group):
+    """Exactly the two clips a single bake has, each with every mesh's translation, rotation and scale, each node on
+    its own key times (its stagger), its translation at them Blender's evaluation of the saved .blend's keys."""
+    doc, binary = readers.load_glb(group["out"] / "tumbling_cube.glb")
+    clips = readers.animations(doc, binary)
+    assert list(clips) == [f"tumbling_cube.{v}" for v in VARIANTS]
+    if readers.gltf_validator_dir() is not None:
+        issues = readers.validate_gltf(group["out"] / "tumbling_cube.glb")["issues"]
+        assert issues["numErrors"] == 0, issues["messages"]
+    bpy.ops.wm.open_mainfile(filepath=str(group["out"] / "tumbling_cube.blend"))
+    render = bpy.context.scene.render
+    fps = render.fps / render.fps_base
+    for variant, clip in zip(VARIANTS, clips.values(), strict=True):
+        assert sorted(clip) == sorted((n, p) for n in group["meshes"] for p in ("translation", "rotation", "scale"))
+        for name in group["meshes"]:
+            times, values, interpolation = clip[(name, "translation")]
+            frames = times * fps
+            assert interpolation == "LINEAR" and np.abs(frames - np.rint(frames)).max() < 1e-3
+            curves = {f.array_index: f for f in compat.action_fcurves(variant_action(bpy.data.objects[name], variant))
+                      if f.data_path == "location"}  # fmt: skip
+            want = np.array([[curves[i].evaluate(f) for i in range(3)] for f in np.rint(frames)])
+            got = readers.z_up(values)
+            np.testing.assert_allclose(got, want, atol=GLB_TRANSLATION_TOL, err_msg=f"{variant} {name}")
+        if group["offsets"] is not None:  # whole frames: each node's keys start its offset after the first one's
+            starts = {name: clip[(name, "translation")][0][0] for name in group["offsets"]}
+            first = min(starts.values())
+            assert {n: t - first for n, t in starts.items()} == pytest.approx(group["offsets"], abs=1e-6)
+
+
+@pytest.mark.skipif(readers.assimp() is None, reason="needs assimp (its own FBX reader)")
+def test_the_fbx_has_one_take_per_object_and_variant(group, tmp_path):
+    """What docs/apply.md tells a Unity user: the .fbx holds one take per applied action, named by it
+    (``NAME.OBJECT.VARIANT``), each starting at 0 and moving its own object only."""
+    fbx = group["out"] / "tumbling_cube.fbx"
+    if not fbx.exists():
+        pytest.skip("this run wrote no .fbx")
+    doc, binary = readers.load_gltf(readers.assimp_to_gltf(fbx, tmp_path / "fbx.gltf"))
+    takes = readers.animations(doc, binary)
+    stems = {name: name.lower().replace(".", "_") for name in group["meshes"]}
+    assert sorted(takes) == sorted(f"tumbling_cube.{stem}.{v}" for stem in stems.values() for v in VARIANTS)
+    for take, channels in takes.items():
+        moving = {node for (node, path), (_, values, _) in channels.items()
+                  if path == "translation" and np.ptp(values, axis=0).max() > 1e-4}  # fmt: skip
+        assert [stems[n] for n in moving] == [take.split(".")[1]], take
+        assert min(times[0] for times, _, _ in channels.values()) == pytest.approx(0.0, abs=1e-6)
+
+
+def test_the_stagger_orders_are_the_placements():
+    parser = bake_preset.build_parser()
+    for order in placement.ORDERS:
+        args = parser.parse_args([str(PRESET), "--apply-to", "x.blend", "--objects", "A", "--stagger-order", order])
+        assert args.stagger_order == order
+    with pytest.raises(bake_preset.BadInput, match="invalid choice: 'nope'"):
+        parser.parse_args([str(PRESET), "--stagger-order", "nope"])
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# --write-preset with --generate, files Blender cannot read
+
+
+def test_a_generated_preset_is_written_with_the_apply(scene_file, tmp_path):
+    """--generate ... --apply-to ... --write-preset PATH writes the generated preset too: the generator's own."""
+    preset = tmp_path / "hover.json"
+    proc = run(
+        "--generate", "hover", "--param", "amplitude=0.4", "--apply-to", scene_file, "--objects", "Cube",
+        "--formats", "blend", "--write-preset", preset, "--out-dir", tmp_path / "out",
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert (tmp_path / "out" / "hover.blend").is_file()
+    want = core_library.get("hover").animation({"amplitude": 0.4}, source="test")
+    assert core_animation.to_dict(core_animation.load(preset)) == core_animation.to_dict(want)
+
+
+@pytest.mark.parametrize(
+    ("where", "objects", "message"),
+    [
+        ("beside", ["Nope"], "no object 'Nope' in the scene"),  # found only once Blender has the file open
+        ("input", ["Cube"], "--write-preset: is the input file"),
+        ("output", ["Cube"], "--write-preset: is an output of --apply-to"),
+    ],
+)
+def test_a_refused_apply_writes_no_preset(scene_file, tmp_path, where, objects, message):
+    source = tmp_path / "scene.blend"
+    source.write_bytes(scene_file.read_bytes())
+    before = digest(source)
+    out = tmp_path / "out"
+    out.mkdir()  # else --write-preset's missing folder is refused first
+    preset = {"beside": tmp_path / "hover.json", "input": source, "output": out / "hover.blend"}[where]
+    proc = run(
+        "--generate", "hover", "--apply-to", source, "--objects", *objects, "--formats", "blend",
+        "--write-preset", preset, "--out-dir", out, "--force",
+    )  # fmt: skip
+    assert proc.returncode == 2, proc.stderr[-2000:]
+    assert message in last_line(proc), last_line(proc)
+    assert digest(source) == before
+    assert not (tmp_path / "hover.json").exists() and not any(out.iterdir())
+
+
+@pytest.mark.parametrize("kind", ["text", "truncated"])
+def test_a_file_blender_cannot_read_is_refused(scene_file, tmp_path, kind):
+    source = tmp_path / "x.blend"
+    if kind == "text":
+        source.write_text("not a blend file\n")
+    else:  # the file's DNA block (its type catalogue) is at its end
+        data = scene_file.read_bytes()
+        source.write_bytes(data[: len(data) // 2])
+    out = tmp_path / "out"
+    proc = run(PRESET, "--apply-to", source, "--objects", "Cube", "--out-dir", out)
+    assert proc.returncode == 2, proc.stderr[-2000:]
+    assert f"{source}: --apply-to: cannot be read as a .blend file (" in last_line(proc), last_line(proc)
+    assert "Traceback" not in proc.stderr
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_export_glb_refuses_clip_names_of_actions_it_does_not_export(applied, tmp_path):
+    from canned_animations.blender import export
+
+    bpy.ops.wm.open_mainfile(filepath=str(applied["out"] / "tumbling_cube.blend"))
+    cube = bpy.data.objects["Cube"]
+    names = {"tumbling_cube.cube.interpolating": "tumbling_cube.interpolating", "tumbling_cube.rig.approximating": "x"}
+    with pytest.raises(ValueError, match="no exported object plays or holds the actions tumbling_cube.rig.approx"):
+        export.export_glb(tmp_path / "x.glb", [cube], clip_names=names)  # the rig's action: the rig is no mesh
+    assert not any(tmp_path.iterdir())
