@@ -162,6 +162,12 @@ def guides_collection(scene: bpy.types.Scene) -> bpy.types.Collection | None:
     return None
 
 
+def key_markers_in(scene: bpy.types.Scene) -> list[bpy.types.Object]:
+    """The key markers among ``scene``'s guides (none when no guides are shown)."""
+    collection = guides_collection(scene)
+    return [] if collection is None else [o for o in collection.objects if MARKER_PROPERTY in o]
+
+
 def remove_guides(scene: bpy.types.Scene) -> int:
     """Remove the scene's guides: objects, collection and the data only they used. Returns the objects removed."""
     collection = guides_collection(scene)

@@ -65,6 +65,8 @@ def refresh(scene: bpy.types.Scene, *, bake: bool = True) -> Refresh:
     settings = scene.canim
     result = Refresh()
     start = time.perf_counter()
+    if settings.show_guides:
+        sync_markers(scene, guides.key_markers_in(scene))
     try:
         animation = properties.animation_from_settings(settings)
     except PresetError as exc:
@@ -154,8 +156,20 @@ def on_depsgraph_update(scene: bpy.types.Scene, depsgraph: bpy.types.Depsgraph) 
         edit = guides.marker_edits(marker)
         if edit is not None:
             edited.append((marker, edit))
-    if not edited:
-        return
+    if edited:
+        _write_edits(scene, edited)
+
+
+def sync_markers(scene: bpy.types.Scene, markers) -> None:
+    """Read every one of ``markers`` that the user moved since it was placed into its key. :func:`refresh` does this
+    first: a transform's latest step may not have reached the depsgraph (and :func:`on_depsgraph_update`) when a
+    re-bake runs, and redrawing the guides would put that marker back where its key was."""
+    edited = [(m, e) for m in markers if (e := guides.marker_edits(m)) is not None]
+    if edited:
+        _write_edits(scene, edited)
+
+
+def _write_edits(scene: bpy.types.Scene, edited: list) -> None:
     collection = guides.guides_collection(scene)
     _syncing[0] = True
     try:

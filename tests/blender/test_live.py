@@ -149,6 +149,20 @@ def test_a_marker_move_re_bakes_and_redraws_the_guides(baked):
     assert np.min(np.linalg.norm(co.reshape(-1, 4)[:, :3] - (1.0, 2.0, 3.0), axis=1)) < 1e-5
 
 
+def test_a_re_bake_before_the_depsgraph_saw_a_marker_move_keeps_the_move(baked):
+    """A drag's last step can reach the marker before the depsgraph (and the marker handler) does, while the re-bake
+    the step before asked for runs: the re-bake reads the move into the key first, so the redrawn guides leave the
+    marker where the user put it (it used to snap back to its key, one step behind the pointer)."""
+    baked.show_guides = True
+    baked.live = True
+    marker = next(o for o in guides.key_markers_in(bpy.context.scene) if o[guides.MARKER_PROPERTY] == 3)
+    marker.location = (1.0, 2.0, 3.0)  # no view_layer.update(): the handler has not run
+    live.refresh(bpy.context.scene)
+    np.testing.assert_allclose(baked.keys[3].location, (1.0, 2.0, 3.0), atol=1e-6)
+    np.testing.assert_allclose(marker.location, (1.0, 2.0, 3.0), atol=1e-6)
+    assert_plays(baked)
+
+
 def test_a_change_of_frames_re_bakes_in_full(baked):
     baked.live = True
     last = baked.keys[len(baked.keys) - 1]
