@@ -240,48 +240,73 @@ def _run_checks():
         select_tab(area)
 
 
+#: The objects Apply to Selected is checked on: an empty keyed by hand, a curve, an Euler (ZXY) mesh keyed by hand
+#: and an armature, each with its rotation mode (the applied keys must be in it).
+APPLY_TARGETS = {
+    "ui_check_empty": ("QUATERNION", True),
+    "ui_check_curve": ("AXIS_ANGLE", False),
+    "ui_check_euler": ("ZXY", True),
+    "ui_check_armature": ("XYZ", False),
+}
+ROTATION_PATHS = {"QUATERNION": "rotation_quaternion", "AXIS_ANGLE": "rotation_axis_angle"}
+
+
+def _apply_target(scene, name: str, mode: str, keyed: bool):
+    if name.endswith("armature"):
+        data = bpy.data.armatures.new(name)
+    elif name.endswith("curve"):
+        data = bpy.data.curves.new(name, "CURVE")
+    elif name.endswith("euler"):
+        data = bpy.data.meshes.new(name)
+    else:
+        data = None
+    obj = bpy.data.objects.new(name, data)
+    scene.collection.objects.link(obj)
+    obj.rotation_mode = mode
+    obj.location = (1.0, 2.0, 0.5)
+    obj.rotation_euler = (0.3, -0.2, 1.1)  # relative mode puts the motion in this frame
+    if keyed:
+        obj.keyframe_insert("location", frame=1)
+    return obj
+
+
 def check_library_and_apply():
-    """The Library's Generate and Apply to Selected (blender.apply) in the real window: each undone by one undo,
-    which takes back the keys, the applied actions, and the objects' own action (an empty keyed by hand and a curve
-    object, made here). Then the Library's Live: a parameter change re-bakes the avatar's action."""
+    """The Library's Generate and Apply to Selected (blender.apply, relative, staggered) in the real window: each
+    undone by one undo, which takes back the keys, the applied actions, and the objects' own actions (APPLY_TARGETS,
+    made here: an Euler mesh and an armature among them, each keyed in its own rotation mode). Then the Library's
+    Live: a parameter change re-bakes the avatar's action."""
     scene = bpy.context.scene
     scene.canim_library.generator = "hover"
     undo_check("library generate", lambda: bpy.ops.canim.library_generate("EXEC_DEFAULT", True))
     keys = len(bpy.context.scene.canim.keys)
     check("library generate filled the keys", keys > 2, keys=keys, animation=bpy.context.scene.canim.name)
     scene = bpy.context.scene
-    empty = bpy.data.objects.new("ui_check_empty", None)
-    scene.collection.objects.link(empty)
-    empty.keyframe_insert("location", frame=1)
-    curve = bpy.data.objects.new("ui_check_curve", bpy.data.curves.new("ui_check_curve", "CURVE"))
-    scene.collection.objects.link(curve)
+    targets = [_apply_target(scene, name, *spec) for name, spec in APPLY_TARGETS.items()]
     for obj in bpy.context.view_layer.objects:
-        obj.select_set(obj in (empty, curve))
-    own = empty.animation_data.action.name
+        obj.select_set(obj in targets)
+    own = {o.name: o.animation_data.action.name if o.animation_data else None for o in targets}
     scene.canim_apply.stagger = 0.25
+    scene.canim_apply.relative = True
     bpy.ops.ed.undo_push(message="ui_check: objects to apply to")
 
     def playing():
-        return {
-            n: getattr(bpy.data.objects[n].animation_data, "action", None) for n in ("ui_check_empty", "ui_check_curve")
-        }
+        objects = bpy.data.objects
+        return {n: getattr(getattr(objects[n].animation_data, "action", None), "name", None) for n in APPLY_TARGETS}
 
     undo_check("apply to selected", lambda: bpy.ops.canim.apply_selected("EXEC_DEFAULT", True))
-    applied = {n: a.name if a else None for n, a in playing().items()}
+    applied = playing()
+    prefix = f"{bpy.context.scene.canim.name}."
     check(
-        "apply made one action per object, the own action kept",
-        all(name and name.startswith(f"{bpy.context.scene.canim.name}.") for name in applied.values())
-        and own in bpy.data.actions,
+        "apply made one action per object, the own actions kept",
+        all(name and name.startswith(prefix) for name in applied.values())
+        and all(name in bpy.data.actions for name in own.values() if name),
         applied=applied,
         own=own,
     )
+    check("applied keys are in each object's rotation mode", _rotation_paths_match(), modes=_rotation_paths())
     bpy.ops.ed.undo()
-    back = {n: a.name if a else None for n, a in playing().items()}
-    check(
-        "undo gives the objects their own action back",
-        back == {"ui_check_empty": own, "ui_check_curve": None},
-        back=back,
-    )
+    back = playing()
+    check("undo gives the objects their own action back", back == own, back=back, own=own)
     bpy.ops.ed.redo()
     library = bpy.context.scene.canim_library
     avatar = bpy.context.scene.canim.avatar
@@ -291,6 +316,21 @@ def check_library_and_apply():
         library.hover__amplitude = 0.6
         check("library live re-baked", library.report.startswith("Live: hover re-baked"), report=library.report)
         library.live = False
+
+
+def _rotation_paths() -> dict:
+    """Each apply target's mode and the rotation data paths its playing action keys."""
+    found = {}
+    for name in APPLY_TARGETS:
+        obj = bpy.data.objects[name]
+        action = obj.animation_data.action if obj.animation_data else None
+        curves = submodule("blender.compat").action_fcurves(action, obj) if action else []
+        found[name] = (obj.rotation_mode, sorted({f.data_path for f in curves if f.data_path.startswith("rotation")}))
+    return found
+
+
+def _rotation_paths_match() -> bool:
+    return all(paths == [ROTATION_PATHS.get(mode, "rotation_euler")] for mode, paths in _rotation_paths().values())
 
 
 def submodule(name: str):
