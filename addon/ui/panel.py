@@ -94,13 +94,20 @@ def _duplicate_times(keys) -> list[int]:
     return [i + 1 for i in range(1, len(keys)) if abs(keys[i].time - keys[i - 1].time) < 1e-6]
 
 
+#: The share of a key list row its number takes (room for three digits at the default sidebar width).
+KEY_NUMBER_FACTOR = 0.14
+
+
 class CANIM_UL_keys(bpy.types.UIList):
     """The key list: number, time (seconds, editable), frame at the animation's fps, how the orientation is given."""
 
     def draw_item(self, context, layout, data, item, _icon, _active_data, _active_propname, index):
         if self.layout_type in {"DEFAULT", "COMPACT"}:
-            row = layout.row(align=True)
-            row.label(text=f"{index + 1}")
+            # The number in a narrow column of its own: in one row with the rest it took a text's share, and at
+            # the sidebar's default width the time and frame were cut short ("0.48... f 11....").
+            split = layout.split(factor=KEY_NUMBER_FACTOR, align=True)
+            split.label(text=f"{index + 1}")
+            row = split.row(align=True)
             row.label(text=f"{item.time:.3f} s")
             row.label(text=frame_label(item.time, animation_fps(data), prefix="f"))
             row.label(text="", icon=_ROTATION_ICONS.get(item.rotation_input, "DOT"))
@@ -164,10 +171,10 @@ def _draw_key_curve(layout, context, settings, index: int, key) -> None:
     # The segment that starts at the key.
     row = col.row()
     _state(row, reasons.get("interpolation"))
-    row.prop(key, "interpolation", text="Segment to Next")
+    row.prop(key, "interpolation", text="Segment")
     sub = col.column()
     _state(sub, reasons.get("easing"))
-    sub.prop(key, "easing", text="Easing to Next")
+    sub.prop(key, "easing", text="Easing")
     if key.easing != "DEFAULT":
         draw_easing_parameters(sub, key, key.easing)
     _reasons(col, context, (reasons.get("interpolation"), reasons.get("easing")), said=said)
