@@ -55,6 +55,9 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_apply.py
 	$(PY) benchmarks/bench_library_live.py
 	$(PY) benchmarks/bench_library.py
+	$(PY) benchmarks/bench_live.py
+	$(PY) benchmarks/bench_path.py
+	$(PY) benchmarks/bench_tangents.py
 
 # dist/canned_animations-<version>.zip, built and validated by Blender's own extension tool.
 extension: $(STAMP)
