@@ -24,9 +24,10 @@ preset file, ``--out-dir`` bakes it like the others (one of the two, or both).
 ``--apply-to`` puts the preset's animation onto the named objects of FILE.blend (any kind: meshes, empties,
 curves, armatures) instead of an avatar, as ``canned_animations.blender.apply`` does: both variants, each object's
 previous action kept; DIR/NAME.blend is the file with the animation applied (never the input file itself) and
-NAME.fbx / NAME.glb hold the mesh objects among them (formats blend, fbx, glb). The .glb has one clip per variant
-with every mesh in it, NAME.interpolating and NAME.approximating, as a single bake's; the .fbx one take per object
-and variant (NAME.OBJECT.VARIANT, the actions' names; see docs/apply.md). With ``--generate``, ``--write-preset``
+NAME.interpolating.fbx, NAME.approximating.fbx and NAME.glb hold the mesh objects among them (formats blend, fbx,
+glb). The .glb has one clip per variant with every mesh in it, NAME.interpolating and NAME.approximating, as a
+single bake's; each .fbx has one take, named so too, in which every mesh moves as in the saved .blend (its stagger
+kept, key times in the scene's frames; see docs/apply.md). With ``--generate``, ``--write-preset``
 also writes the generated preset (once the file's objects are found and the animation applied).
 
 Per preset NAME: NAME.blend, NAME.fbx, NAME.glb, NAME.interpolating.csv, NAME.approximating.csv; with --formats usd
@@ -579,13 +580,23 @@ def generator_listing() -> str:
     return "\n".join(lines).rstrip("\n")
 
 
-def plan(jobs: list[Job], out_dir: Path, formats: Sequence[str], *, force: bool, extra: Sequence[Path] = ()) -> None:
-    """Fill each job's targets and refuse (BadInput) an out-dir that is not a folder or an existing target."""
+def plan(
+    jobs: list[Job],
+    out_dir: Path,
+    formats: Sequence[str],
+    *,
+    force: bool,
+    extra: Sequence[Path] = (),
+    suffixes: dict[str, tuple[str, ...]] | None = None,
+) -> None:
+    """Fill each job's targets and refuse (BadInput) an out-dir that is not a folder or an existing target.
+    ``suffixes``: a format's files other than its output's (``--apply-to``'s .fbx: one file per variant)."""
     if out_dir.exists() and not out_dir.is_dir():
         raise BadInput(f"{out_dir}: --out-dir: exists and is not a folder")
     _check_writable(out_dir)
+    suffixes = {f: OUTPUTS[f].suffixes for f in formats} | (suffixes or {})
     for job in jobs:
-        job.targets = {f: {s: out_dir / f"{job.name}{s}" for s in OUTPUTS[f].suffixes} for f in formats}
+        job.targets = {f: {s: out_dir / f"{job.name}{s}" for s in suffixes[f]} for f in formats}
     for path in [p for job in jobs for p in job.paths()] + list(extra):
         if path.is_dir():  # a folder (or a link to one) is never replaced, --force or not
             raise BadInput(f"{path}: output: a folder has this name; remove or rename it")
@@ -720,6 +731,9 @@ def _traceback_note(debug: bool, caught: list) -> str:
 
 #: What an apply writes: the file with the animation applied and the exports of its objects.
 APPLY_FORMATS = ("blend", "fbx", "glb")
+#: An apply's .fbx: one file per variant, each one take of the whole group (Blender's FBX exporter writes a group's
+#: objects together only in its one scene take; its other modes give each object a take of its own).
+APPLY_SUFFIXES = {"fbx": tuple(f".{v}.fbx" for v in VARIANTS)}
 
 
 def _seconds(text: str) -> float:
@@ -790,7 +804,7 @@ def plan_apply(jobs: list[Job], args) -> tuple[Job, tuple[str, ...]]:
     other = [f for f in formats if f not in APPLY_FORMATS]
     if other:
         raise BadInput(f"--formats {','.join(other)}: --apply-to writes {','.join(APPLY_FORMATS)} only")
-    plan(jobs, args.out_dir, formats, force=args.force)
+    plan(jobs, args.out_dir, formats, force=args.force, suffixes=APPLY_SUFFIXES)
     for path in jobs[0].paths():
         if _same_file(path, source):
             raise BadInput(f"{path}: output: is the input file (--apply-to); choose another --out-dir")
@@ -840,16 +854,27 @@ def _write_applied(applied, formats, job: Job, objects: list, force: bool, progr
     # the staggered group as one clip. Blender's exporter samples each object's own action (its own key times).
     clips = {a.name: job.animation.action_name(v) for o in meshes for v, a in applied.actions[o.name].items()}
     writers = {
-        "blend": lambda path: export.save_blend(path, overwrite=force, actions=actions).name,
-        "fbx": lambda path: export.export_fbx(path, meshes, overwrite=force).name,
-        "glb": lambda path: export.export_glb(path, meshes, overwrite=force, clip_names=clips).name,
+        "blend": lambda paths: export.save_blend(paths[".blend"], overwrite=force, actions=actions).name,
+        "fbx": lambda paths: _write_applied_fbx(applied, meshes, paths, job, force),
+        "glb": lambda paths: export.export_glb(paths[".glb"], meshes, overwrite=force, clip_names=clips).name,
     }
     for name in formats:
         t = time.perf_counter()
-        (path,) = job.targets[name].values()
-        detail = writers[name](path)
+        detail = writers[name](job.targets[name])
         progress.stage(1, job.name, name, time.perf_counter() - t, detail)
-    return len(formats)
+    return sum(len(job.targets[name]) for name in formats)
+
+
+def _write_applied_fbx(applied, meshes: list, paths: dict, job: Job, force: bool) -> str:
+    """NAME.<variant>.fbx: one take per file, NAME.<variant> as a single bake's, in which every mesh plays its own
+    action of that variant (its stagger kept, key times in the scene's frames / fps)."""
+    from canned_animations.blender import export
+
+    for variant in VARIANTS:
+        playing = {o.name: applied.actions[o.name][variant] for o in meshes}
+        take = job.animation.action_name(variant)
+        export.export_fbx_take(paths[f".{variant}.fbx"], meshes, actions=playing, take=take, overwrite=force)
+    return ", ".join(p.name for p in paths.values())
 
 
 def run_apply(jobs: list[Job], args) -> str:

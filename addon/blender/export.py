@@ -434,6 +434,105 @@ def export_fbx(path: str | os.PathLike, objects: Iterable[bpy.types.Object], *, 
     return target
 
 
+#: One take of the whole scene: every exported object sampled together over the scene's frames, key times frame / fps
+#: (not moved to 0). The exporter names it after the scene (it has no option for the name).
+FBX_SCENE_TAKE_OPTIONS = {**FBX_OPTIONS, "bake_anim_use_nla_strips": False, "bake_anim_use_all_actions": False}
+
+
+def export_fbx_take(
+    path: str | os.PathLike,
+    objects: Iterable[bpy.types.Object],
+    *,
+    actions: Mapping[str, bpy.types.Action],
+    take: str,
+    overwrite: bool = False,
+) -> Path:
+    """Export ``objects`` (meshes; guides skipped) to a Unity-ready FBX with ONE take, named ``take``, in which every
+    object plays its action of ``actions`` (``{object name: action}``, one the object plays or holds) together: an
+    animation applied to several objects (``blender.apply``), one take per variant, each object on its own key times
+    (its stagger kept).
+
+    The take spans the frames of the actions (the first one's start to the last one's end, whole frames), key times
+    ``frame / fps`` of the scene; before its first key and after its last an object holds its end pose, as in Blender.
+    Every exported object that has animation must be named. :func:`export_fbx` instead writes one take per action,
+    each starting at 0, and keys the other objects at the identity in each: right for one object only."""
+    objects = exportable(objects)
+    playing = _scene_take_actions(objects, actions)
+    first = math.floor(min(action.frame_range[0] for action, _ in playing.values()))
+    last = math.ceil(max(action.frame_range[1] for action, _ in playing.values()))
+    scene = bpy.context.scene
+    target = Path(path)
+    with atomic_output(target, overwrite=overwrite, verify=integrity.check_fbx) as tmp:
+        with _animation_state(objects), selected(objects), _scene_as_take(scene, take, first, last):
+            for obj in objects:
+                if obj.name in playing:
+                    _play_alone(obj, *playing[obj.name])
+            with _operator_stderr():
+                result = bpy.ops.export_scene.fbx(
+                    filepath=str(tmp),
+                    use_selection=True,
+                    **known_options(bpy.ops.export_scene.fbx, FBX_SCENE_TAKE_OPTIONS),
+                )
+        if "FINISHED" not in result:
+            raise RuntimeError(f"{target}: the FBX exporter failed ({result})")
+    return target
+
+
+def _scene_take_actions(objects: list[bpy.types.Object], actions: Mapping[str, bpy.types.Action]) -> dict:
+    """``{object name: (action, slot)}`` of ``actions``; refuses a name not exported, an action the object neither
+    plays nor holds, and an animated object with no action named (the take would play whatever it plays now)."""
+    by_name = {obj.name: obj for obj in objects}
+    unknown = sorted(set(actions) - set(by_name))
+    if unknown:
+        raise ValueError(f"actions for objects that are not exported: {', '.join(unknown)}")
+    unnamed = [o.name for o in objects if o.name not in actions and object_actions(o)]
+    if unnamed:
+        raise ValueError(f"no action named for the animated objects {', '.join(unnamed)}")
+    if not actions:
+        raise ValueError("export_fbx_take: name an action for at least one object")
+    playing = {}
+    for name, action in actions.items():
+        slots = {a.name: (a, slot) for a, slot in object_actions(by_name[name])}
+        if action is None or action.name not in slots or slots[action.name][0] != action:
+            raise ValueError(f"{name}: neither plays nor holds the action {getattr(action, 'name', action)!r}")
+        playing[name] = slots[action.name]
+    return playing
+
+
+def _play_alone(obj: bpy.types.Object, action: bpy.types.Action, slot) -> None:
+    """Make ``action`` (its ``slot``) ``obj``'s active action with the NLA off: the object plays it and nothing else.
+    Must run inside :func:`_animation_state`, which puts the action, slot, NLA and tweak mode back."""
+    adt = obj.animation_data
+    if adt.use_tweak_mode:  # the active action is read-only in tweak mode
+        adt.use_tweak_mode = False
+    adt.use_nla = False
+    if adt.action != action:
+        adt.action = action
+    compat.set_action_slot(adt, slot)
+
+
+@contextlib.contextmanager
+def _scene_as_take(scene: bpy.types.Scene, name: str, first: int, last: int) -> Iterator[None]:
+    """Name ``scene`` ``name`` and set its frame range to ``first``..``last`` for the exporter's scene take (named
+    after the scene, over its frame range); both put back afterwards."""
+    saved = (scene.name, scene.frame_start, scene.frame_end)
+    clash = bpy.data.scenes.get(name)
+    if clash is not None and clash != scene:
+        raise ValueError(f"cannot name the FBX take {name!r}: another scene has that name")
+    try:
+        scene.name = name
+        scene.frame_start = first  # first: a start past the old end moves the end along, an end before it the start
+        scene.frame_end = last
+        if scene.name != name or (scene.frame_start, scene.frame_end) != (first, last):
+            got = f"{scene.name!r}, frames {scene.frame_start}-{scene.frame_end}"
+            raise ValueError(f"cannot make the scene the FBX take {name!r}, frames {first}-{last} (got {got})")
+        yield
+    finally:
+        scene.name = saved[0]
+        scene.frame_start = saved[1]
+        scene.frame_end = saved[2]
+
+
 #: The channels a motion gives the glTF file exactly: Blender's data path and the glTF target path.
 _NATIVE_GLTF_PATHS = (("location", "translation"), ("scale", "scale"))
 #: A baked avatar's channels: its Samples field, Blender's data path, the glTF path and the Z-up -> Y-up map.

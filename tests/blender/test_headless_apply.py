@@ -36,6 +36,11 @@ LOCATION_TOL = 2e-5
 ANGLE_TOL = 5e-5
 #: A .glb translation (float32, a few metres) against Blender's evaluation of the saved keys at the same frame.
 GLB_TRANSLATION_TOL = 1e-5
+#: An .fbx take's pose (through assimp) against the saved .blend's matrix_world at the same frame: metres (and
+#: quaternion components, scale factors); FBX keys are float32, rotations float32 Euler degrees.
+FBX_POSE_TOL = 1e-4
+#: A take's key times on the scene's frames: seconds (FBX time is integer ticks, 1/46186158000 s).
+FBX_TIME_TOL = 1e-6
 VARIANTS = ("interpolating", "approximating")
 
 
@@ -94,8 +99,9 @@ def applied(scene_file, tmp_path_factory):
 
 
 def test_writes_the_file_and_the_exports(applied):
-    assert sorted(p.name for p in applied["out"].iterdir()) == [f"tumbling_cube{s}" for s in (".blend", ".fbx", ".glb")]
-    assert "done: tumbling_cube applied to 3 object(s), 3 file(s)" in last_line(applied["proc"])
+    suffixes = (".approximating.fbx", ".blend", ".glb", ".interpolating.fbx")
+    assert sorted(p.name for p in applied["out"].iterdir()) == [f"tumbling_cube{s}" for s in suffixes]
+    assert "done: tumbling_cube applied to 3 object(s), 4 file(s)" in last_line(applied["proc"])
 
 
 def test_the_saved_file_is_the_closed_form(applied, scene_file):
@@ -186,6 +192,16 @@ def test_refuses_to_write_over_its_input(scene_file, tmp_path):
     assert digest(source) == before
 
 
+def test_an_existing_variant_fbx_needs_force(scene_file, tmp_path):
+    """plan() knows the apply's per-variant .fbx names before Blender starts: an existing one is refused, untouched."""
+    existing = tmp_path / "tumbling_cube.approximating.fbx"
+    existing.write_bytes(b"mine")
+    proc = run(PRESET, "--apply-to", scene_file, "--objects", "Cube", "--out-dir", tmp_path)
+    assert proc.returncode == 2, proc.stderr[-2000:]
+    assert f"{existing}: output: exists; pass --force" in last_line(proc), last_line(proc)
+    assert sorted(p.name for p in tmp_path.iterdir()) == [existing.name] and existing.read_bytes() == b"mine"
+
+
 def test_apply_options_need_apply_to(tmp_path):
     proc = run(PRESET, "--relative", "--stagger", "0.5", "--out-dir", tmp_path / "out")
     assert proc.returncode == 2 and "--relative --stagger: only with --apply-to" in last_line(proc)
@@ -273,22 +289,127 @@ def test_the_glb_has_one_clip_per_variant_driving_every_mesh(group):
             assert {n: t - first for n, t in starts.items()} == pytest.approx(group["offsets"], abs=1e-6)
 
 
+def saved_poses(blend: Path, meshes: list[str], variant: str, frames) -> dict[str, dict[str, np.ndarray]]:
+    """``{mesh: {"location", "rotation", "scale": (len(frames), k)}}``, Y up: the saved .blend as Blender plays it,
+    ``variant`` made each mesh's playing one as the add-on's variant switch does (``bake.set_playing``), each frame
+    set on the scene (``frame_set``) and the object's ``matrix_world`` read."""
+    from canned_animations.blender import bake
+
+    bpy.ops.wm.open_mainfile(filepath=str(blend))
+    scene = bpy.context.scene
+    objects = [bpy.data.objects[name] for name in meshes]
+    for obj in objects:
+        bake.set_playing(obj, variant)
+    rows = {name: [] for name in meshes}
+    for frame in frames:
+        scene.frame_set(int(frame))
+        for obj in objects:
+            location, rotation, scale = obj.matrix_world.decompose()
+            rows[obj.name].append((*location, *rotation, *scale))
+    poses = {}
+    for name, values in rows.items():
+        values = np.array(values)
+        poses[name] = {
+            "location": readers.y_up(values[:, :3]),
+            "rotation": readers.y_up_quat(values[:, 3:7]),
+            "scale": readers.y_up_scale(values[:, 7:]),
+        }
+    return poses
+
+
+def check_frames(ranges: dict[str, tuple[int, int]]) -> np.ndarray:
+    """The frames a take is checked at: its ends, each object's first key, the frame after it and one inside, its
+    last key and the frame after: for a staggered group, frames where one object has not started (or has ended) while
+    another moves."""
+    first = min(a for a, _ in ranges.values())
+    last = max(b for _, b in ranges.values())
+    picks = {first, last}
+    for a, b in ranges.values():
+        picks |= {a, a + 1, a + 3, (a + b) // 2, b, b + 1}
+    return np.array(sorted(f for f in picks if first <= f <= last))
+
+
+def fbx_take_errors(channels: dict, name: str, want: dict, times: np.ndarray) -> dict[str, float]:
+    """The largest difference of ``name``'s pose in a take (assimp's channels) from ``want`` at ``times`` (s)."""
+    got = {path: readers.sample_channel(*channels[(name, path)], times) for path in ("translation", "scale")}
+    rtimes, rotation, rinterp = channels[(name, "rotation")]
+    # the FBX's keys are on the frames checked, so a component lerp of the rotation there is the key itself
+    got_rotation = readers.sample_channel(rtimes, readers.xyzw_to_wxyz(rotation), rinterp, times)
+    return {
+        "location": float(np.abs(got["translation"] - want["location"]).max()),
+        "rotation": readers.quat_error(got_rotation, want["rotation"]),
+        "scale": float(np.abs(got["scale"] - want["scale"]).max()),
+    }
+
+
 @pytest.mark.skipif(readers.assimp() is None, reason="needs assimp (its own FBX reader)")
-def test_the_fbx_has_one_take_per_object_and_variant(group, tmp_path):
-    """What docs/apply.md tells a Unity user: the .fbx holds one take per applied action, named by it
-    (``NAME.OBJECT.VARIANT``), each starting at 0 and moving its own object only."""
-    fbx = group["out"] / "tumbling_cube.fbx"
-    if not fbx.exists():
-        pytest.skip("this run wrote no .fbx")
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_each_fbx_is_one_take_of_the_whole_group(group, variant, tmp_path):
+    """What docs/apply.md tells a Unity user: NAME.<variant>.fbx holds one take, NAME.<variant>, in which every mesh
+    moves as in the saved .blend, staggered: at the frames checked (one object not started yet, or ended, while
+    another moves) each mesh's location, rotation and scale, read back with assimp, are the saved file's
+    ``matrix_world`` (Y up), the key times the scene's frames / fps."""
+    fbx = group["out"] / f"tumbling_cube.{variant}.fbx"
     doc, binary = readers.load_gltf(readers.assimp_to_gltf(fbx, tmp_path / "fbx.gltf"))
     takes = readers.animations(doc, binary)
-    stems = {name: name.lower().replace(".", "_") for name in group["meshes"]}
-    assert sorted(takes) == sorted(f"tumbling_cube.{stem}.{v}" for stem in stems.values() for v in VARIANTS)
-    for take, channels in takes.items():
-        moving = {node for (node, path), (_, values, _) in channels.items()
-                  if path == "translation" and np.ptp(values, axis=0).max() > 1e-4}  # fmt: skip
-        assert [stems[n] for n in moving] == [take.split(".")[1]], take
-        assert min(times[0] for times, _, _ in channels.values()) == pytest.approx(0.0, abs=1e-6)
+    assert list(takes) == [f"tumbling_cube.{variant}"]
+    (channels,) = takes.values()
+    assert {node for node, _ in channels} == set(group["meshes"])
+    bpy.ops.wm.open_mainfile(filepath=str(group["out"] / "tumbling_cube.blend"))
+    render = bpy.context.scene.render
+    fps = render.fps / render.fps_base
+    ranges = {}
+    for name in group["meshes"]:
+        first, last = variant_action(bpy.data.objects[name], variant).frame_range
+        ranges[name] = (math.floor(first), math.ceil(last))
+    frames = check_frames(ranges)
+    starts = [a for a, _ in ranges.values()]
+    assert any(a > frames[0] + 1 for a in starts), "no frame where one object waits for its start"
+    for name in group["meshes"]:
+        times = channels[(name, "translation")][0]
+        span = (min(starts) / fps, max(b for _, b in ranges.values()) / fps)
+        assert (times[0], times[-1]) == pytest.approx(span, abs=FBX_TIME_TOL), name
+        assert np.abs(times * fps - np.rint(times * fps)).max() < FBX_TIME_TOL * fps, name
+    want = saved_poses(group["out"] / "tumbling_cube.blend", group["meshes"], variant, frames)
+    errors = {name: fbx_take_errors(channels, name, want[name], frames / fps) for name in group["meshes"]}
+    bad = {name: e for name, e in errors.items() if not max(e.values()) < FBX_POSE_TOL}
+    assert not bad, f"{variant}: off the saved .blend by more than {FBX_POSE_TOL} at frames {frames.tolist()}: {bad}"
+
+
+def test_export_fbx_take_puts_the_scene_back_and_refuses_bad_actions(group, tmp_path):
+    """The scene's name and frame range (the take's, while exporting), each object's active action, slot and NLA
+    switch are as before; an action the object does not hold, an object not exported, an animated object without an
+    action and a take name another scene has are refused before anything is written."""
+    from canned_animations.blender import export
+
+    bpy.ops.wm.open_mainfile(filepath=str(group["out"] / "tumbling_cube.blend"))
+    scene = bpy.context.scene
+    objects = [bpy.data.objects[name] for name in group["meshes"]]
+    approximating = {o.name: variant_action(o, "approximating") for o in objects}
+    before = (scene.name, scene.frame_start, scene.frame_end, scene.frame_current)
+    states = [(o.animation_data.action, compat.get_action_slot(o.animation_data), o.animation_data.use_nla)
+              for o in objects]  # fmt: skip
+    export.export_fbx_take(tmp_path / "a.fbx", objects, actions=approximating, take="take.a")
+    assert (scene.name, scene.frame_start, scene.frame_end, scene.frame_current) == before
+    after = [(o.animation_data.action, compat.get_action_slot(o.animation_data), o.animation_data.use_nla)
+             for o in objects]  # fmt: skip
+    assert after == states
+    first, other = objects[0], objects[1]
+    refused = {
+        "neither plays nor holds": {**approximating, first.name: variant_action(other, "approximating")},
+        "not exported: Nope": {**approximating, "Nope": approximating[first.name]},
+        f"no action named for the animated objects {first.name}": {
+            n: a for n, a in approximating.items() if n != first.name
+        },
+    }
+    for message, actions in refused.items():
+        with pytest.raises(ValueError, match=re.escape(message)):
+            export.export_fbx_take(tmp_path / "b.fbx", objects, actions=actions, take="take.b")
+    bpy.data.scenes.new("take.c")
+    with pytest.raises(ValueError, match="another scene has that name"):
+        export.export_fbx_take(tmp_path / "c.fbx", objects, actions=approximating, take="take.c")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.fbx"]
+    assert scene.name == before[0]
 
 
 def test_the_stagger_orders_are_the_placements():
