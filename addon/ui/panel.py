@@ -108,7 +108,7 @@ class CANIM_UL_keys(bpy.types.UIList):
             split = layout.split(factor=KEY_NUMBER_FACTOR, align=True)
             split.label(text=f"{index + 1}")
             row = split.row(align=True)
-            row.label(text=f"{item.time:.3f} s")
+            row.label(text=f"{item.time:.3f}")  # seconds (the key's Time (s)): "0.480 s" did not fit
             row.label(text=frame_label(item.time, animation_fps(data), prefix="f"))
             row.label(text="", icon=_ROTATION_ICONS.get(item.rotation_input, "DOT"))
             if item.use_scale:

@@ -555,8 +555,8 @@ def test_keys_and_frames_count_at_the_animations_fps_not_the_scenes(canim, tmp_p
     assert added.time == pytest.approx(0.5)  # 15 / 30, not 15 / 24 = 0.625 (frame 18.75 after the bake)
     number = canim.key_index + 1
     # The list, the key's box and the reports all count frames at 30 fps and say so.
-    assert list_row(canim, canim.key_index)[:3] == [f"{number}", "0.500 s", "f 15"]  # then the orientation's icon
-    assert list_row(canim, 3)[:3] == ["4", "0.750 s", "f 22.50"]
+    assert list_row(canim, canim.key_index)[:3] == [f"{number}", "0.500", "f 15"]  # then the orientation's icon
+    assert list_row(canim, 3)[:3] == ["4", "0.750", "f 22.50"]
     labels = draw(panel.VIEW3D_PT_canim_keys)
     assert "frame 15 at 30 fps (animation)" in [text for text, _ in labels.labels]
     assert "Frames at the animation's 30 fps (scene: 24)" in labels.text("INFO")
