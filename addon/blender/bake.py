@@ -4,7 +4,10 @@ The one code path shared by the panel's operator and the headless scripts. Nothi
 computed here: the core samples, this module writes keys.
 
 Layout after a bake (what the exporters rely on):
-- the avatar (rotation mode QUATERNION) plays ``<name>.interpolating`` as its active action;
+- the avatar plays ``<name>.interpolating`` as its active action, its rotation keyed in its own rotation mode: an
+  avatar we create is QUATERNION (``rotation_quaternion`` keys), an artist's object keeps its Euler order
+  (``rotation_euler``) or AXIS_ANGLE (``rotation_axis_angle``), the angles continuous and starting next to what the
+  object showed at the first frame;
 - ``<name>.approximating`` is a strip on a **muted** NLA track ``canim.approximating``, so both are saved and exported;
 - both actions have a fake user; re-baking rewrites their F-curves in place (never stacks new actions or tracks);
 - an action the object played before that is not ours gets a fake user (it is unassigned, never lost on save).
@@ -15,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import bpy
+import numpy as np
 
 from ..core import animation as core_animation
 from ..core import motion as core_motion
@@ -24,6 +28,10 @@ from .keys import KEY_MODES
 
 TRACK_PREFIX = "canim."
 VARIANT_PROPERTY = "canim_variant"
+#: A cycle's Euler or axis-angle channel whose last key differs from its first by whole turns, each angle to this
+#: (radians; float32 keys of angles up to a hundred turns are at most ~5e-5 off), repeats with that offset. A branch
+#: change over the loop leaves an angle π off: far from it.
+TURN_TOL = 1e-4
 
 
 @dataclass
@@ -75,7 +83,9 @@ def bake_animation(
             name=f"{animation.name}_avatar",
         )
     obj[AVATAR_PROPERTY] = animation.name
-    obj.rotation_mode = "QUATERNION"
+    mode = obj.rotation_mode  # kept: an avatar we create is QUATERNION, an artist's object keeps its own
+    first = float(samples["interpolating"].frame[0])
+    rotation = {"rotation_mode": mode, "rotation_reference": rotation_reference(obj, first)}
 
     actions = {}
     total = 0
@@ -89,9 +99,11 @@ def bake_animation(
         fps = samples[variant].fps
         native = _native_channels(motion, variant, fps) if key_mode == "exact" else {}
         fallback[variant] = [f"{variant}.{channel}" for channel, value in native.items() if value is None]
-        total += keys.write_samples(action, obj, samples[variant], key_mode=key_mode, native=native, fps=fps)
+        total += keys.write_samples(
+            action, obj, samples[variant], key_mode=key_mode, native=native, fps=fps, **rotation
+        )
         if animation.loop_mode == "cycle":
-            _cycle_endlessly(action, obj)
+            cycle_endlessly(action, obj)
         actions[variant] = action
     actions = {variant: actions[variant] for variant in core_animation.VARIANTS}
     remove_our_tracks(obj)  # after set_playing the other variant's track may exist: a bake always starts clean
@@ -132,12 +144,53 @@ def _native_channels(motion: core_motion.Motion, variant: str, fps: float) -> di
     }
 
 
-def _cycle_endlessly(action: bpy.types.Action, obj: bpy.types.Object) -> None:
+def rotation_reference(obj: bpy.types.Object, frame: float) -> np.ndarray | None:
+    """What the baked rotation's first frame stays next to: ``obj``'s raw Euler or axis-angle value at ``frame`` (its
+    playing action's F-curves there, else its own value), so that an artist's object keeps its turns and a re-bake
+    starts where the last one did, wherever the playhead is. None for a quaternion object (its samples as they are)."""
+    mode = obj.rotation_mode
+    if mode == "QUATERNION":
+        return None
+    path = keys.rotation_path(mode)
+    value = np.array(getattr(obj, path), dtype=np.float64)
+    adt = obj.animation_data
+    if adt is not None and adt.action is not None:
+        for fcurve in compat.action_fcurves(adt.action, obj):
+            if fcurve.data_path == path and fcurve.array_index < len(value) and len(fcurve.keyframe_points):
+                value[fcurve.array_index] = fcurve.evaluate(frame)
+    return value
+
+
+def cycle_endlessly(action: bpy.types.Action, obj: bpy.types.Object) -> None:
     """A Cycles modifier on every F-curve: the loop plays on past the baked cycles on the timeline (the keys' range
-    repeats, and a loop's last key is its seam, so the seam is exact). Exporters sample the baked range only."""
-    for fcurve in compat.action_fcurves(action, obj):
-        if not any(m.type == "CYCLES" for m in fcurve.modifiers):
-            fcurve.modifiers.new("CYCLES")
+    repeats, and a loop's last key is its seam, so the seam is exact). Exporters sample the baked range only.
+
+    An angle that ends whole turns from where it started (a spin's Euler angle, 2π on) repeats with that offset
+    (REPEAT_OFFSET): the angles go on turning instead of jumping back a turn at the seam."""
+    fcurves = compat.action_fcurves(action, obj)
+    offset = _turning_curves(fcurves)
+    for fcurve in fcurves:
+        cycles = next((m for m in fcurve.modifiers if m.type == "CYCLES"), None) or fcurve.modifiers.new("CYCLES")
+        mode = "REPEAT_OFFSET" if fcurve in offset else "REPEAT"
+        if (cycles.mode_before, cycles.mode_after) != (mode, mode):
+            cycles.mode_before = cycles.mode_after = mode
+
+
+def _turning_curves(fcurves) -> list:
+    """The angle F-curves of the rotation channel (Euler angles; axis-angle's angle, the axis back where it started)
+    whose last key is a nonzero whole number of turns from the first while every other component of the channel
+    ends where it started, to :data:`TURN_TOL`: what REPEAT_OFFSET continues exactly."""
+    turning = []
+    for path, angles in (("rotation_euler", (0, 1, 2)), ("rotation_axis_angle", (0,))):
+        curves = [f for f in fcurves if f.data_path == path and len(f.keyframe_points)]
+        if not curves:
+            continue
+        change = np.array([f.keyframe_points[-1].co[1] - f.keyframe_points[0].co[1] for f in curves])
+        is_angle = np.array([f.array_index in angles for f in curves])
+        turns = np.where(is_angle, np.round(change / (2.0 * np.pi)), 0.0)
+        if np.all(np.abs(change - 2.0 * np.pi * turns) <= TURN_TOL):
+            turning += [f for f, k in zip(curves, turns, strict=True) if k != 0]
+    return turning
 
 
 def _ensure_action(name: str, variant: str, animation) -> bpy.types.Action:

@@ -14,8 +14,10 @@ from typing import Any
 import bpy
 import numpy as np
 
+from ..core import animation as core_animation
 from ..core import easing as core_easing
 from ..core import motion as core_motion
+from ..core import placement, rotations
 from . import compat
 
 GROUP = "Object Transforms"
@@ -24,6 +26,8 @@ KEY_MODES = ("sampled", "exact")
 #: quaternion components independently).
 NATIVE_PATHS = ("location", "scale")
 NATIVE_KINDS = ("curve", "linear", "step", "eased")
+#: Blender's rotation modes; each turns the object by one data path (:func:`rotation_path`).
+ROTATION_MODES = ("QUATERNION", "AXIS_ANGLE", *core_animation.EULER_ORDERS)
 
 _KEY_PROPS = bpy.types.Keyframe.bl_rna.properties
 _INTERPOLATION = {item.identifier: item.value for item in _KEY_PROPS["interpolation"].enum_items}
@@ -305,6 +309,72 @@ def native_problem(channel: Any, fps: float, data_path: str = "channel") -> str 
     return None
 
 
+def rotation_path(mode: str) -> str:
+    """The data path that turns an object in rotation ``mode`` (one of :data:`ROTATION_MODES`)."""
+    _check_rotation_mode(mode)
+    return {"QUATERNION": "rotation_quaternion", "AXIS_ANGLE": "rotation_axis_angle"}.get(mode, "rotation_euler")
+
+
+def rotation_width(mode: str) -> int:
+    """How many F-curves ``mode``'s data path has: 3 Euler angles, else 4."""
+    return 3 if rotation_path(mode) == "rotation_euler" else 4
+
+
+def _check_rotation_mode(mode) -> None:
+    if mode not in ROTATION_MODES:
+        raise ValueError(f"rotation_mode must be one of {', '.join(ROTATION_MODES)}, got {mode!r}")
+
+
+def rotation_values(rotation, rotation_mode: str = "QUATERNION", *, rotation_reference=None) -> np.ndarray:
+    """The unit wxyz ``rotation (N, 4)`` as the values of ``rotation_mode``'s data path, ``(N, 3|4)``.
+
+    QUATERNION: the samples as they are (the core's, sign-continuous). An Euler order: radians, continuous from frame
+    to frame (the branch nearest the previous frame, never a turn away, gimbal lock re-split smoothly) and the first
+    frame nearest ``rotation_reference (3,)``; AXIS_ANGLE: ``(angle, x, y, z)`` with the axis kept on one side and the
+    angle unwrapped, the first frame next to ``rotation_reference (4,)`` (see :mod:`core.placement`). The reference:
+    what the object shows at the first frame; default the first sample's own principal value. A quaternion takes
+    none."""
+    _check_rotation_mode(rotation_mode)
+    q = np.asarray(rotation, dtype=np.float64)
+    if q.ndim != 2 or q.shape[1] != 4 or not len(q):
+        raise ValueError(f"rotation must have shape (N, 4) wxyz, got {q.shape}")
+    if rotation_mode == "QUATERNION":
+        if rotation_reference is not None:
+            raise ValueError("rotation_reference: a quaternion bake writes the samples' own signs; give None")
+        return q
+    reference = _rotation_reference(q[0], rotation_mode, rotation_reference)
+    q = placement.continuous_quaternions(q[None], q[None, 0])
+    if rotation_mode == "AXIS_ANGLE":
+        return placement.continuous_axis_angle(q, reference[None])[0]
+    return placement.continuous_euler(q, rotation_mode, reference[None])[0]
+
+
+def _rotation_reference(first, mode: str, reference) -> np.ndarray:
+    """``reference`` checked (finite, mode's width), or the principal value of the first sample ``first (4,)``."""
+    width = rotation_width(mode)
+    if reference is None:
+        if width == 3:
+            return rotations.to_euler(first, order=mode)
+        axis, angle = rotations.to_axis_angle(first)
+        return np.concatenate([[angle], axis])
+    reference = np.asarray(reference, dtype=np.float64)
+    if reference.shape != (width,) or not np.all(np.isfinite(reference)):
+        raise ValueError(f"rotation_reference for {mode}: expected {width} finite values, got {reference!r}")
+    return reference
+
+
+def sampled_channels(samples: Any, rotation_mode: str = "QUATERNION", *, rotation_reference=None) -> dict:
+    """``{data path: (N, k) values}`` a sampled bake writes for ``samples`` on an object in ``rotation_mode``:
+    location, the rotation in that mode (:func:`rotation_values`) and scale, in that order; shapes checked."""
+    frames = _check_frames(samples.frame)
+    raw = {"location": samples.location, "rotation": samples.rotation, "scale": samples.scale}
+    for (name, array), width in zip(raw.items(), (3, 4, 3), strict=True):
+        if np.shape(array) != (frames.size, width):
+            raise ValueError(f"samples for {name}: expected shape ({frames.size}, {width}), got {np.shape(array)}")
+    rotation = rotation_values(samples.rotation, rotation_mode, rotation_reference=rotation_reference)
+    return {"location": samples.location, rotation_path(rotation_mode): rotation, "scale": samples.scale}
+
+
 def write_samples(
     action: bpy.types.Action,
     obj: bpy.types.ID,
@@ -314,15 +384,20 @@ def write_samples(
     native: dict | None = None,
     location_chain: Any = None,
     fps: float,
+    rotation_mode: str = "QUATERNION",
+    rotation_reference=None,
 ) -> int:
-    """Write ``location``, ``rotation_quaternion`` and ``scale`` of ``samples`` into ``action`` for ``obj``.
+    """Write ``location``, the rotation and ``scale`` of ``samples`` into ``action`` for ``obj``.
 
     ``samples`` has ``frame (N,)``, ``location (N, 3)``, ``rotation (N, 4)`` wxyz and ``scale (N, 3)``.
     ``key_mode="exact"`` writes the channels of ``native`` (``{"location": NativeChannel | None, "scale": ...}``;
     None or left out: sampled) with :func:`write_native` (times in seconds, so ``fps`` maps them to frames);
     ``location_chain`` (a CubicBezierChain) is short for ``native={"location": curve_channel(location_chain)}``.
-    Rotations are always sampled because Blender interpolates quaternion components independently. ``obj``'s
-    previous channels in ``action`` are removed first, so a re-bake replaces. Returns the number of keys written.
+    The rotation is keyed in ``rotation_mode`` (the object's: ``rotation_quaternion``, ``rotation_euler`` or
+    ``rotation_axis_angle``, continuous and next to ``rotation_reference`` at the first frame, see
+    :func:`rotation_values`), always sampled: Blender interpolates the components independently. ``obj``'s
+    previous channels in ``action`` (the other rotation paths too) are removed first, so a re-bake replaces.
+    Returns the number of keys written.
     """
     if key_mode not in KEY_MODES:
         raise ValueError(f"key_mode must be one of {KEY_MODES}, got {key_mode!r}")
@@ -330,11 +405,8 @@ def write_samples(
         raise ValueError('key_mode="exact" needs native channels or a location_chain')
     if native is not None and location_chain is not None:
         raise ValueError("give native or location_chain, not both")
+    channels = sampled_channels(samples, rotation_mode, rotation_reference=rotation_reference)
     frames = _check_frames(samples.frame)
-    channels = {"location": samples.location, "rotation_quaternion": samples.rotation, "scale": samples.scale}
-    for (name, array), width in zip(channels.items(), (3, 4, 3), strict=True):
-        if np.shape(array) != (frames.size, width):
-            raise ValueError(f"samples for {name}: expected shape ({frames.size}, {width}), got {np.shape(array)}")
     if location_chain is not None:
         native = {"location": curve_channel(location_chain)}
     native = native if key_mode == "exact" else {}

@@ -17,10 +17,14 @@ from ..core import animation as core_animation
 from ..core import motion as core_motion
 from . import bake, compat, keys
 
-#: The channels a sampled bake writes, with their sizes: 10 F-curves per action.
-CHANNELS = (("location", 3), ("rotation_quaternion", 4), ("scale", 3))
 #: The scene's frame rate may differ from the animation's by this (frames per second) and still be the same.
 FPS_TOL = 1e-6
+
+
+def channels(rotation_mode: str) -> tuple[tuple[str, int], ...]:
+    """The channels a sampled bake writes on an object in ``rotation_mode``, with their sizes: location, the mode's
+    rotation path and scale (10 F-curves per action for a quaternion or axis-angle object, 9 for an Euler one)."""
+    return (("location", 3), (keys.rotation_path(rotation_mode), keys.rotation_width(rotation_mode)), ("scale", 3))
 
 
 def rebake(
@@ -41,12 +45,14 @@ def rebake(
         result = bake.bake_animation(motion, scene=scene, obj=obj, key_mode="sampled", samples=samples)
         return result, False
     written = 0
+    rotation = {"rotation_mode": obj.rotation_mode}
+    rotation["rotation_reference"] = bake.rotation_reference(obj, float(samples["interpolating"].frame[0]))
     for variant, action in actions.items():
-        frames = samples[variant].frame
-        values = {"location": samples[variant].location, "rotation_quaternion": samples[variant].rotation}
-        values["scale"] = samples[variant].scale
-        for path, _size in CHANNELS:
-            written += keys.write_sampled(action, obj, path, frames, values[path], group=keys.GROUP)
+        values = keys.sampled_channels(samples[variant], **rotation)
+        for path, array in values.items():
+            written += keys.write_sampled(action, obj, path, samples[variant].frame, array, group=keys.GROUP)
+        if animation.loop_mode == "cycle":
+            bake.cycle_endlessly(action, obj)  # a spin's angles repeat with an offset of whole turns (or no longer)
         if action.get("canim_description") != animation.description:
             action["canim_description"] = animation.description
     frames = samples["interpolating"].frame
@@ -84,10 +90,11 @@ def baked_layout(
 
     Checked: each variant's action by its name, one playing and the other alone on its muted track, their
     F-curves for ``obj`` exactly the sampled channels with one LINEAR key per sample from the same first to the
-    same last frame, a Cycles modifier on each exactly when the loop is a cycle, the actions' frame range, the
-    avatar's quaternion rotation and the scene's frame rate and range as a bake of ``samples`` sets them."""
+    same last frame, the rotation's in the avatar's rotation mode (:func:`channels`: one changed since the bake
+    needs another data path, so a full bake), a Cycles modifier on each exactly when the loop is a cycle, the
+    actions' frame range and the scene's frame rate and range as a bake of ``samples`` sets them."""
     actions = baked_actions(obj)
-    if set(actions) != set(core_animation.VARIANTS) or obj.rotation_mode != "QUATERNION":
+    if set(actions) != set(core_animation.VARIANTS):
         return None
     adt = obj.animation_data
     if any(actions[v].name != animation.action_name(v) for v in core_animation.VARIANTS):
@@ -120,7 +127,7 @@ def _sampled_channels(action: bpy.types.Action, obj: bpy.types.Object, samples, 
     """The action's F-curves for ``obj`` are the sampled channels over ``samples``' frames (see
     :func:`baked_layout`)."""
     fcurves = compat.action_fcurves(action, obj)
-    wanted = {(path, i) for path, size in CHANNELS for i in range(size)}
+    wanted = {(path, i) for path, size in channels(obj.rotation_mode) for i in range(size)}
     if len(fcurves) != len(wanted) or {(f.data_path, f.array_index) for f in fcurves} != wanted:
         return False
     n, first, last = len(samples.frame), float(samples.frame[0]), float(samples.frame[-1])

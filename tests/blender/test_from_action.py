@@ -19,6 +19,8 @@ pytestmark = pytest.mark.blender
 
 #: Blender's pose from our float32 keys vs from the artist's (matrix entries; locations of a few metres).
 POSE_TOL = 1e-5
+#: Radians of our float32 Euler keys vs the artist's own angles (a few radians).
+ANGLE_TOL = 1e-5
 #: Key times * fps vs the artist's frames (float64 arithmetic on float32 frames).
 FRAME_TOL = 1e-9
 FPS = 24
@@ -108,6 +110,9 @@ def test_the_bake_passes_through_every_artist_key_and_the_action_survives(scene,
     animation, result = bake_keys(obj)
     np.testing.assert_allclose(animation.times * FPS, frames, rtol=0, atol=FRAME_TOL)
     assert obj.animation_data.action == result.actions["interpolating"]
+    assert obj.rotation_mode == mode  # kept: the baked rotation is keyed in the artist's own channel
+    channels = {"location", from_action.rotation_path(obj), "scale"}
+    assert all({f.data_path for f in artist_fcurves(obj, a)} == channels for a in result.actions.values())
     assert result.frame_range == (1, 20)  # the artist's frames
     np.testing.assert_allclose(poses(scene, obj, frames), expected, rtol=0, atol=POSE_TOL)
     assert snapshot(obj, action) == before
@@ -119,9 +124,28 @@ def test_the_bake_passes_through_every_artist_key_and_the_action_survives(scene,
     action, obj = bpy.data.actions[name], bpy.data.objects["Artist"]
     assert snapshot(obj, action) == before
     assert {f"{animation.name}.{v}" for v in core_animation.VARIANTS} <= set(bpy.data.actions.keys())
-    obj.rotation_mode = mode  # the bake made it QUATERNION; the artist's action plays as before
+    assert obj.rotation_mode == mode  # the bake kept it: the artist's action turns the object as before
     compat.assign_action(obj, action)
     np.testing.assert_allclose(poses(bpy.context.scene, obj, frames), expected, rtol=0, atol=POSE_TOL)
+
+
+@pytest.mark.parametrize("mode", ["XYZ", "ZXY"])
+def test_an_euler_bake_holds_the_artists_own_angles(scene, mode):
+    """Baked with the playhead at frame 15 (z turned 4.4 rad, past half a turn): the bake's Euler keys start next
+    to the artist's angles at the first frame, not at the playhead's, and hold the artist's own numbers at every
+    key frame (z reaches 4.4, not 4.4 - 2π); reassigning the artist's action then plays it as before."""
+    obj = keyed_object(scene, mode)
+    action = obj.animation_data.action
+    frames = key_frames(obj)
+    expected = poses(scene, obj, frames)
+    angles = [[fc.evaluate(f) for fc in artist_fcurves(obj) if fc.data_path == "rotation_euler"] for f in frames]
+    scene.frame_set(15)
+    _, result = bake_keys(obj)
+    assert obj.rotation_mode == mode
+    baked = sorted((f for f in artist_fcurves(obj) if f.data_path == "rotation_euler"), key=lambda f: f.array_index)
+    np.testing.assert_allclose([[fc.evaluate(f) for fc in baked] for f in frames], angles, rtol=0, atol=ANGLE_TOL)
+    compat.assign_action(obj, action)
+    np.testing.assert_allclose(poses(scene, obj, frames), expected, rtol=0, atol=POSE_TOL)
 
 
 def test_fractional_frames_survive_as_exact_keys(scene):
@@ -390,6 +414,10 @@ def test_the_operator_fills_the_key_list_and_a_bake_keeps_the_action(canim, tmp_
     # the panel holds float32 times: the bake's keys sit on the artist's frames to float32 rounding
     np.testing.assert_allclose(poses(scene, obj, [1, 5, 10, 13, 15, 20]), expected, rtol=0, atol=POSE_TOL)
     assert snapshot(obj, action) == before and action.use_fake_user
+    assert obj.rotation_mode == "ZXY"  # the artist's mode: their own action still turns the object
+    compat.assign_action(obj, action)
+    np.testing.assert_allclose(poses(scene, obj, [1, 5, 10, 13, 15, 20]), expected, rtol=0, atol=POSE_TOL)
+    compat.assign_action(obj, bpy.data.actions["hopper.interpolating"])
 
     other = keyed_object(scene, "XYZ", name="Other")
     bpy.context.view_layer.objects.active = other

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 bpy = pytest.importorskip("bpy")
-
+import mathutils  # noqa: E402
 from fixtures.panel import load  # noqa: E402
 
 from canned_animations.blender import bake, compat, guides, rebake  # noqa: E402
@@ -22,6 +22,8 @@ pytestmark = pytest.mark.blender
 
 #: Keys are float32 in Blender: metres, quaternion components, scale factors.
 KEY_TOL = 2e-5
+#: Quaternion components of Blender's own conversion of float32 Euler keys (radians of a few turns at most).
+EULER_TOL = 1e-5
 
 
 @pytest.fixture
@@ -44,18 +46,28 @@ def channel_keys(action, obj) -> dict:
 
 
 def assert_plays(canim, animation=None) -> None:
-    """Both actions hold the core's samples of the panel's keys at every frame (the oracle: the core sampler)."""
+    """Both actions hold the core's samples of the panel's keys at every frame (the oracle: the core sampler), the
+    rotation in the avatar's rotation mode (an Euler one: Blender's own conversion of the keys to quaternions)."""
     obj = canim.avatar
     animation = animation or properties.animation_from_settings(canim)
     samples = core_motion.compile(animation).sample_frames()
     actions = rebake.baked_actions(obj)
+    mode = obj.rotation_mode
     for variant, s in samples.items():
         keys = channel_keys(actions[variant], obj)
-        for path, values in (("location", s.location), ("rotation_quaternion", s.rotation), ("scale", s.scale)):
-            for i in range(values.shape[1]):
+        rotation = ("rotation_quaternion", s.rotation) if mode == "QUATERNION" else ("rotation_euler", None)
+        assert {path for path, _ in keys} == {"location", rotation[0], "scale"}
+        for path, values in (("location", s.location), rotation, ("scale", s.scale)):
+            for i in range(3 if values is None else values.shape[1]):
                 co = keys[(path, i)]
                 np.testing.assert_array_equal(co[:, 0], s.frame)
-                np.testing.assert_allclose(co[:, 1], values[:, i], atol=KEY_TOL, err_msg=f"{variant} {path}[{i}]")
+                if values is not None:
+                    np.testing.assert_allclose(co[:, 1], values[:, i], atol=KEY_TOL, err_msg=f"{variant} {path}[{i}]")
+        if values is None:
+            euler = np.column_stack([keys[("rotation_euler", i)][:, 1] for i in range(3)]).astype(float)
+            q = np.array([mathutils.Euler(e, mode).to_quaternion() for e in euler])
+            off = np.minimum(np.abs(q - s.rotation).max(axis=1), np.abs(q + s.rotation).max(axis=1)).max()
+            assert off < EULER_TOL, f"{variant} rotation_euler is {off:.2g} off the samples"
 
 
 def test_toggling_live_on_re_bakes_at_once(baked):
@@ -98,6 +110,7 @@ def test_the_in_place_keys_are_a_full_bakes(baked):
     animation = dataclasses.replace(properties.animation_from_settings(baked), name="oracle")
     fresh = bpy.data.objects.new("oracle", None)
     bpy.context.scene.collection.objects.link(fresh)
+    fresh.rotation_mode = baked.avatar.rotation_mode  # a bake keys the object's own rotation mode
     full = bake.bake_animation(animation, scene=bpy.context.scene, obj=fresh)
     for variant, action in full.actions.items():
         want = channel_keys(action, fresh)
@@ -110,6 +123,54 @@ def test_the_in_place_keys_are_a_full_bakes(baked):
         for f in compat.action_fcurves(a, baked.avatar)
     }
     assert interpolations == {"LINEAR"}
+
+
+def test_an_euler_avatar_re_bakes_in_place_in_its_own_mode(baked):
+    """An avatar the artist turned to ZXY: the Bake button keys rotation_euler, and Live re-bakes those F-curves in
+    place, the same keys as a full bake onto a ZXY object that shows the same angles at the first frame."""
+    obj = baked.avatar
+    obj.rotation_mode = "ZXY"
+    assert bpy.ops.canim.bake() == {"FINISHED"}
+    assert obj.rotation_mode == "ZXY"
+    assert_plays(baked)
+    fcurves = [f.as_pointer() for f in compat.action_fcurves(obj.animation_data.action, obj)]
+    baked.live = True
+    baked.keys[3].euler = (0.0, 30.0, 0.0)
+    result = live.refresh(bpy.context.scene)
+    assert result.in_place is True
+    assert_plays(baked)
+    assert [f.as_pointer() for f in compat.action_fcurves(obj.animation_data.action, obj)] == fcurves
+    ours = {v: channel_keys(a, obj) for v, a in rebake.baked_actions(obj).items()}
+    animation = dataclasses.replace(properties.animation_from_settings(baked), name="oracle")
+    fresh = bpy.data.objects.new("oracle", None)
+    bpy.context.scene.collection.objects.link(fresh)
+    fresh.rotation_mode = "ZXY"
+    fresh.rotation_euler = [ours["interpolating"][("rotation_euler", i)][0, 1] for i in range(3)]
+    full = bake.bake_animation(animation, scene=bpy.context.scene, obj=fresh)
+    for variant, action in full.actions.items():
+        want = channel_keys(action, fresh)
+        assert set(ours[variant]) == set(want)
+        for channel, co in want.items():
+            np.testing.assert_array_equal(ours[variant][channel], co, err_msg=f"{variant} {channel}")
+
+
+def test_a_rotation_mode_change_re_bakes_in_full(baked):
+    """The avatar's quaternion bake on an object since turned Euler: its F-curves are not the ones the mode needs,
+    so Live bakes in full, and the actions then hold rotation_euler keys only."""
+    obj = baked.avatar
+    baked.live = True  # re-bakes at once, in place (still quaternion)
+    animation = properties.animation_from_settings(baked)
+    samples = core_motion.compile(animation).sample_frames()
+    assert rebake.baked_layout(obj, animation, samples, scene=bpy.context.scene) is not None
+    obj.rotation_mode = "XYZ"
+    assert rebake.baked_layout(obj, animation, samples, scene=bpy.context.scene) is None
+    baked.keys[2].location = (0.0, 1.0, 0.0)
+    assert live.refresh(bpy.context.scene).in_place is False
+    assert obj.rotation_mode == "XYZ"
+    assert_plays(baked)
+    baked.keys[2].location = (0.0, 2.0, 0.0)
+    assert live.refresh(bpy.context.scene).in_place is True  # the new layout is kept from then on
+    assert_plays(baked)
 
 
 def test_many_changes_make_one_re_bake(baked, monkeypatch):
