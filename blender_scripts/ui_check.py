@@ -248,7 +248,6 @@ APPLY_TARGETS = {
     "ui_check_euler": ("ZXY", True),
     "ui_check_armature": ("XYZ", False),
 }
-ROTATION_PATHS = {"QUATERNION": "rotation_quaternion", "AXIS_ANGLE": "rotation_axis_angle"}
 
 
 def _apply_target(scene, name: str, mode: str, keyed: bool):
@@ -330,7 +329,8 @@ def _rotation_paths() -> dict:
 
 
 def _rotation_paths_match() -> bool:
-    return all(paths == [ROTATION_PATHS.get(mode, "rotation_euler")] for mode, paths in _rotation_paths().values())
+    rotation_path = submodule("blender.keys").rotation_path
+    return all(paths == [rotation_path(mode)] for mode, paths in _rotation_paths().values())
 
 
 def submodule(name: str):

@@ -61,7 +61,6 @@ ANIMATION_PROPERTY = "canim_animation"
 BASE_PROPERTY = "canim_base"
 #: On objects: the action the object played before the first apply (it keeps a fake user).
 PREVIOUS_PROPERTY = "canim_previous_action"
-ROTATION_PATHS = {"QUATERNION": "rotation_quaternion", "AXIS_ANGLE": "rotation_axis_angle"}
 #: Blender's longest ID name in bytes (63 before 5.0, 255 since).
 MAX_ID_NAME = bpy.types.ID.bl_rna.properties["name"].length_max - 1
 
@@ -345,7 +344,7 @@ def _rotation_channels(objects, rotation: np.ndarray, references: list[np.ndarra
             values = placement.continuous_axis_angle(q, ref)
         else:
             values = placement.continuous_euler(q, mode, ref)
-        path = ROTATION_PATHS.get(mode, "rotation_euler")
+        path = keys.rotation_path(mode)
         for i, j in enumerate(rows):
             out[j] = (path, values[i])
     return out

@@ -557,6 +557,11 @@ def _plain_object(name: str, obj: bpy.types.Object) -> None:
     )
     if deltas:
         raise ValueError(f"{name}: glTF clips from a motion need an object without delta transforms")
+    if obj.rotation_mode != "QUATERNION":  # the bake keyed it in its own mode; check_baked reads quaternion keys
+        raise ValueError(
+            f"{name}: glTF clips from a motion need a quaternion avatar (its rotation mode is {obj.rotation_mode}); "
+            "export it without motions"
+        )
 
 
 def _motion_objects(objects: Iterable[bpy.types.Object], motions: Mapping[str, object]) -> dict:

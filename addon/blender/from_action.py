@@ -36,7 +36,7 @@ import numpy as np
 from ..core import animation as core_animation
 from ..core import easing as core_easing
 from ..core import limits, rotations
-from . import compat
+from . import compat, keys
 
 #: The transform channels read, with their component counts (delta transforms are not read).
 TRANSFORM_PATHS = {"location": 3, "rotation_euler": 3, "rotation_quaternion": 4, "rotation_axis_angle": 4, "scale": 3}
@@ -92,9 +92,7 @@ class _Channel:
 
 def rotation_path(obj: bpy.types.Object) -> str:
     """The data path that turns ``obj`` in its rotation mode (the other rotation channels do not move it)."""
-    return {"QUATERNION": "rotation_quaternion", "AXIS_ANGLE": "rotation_axis_angle"}.get(
-        obj.rotation_mode, "rotation_euler"
-    )
+    return keys.rotation_path(obj.rotation_mode)
 
 
 def object_action(obj: bpy.types.Object) -> bpy.types.Action | None:

@@ -16,7 +16,7 @@ bpy = pytest.importorskip("bpy", reason="needs the bpy module (real Blender)")
 
 from mathutils import Euler, Matrix, Quaternion, Vector  # noqa: E402
 
-from canned_animations.blender import apply, bake, compat, guides  # noqa: E402
+from canned_animations.blender import apply, bake, compat, guides, keys  # noqa: E402
 from canned_animations.core import animation as core_animation  # noqa: E402
 from canned_animations.core import motion as core_motion  # noqa: E402
 
@@ -77,7 +77,7 @@ def make(scene):
         obj.location = location
         obj.scale = scale
         if rotation is not None:
-            setattr(obj, apply.ROTATION_PATHS.get(mode, "rotation_euler"), rotation)
+            setattr(obj, keys.rotation_path(mode), rotation)
         return obj
 
     return build
@@ -246,8 +246,8 @@ def test_every_mode_is_continuous_and_right(make):
     fps = bpy.context.scene.render.fps
     for obj in objects:
         mode = obj.rotation_mode
-        width = 4 if mode in apply.ROTATION_PATHS else 3
-        values = channel(obj, apply.ROTATION_PATHS.get(mode, "rotation_euler"), width)
+        width = keys.rotation_width(mode)
+        values = channel(obj, keys.rotation_path(mode), width)
         if mode == "QUATERNION":
             assert np.sum(values[1:] * values[:-1], axis=1).min() > 0, "quaternion keys change sign"
         elif mode == "AXIS_ANGLE":

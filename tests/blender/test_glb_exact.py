@@ -179,3 +179,19 @@ def test_print_figures():
                 exact, sampled, interpolation, keys = value
                 rows.append(f"  {key[0]} {key[1]}: {interpolation} {keys} keys, {exact:.2g} exact vs {sampled:.2g}")
         print("\n".join(rows))
+
+
+def test_clips_from_a_motion_need_a_quaternion_avatar(tmp_path):
+    """An artist's Euler object keeps its mode in a bake (rotation_euler keys): the clips written from the motion
+    would not be checked against its keys, so such an object is refused; without motions Blender's exporter samples
+    it."""
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    obj = bpy.data.objects.new("euler_cube", bpy.data.meshes.new("euler_cube"))
+    bpy.context.scene.collection.objects.link(obj)
+    obj.rotation_mode = "ZXY"
+    motion = core_motion.compile(anim.load(PRESETS["tumbling_cube"]))
+    bake.bake_animation(motion, obj=obj)
+    with pytest.raises(ValueError, match="need a quaternion avatar"):
+        export.export_glb(tmp_path / "x.glb", [obj], motions={obj.name: motion})
+    assert list(tmp_path.iterdir()) == []
+    assert export.export_glb(tmp_path / "y.glb", [obj]).exists()
