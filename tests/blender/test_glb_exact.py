@@ -107,6 +107,7 @@ def test_exact_channels_are_the_core_curve_between_frames(exports, name):
     frames = len(core_motion.frames_of(motion.animation)[0])
     figures = FIGURES.setdefault(name, {})
     figures["sampled bytes"] = made["sampled"].stat().st_size
+    figures["from motion bytes"] = made["from_motion"].stat().st_size
     figures["exact bytes"] = made["exact"].stat().st_size
     for variant in anim.VARIANTS:
         clip = motion.animation.action_name(variant)
@@ -173,7 +174,8 @@ def test_the_exact_file_is_checked_against_the_bake(tmp_path):
 def test_print_figures():
     """The per-preset figures docs/engines.md quotes (``pytest -s``); runs after the checks above in file order."""
     for name, figures in sorted(FIGURES.items()):
-        rows = [f"{name}: {figures['sampled bytes']} B sampled, {figures['exact bytes']} B exact"]
+        sizes = f"{figures['sampled bytes']} B sampled by Blender, {figures['from motion bytes']} B from the motion"
+        rows = [f"{name}: {sizes}, {figures['exact bytes']} B exact"]
         for key, value in figures.items():
             if isinstance(key, tuple):
                 exact, sampled, interpolation, keys = value
