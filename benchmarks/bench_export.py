@@ -1,11 +1,12 @@
 """Where the time of a headless bake goes: whole-process wall time of baking the shipped presets to every format.
 
 Runs ``blender_scripts/bake_all.py`` (all presets, all formats, plus the --library file) as a fresh process REPEAT
-times and splits each run by its progress lines: start (interpreter + bpy import), reset (empty file per preset),
-bake, blend, fbx, glb, csv, usd, library, and "other" (what no line accounts for: preset loading and checks, the
-summary, interpreter exit). The bare interpreter's start-up, timed separately, is counted in start. The usd stage
-includes the one import of USD's Python bindings (pxr), in its first preset. Prints the median of each over the
-runs. Issue 14's budget: the whole process under 2 s.
+times, after one untimed run that writes Python's bytecode cache (see CHILD_ENV), and splits each run by its progress
+lines: start (the interpreter, preset loading and checks, the bpy import), reset (empty file per preset), bake,
+blend, fbx, glb, csv, usd, library, and "other" (what no line accounts for: the imports before the script's clock
+starts, numpy and the core, about 0.1-0.25 s; the summary; the exit). The bare interpreter's start-up, timed
+separately, is counted in start. The usd stage includes the one import of USD's Python bindings (pxr), in its first
+preset. Prints the median of each over the runs. Issue 14's budget: the whole process under 2 s.
 
     .venv/bin/python benchmarks/bench_export.py [--repeat 3] [--python CMD] [--key-mode sampled|exact]
         [--formats blend,fbx,glb,csv,usd]
@@ -14,6 +15,7 @@ runs. Issue 14's budget: the whole process under 2 s.
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import statistics
 import subprocess
@@ -28,6 +30,10 @@ SCRIPT = REPO / "blender_scripts" / "bake_all.py"
 STAGE = re.compile(r"^\[(?:\d+/\d+|library)\] (\S+) (\S+) ([0-9.]+) s")
 READY = re.compile(r"ready after ([0-9.]+) s")
 ORDER = ("start", "reset", "bake", "blend", "fbx", "glb", "csv", "usd", "library", "other")
+#: The runs' environment: Python's bytecode cache allowed (some machines, this one among them, set
+#: PYTHONDONTWRITEBYTECODE, and then every run compiles bpy's scripts and ours afresh, 0.2-0.4 s a run: not what a
+#: user's second run pays). One untimed run first writes the cache.
+CHILD_ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
 #: Every format bake_preset.py writes per preset (the default formats and usd).
 FORMATS = "blend,fbx,glb,csv,usd"
 
@@ -43,7 +49,7 @@ def one_run(python: list[str], key_mode: str, bare: float, formats: str) -> tupl
     with tempfile.TemporaryDirectory(prefix="bench_export.") as out:
         cmd = [*python, str(SCRIPT), "--out-dir", out, "--library", "--key-mode", key_mode, "--formats", formats]
         t = time.perf_counter()
-        proc = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO)
+        proc = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO, env=CHILD_ENV)
         wall = time.perf_counter() - t
         if proc.returncode != 0:
             sys.exit(f"bench_export: {' '.join(cmd)} failed ({proc.returncode}):\n{proc.stderr[-3000:]}")
@@ -70,6 +76,7 @@ def main() -> int:
     args = parser.parse_args()
     python = args.python.split()
     bare = statistics.median(interpreter_start(python) for _ in range(3))
+    one_run(python, args.key_mode, bare, args.formats)  # warm-up: the bytecode cache
     runs = [one_run(python, args.key_mode, bare, args.formats) for _ in range(args.repeat)]
     walls = [r[0] for r in runs]
     n_presets, n_files = runs[0][2], runs[0][3]
