@@ -237,6 +237,7 @@ def _run_checks():
         check("a re-bake redraws the guides, never stacks them", state() == drawn, objects=len(drawn["objects"]))
         undo_check("remove guides", lambda: bpy.ops.canim.remove_guides("EXEC_DEFAULT", True))
         check_library_and_apply()
+        check_keys_from_action()
         select_tab(area)
 
 
@@ -315,6 +316,40 @@ def check_library_and_apply():
         library.hover__amplitude = 0.6
         check("library live re-baked", library.report.startswith("Live: hover re-baked"), report=library.report)
         library.live = False
+
+
+def check_keys_from_action():
+    """Keys from Action in the real window: an Euler (ZXY) mesh keyed by hand on different frames per channel (location
+    at 1 and 13, rotation at 7) fills the key list with one key per keyed frame (3), one undo takes the list back, and
+    the artist's action is left as it was."""
+    scene = bpy.context.scene
+    obj = bpy.data.objects.new("ui_check_keyed", bpy.data.meshes.new("ui_check_keyed"))
+    scene.collection.objects.link(obj)
+    obj.rotation_mode = "ZXY"
+    for frame, z in ((1, 0.0), (13, 2.0)):
+        obj.location = (1.0, 0.0, z)
+        obj.keyframe_insert("location", frame=frame)
+    obj.rotation_euler = (0.0, 0.0, 1.2)
+    obj.keyframe_insert("rotation_euler", frame=7)
+    for other in bpy.context.view_layer.objects:
+        other.select_set(other == obj)
+    bpy.context.view_layer.objects.active = obj
+    action = obj.animation_data.action
+    keyed = _keyframes(action, obj)
+    undo_check("keys from action", lambda: bpy.ops.canim.keys_from_action("EXEC_DEFAULT", True))
+    canim = bpy.context.scene.canim
+    frames = [round(k.time * canim.fps, 6) for k in canim.keys]
+    obj = bpy.data.objects["ui_check_keyed"]
+    check(
+        "keys from action: a key at every keyed frame, the action untouched",
+        frames == [1.0, 7.0, 13.0] and _keyframes(obj.animation_data.action, obj) == keyed,
+        frames=frames,
+    )
+
+
+def _keyframes(action, obj) -> list:
+    curves = submodule("blender.compat").action_fcurves(action, obj)
+    return sorted((f.data_path, f.array_index, tuple(tuple(k.co) for k in f.keyframe_points)) for f in curves)
 
 
 def _rotation_paths() -> dict:
