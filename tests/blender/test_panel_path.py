@@ -7,14 +7,13 @@ from __future__ import annotations
 
 import copy
 import itertools
-import json
 
 import numpy as np
 import pytest
 
 bpy = pytest.importorskip("bpy")
 
-from fixtures.panel import assert_json_close, draw, load, saved, write_preset  # noqa: E402
+from fixtures.panel import assert_json_close, assert_saves_as_loaded, draw, load, saved  # noqa: E402
 from test_panel_v2 import capitalised, tree  # noqa: E402
 
 from canned_animations.blender import export, guides  # noqa: E402
@@ -177,12 +176,7 @@ def test_a_preset_round_trips_through_the_panel(canim, name):
 
 @pytest.mark.parametrize("name", list(PRESETS))
 def test_a_preset_loads_and_saves_through_the_operators(canim, user_presets, tmp_path, name):
-    data = PRESETS[name]
-    source = write_preset(tmp_path, data)
-    want = core_animation.to_dict(core_animation.load(source))
-    assert bpy.ops.canim.preset_load(filepath=str(source)) == {"FINISHED"}
-    assert bpy.ops.canim.preset_save() == {"FINISHED"}
-    assert json.loads((user_presets / f"{data['name']}.json").read_text(encoding="utf-8")) == want
+    assert_saves_as_loaded(user_presets, tmp_path, PRESETS[name])
 
 
 def test_loop_true_loads_as_cycle_and_saves_as_true(canim):

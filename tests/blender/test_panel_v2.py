@@ -6,7 +6,6 @@ no effect); the bake from the panel plays what the core samples; the guides mark
 from __future__ import annotations
 
 import copy
-import json
 from types import SimpleNamespace
 
 import numpy as np
@@ -14,7 +13,7 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
-from fixtures.panel import assert_json_close, draw, list_row, load, saved, write_preset  # noqa: E402
+from fixtures.panel import assert_json_close, assert_saves_as_loaded, draw, list_row, load, saved  # noqa: E402
 from test_addon import V2  # noqa: E402
 
 from canned_animations.blender import guides  # noqa: E402
@@ -186,12 +185,7 @@ def test_a_v2_preset_round_trips_through_the_panel(canim, name):
 
 @pytest.mark.parametrize("name", list(PRESETS))
 def test_a_v2_preset_loads_and_saves_through_the_operators(canim, user_presets, tmp_path, name):
-    data = PRESETS[name]
-    source = write_preset(tmp_path, data)
-    want = core_animation.to_dict(core_animation.load(source))
-    assert bpy.ops.canim.preset_load(filepath=str(source)) == {"FINISHED"}
-    assert bpy.ops.canim.preset_save() == {"FINISHED"}
-    assert json.loads((user_presets / f"{data['name']}.json").read_text(encoding="utf-8")) == want
+    assert_saves_as_loaded(user_presets, tmp_path, PRESETS[name])
 
 
 def test_the_key_tour_round_trips(canim):
