@@ -192,14 +192,18 @@ OUTPUTS["plots"] = Output("plots", (".plots.png",), _write_plots)
 OUTPUTS["preview"] = Output("preview", (".preview.png", ".gif"), _write_preview)
 
 
-def _positive_int(text: str) -> int:
+def _whole_number(text: str, *, minimum: int, words: str) -> int:
     try:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{value} must be at least 1")
+    if value < minimum:
+        raise argparse.ArgumentTypeError(f"{value} must be {words}")
     return value
+
+
+def _positive_int(text: str) -> int:
+    return _whole_number(text, minimum=1, words="at least 1")
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -439,11 +443,7 @@ def load_from_blend(path: Path, name: str) -> Job:
 
     from canned_animations.blender import from_action
 
-    try:
-        bpy.ops.wm.open_mainfile(filepath=str(path), load_ui=False)
-    except RuntimeError as exc:
-        reason = str(exc).strip().removeprefix("Error: ").split(" in file ")[0]  # Blender's words, without the path
-        raise BadInput(f"{path}: --from-blend: cannot be read as a .blend file ({reason})") from None
+    open_blend(path, "--from-blend")
     obj = bpy.data.objects.get(name)
     if obj is None or from_action.object_action(obj) is None:
         listed = [o.name for o in bpy.data.objects if obj is None or from_action.object_action(o) is not None]
@@ -747,13 +747,7 @@ def _seconds(text: str) -> float:
 
 
 def _seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{value} must be 0 or more")
-    return value
+    return _whole_number(text, minimum=0, words="0 or more")
 
 
 def add_apply_arguments(parser: argparse.ArgumentParser) -> None:
@@ -824,10 +818,7 @@ def open_objects(source: Path, names: Sequence[str]) -> list:
     listing the file's objects."""
     import bpy
 
-    try:
-        bpy.ops.wm.open_mainfile(filepath=str(source), load_ui=False)
-    except RuntimeError as exc:  # not a .blend, or a truncated one ("Missing DNA block")
-        raise BadInput(f"{source}: --apply-to: cannot be read as a .blend file ({_blender_reason(exc)})") from None
+    open_blend(source, "--apply-to")
     scene = bpy.context.scene
     unknown = [n for n in dict.fromkeys(names) if scene.objects.get(n) is None]
     if unknown:
@@ -836,6 +827,17 @@ def open_objects(source: Path, names: Sequence[str]) -> list:
             f"(its objects: {_listed([o.name for o in scene.objects])})"
         )
     return [scene.objects[n] for n in dict.fromkeys(names)]
+
+
+def open_blend(path: Path, option: str) -> None:
+    """Open ``path`` as the current file; BadInput naming ``option`` when Blender cannot read it (not a .blend, or a
+    truncated one: "Missing DNA block")."""
+    import bpy
+
+    try:
+        bpy.ops.wm.open_mainfile(filepath=str(path), load_ui=False)
+    except RuntimeError as exc:
+        raise BadInput(f"{path}: {option}: cannot be read as a .blend file ({_blender_reason(exc)})") from None
 
 
 def _blender_reason(exc: RuntimeError) -> str:
