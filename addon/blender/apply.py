@@ -239,18 +239,6 @@ def _raw_rotation(obj: bpy.types.Object) -> list[float]:
     return list(obj.rotation_euler)
 
 
-def _quaternion_of(mode: str, raw) -> np.ndarray:
-    """The unit wxyz of raw rotation values ``(..., 3|4)`` in ``mode`` (a zero quaternion or axis: the identity, as
-    Blender)."""
-    raw = np.asarray(raw, dtype=float)
-    if mode == "QUATERNION":
-        length = np.linalg.norm(raw, axis=-1, keepdims=True)
-        return np.where(length > 0, raw / np.where(length > 0, length, 1.0), np.array([1.0, 0.0, 0.0, 0.0]))
-    if mode == "AXIS_ANGLE":
-        return placement.axis_angle_quaternions(raw)
-    return rotations.from_euler(raw, order=mode)
-
-
 def _base_quaternions(bases: list[dict]) -> np.ndarray:
     """``(M, 4)`` the bases' rotations, converted per rotation mode at once."""
     out = np.empty((len(bases), 4))
@@ -258,7 +246,7 @@ def _base_quaternions(bases: list[dict]) -> np.ndarray:
     for j, base in enumerate(bases):
         by_mode.setdefault(base["rotation_mode"], []).append(j)
     for mode, rows in by_mode.items():
-        out[rows] = _quaternion_of(mode, [bases[j]["rotation"] for j in rows])
+        out[rows] = placement.quaternions_of([bases[j]["rotation"] for j in rows], mode)
     return out
 
 
@@ -292,7 +280,7 @@ def _reference(obj: bpy.types.Object, base: dict) -> np.ndarray:
     mode = obj.rotation_mode
     if base["rotation_mode"] == mode:
         return np.asarray(base["rotation"], dtype=float)
-    q = _quaternion_of(base["rotation_mode"], base["rotation"])
+    q = placement.quaternions_of(base["rotation"], base["rotation_mode"])
     if mode == "QUATERNION":
         return q
     axis, angle = rotations.to_axis_angle(q)

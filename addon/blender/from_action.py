@@ -35,7 +35,7 @@ import numpy as np
 
 from ..core import animation as core_animation
 from ..core import easing as core_easing
-from ..core import limits, rotations
+from ..core import limits, placement
 from . import compat, keys
 
 #: The transform channels read, with their component counts (delta transforms are not read).
@@ -267,16 +267,8 @@ def _rotations(obj: bpy.types.Object, values: np.ndarray) -> list[dict]:
     if mode in core_animation.EULER_ORDERS:
         return [{"euler": _floats(angles), "order": mode} for angles in np.degrees(values)]
     if mode == "AXIS_ANGLE":
-        values = _axis_angle_quaternions(values)
+        values = placement.axis_angle_quaternions(values)
     return [{"quaternion": _floats(q)} for q in values]
-
-
-def _axis_angle_quaternions(values: np.ndarray) -> np.ndarray:
-    """Blender's (angle, x, y, z) as wxyz quaternions; a zero axis is the identity (``axis_angle_to_quat``)."""
-    angle, axis = values[:, 0], values[:, 1:]
-    zero = ~(np.linalg.norm(axis, axis=1) > 0)
-    quats = rotations.from_axis_angle(np.where(zero[:, None], (0.0, 1.0, 0.0), axis), np.where(zero, 0.0, angle))
-    return np.asarray(quats, dtype=np.float64)
 
 
 # --------------------------------------------------------------------------------------------------------------------

@@ -53,6 +53,7 @@ from mathutils import Matrix
 
 from ..core import animation as core_animation
 from ..core import motion as core_motion
+from ..core import placement
 from ..core import rotations as core_rotations
 from ..viz import COLOURS
 from .avatar import find_avatar
@@ -795,11 +796,7 @@ def _animated(obj: bpy.types.Object) -> bool:
 def edit_quaternion(rotation: tuple[str, tuple[float, ...]]) -> np.ndarray:
     """The unit quaternion (wxyz) of a :class:`MarkerEdit`'s ``rotation``."""
     mode, values = rotation
-    if mode == "QUATERNION":
-        return core_rotations.normalize(np.asarray(values, dtype=np.float64))
-    if mode == "AXIS_ANGLE":
-        return core_rotations.from_axis_angle(np.asarray(values[1:], dtype=np.float64), values[0])
-    return core_rotations.from_euler(np.asarray(values, dtype=np.float64), order=mode)
+    return placement.quaternions_of(values, mode)
 
 
 def _parent_space(obj: bpy.types.Object | None):

@@ -302,6 +302,18 @@ def _unit_or(vectors: np.ndarray, fallback: np.ndarray) -> np.ndarray:
     return np.where(length > 0, vectors / np.where(length > 0, length, 1.0), fallback)
 
 
+def quaternions_of(values, mode: str) -> np.ndarray:
+    """The unit wxyz of Blender rotation values ``(..., 3|4)`` in rotation ``mode`` (an Euler order, ``"QUATERNION"``
+    or ``"AXIS_ANGLE"``; a zero quaternion or axis is the identity, as Blender)."""
+    values = np.asarray(values, dtype=float)
+    if mode == "QUATERNION":
+        length = np.linalg.norm(values, axis=-1, keepdims=True)
+        return np.where(length > 0, values / np.where(length > 0, length, 1.0), np.array([1.0, 0.0, 0.0, 0.0]))
+    if mode == "AXIS_ANGLE":
+        return axis_angle_quaternions(values)
+    return rotations.from_euler(values, order=mode)
+
+
 def axis_angle_quaternions(axis_angle) -> np.ndarray:
     """``(..., 4)`` unit wxyz of Blender axis-angle ``(angle, x, y, z)`` (a zero axis: the identity, as Blender)."""
     axis_angle = np.asarray(axis_angle, dtype=float)

@@ -7,6 +7,8 @@ the offsets.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -219,3 +221,17 @@ def test_axis_angle_quaternions():
     np.testing.assert_allclose(
         placement.axis_angle_quaternions(aa), [[np.cos(np.pi / 4), 0, 0, np.sin(np.pi / 4)], [1.0, 0, 0, 0]]
     )
+
+
+def test_quaternions_of_each_rotation_mode():
+    """Blender's values in each mode as unit wxyz (scipy's Rotation for the Euler orders, its angles in the order's
+    sequence; zero quaternion and zero axis the identity, as Blender)."""
+    angles = np.radians([[30.0, -50.0, 120.0], [0.0, 90.0, 0.0]])
+    for order in ("XYZ", "ZXY", "YZX"):
+        want = Rotation.from_euler(order.lower(), angles[:, ["XYZ".index(c) for c in order]]).as_quat()[:, [3, 0, 1, 2]]
+        got = placement.quaternions_of(angles, order)
+        assert np.abs(np.abs(np.sum(got * want, axis=1)) - 1).max() < 1e-12
+    quats = placement.quaternions_of([[2.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]], "QUATERNION")
+    np.testing.assert_allclose(quats, [[1, 0, 0, 0], [1, 0, 0, 0]], atol=1e-15)
+    turns = placement.quaternions_of([[math.pi, 0.0, 0.0, 2.0], [1.0, 0.0, 0.0, 0.0]], "AXIS_ANGLE")
+    np.testing.assert_allclose(turns, [[0, 0, 0, 1], [1, 0, 0, 0]], atol=1e-15)
