@@ -3,7 +3,7 @@
 
     python blender_scripts/bake_all.py --out-dir DIR [--library] [--presets-dir presets]
         [--formats blend,fbx,glb,csv] [--avatar cube|sphere] [--key-mode sampled|exact] [--force]
-    blender --background --python blender_scripts/bootstrap.py --python blender_scripts/bake_all.py -- \
+    blender --background --python blender_scripts/bake_all.py -- \
         --out-dir DIR --library
 
 Same checks, progress lines and exit codes as bake_preset.py, whose code this is.
@@ -11,12 +11,15 @@ Same checks, progress lines and exit codes as bake_preset.py, whose code this is
 
 from __future__ import annotations
 
+import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the blender binary puts no script folder on sys.path
+import bootstrap  # noqa: I001  (first: `import canned_animations` finds addon/, also under the blender binary)
+
 import bake_preset as bp
-import bootstrap  # noqa: F401, I001  (first: `import canned_animations` finds addon/, also under the blender binary)
 
 from canned_animations.core.animation import preset_files as presets_in
 
@@ -64,10 +67,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     bp.PROG = PROG  # messages name the script the user ran
 
     def body():
-        args = build_parser().parse_args(bp.script_argv(argv))
+        args = build_parser().parse_args(bootstrap.script_argv(argv))
         jobs = bp.load_presets(preset_files(args.presets_dir))
         library = args.out_dir / LIBRARY_NAME
-        bp.plan(jobs, args.out_dir, args.formats, force=args.force, extra=[library] if args.library else [])
+        extra = [(library, "--library")] if args.library else []
+        bp.plan(jobs, args.out_dir, args.formats, force=args.force, extra=extra)
         files = bp.run_jobs(jobs, args)
         if args.library:
             files += write_library(jobs, library, key_mode=args.key_mode, avatar=args.avatar, force=args.force)
@@ -77,4 +81,4 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    bp.exit_with(main())
+    bootstrap.exit_with(main())

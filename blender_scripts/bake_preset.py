@@ -2,7 +2,7 @@
 
     python blender_scripts/bake_preset.py PRESET.json [PRESET.json ...] --out-dir DIR
         [--formats blend,fbx,glb,csv,usd] [--avatar cube|sphere] [--key-mode sampled|exact] [--force]
-    blender --background --python blender_scripts/bootstrap.py --python blender_scripts/bake_preset.py -- \
+    blender --background --python blender_scripts/bake_preset.py -- \
         PRESET.json ... --out-dir DIR
     python blender_scripts/bake_preset.py --from-blend FILE.blend --objects NAME [--write-preset PATH] [--out-dir DIR]
     python blender_scripts/bake_preset.py --generate GENERATOR [--param NAME=VALUE ...] [--name NAME]
@@ -33,7 +33,8 @@ also writes the generated preset (once the file's objects are found and the anim
 Per preset NAME: NAME.blend, NAME.fbx, NAME.glb, NAME.interpolating.csv, NAME.approximating.csv; with --formats usd
 also NAME.usdc (both animations as its variant set ``animation``, see docs/engines.md). Every preset is validated and
 every target path checked before anything is written, so bad input leaves the output folder as it was. Progress goes
-to stderr, one line per preset and stage: ``[i/n] NAME STAGE SECONDS s: detail`` (benchmarks parse it).
+to stdout, one line per preset and stage: ``[i/n] NAME STAGE SECONDS s: detail`` (benchmarks parse it), with
+whatever Blender itself prints; stderr holds only the one line of a refusal or a failure.
 
 Exit codes: 0 done; 2 bad input (invalid preset, unknown option, an output exists without --force, a format this
 Blender cannot write: the message names what to install), with one message naming file, field and reason; 1 any other
@@ -50,6 +51,7 @@ import importlib.util
 import json
 import os
 import re
+import stat
 import sys
 import tempfile
 import time
@@ -59,10 +61,15 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import bootstrap  # noqa: F401, I001  (first: `import canned_animations` finds addon/, also under the blender binary)
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the blender binary puts no script folder on sys.path
+import bootstrap  # noqa: I001  (first: `import canned_animations` finds addon/, also under the blender binary)
+
 
 from canned_animations.core import animation as core_animation
 from canned_animations.core import library as core_library
+from canned_animations.core import limits as core_limits
 from canned_animations.core import motion as core_motion
 from canned_animations.core import placement as core_placement
 from canned_animations.formats.samples_csv import write_csv
@@ -313,22 +320,6 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def script_argv(argv: Sequence[str] | None = None) -> list[str]:
-    """The script's own arguments: after ``--`` under the blender binary (which owns the others), else argv[1:]."""
-    if argv is not None:
-        return list(argv)
-    if "--" in sys.argv:
-        return sys.argv[sys.argv.index("--") + 1 :]
-    if _inside_blender_binary():
-        return []
-    return sys.argv[1:]
-
-
-def _inside_blender_binary() -> bool:
-    bpy = sys.modules.get("bpy")  # the blender binary imports bpy before it runs the script; python does not
-    return bpy is not None and bool(getattr(bpy.app, "binary_path", "")) and not getattr(bpy.app, "is_module", False)
-
-
 # --------------------------------------------------------------------------------------------------------------------
 # Planning: everything checked before anything is written
 
@@ -370,13 +361,8 @@ def load_presets(paths: Sequence[Path]) -> list[Job]:
             raise BadInput(
                 f"{path}: name: {anim.name!r} is also the name of {seen[anim.name]}; their files would clash"
             )
-        try:  # sample now, so that nothing is written for a run whose later preset cannot be baked
-            motion = core_motion.compile(anim)
-            samples = motion.sample_frames()
-        except ValueError as exc:
-            raise BadInput(f"{path}: keys: cannot be sampled: {exc}") from None
         seen[anim.name] = path
-        jobs.append(Job(path, motion, samples))
+        jobs.append(_sampled_job(path, anim))  # sampled now: nothing is written for a run a later preset stops
     if not jobs:
         raise BadInput(f"{', '.join(map(str, paths))}: no preset among the files given")
     return jobs
@@ -423,16 +409,21 @@ def check_sources(args) -> None:
     if args.out_dir is None and args.write_preset is None:
         raise BadInput("--out-dir: required (or --write-preset PATH to write only the made preset)")
     if args.write_preset is not None:
-        _check_target(args.write_preset, "--write-preset", force=args.force)
+        if not args.write_preset.parent.is_dir() and not args.write_preset.is_dir():
+            raise BadInput(f"{args.write_preset}: --write-preset: the folder {args.write_preset.parent} does not exist")
+        check_replaceable(args.write_preset, "--write-preset", force=args.force)
 
 
-def _check_target(path: Path, option: str, *, force: bool) -> None:
-    if path.is_dir():
-        raise BadInput(f"{path}: {option}: a folder has this name; give a file name")
-    if not path.parent.is_dir():
-        raise BadInput(f"{path}: {option}: the folder {path.parent} does not exist")
-    if os.path.lexists(path) and not force:
-        raise BadInput(f"{path}: {option}: exists; pass --force to replace it")
+def planned_extra(args) -> list[tuple[Path, str]]:
+    """The files a run writes beside its outputs: --write-preset's."""
+    return [(args.write_preset, "--write-preset")] if args.write_preset is not None else []
+
+
+def read_inputs(args) -> list[tuple[Path, str]]:
+    """The files a run reads (never written): the preset files, --from-blend's and --apply-to's."""
+    inputs = [(p, "PRESET.json") for p in args.presets]
+    inputs += [(path, option) for path, option in ((args.from_blend, "--from-blend"), (args.apply_to, "--apply-to"))]
+    return [(path, option) for path, option in inputs if path is not None]
 
 
 def load_from_blend(path: Path, name: str) -> Job:
@@ -451,6 +442,7 @@ def load_from_blend(path: Path, name: str) -> Job:
         kind = "its objects" if obj is None else "objects with an action"
         raise BadInput(f"{path}: --objects: {what} ({kind}: {_listed(listed)})")
     scene = obj.users_scene[0] if obj.users_scene else bpy.context.scene
+    check_scene_input(path, scene)
     try:
         animation = from_action.animation_from_action(obj, scene=scene)
     except from_action.ActionKeysError as exc:
@@ -460,16 +452,19 @@ def load_from_blend(path: Path, name: str) -> Job:
     return _sampled_job(path, animation)
 
 
-def _listed(names: Sequence[str]) -> str:
-    names = sorted(names)
+def _listed(names: Sequence[str], *, quoted: bool = False, sort: bool = True) -> str:
+    """At most LISTED_OBJECTS names (each cut to 60 characters), then how many more."""
+    names = sorted(names) if sort else list(names)
+    shown = [repr(n[:60]) if quoted else n[:60] for n in names[:LISTED_OBJECTS]]
     more = f" and {len(names) - LISTED_OBJECTS} more" if len(names) > LISTED_OBJECTS else ""
-    return (", ".join(names[:LISTED_OBJECTS]) + more) or "none"
+    return (", ".join(shown) + more) or "none"
 
 
 def _sampled_job(source: Path, animation: core_animation.Animation) -> Job:
-    try:  # sampled now, as the preset files are: nothing is written for a run that cannot be baked
-        motion = core_motion.compile(animation)
-        return Job(source, motion, motion.sample_frames())
+    try:  # sampled and checked over the whole motion now: nothing is written for a run that cannot be baked
+        return Job(source, *core_motion.compile_checked(animation))
+    except core_animation.PresetError as exc:
+        raise BadInput(str(exc)) from None
     except ValueError as exc:
         raise BadInput(f"{source}: keys: cannot be sampled: {exc}") from None
 
@@ -493,13 +488,7 @@ def load_jobs(args) -> list[Job]:
 
 
 def write_preset(jobs: list[Job], args) -> None:
-    """After plan(): refuse any output at the --from-blend file's path (it is only ever read), then write
-    --write-preset: the --from-blend or --generate preset (the last job) as a preset file, atomically."""
-    if args.from_blend is not None:
-        source = args.from_blend.resolve()
-        outputs = [p for job in jobs for p in job.paths()] + ([args.write_preset] if args.write_preset else [])
-        if any(p.resolve() == source for p in outputs):
-            raise BadInput(f"{args.from_blend}: --from-blend: an output has this name; the file is only ever read")
+    """After plan(): write --write-preset, the --from-blend or --generate preset (the last job), atomically."""
     if args.write_preset is None:
         return
     core_animation.dump(jobs[-1].animation, args.write_preset, overwrite=args.force)
@@ -582,26 +571,60 @@ def generator_listing() -> str:
 
 def plan(
     jobs: list[Job],
-    out_dir: Path,
+    out_dir: Path | None,
     formats: Sequence[str],
     *,
     force: bool,
-    extra: Sequence[Path] = (),
+    extra: Sequence[tuple[Path, str]] = (),
     suffixes: dict[str, tuple[str, ...]] | None = None,
+    inputs: Sequence[tuple[Path, str]] = (),
 ) -> None:
-    """Fill each job's targets and refuse (BadInput) an out-dir that is not a folder or an existing target.
+    """Fill each job's targets (none without ``out_dir``) and check every path the run will write, the targets and
+    ``extra`` ((path, option) pairs: --write-preset, bake_all's library): refused (BadInput) when two are one file,
+    when one is an ``inputs`` file ((path, option): only ever read), when one exists and is not a regular file (a
+    folder, device or FIFO is never replaced, --force or not), or exists without --force.
     ``suffixes``: a format's files other than its output's (``--apply-to``'s .fbx: one file per variant)."""
-    if out_dir.exists() and not out_dir.is_dir():
-        raise BadInput(f"{out_dir}: --out-dir: exists and is not a folder")
-    _check_writable(out_dir)
-    suffixes = {f: OUTPUTS[f].suffixes for f in formats} | (suffixes or {})
-    for job in jobs:
-        job.targets = {f: {s: out_dir / f"{job.name}{s}" for s in suffixes[f]} for f in formats}
-    for path in [p for job in jobs for p in job.paths()] + list(extra):
-        if path.is_dir():  # a folder (or a link to one) is never replaced, --force or not
-            raise BadInput(f"{path}: output: a folder has this name; remove or rename it")
-        if os.path.lexists(path) and not force:  # lexists: a dangling symlink is an existing name too
-            raise BadInput(f"{path}: output: exists; pass --force to replace it")
+    if out_dir is not None:
+        if out_dir.exists() and not out_dir.is_dir():
+            raise BadInput(f"{out_dir}: --out-dir: exists and is not a folder")
+        _check_writable(out_dir)
+        suffixes = {f: OUTPUTS[f].suffixes for f in formats} | (suffixes or {})
+        for job in jobs:
+            job.targets = {f: {s: out_dir / f"{job.name}{s}" for s in suffixes[f]} for f in formats}
+    planned = [(p, "output") for job in jobs for p in job.paths()] + list(extra)
+    for index, (path, option) in enumerate(planned):
+        for other, its in inputs:
+            if _same_file(path, other):
+                raise BadInput(
+                    f"{path}: {option}: is the input file of {its}, which is only ever read; give another path"
+                )
+        for other, its in planned[:index]:
+            if _same_file(path, other):
+                what = "an output of the bake" if its == "output" else f"the file of {its}"
+                raise BadInput(f"{path}: {option}: is also {what}; give another path")
+        check_replaceable(path, option, force=force)
+
+
+def check_replaceable(path: Path, option: str, *, force: bool) -> None:
+    """A path we may write: a new name, or (with ``force``) an existing regular file or symlink (the rename
+    replaces the link, never what it points to); never a folder, device, FIFO or socket."""
+    try:
+        mode = os.lstat(path).st_mode
+    except FileNotFoundError:
+        return
+    except OSError as exc:
+        raise BadInput(f"{path}: {option}: cannot be checked ({exc.strerror or exc})") from None
+    if path.is_dir():  # a folder, or a link to one
+        raise BadInput(f"{path}: {option}: a folder has this name; remove or rename it")
+    if not (stat.S_ISREG(mode) or stat.S_ISLNK(mode)):
+        raise BadInput(f"{path}: {option}: is a {_file_kind(mode)}, not a regular file: never replaced, --force or not")
+    if not force:
+        raise BadInput(f"{path}: {option}: exists; pass --force to replace it")
+
+
+def _file_kind(mode: int) -> str:
+    kinds = ((stat.S_ISCHR, "character device"), (stat.S_ISBLK, "block device"), (stat.S_ISFIFO, "FIFO"))
+    return next((name for test, name in kinds if test(mode)), "socket" if stat.S_ISSOCK(mode) else "special file")
 
 
 def _check_writable(out_dir: Path) -> None:
@@ -619,7 +642,30 @@ def _check_writable(out_dir: Path) -> None:
 
 
 def log(message: str) -> None:
+    """A progress line: stdout (stderr holds only the one line of a refusal or failure)."""
+    print(message, file=sys.stdout, flush=True)
+
+
+def say_error(message: str) -> None:
     print(message, file=sys.stderr, flush=True)
+
+
+@contextlib.contextmanager
+def stderr_to_stdout():
+    """While the run works, whatever writes to stderr (Blender's C code, its exporters' logging, a stray print)
+    writes to stdout, at the file-descriptor level: stderr is left for the one line that ends a refused or failed
+    run."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = os.dup(2)
+    os.dup2(1, 2)
+    try:
+        yield
+    finally:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os.dup2(saved, 2)
+        os.close(saved)
 
 
 class Progress:
@@ -683,24 +729,36 @@ def run_jobs(jobs: list[Job], args) -> int:
     return files
 
 
-def guarded(body: Callable[[], str], argv: Sequence[str] | None = None) -> int:
+def guarded(body: Callable[[], str | None], argv: Sequence[str] | None = None) -> int:
     """Run ``body`` (returns the summary line) and map its outcome to the exit code, with one message on stderr.
 
     Warnings (numpy's RuntimeWarning, Blender's deprecations) never reach stderr around that message: they go to the
     log kept for a failure."""
-    debug = "--debug" in script_argv(argv)
+    debug = "--debug" in bootstrap.script_argv(argv)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            summary = body()
+            with stderr_to_stdout():
+                summary = body()
         except (BadInput, FileExistsError) as exc:  # FileExistsError: a target appeared while we worked
-            log(f"{PROG}: error: {exc}")
+            say_error(f"{PROG}: error: {_capped(str(exc))}")
             return EXIT_BAD_INPUT
         except Exception as exc:
-            log(f"{PROG}: failed: {_one_line(exc)}{_traceback_note(debug, caught)}")
+            say_error(f"{PROG}: failed: {_capped(_one_line(exc))}{_traceback_note(debug, caught)}")
             return EXIT_FAILED
-    log(f"{PROG}: done: {summary} ({time.perf_counter() - T0:.2f} s)")
+    if summary is not None:
+        log(f"{PROG}: done: {summary} ({time.perf_counter() - T0:.2f} s)")
     return EXIT_OK
+
+
+#: The longest message we print, in characters: a list of thousands of names (objects, files) stops well before.
+MAX_MESSAGE = 2000
+
+
+def _capped(text: str) -> str:
+    """One line, at most MAX_MESSAGE characters (the lists in messages are capped where they are made)."""
+    text = " ".join(text.split())
+    return text if len(text) <= MAX_MESSAGE else f"{text[: MAX_MESSAGE - 1]}…"
 
 
 def _one_line(exc: BaseException) -> str:
@@ -715,7 +773,7 @@ def _traceback_note(debug: bool, caught: list) -> str:
         warnings.formatwarning(w.message, w.category, w.filename, w.lineno) for w in caught
     )
     if debug:
-        log(details.rstrip())
+        say_error(details.rstrip())
         return ""
     with contextlib.suppress(OSError):
         folder = Path(tempfile.gettempdir()) / "canned_animations"
@@ -736,14 +794,44 @@ APPLY_FORMATS = ("blend", "fbx", "glb")
 APPLY_SUFFIXES = {"fbx": tuple(f".{v}.fbx" for v in VARIANTS)}
 
 
+class Given(float):
+    """A number as the user typed it: messages quote ``text``, never a conversion of the value."""
+
+    text: str
+
+    def __new__(cls, value: float, text: str):
+        number = super().__new__(cls, value)
+        number.text = text
+        return number
+
+
 def _seconds(text: str) -> float:
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+        raise argparse.ArgumentTypeError(f"{text[:40]!r} is not a number of seconds") from None
     if not (value >= 0 and value != float("inf")):
-        raise argparse.ArgumentTypeError(f"{text} must be a finite number of seconds >= 0")
-    return value
+        raise argparse.ArgumentTypeError(f"{text[:40]} must be a finite number of seconds >= 0")
+    return Given(value, text)
+
+
+def check_stagger(args, count: int, job: Job, scene) -> None:
+    """The last object's start (``(count - 1) * stagger + random_offset`` at most) keeps the keys on Blender's
+    frames: refused at the option, in the user's own numbers, before any frame is computed."""
+    from canned_animations.blender import apply
+
+    fps = apply.scene_fps(scene)
+    frames, _ = core_motion.frames_of(job.animation, fps)
+    late = (count - 1) * float(args.stagger) + float(args.random_offset)
+    try:
+        apply.check_span(frames, np.array([late]), fps, 0)
+    except ValueError:
+        option = "--stagger" if args.stagger * (count - 1) >= args.random_offset else "--random-offset"
+        given = getattr(args.stagger if option == "--stagger" else args.random_offset, "text", "")
+        raise BadInput(
+            f"{option} {given}: {count} objects would start up to {late:.6g} s late; the keys would pass Blender's "
+            f"last frame {core_limits.MAX_FRAME:,} at the scene's {fps:g} fps"
+        ) from None
 
 
 def _seed(text: str) -> int:
@@ -798,19 +886,23 @@ def plan_apply(jobs: list[Job], args) -> tuple[Job, tuple[str, ...]]:
     other = [f for f in formats if f not in APPLY_FORMATS]
     if other:
         raise BadInput(f"--formats {','.join(other)}: --apply-to writes {','.join(APPLY_FORMATS)} only")
-    plan(jobs, args.out_dir, formats, force=args.force, suffixes=APPLY_SUFFIXES)
-    for path in jobs[0].paths():
-        if _same_file(path, source):
-            raise BadInput(f"{path}: output: is the input file (--apply-to); choose another --out-dir")
-    preset = args.write_preset  # --generate's preset (check_sources allows it with no other source)
-    if preset is not None and any(_same_file(preset, p) for p in (source, *jobs[0].paths())):
-        what = "the input file (--apply-to)" if _same_file(preset, source) else "an output of --apply-to"
-        raise BadInput(f"{preset}: --write-preset: is {what}; give another path")
+    plan(
+        jobs,
+        args.out_dir,
+        formats,
+        force=args.force,
+        suffixes=APPLY_SUFFIXES,
+        extra=planned_extra(args),  # --generate's preset (check_sources allows it with no other source)
+        inputs=read_inputs(args),
+    )
     return jobs[0], formats
 
 
 def _same_file(path: Path, other: Path) -> bool:
-    return path.resolve() == other.resolve() or (path.exists() and other.exists() and os.path.samefile(path, other))
+    """True when writing ``path`` (a rename onto its folder entry) would replace ``other``'s entry or the file
+    ``other`` names: a link at ``path`` is replaced itself, never what it points to."""
+    entry = path.parent.resolve() / path.name
+    return entry in (other.parent.resolve() / other.name, other.resolve())
 
 
 def open_objects(source: Path, names: Sequence[str]) -> list:
@@ -823,10 +915,22 @@ def open_objects(source: Path, names: Sequence[str]) -> list:
     unknown = [n for n in dict.fromkeys(names) if scene.objects.get(n) is None]
     if unknown:
         raise BadInput(
-            f"{source}: --objects: no object {', '.join(map(repr, unknown))} in the scene {scene.name} "
+            f"{source}: --objects: no object {_listed(unknown, quoted=True, sort=False)} in the scene {scene.name} "
             f"(its objects: {_listed([o.name for o in scene.objects])})"
         )
     return [scene.objects[n] for n in dict.fromkeys(names)]
+
+
+def check_scene_input(source: Path, scene, objects: Sequence = (), *, relative: bool = False) -> None:
+    """A file's scene is input: its frame rate and range, and the named objects' own transforms, checked as a
+    preset's fields are (BadInput ``FILE: scene NAME: FIELD: reason`` / ``FILE: OBJECT: FIELD: reason``)."""
+    from canned_animations.blender import apply
+
+    try:
+        apply.check_scene(scene)
+        apply.check_transforms(objects, relative=relative)
+    except ValueError as exc:
+        raise BadInput(f"{source}: {exc}") from None
 
 
 def open_blend(path: Path, option: str) -> None:
@@ -856,7 +960,9 @@ def _write_applied(applied, formats, job: Job, objects: list, force: bool, progr
     # the staggered group as one clip. Blender's exporter samples each object's own action (its own key times).
     clips = {a.name: job.animation.action_name(v) for o in meshes for v, a in applied.actions[o.name].items()}
     writers = {
-        "blend": lambda paths: export.save_blend(paths[".blend"], overwrite=force, actions=actions).name,
+        "blend": lambda paths: (
+            export.save_blend(paths[".blend"], overwrite=force, actions=actions, objects=objects).name
+        ),
         "fbx": lambda paths: _write_applied_fbx(applied, meshes, paths, job, force),
         "glb": lambda paths: export.export_glb(paths[".glb"], meshes, overwrite=force, clip_names=clips).name,
     }
@@ -883,9 +989,11 @@ def run_apply(jobs: list[Job], args) -> str:
     """Apply the one preset to ``--objects`` of ``--apply-to`` and write the formats; returns the summary."""
     job, formats = plan_apply(jobs, args)
     progress = Progress(1)
-    start_blender()
+    bpy = start_blender()
     t = time.perf_counter()
     objects = open_objects(args.apply_to, args.objects)
+    check_scene_input(args.apply_to, bpy.context.scene, objects, relative=args.relative)
+    check_stagger(args, len(objects), job, bpy.context.scene)
     if any(f in formats for f in ("fbx", "glb")) and not any(o.type == "MESH" for o in objects):
         raise BadInput("--formats fbx,glb export meshes and none of --objects is one; use --formats blend")
     progress.stage(1, job.name, "open", time.perf_counter() - t, f"{args.apply_to} ({len(objects)} objects)")
@@ -904,8 +1012,8 @@ def run_apply(jobs: list[Job], args) -> str:
             seed=args.seed,
             variant="both",
         )
-    except ValueError as exc:  # the options together (a stagger past Blender's last frame)
-        raise BadInput(f"--apply-to: {exc}") from None
+    except ValueError as exc:  # the file's objects and the options together
+        raise BadInput(f"{args.apply_to}: {exc}") from None
     progress.stage(1, job.name, "apply", time.perf_counter() - t, applied.summary())
     write_preset(jobs, args)  # --generate's preset, now that every input is known good
     files = _write_applied(applied, formats, job, objects, args.force, progress)
@@ -914,15 +1022,14 @@ def run_apply(jobs: list[Job], args) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     def body():
-        args = build_parser().parse_args(script_argv(argv))
-        if args.list_generators:  # needs no preset and writes nothing
+        args = build_parser().parse_args(bootstrap.script_argv(argv))
+        if args.list_generators:  # needs no preset and writes nothing; stdout is the listing alone
             print(generator_listing(), flush=True)
-            return f"{len(core_library.GENERATORS)} generators listed"
+            return None
         jobs = load_jobs(args)
         if apply_requested(args):  # --apply-to: onto a file's objects instead of an avatar
             return run_apply(jobs, args)
-        if args.out_dir is not None:
-            plan(jobs, args.out_dir, args.formats, force=args.force)
+        plan(jobs, args.out_dir, args.formats, force=args.force, extra=planned_extra(args), inputs=read_inputs(args))
         write_preset(jobs, args)
         if args.out_dir is None:
             return f"1 preset written to {args.write_preset}"
@@ -932,14 +1039,5 @@ def main(argv: Sequence[str] | None = None) -> int:
     return guarded(body, argv)
 
 
-def exit_with(code: int) -> None:
-    """Exit with ``code`` at once, under the blender binary too: every file is written, closed and renamed by now,
-    so Blender's own shutdown (a quarter of a second with bpy loaded, and a crash on the 4.2 module, see
-    bootstrap.clear_typing_caches_for_bpy_42) has nothing left to do."""
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(code)
-
-
 if __name__ == "__main__":
-    exit_with(main())
+    bootstrap.exit_with(main())

@@ -1,15 +1,18 @@
-"""Makes ``import canned_animations`` find this repository's ``addon/`` folder, for the blender binary.
+"""Makes ``import canned_animations`` find this repository's ``addon/`` folder, and makes every script of this folder
+run the same two ways::
 
-Every script's first import is ``import bootstrap``. Under the venv's Python the script's folder is on ``sys.path``
-and the editable install (``make``) would do; the blender binary never saw that venv and puts no script folder on
-``sys.path``, and the folder's name (``addon``) is not the package's, so a path entry alone is not enough. There,
-run this file first, then the script, in one Blender::
+    python blender_scripts/X.py ARGS
+    blender --background --python blender_scripts/X.py -- ARGS
 
-    blender --background --python blender_scripts/bootstrap.py --python blender_scripts/bake_preset.py -- ARGS
+Each script starts with the same two lines: its own folder onto ``sys.path`` (the blender binary puts none there),
+then ``import bootstrap``. This module then
 
-It puts a finder first on ``sys.meta_path`` that answers for ``canned_animations`` with ``addon/`` (so this
-repository's package wins over any other installed copy), puts ``blender_scripts/`` on ``sys.path`` (``bake_all``
-imports ``bake_preset``), and, for the pip ``bpy`` 4.2 module, empties typing's caches at exit (see below).
+- puts a finder first on ``sys.meta_path`` that answers for ``canned_animations`` with ``addon/`` (the folder's name
+  is not the package's, so a path entry alone is not enough; this repository's package wins over any installed copy);
+- under the blender binary in the background, ends the process with exit status 1 on an uncaught error (Blender
+  prints it and carries on to exit 0, so a failed batch run would look like a good one);
+- gives a script its own arguments, under the blender binary the ones after ``--`` (:func:`script_argv`);
+- for the pip ``bpy`` 4.2 module, empties typing's caches at exit (see below).
 """
 
 from __future__ import annotations
@@ -17,12 +20,17 @@ from __future__ import annotations
 import atexit
 import importlib.abc
 import importlib.util
+import os
 import sys
+import traceback
 import typing
+from collections.abc import Sequence
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 ADDON = HERE.parent / "addon"
+#: The exit status of an uncaught error under the blender binary (as Python's own).
+EXIT_UNCAUGHT = 1
 
 
 class AddonFinder(importlib.abc.MetaPathFinder):
@@ -36,13 +44,59 @@ class AddonFinder(importlib.abc.MetaPathFinder):
         )
 
 
+def inside_blender_binary() -> bool:
+    """True in the blender program (which imports bpy before it runs a script), False under python with or without
+    the bpy module."""
+    bpy = sys.modules.get("bpy")
+    return bpy is not None and bool(getattr(bpy.app, "binary_path", "")) and not getattr(bpy.app, "is_module", False)
+
+
+def script_argv(argv: Sequence[str] | None = None) -> list[str]:
+    """The script's own arguments: ``argv`` if given; after ``--`` under the blender binary (which owns the others,
+    and none without ``--``); else ``sys.argv[1:]``."""
+    if argv is not None:
+        return list(argv)
+    if "--" in sys.argv:
+        return sys.argv[sys.argv.index("--") + 1 :]
+    return [] if inside_blender_binary() else sys.argv[1:]
+
+
+def script_command(script: str | os.PathLike, *args) -> list[str]:
+    """The command that runs another script of this folder the way this one runs: ``python SCRIPT ARGS``, or
+    ``blender --background --factory-startup --python SCRIPT -- ARGS`` under the blender binary."""
+    if inside_blender_binary():
+        blender = sys.modules["bpy"].app.binary_path
+        return [blender, "--background", "--factory-startup", "--python", str(script), "--", *map(str, args)]
+    return [sys.executable, str(script), *map(str, args)]
+
+
+def exit_with(code: int) -> None:
+    """Exit with ``code`` at once, under the blender binary too (where ``sys.exit`` is one more error Blender prints
+    and survives): the scripts call this once every file is written, closed and renamed, so Blender's own shutdown
+    (a quarter of a second with bpy loaded, and a crash on the 4.2 module, see :func:`clear_typing_caches_for_bpy_42`)
+    has nothing left to do."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
+def exit_on_uncaught_error(kind, value, tb) -> None:
+    """``sys.excepthook`` under the blender binary: print the error as Python would, then exit non-zero at once."""
+    traceback.print_exception(kind, value, tb)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(EXIT_UNCAUGHT)
+
+
 def install() -> None:
-    """Idempotent: this file runs once as ``--python`` and again as the scripts' ``import bootstrap``."""
+    """Idempotent: a script may be imported by another (``bake_all`` imports ``bake_preset``)."""
     if any(type(f).__name__ == AddonFinder.__name__ for f in sys.meta_path):
         return
     sys.meta_path.insert(0, AddonFinder())
     if str(HERE) not in sys.path:
         sys.path.insert(0, str(HERE))
+    if inside_blender_binary() and sys.modules["bpy"].app.background:  # a window keeps running past an error
+        sys.excepthook = exit_on_uncaught_error
     atexit.register(clear_typing_caches_for_bpy_42)
 
 

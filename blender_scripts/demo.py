@@ -23,9 +23,11 @@ import sys
 import time
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the blender binary puts no script folder on sys.path
+import bootstrap  # noqa: I001  (first: `import canned_animations` finds addon/, also under the blender binary)
+
 import bake_all
 import bake_preset as bp
-import bootstrap  # noqa: F401, I001  (first: `import canned_animations` finds addon/, also under the blender binary)
 
 from canned_animations.core import animation as anim
 from canned_animations.core import motion
@@ -110,7 +112,7 @@ def render_library_figures(folder: Path) -> list[Path]:
 
 def library_figures(folder: Path, log) -> int:
     """Render the generators' previews in a child process (Blender's output to ``log``); its exit code."""
-    command = [sys.executable, str(HERE / "demo.py"), "--library-figures", str(folder)]
+    command = bootstrap.script_command(HERE / "demo.py", "--library-figures", folder)
     with subprocess.Popen(command, stdout=log, stderr=subprocess.PIPE, text=True) as proc:
         for line in proc.stderr:
             (log if line.startswith("EGL Error") else sys.stderr).write(line)
@@ -124,7 +126,7 @@ def main(argv=None) -> int:
     parser.add_argument(
         "--library-figures", type=Path, metavar="DIR", help="only render the generators' previews into DIR"
     )
-    args = parser.parse_args(argv)
+    args = parser.parse_args(bootstrap.script_argv(argv))
     if args.library_figures is not None:
         t = time.perf_counter()
         written = render_library_figures(args.library_figures)
@@ -136,7 +138,7 @@ def main(argv=None) -> int:
     args.out_dir.mkdir(parents=True, exist_ok=True)
     flags = [] if args.no_pictures else picture_flags()
     formats = ",".join((*bp.DEFAULT_FORMATS, *usd_formats()))
-    command = [sys.executable, str(HERE / "bake_all.py"), "--out-dir", str(args.out_dir), "--library", "--force"]
+    command = bootstrap.script_command(HERE / "bake_all.py", "--out-dir", args.out_dir, "--library", "--force")
     command += ["--formats", formats]
     log_path = args.out_dir / "bake.log"
     with log_path.open("w", encoding="utf-8") as log:
@@ -163,4 +165,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    bp.exit_with(main())
+    bootstrap.exit_with(main())

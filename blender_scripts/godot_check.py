@@ -47,7 +47,9 @@ import sys
 import time
 from pathlib import Path
 
-import bootstrap  # noqa: F401, I001  (first: `import canned_animations` finds addon/, also under the blender binary)
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the blender binary puts no script folder on sys.path
+import bootstrap  # noqa: I001  (first: `import canned_animations` finds addon/, also under the blender binary)
+
 import numpy as np
 
 from canned_animations.core import animation as core_animation
@@ -454,7 +456,7 @@ def main(argv: list[str] | None = None) -> int:
         default=None,
         help="with --bake: bake_preset.py's key mode (default: its own)",
     )
-    args = parser.parse_args(argv)
+    args = parser.parse_args(bootstrap.script_argv(argv))
     if args.oversample < 1:
         parser.error("--oversample: a whole number >= 1")
     paths = args.presets or _preset_files()
@@ -467,7 +469,7 @@ def main(argv: list[str] | None = None) -> int:
     out_dir = args.out_dir.resolve()
     project_path(out_dir)
     if args.bake:
-        bake = [sys.executable, str(REPO / "blender_scripts" / "bake_preset.py"), *map(str, paths)]
+        bake = bootstrap.script_command(REPO / "blender_scripts" / "bake_preset.py", *paths)
         bake += ["--out-dir", str(out_dir), "--formats", "glb,fbx,csv", "--force"]
         if args.key_mode:
             bake += ["--key-mode", args.key_mode]
@@ -493,4 +495,4 @@ def _preset_files() -> list[Path]:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    bootstrap.exit_with(main())

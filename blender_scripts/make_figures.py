@@ -16,7 +16,9 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-import bootstrap  # noqa: F401, I001  (first: `import canned_animations` finds addon/, also under the blender binary)
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the blender binary puts no script folder on sys.path
+import bootstrap  # noqa: I001  (first: `import canned_animations` finds addon/, also under the blender binary)
+
 import numpy as np
 
 from canned_animations.core import animation as core_animation
@@ -492,7 +494,7 @@ def main(argv=None) -> int:
     parser.add_argument("--out-dir", type=Path, default=REPO / "docs" / "figures")
     parser.add_argument("--dpi", type=int, default=DEFAULT_DPI)
     parser.add_argument("names", nargs="*", help=f"only these figures (of: {', '.join(FIGURES)})")
-    args = parser.parse_args(argv)
+    args = parser.parse_args(bootstrap.script_argv(argv))
     unknown = sorted(set(args.names) - set(FIGURES))
     if unknown:
         parser.error(f"unknown figure {', '.join(unknown)} (known: {', '.join(FIGURES)})")
@@ -513,12 +515,9 @@ def readme_pictures(out_dir: Path, preset: str = "bouncing_ball") -> None:
     import tempfile
 
     with tempfile.TemporaryDirectory() as tmp:
-        command = [
-            sys.executable,
-            str(REPO / "blender_scripts" / "bake_preset.py"),
-            str(REPO / "presets" / f"{preset}.json"),
-        ]
-        command += ["--out-dir", tmp, "--formats", "csv", "--plots", "--preview"]
+        preset_path = REPO / "presets" / f"{preset}.json"
+        command = bootstrap.script_command(REPO / "blender_scripts" / "bake_preset.py", preset_path, "--out-dir", tmp)
+        command += ["--formats", "csv", "--plots", "--preview"]
         subprocess.run(command, check=True)
         for suffix in (".plots.png", ".preview.png"):
             shutil.copyfile(Path(tmp) / f"{preset}{suffix}", out_dir / f"{preset}{suffix}")
@@ -526,4 +525,4 @@ def readme_pictures(out_dir: Path, preset: str = "bouncing_ball") -> None:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    bootstrap.exit_with(main())

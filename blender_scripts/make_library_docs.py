@@ -18,7 +18,9 @@ import json
 import sys
 from pathlib import Path
 
-import bootstrap  # noqa: F401, I001  (first: `import canned_animations` finds addon/, also under the blender binary)
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the blender binary puts no script folder on sys.path
+import bootstrap  # noqa: I001  (first: `import canned_animations` finds addon/, also under the blender binary)
+
 
 from canned_animations.core import library
 from canned_animations.core.fileio import write_text_atomic
@@ -118,7 +120,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--check", action="store_true", help="write nothing; exit 1 if a file differs")
     parser.add_argument("--page", type=Path, default=PAGE, help=f"the gallery page (default {PAGE})")
     parser.add_argument("--schema", type=Path, default=SCHEMA, help=f"the preset schema (default {SCHEMA})")
-    args = parser.parse_args(argv)
+    args = parser.parse_args(bootstrap.script_argv(argv))
     stale = []
     for path, render in ((args.page, page_text), (args.schema, schema_text)):
         current = path.read_text(encoding="utf-8") if path.exists() else ""
@@ -140,4 +142,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    bootstrap.exit_with(main())

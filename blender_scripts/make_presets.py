@@ -13,7 +13,9 @@ import argparse
 import sys
 from pathlib import Path
 
-import bootstrap  # noqa: F401, I001  (first: `import canned_animations` finds addon/, also under the blender binary)
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the blender binary puts no script folder on sys.path
+import bootstrap  # noqa: I001  (first: `import canned_animations` finds addon/, also under the blender binary)
+
 
 from canned_animations.core import animation, examples
 from canned_animations.core.fileio import write_text_atomic
@@ -37,7 +39,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--check", action="store_true", help="write nothing; exit 1 if a shipped file differs")
     parser.add_argument("--dir", type=Path, default=PRESETS_DIR, help=f"the presets folder (default {PRESETS_DIR})")
-    args = parser.parse_args(argv)
+    args = parser.parse_args(bootstrap.script_argv(argv))
     stale = []
     for file_name, text in expected_texts().items():
         path = args.dir / file_name
@@ -59,4 +61,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    bootstrap.exit_with(main())

@@ -3,10 +3,10 @@ sidebar drawing without errors on the "Canned" tab; and the README screenshot (`
 
 Run inside the real Blender with a virtual screen (the project is bound at /project), from the project root:
 
-    /work/shared/tools/real-blender shot out/ui_check.png 40 --python /project/blender_scripts/bootstrap.py \
+    /work/shared/tools/real-blender shot out/ui_check.png 40 \
         --python /project/blender_scripts/ui_check.py
     CLICKS="1371,731 1369,156 1371,668" /work/shared/tools/real-blender shot docs/panel.png 15 \
-        --python /project/blender_scripts/bootstrap.py --python /project/blender_scripts/ui_check.py -- --shot --guides
+        --python /project/blender_scripts/ui_check.py -- --shot --guides
 
 (the clicks fold the Curves, Avatar and Guides sub-panels so that Bake, its Key Mode and its report fit the 1600x900
 screen; ``--guides`` shows the viewport guides of the baked ball instead of Blender's motion path).
@@ -27,14 +27,14 @@ Frames, Curves, Guides, Bake, Library: a click on each header, top to bottom) an
 the Library:
 
     CLICKS="1400,156 1400,182 1400,208 1400,234 1400,260 1400,286 1400,286" /work/shared/tools/real-blender shot \
-        out/library.png 15 --python /project/blender_scripts/bootstrap.py \
+        out/library.png 15 \
         --python /project/blender_scripts/ui_check.py -- --shot --guides
 
 (the last click opens: About 130, Avatar 156, Key Frames 182, Curves 208, Guides 234, Bake 260, Library 286, Apply to
 Selected 312; then ``1400,369 1400,395`` fold Key 2 and open Segment, Tangent, TCB under Key Frames, ``1400,486``
 opens Follow Path under Curves), and the drag:
 
-    /work/shared/tools/real-blender shot out/marker_drag.png 15 --python /project/blender_scripts/bootstrap.py \
+    /work/shared/tools/real-blender shot out/marker_drag.png 15 \
         --python /project/blender_scripts/ui_check.py -- --shot --drag-marker
 """
 
@@ -48,7 +48,9 @@ import sys
 import traceback
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the blender binary puts no script folder on sys.path
 import bootstrap  # noqa: F401, I001  (first: `import canned_animations` finds addon/, also under the blender binary)
+
 import bpy
 from mathutils import Euler
 

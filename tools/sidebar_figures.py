@@ -25,7 +25,7 @@ from PIL import Image, ImageDraw, ImageFont
 
 ROOT = Path(__file__).resolve().parents[1]
 TOOL = "/work/shared/tools/real-blender"
-SHOT_ARGS = ["--python", "/project/blender_scripts/bootstrap.py", "--python", "/project/blender_scripts/ui_check.py"]
+SHOT_ARGS = ["--python", "/project/blender_scripts/ui_check.py"]
 #: Seconds from Blender's start to the clicks: the shot's timers have baked and framed by then.
 WAIT_S = 15
 

@@ -218,12 +218,75 @@ def _distances(objects, active) -> np.ndarray:
     return np.array([np.linalg.norm(np.array(o.matrix_world.translation) - origin) for o in objects])
 
 
-def _check_frames(grid: np.ndarray) -> None:
-    if grid.min() < -limits.MAX_FRAME or grid.max() > limits.MAX_FRAME:
+def check_span(frames: np.ndarray, offsets: np.ndarray, fps: float, start: int) -> None:
+    """The staggered keys fit Blender's frames: checked in floating point before any frame becomes an integer (a
+    huge stagger would overflow it)."""
+    latest = float(frames[-1]) + start + float(np.max(offsets, initial=0.0)) * fps + 1.0
+    earliest = float(frames[0]) + start - 1.0
+    if not (-limits.MAX_FRAME <= earliest and latest <= limits.MAX_FRAME):
         raise ValueError(
-            f"the keys would run from frame {grid.min()} to {grid.max()}: Blender's frames end at "
-            f"±{limits.MAX_FRAME} (a smaller stagger or random offset)"
+            f"the keys would run from frame {earliest:.0f} to {latest:.6g}: Blender's frames end at "
+            f"±{limits.MAX_FRAME:,} (a smaller stagger or random offset)"
         )
+
+
+def check_scene(scene: bpy.types.Scene) -> None:
+    """The scene's frame rate and frame range as a preset's fields are checked; ValueError ``scene NAME: FIELD:
+    reason`` (a file's scene is input like any other)."""
+    where = f"scene {scene.name}"
+    render = scene.render
+    rate = render.fps / render.fps_base if render.fps_base > 0 else float("inf")
+    if not (limits.MIN_FPS <= rate <= limits.MAX_FPS):
+        raise ValueError(
+            f"{where}: render.fps / render.fps_base: {render.fps} / {render.fps_base:g} is {rate:.6g} frames per "
+            f"second; {limits.MIN_FPS:g} to {limits.MAX_FPS:g} are baked"
+        )
+    for name in ("frame_start", "frame_end"):
+        value = getattr(scene, name)
+        if abs(value) > limits.MAX_FRAME:
+            raise ValueError(f"{where}: {name}: {value} is past Blender's frames (±{limits.MAX_FRAME:,})")
+
+
+#: (field, |limit|, lower bound of |value| or None) of an object's own transform, as a preset key's.
+_TRANSFORM_LIMITS = {
+    "location": (limits.MAX_COORDINATE, None),
+    "rotation_euler": (np.radians(limits.MAX_EULER_DEGREES), None),
+    "rotation_quaternion": (limits.MAX_SCALE, None),
+    "rotation_axis_angle": (np.radians(limits.MAX_EULER_DEGREES), None),
+    "scale": (limits.MAX_SCALE, limits.MIN_SCALE),
+}
+
+
+def check_transforms(objects: Iterable[bpy.types.Object], *, relative: bool) -> None:
+    """Each object's own transform, where the apply reads it, as a preset key's fields are checked: finite and in
+    the limits (a relative apply also needs a non-zero scale); ValueError ``OBJECT: FIELD[i]: reason``."""
+    for obj in objects:
+        fields = ["location", keys.rotation_path(obj.rotation_mode), "scale"]
+        for name in fields:
+            values = np.array(getattr(obj, name), dtype=float)
+            limit, least = _TRANSFORM_LIMITS[name]
+            past = ~(np.abs(values) <= limit)
+            if past.any():
+                i = int(np.argmax(past))
+                raise ValueError(f"{obj.name}: {name}[{i}]: {values[i]:g} is not finite or past ±{limit:g}")
+            if relative and least is not None and (np.abs(values) < least).any():
+                i = int(np.argmax(np.abs(values) < least))
+                raise ValueError(
+                    f"{obj.name}: {name}[{i}]: {values[i]:g}; a relative apply scales by it: at least {least:g}"
+                )
+
+
+def _check_poses(objects, poses: dict, grid: np.ndarray) -> None:
+    """A relative apply adds each object's own transform: the result over the whole motion keeps the limits."""
+    for variant, (location, _, scale) in poses.items():
+        for name, values, limit in (("location", location, limits.MAX_COORDINATE), ("scale", scale, limits.MAX_SCALE)):
+            past = ~(np.abs(values) <= limit)
+            if past.any():
+                j, frame, axis = (int(i) for i in np.argwhere(past)[0])
+                raise ValueError(
+                    f"{objects[j].name}: {name}[{axis}]: with the {variant} motion on top of it, it reaches "
+                    f"{values[j, frame, axis]:.6g} at frame {grid[j, frame]}; the limit is ±{limit:g}"
+                )
 
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -415,13 +478,16 @@ def apply_motion(
         random_offset=random_offset,
         seed=seed,
     )
+    check_scene(scene)
+    check_transforms(objects, relative=relative)
     fps = scene_fps(scene)
     frames, _ = core_motion.frames_of(animation, fps)
     start = 0 if start_frame is None else int(start_frame) - int(frames[0])
+    check_span(frames, offsets, fps, start)
     grid, times = placement.frame_grid(frames, offsets, fps, start=start)
-    _check_frames(grid)
     bases = [_base(obj) for obj in objects]
     poses = _poses(motion, times, variants, relative=relative, bases=bases)
+    _check_poses(objects, poses, grid)
     references = [_reference(obj, base) for obj, base in zip(objects, bases, strict=True)]
     rotation_channel = {v: _rotation_channels(objects, poses[v][1], references) for v in variants}
 

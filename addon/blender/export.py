@@ -279,16 +279,25 @@ def _takes_as_strips(objects: list[bpy.types.Object]) -> list[str]:
 # .blend
 
 
-def save_blend(path: str | os.PathLike, *, overwrite: bool = False, actions: Iterable[bpy.types.Action] = ()) -> Path:
+def save_blend(
+    path: str | os.PathLike,
+    *,
+    overwrite: bool = False,
+    actions: Iterable[bpy.types.Action] = (),
+    objects: Iterable[bpy.types.Object] | None = None,
+) -> Path:
     """Save a copy of the current file to ``path`` with the canned actions (and their avatars) marked as assets.
 
-    ``actions`` defaults to every action the scene's objects play or hold (guides excluded). Each gets a fake user and
-    a preview: a drawing of its motion path (``asset_generate_preview`` renders only pose actions and needs a camera
-    and a GPU context, which a headless Blender lacks). The session keeps its own file name (``copy=True``).
+    ``actions`` defaults to every action the avatars play or hold. Each gets a fake user and a preview: a drawing of
+    its motion path (``asset_generate_preview`` renders only pose actions and needs a camera and a GPU context, which
+    a headless Blender lacks). The avatars, marked as assets with a preview too, are ``objects`` (an apply's own
+    objects: nothing else of an artist's file is touched), by default every animated object of the scene but the
+    guides. The session keeps its own file name (``copy=True``).
     """
     scene = bpy.context.scene
     actions = list(actions)
-    avatars = [o for o in scene.objects if not is_guide(o) and object_actions(o)]
+    candidates = scene.objects if objects is None else objects
+    avatars = [o for o in candidates if not is_guide(o) and object_actions(o)]
     if not actions:
         for obj in avatars:
             actions.extend(a for a, _ in object_actions(obj) if a not in actions)

@@ -360,6 +360,7 @@ def from_dict(data: Any, *, source: str = "<memory>") -> Animation:
     keys = _with_euler_rotations(keys)
     _check_frame_count(v, keys, fps)
     _check_controls(v, keys, interpolating=interpolating, easing=easing, constant_speed=constant_speed)
+    _check_open_ends(v, keys, closed=loop)
     if loop:
         if len(keys) < 3:
             v.fail("keys", f"a loop needs at least 3 keys (the last one is the seam), got {len(keys)}")
@@ -615,6 +616,23 @@ def _check_controls(v: _Validator, keys: list[Key], *, interpolating: str, easin
             )
     if constant_speed and any(not e.is_linear for e in segment_easings):
         v.fail("position.constant_speed", "constant speed re-times the whole path and cannot be combined with easing")
+
+
+def _check_open_ends(v: _Validator, keys: list[Key], *, closed: bool) -> None:
+    """On an open path nothing arrives at the first key and nothing leaves the last: a velocity for that side would
+    be ignored, so it is refused, as interpolation on the last key is (a closed loop's seam has both sides)."""
+    if closed:
+        return
+    last = len(keys) - 1
+    if keys[0].velocity_broken and keys[0].in_velocity is not None:
+        v.fail(
+            "keys[0].in_velocity", "nothing arrives at the first key of an open path (loop it, or give out_velocity)"
+        )
+    if keys[last].velocity_broken and keys[last].out_velocity is not None:
+        v.fail(
+            f"keys[{last}].out_velocity",
+            "nothing leaves the last key of an open path (loop it, or give in_velocity)",
+        )
 
 
 def _velocity_field(key: Key) -> str | None:

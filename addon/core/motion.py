@@ -25,9 +25,19 @@ from typing import Any
 import numpy as np
 
 from . import limits, path_frames, rotations, splines, tangents, timing
-from .animation import VARIANTS, Animation, Key, frame_span
+from .animation import VARIANTS, Animation, Key, PresetError, frame_span
 
-__all__ = ["Motion", "NativeChannel", "Samples", "compile", "frames_of", "of", "sample"]
+__all__ = [
+    "Motion",
+    "NativeChannel",
+    "Samples",
+    "check_limits",
+    "compile",
+    "compile_checked",
+    "frames_of",
+    "of",
+    "sample",
+]
 
 
 @dataclass(frozen=True)
@@ -440,6 +450,61 @@ def of(animation_or_motion: Animation | Motion) -> Motion:
 def sample(animation: Animation, fps: float | None = None) -> dict[str, Samples]:
     """Both animations of ``animation`` once per frame: ``compile(animation).sample_frames(fps)``."""
     return compile(animation).sample_frames(fps)
+
+
+#: What the sampled motion must keep, per quantity: |component| at most this (core.limits; scale is a factor).
+MOTION_LIMITS = {"location": (limits.MAX_COORDINATE, " m"), "scale": (limits.MAX_SCALE, "")}
+
+
+def compile_checked(animation: Animation) -> tuple[Motion, dict[str, Samples]]:
+    """``compile(animation)`` and its samples once per frame, refused (PresetError) when they go past the limits
+    (:func:`check_limits`): what the bake, Live and Apply to Selected take."""
+    motion = compile(animation)
+    samples = motion.sample_frames()
+    check_limits(motion, samples)
+    return motion, samples
+
+
+def check_limits(motion: Motion, samples: dict[str, Samples] | None = None) -> None:
+    """PresetError (``FILE: FIELD: reason``) when the motion, as sampled (``samples``, default once per frame), goes
+    past the limits a key must keep (core.limits): whatever the keys, velocities, repeats and offset loops make of the
+    curves. The field named is the one that carries it there: the offset loop's ``repeat`` (or ``loop``), else the
+    velocity given on the segment, else the key nearest the place."""
+    samples = motion.sample_frames() if samples is None else samples
+    for variant, sampled in samples.items():
+        for quantity, (limit, unit) in MOTION_LIMITS.items():
+            values = getattr(sampled, quantity)
+            past = ~(np.abs(values) <= limit)  # NaN is past too
+            if past.any():
+                row, axis = (int(i) for i in np.argwhere(past)[0])
+                time, value = float(sampled.time[row]), float(values[row, axis])
+                field, cause = _carried_by(motion, time, quantity)
+                reason = (
+                    f"the {variant} motion's {quantity}[{axis}] reaches {value:.6g}{unit} at {time:.6g} s{cause}; "
+                    f"the limit is ±{limit:g}{unit}"
+                )
+                raise PresetError(motion.animation.source, field, reason)
+
+
+def _carried_by(motion: Motion, time: float, quantity: str) -> tuple[str, str]:
+    """(field, why) of the preset that carries ``quantity`` past its limit at ``time``."""
+    animation = motion.animation
+    base, cycle = motion._base_time(np.array([time]))
+    if animation.loop_mode == "offset" and cycle[0] > 0:
+        field = "repeat" if animation.repeat > 1 else "loop"
+        return field, f" in cycle {int(cycle[0]) + 1} of the offset loop (each cycle moves on by the last key's pose)"
+    keys, times = animation.keys, motion.key_times
+    segment = int(np.clip(np.searchsorted(times, base[0], side="right") - 1, 0, len(keys) - 2))
+    for index, side in ((segment, "out"), (segment + 1, "in")):
+        key = keys[index]
+        if quantity == "scale" and key.scale_velocity is not None:
+            return f"keys[{index}].scale_velocity", " (the scale velocity given there)"
+        given = key.out_velocity if side == "out" else key.in_velocity
+        if quantity == "location" and given is not None:
+            name = f"{side}_velocity" if key.velocity_broken else "velocity"
+            return f"keys[{index}].{name}", " (the velocity given there)"
+    nearest = segment if base[0] - times[segment] <= times[segment + 1] - base[0] else segment + 1
+    return f"keys[{nearest}].{quantity}", f" (the curve between keys[{segment}] and keys[{segment + 1}])"
 
 
 def _rotation_interpolator(animation: Animation):

@@ -90,12 +90,12 @@ class CANIM_OT_apply_selected(bpy.types.Operator):
         options = context.scene.canim_apply
         objects = list(context.selected_objects)
         try:
-            animation = animation_from_settings(context.scene.canim)
+            motion, _ = core_motion.compile_checked(animation_from_settings(context.scene.canim))
         except PresetError as exc:
             return _fail(self, f"cannot apply: {panel_error(exc)}")
         try:
             result = apply.apply_motion(
-                core_motion.compile(animation),
+                motion,
                 objects,
                 relative=options.relative,
                 stagger=options.stagger,

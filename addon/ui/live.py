@@ -68,14 +68,12 @@ def refresh(scene: bpy.types.Scene, *, bake: bool = True) -> Refresh:
     if settings.show_guides:
         sync_markers(scene, guides.key_markers_in(scene))
     try:
-        animation = properties.animation_from_settings(settings)
+        motion, samples = core_motion.compile_checked(properties.animation_from_settings(settings))
     except PresetError as exc:
         result.error = properties.panel_error(exc)
         if bake:
             _set(settings, "live_report", f"Live: cannot bake: {result.error}")
         return result
-    motion = core_motion.compile(animation)
-    samples = motion.sample_frames()
     result.seconds["compile"] = time.perf_counter() - start
     obj = avatar(scene)
     if bake and obj is not None:
@@ -91,7 +89,7 @@ def refresh(scene: bpy.types.Scene, *, bake: bool = True) -> Refresh:
     if bake:  # the report of Live (a redraw of the guides alone is no re-bake)
         ms = 1000.0 * result.total
         what = "re-baked" if result.in_place is not None else "no avatar to bake onto;"
-        _set(settings, "live_report", f"Live: {what} {len(animation.keys)} keys in {ms:.0f} ms")
+        _set(settings, "live_report", f"Live: {what} {len(motion.animation.keys)} keys in {ms:.0f} ms")
     return result
 
 

@@ -303,12 +303,13 @@ class CANIM_OT_bake(bpy.types.Operator):
         # The validator's refusal in the panel's words (keys from 1, fields by name); whatever the core raises for
         # keys the validator accepted is a bug (a property test of loader and sampler says there is none).
         try:
-            animation = animation_from_settings(settings)
+            motion, samples = core_motion.compile_checked(animation_from_settings(settings))
         except PresetError as exc:
             return _fail(self, f"cannot bake: {panel_error(exc)}")
         try:
-            motion = core_motion.compile(animation)
-            result = bake.bake_animation(motion, scene=context.scene, obj=obj, key_mode=settings.key_mode)
+            result = bake.bake_animation(
+                motion, scene=context.scene, obj=obj, key_mode=settings.key_mode, samples=samples
+            )
         except Exception as exc:  # a bug, not an input error: keep the traceback for the console, report in the UI
             traceback.print_exc()
             return _fail(self, f"bake failed ({type(exc).__name__}: {exc}); see the console")

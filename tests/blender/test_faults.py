@@ -193,7 +193,7 @@ def test_a_killed_run_leaves_whole_files_and_the_next_run_cleans_up(tmp_path, re
         condition = after_progress_lines(point[1]) if point[0] == "lines" else while_writing(out, *point[1:])
         run = faults.Watched(faults.bake_command(presets, out))
         status = run.kill_when(condition)
-        assert status == -signal.SIGKILL, f"the run ended (exit {status}) before the kill point:\n{run.stderr[-3000:]}"
+        assert status == -signal.SIGKILL, f"the run ended (exit {status}) before the kill point:\n{run.output[-3000:]}"
         left = faults.temporaries(out)
         if left or point[0] == "lines":
             break
@@ -221,7 +221,7 @@ def test_two_forced_bakes_into_one_folder_at_once_both_succeed(tmp_path, referen
     for round_ in ("into an empty folder", "over a finished bake"):
         runs = [faults.Watched(faults.bake_command(presets, out, "--force")) for _ in range(2)]
         codes = [run.wait() for run in runs]
-        assert codes == [0, 0], f"{round_}: exits {codes}:\n" + "\n---\n".join(r.stderr[-2000:] for r in runs)
+        assert codes == [0, 0], f"{round_}: exits {codes}:\n" + "\n---\n".join(r.output[-2000:] for r in runs)
         spans = [(run.first_time(r"Blender .* ready"), run.lines[-1][0]) for run in runs]
         assert max(s for s, _ in spans) < min(e for _, e in spans), f"{round_}: the runs did not overlap: {spans}"
         assert {p.name for p in faults.visible(out)} == faults.output_names(THREE), round_

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import copy
 import json
-import os
 import re
 import shutil
 import subprocess
@@ -19,7 +18,7 @@ import pytest
 
 bpy = pytest.importorskip("bpy", reason="needs the bpy module (real Blender)")
 
-from fixtures import readers, script_hooks  # noqa: E402
+from fixtures import readers, script_hooks, script_output  # noqa: E402
 
 from canned_animations.blender import compat  # noqa: E402
 
@@ -86,8 +85,7 @@ def snapshot(folder: Path) -> dict[str, tuple[bytes, int]]:
 
 
 def message(proc: subprocess.CompletedProcess) -> str:
-    lines = [line for line in proc.stderr.splitlines() if line.strip()]
-    return lines[-1] if lines else ""
+    return script_output.message(proc)
 
 
 @pytest.fixture(scope="module")
@@ -108,7 +106,7 @@ def baked(tmp_path_factory):
 def test_every_file_is_written_with_progress_and_summary(baked):
     names = sorted(p.name for p in baked["out"].iterdir())
     assert names == sorted(f"{n}{s}" for n in PRESETS for s in SUFFIXES), "missing files or temporaries left"
-    stages = [PROGRESS.match(line) for line in baked["proc"].stderr.splitlines()]
+    stages = [PROGRESS.match(line) for line in baked["proc"].stdout.splitlines()]
     seen = {(m[3], m[4]) for m in stages if m}
     assert seen == {(n, stage) for n in PRESETS for stage in ("reset", "bake", "blend", "fbx", "glb", "csv")}
     assert re.search(r"done: 2 preset\(s\), 10 file\(s\)", message(baked["proc"]))
@@ -429,71 +427,6 @@ def test_any_other_failure_exits_1(tmp_path, monkeypatch):
 
 
 # --------------------------------------------------------------------------------------------------------------------
-# Where the package comes from; the blender binary
-
-
-_WITHOUT_INSTALL = """
-import os, runpy, sys
-# hide the editable install, as under a blender binary that never saw this venv
-sys.meta_path[:] = [f for f in sys.meta_path if "__editable__" not in getattr(f, "__module__", "")]
-sys.path_hooks[:] = [h for h in sys.path_hooks if "__editable__" not in getattr(h, "__module__", "")]
-sys.path_importer_cache.clear()
-sys.argv = sys.argv[1:]  # [bootstrap, script, args...]
-bootstrap = sys.argv.pop(0)
-_exit = os._exit
-
-
-def report_then_exit(code):  # the script ends with os._exit: say where the package came from first
-    print("PACKAGE", sys.modules["canned_animations"].__file__, flush=True)
-    _exit(code)
-
-
-os._exit = report_then_exit
-# as `blender --python bootstrap.py --python script.py`: neither folder is on sys.path, each file runs as __main__
-runpy.run_path(bootstrap, run_name="__main__")
-runpy.run_path(sys.argv[0], run_name="__main__")
-"""
-
-
-def test_the_script_loads_the_repository_package_when_it_is_not_installed(tmp_path):
-    preset = write_preset(tmp_path, HOP)
-    proc = run(
-        REPO / "blender_scripts" / "bootstrap.py",
-        BAKE_PRESET,
-        preset,
-        "--out-dir",
-        tmp_path / "out",
-        "--formats",
-        "csv",
-        python=[sys.executable, "-c", _WITHOUT_INSTALL],
-    )
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    (where,) = re.findall(r"^PACKAGE (.*)$", proc.stdout, re.M)
-    assert Path(where).resolve() == (REPO / "addon" / "__init__.py").resolve()
-
-
-def _blender_binary() -> str | None:
-    return os.environ.get("CANIM_BLENDER") or shutil.which("blender")
-
-
-@pytest.mark.skipif(_blender_binary() is None, reason="no blender binary (put one on PATH or set CANIM_BLENDER)")
-def test_under_the_blender_binary(tmp_path, baked):
-    preset = write_preset(tmp_path, HOP)
-    out = tmp_path / "out"
-    bootstrap = REPO / "blender_scripts" / "bootstrap.py"
-    cmd = [_blender_binary(), "--background", "--factory-startup", "--python", str(bootstrap)]
-    cmd += ["--python", str(BAKE_PRESET), "--"]
-    proc = subprocess.run(
-        cmd + [str(preset), "--out-dir", str(out), "--formats", "csv,glb"], capture_output=True, text=True, timeout=600
-    )
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    for variant in VARIANTS:
-        assert (out / f"hop.{variant}.csv").read_bytes() == (baked["out"] / f"hop.{variant}.csv").read_bytes()
-    proc = subprocess.run(cmd + [str(preset), "--out-dir", str(out)], capture_output=True, text=True, timeout=600)
-    assert proc.returncode == 2 and "--force" in proc.stderr
-
-
-# --------------------------------------------------------------------------------------------------------------------
 # bake_all.py
 
 
@@ -578,7 +511,7 @@ def test_a_shell_glob_over_presets_skips_the_schema(tmp_path):
     out = tmp_path / "out"
     result = run(BAKE_PRESET, *sorted(tmp_path.glob("*.json")), "--out-dir", out, "--formats", "csv")
     assert result.returncode == 0, result.stderr
-    assert "skipping" in result.stderr and "JSON Schema" in result.stderr
+    assert "skipping" in result.stdout and "JSON Schema" in result.stdout
     assert sorted(p.name for p in out.iterdir()) == ["pendulum.approximating.csv", "pendulum.interpolating.csv"]
     only_schema = run(BAKE_PRESET, tmp_path / "schema.json", "--out-dir", tmp_path / "none")
     assert only_schema.returncode == 2 and "no preset" in only_schema.stderr

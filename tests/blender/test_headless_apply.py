@@ -16,7 +16,7 @@ import pytest
 bpy = pytest.importorskip("bpy", reason="needs the bpy module (real Blender)")
 
 import bake_preset  # noqa: E402
-from fixtures import readers  # noqa: E402
+from fixtures import readers, script_output  # noqa: E402
 from mathutils import Quaternion, Vector  # noqa: E402
 
 from canned_animations.blender import compat  # noqa: E402
@@ -50,8 +50,7 @@ def run(*args) -> subprocess.CompletedProcess:
 
 
 def last_line(proc: subprocess.CompletedProcess) -> str:
-    lines = [line for line in proc.stderr.splitlines() if line.strip()]
-    return lines[-1] if lines else ""
+    return script_output.message(proc)
 
 
 def digest(path: Path) -> str:
@@ -443,7 +442,7 @@ def test_a_generated_preset_is_written_with_the_apply(scene_file, tmp_path):
     [
         ("beside", ["Nope"], "no object 'Nope' in the scene"),  # found only once Blender has the file open
         ("input", ["Cube"], "--write-preset: is the input file"),
-        ("output", ["Cube"], "--write-preset: is an output of --apply-to"),
+        ("output", ["Cube"], "--write-preset: is also an output of the bake"),
     ],
 )
 def test_a_refused_apply_writes_no_preset(scene_file, tmp_path, where, objects, message):

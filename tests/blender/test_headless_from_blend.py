@@ -15,7 +15,7 @@ import pytest
 
 bpy = pytest.importorskip("bpy", reason="needs the bpy module (real Blender)")
 
-from fixtures import readers  # noqa: E402
+from fixtures import readers, script_output  # noqa: E402
 
 from canned_animations.blender import from_action  # noqa: E402
 from canned_animations.core import animation as core_animation  # noqa: E402
@@ -39,8 +39,7 @@ def run(*args) -> subprocess.CompletedProcess:
 
 
 def last_line(proc: subprocess.CompletedProcess) -> str:
-    lines = [line for line in proc.stderr.splitlines() if line.strip()]
-    return lines[-1] if lines else ""
+    return script_output.message(proc)
 
 
 def keyframes(obj, path: str, frames: dict) -> None:
@@ -200,5 +199,5 @@ def test_refusals_of_the_file_and_the_targets(artist, tmp_path):
     source.write_bytes(artist["path"].read_bytes())
     proc = run("--from-blend", source, "--objects", "Hopper", "--out-dir", tmp_path, "--formats", "blend", "--force")
     assert proc.returncode == EXIT_BAD_INPUT, proc.stderr[-3000:]
-    assert f"{source}: --from-blend: an output has this name; the file is only ever read" in last_line(proc)
+    assert f"{source}: output: is the input file of --from-blend, only ever read" in last_line(proc)
     assert digest(source) == artist["digest"]

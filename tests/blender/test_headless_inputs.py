@@ -10,7 +10,7 @@ import pytest
 
 pytest.importorskip("bpy")
 
-from fixtures import script_hooks  # noqa: E402
+from fixtures import script_hooks, script_output  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 BAKE_PRESET = REPO / "blender_scripts" / "bake_preset.py"
@@ -24,7 +24,7 @@ def run(*args) -> subprocess.CompletedProcess:
 
 
 def last_line(proc: subprocess.CompletedProcess) -> str:
-    return [line for line in proc.stderr.splitlines() if line.strip()][-1]
+    return script_output.message(proc)
 
 
 def test_a_preset_given_twice(tmp_path):

@@ -15,7 +15,7 @@ import pytest
 
 bpy = pytest.importorskip("bpy", reason="needs the bpy module (real Blender)")
 
-from fixtures import readers  # noqa: E402
+from fixtures import readers, script_output  # noqa: E402
 
 from canned_animations.core import animation as core_animation  # noqa: E402
 from canned_animations.core import library, motion  # noqa: E402
@@ -37,8 +37,7 @@ def run(*args) -> subprocess.CompletedProcess:
 
 
 def last_line(proc: subprocess.CompletedProcess) -> str:
-    lines = [line for line in proc.stderr.splitlines() if line.strip()]
-    return lines[-1] if lines else ""
+    return script_output.message(proc)
 
 
 def params_args(params: dict) -> list[str]:
