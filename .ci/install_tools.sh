@@ -29,3 +29,11 @@ else
     "gltf-validator@$GLTF_VALIDATOR_VERSION" >/dev/null
   node -e "require(process.argv[1])" "$(cd "$TOOLS_DIR" && pwd)/node_modules/gltf-validator"
 fi
+
+# A real blender binary (Debian's 5.x in a chroot: this apt has 3.4) for the tests of
+# `blender --background --python blender_scripts/X.py -- ARGS`; needs root (chroot, mount).
+if [ "$(id -u)" -eq 0 ]; then
+  echo "install_tools: blender binary: $(tools/blender_chroot.sh setup)"
+else
+  echo "install_tools: not root: no blender binary chroot (tests/blender/test_blender_binary.py will skip)"
+fi

@@ -56,7 +56,7 @@ def one_run(python: list[str], key_mode: str, bare: float, formats: str) -> tupl
         files = sum(1 for p in Path(out).iterdir())
     stages: dict[str, float] = defaultdict(float)
     presets = set()
-    for line in proc.stderr.splitlines():
+    for line in proc.stdout.splitlines():  # the progress lines
         if m := READY.search(line):
             # the script's clock starts at its first line; add the interpreter's own start-up before it
             stages["start"] += float(m[1]) + bare

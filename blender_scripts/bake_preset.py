@@ -409,7 +409,9 @@ def check_sources(args) -> None:
     if args.out_dir is None and args.write_preset is None:
         raise BadInput("--out-dir: required (or --write-preset PATH to write only the made preset)")
     if args.write_preset is not None:
-        if not args.write_preset.parent.is_dir() and not args.write_preset.is_dir():
+        parent = args.write_preset.parent
+        made = args.out_dir is not None and parent.resolve() == args.out_dir.resolve()  # plan() makes --out-dir
+        if not (parent.is_dir() or made or args.write_preset.is_dir()):
             raise BadInput(f"{args.write_preset}: --write-preset: the folder {args.write_preset.parent} does not exist")
         check_replaceable(args.write_preset, "--write-preset", force=args.force)
 
@@ -587,7 +589,6 @@ def plan(
     if out_dir is not None:
         if out_dir.exists() and not out_dir.is_dir():
             raise BadInput(f"{out_dir}: --out-dir: exists and is not a folder")
-        _check_writable(out_dir)
         suffixes = {f: OUTPUTS[f].suffixes for f in formats} | (suffixes or {})
         for job in jobs:
             job.targets = {f: {s: out_dir / f"{job.name}{s}" for s in suffixes[f]} for f in formats}
@@ -595,14 +596,14 @@ def plan(
     for index, (path, option) in enumerate(planned):
         for other, its in inputs:
             if _same_file(path, other):
-                raise BadInput(
-                    f"{path}: {option}: is the input file of {its}, which is only ever read; give another path"
-                )
+                raise BadInput(f"{path}: {option}: is the input file of {its}, only ever read; give another path")
         for other, its in planned[:index]:
             if _same_file(path, other):
                 what = "an output of the bake" if its == "output" else f"the file of {its}"
                 raise BadInput(f"{path}: {option}: is also {what}; give another path")
         check_replaceable(path, option, force=force)
+    if out_dir is not None:
+        _check_writable(out_dir)  # made only now: a refused plan leaves no folder behind
 
 
 def check_replaceable(path: Path, option: str, *, force: bool) -> None:

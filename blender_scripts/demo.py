@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
+import re
 import subprocess
 import sys
 import time
@@ -110,13 +111,22 @@ def render_library_figures(folder: Path) -> list[Path]:
     return written
 
 
-def library_figures(folder: Path, log) -> int:
-    """Render the generators' previews in a child process (Blender's output to ``log``); its exit code."""
-    command = bootstrap.script_command(HERE / "demo.py", "--library-figures", folder)
-    with subprocess.Popen(command, stdout=log, stderr=subprocess.PIPE, text=True) as proc:
-        for line in proc.stderr:
-            (log if line.startswith("EGL Error") else sys.stderr).write(line)
+#: The lines of ours a child prints (progress, summaries, the one error line); the rest is Blender's chatter.
+OUR_LINES = re.compile(r"^(\[\d+/\d+\] |\[library\] |bake_all\.py: |bake_preset\.py: |demo: )")
+
+
+def run_child(command: list[str], log) -> int:
+    """Run a script in a child process: our lines on the terminal, Blender's own output (exporter and render logs,
+    software-GL warnings) to ``log``; its exit code."""
+    with subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True) as proc:
+        for line in proc.stdout:
+            (sys.stdout if OUR_LINES.match(line) else log).write(line)
     return proc.returncode
+
+
+def library_figures(folder: Path, log) -> int:
+    """Render the generators' previews in a child process; its exit code."""
+    return run_child(bootstrap.script_command(HERE / "demo.py", "--library-figures", folder), log)
 
 
 def main(argv=None) -> int:
@@ -130,10 +140,7 @@ def main(argv=None) -> int:
     if args.library_figures is not None:
         t = time.perf_counter()
         written = render_library_figures(args.library_figures)
-        print(
-            f"demo: {len(written)} generator previews in {args.library_figures} ({time.perf_counter() - t:.1f} s)",
-            file=sys.stderr,
-        )
+        print(f"demo: {len(written)} generator previews in {args.library_figures} ({time.perf_counter() - t:.1f} s)")
         return 0
     args.out_dir.mkdir(parents=True, exist_ok=True)
     flags = [] if args.no_pictures else picture_flags()
@@ -142,11 +149,7 @@ def main(argv=None) -> int:
     command += ["--formats", formats]
     log_path = args.out_dir / "bake.log"
     with log_path.open("w", encoding="utf-8") as log:
-        # Progress lines (stderr) stay on the terminal; the software GL's harmless "EGL Error" lines join the log.
-        with subprocess.Popen(command + flags, stdout=log, stderr=subprocess.PIPE, text=True) as proc:
-            for line in proc.stderr:
-                (log if line.startswith("EGL Error") else sys.stderr).write(line)
-        code = proc.returncode
+        code = run_child(command + flags, log)
         if code == 0 and "--preview" in flags:  # the pictures are wanted and can be made
             code = library_figures(args.out_dir / "library", log)
     if code != 0:

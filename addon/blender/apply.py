@@ -268,7 +268,8 @@ def check_transforms(objects: Iterable[bpy.types.Object], *, relative: bool) -> 
             past = ~(np.abs(values) <= limit)
             if past.any():
                 i = int(np.argmax(past))
-                raise ValueError(f"{obj.name}: {name}[{i}]: {values[i]:g} is not finite or past ±{limit:g}")
+                what = f"is past ±{limit:g}" if np.isfinite(values[i]) else "is not finite"
+                raise ValueError(f"{obj.name}: {name}[{i}]: {values[i]:g} {what}")
             if relative and least is not None and (np.abs(values) < least).any():
                 i = int(np.argmax(np.abs(values) < least))
                 raise ValueError(

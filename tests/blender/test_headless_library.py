@@ -161,7 +161,7 @@ def test_bad_input_exits_2_naming_the_parameter_with_nothing_written(tmp_path, a
     assert proc.returncode == EXIT_BAD_INPUT, proc.stderr
     assert message in last_line(proc), last_line(proc)
     assert not out.exists()
-    assert "ready after" not in proc.stderr  # refused before Blender started
+    assert "ready after" not in proc.stdout  # refused before Blender started
 
 
 def test_a_generated_preset_applies_to_a_files_objects(tmp_path):

@@ -434,7 +434,7 @@ def test_bake_preset_formats_usd_end_to_end(tmp_path):
     proc = run("--formats", "usd")
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert sorted(p.name for p in out.iterdir()) == ["pendulum.usdc"]
-    assert "pendulum usd " in proc.stderr
+    assert "pendulum usd " in proc.stdout
     before = (out / "pendulum.usdc").stat().st_mtime_ns
     again = run("--formats", "usd,csv")
     assert again.returncode == 2 and "pendulum.usdc: output: exists; pass --force" in again.stderr
