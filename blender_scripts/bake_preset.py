@@ -628,10 +628,17 @@ def _file_kind(mode: int) -> str:
     return next((name for test, name in kinds if test(mode)), "socket" if stat.S_ISSOCK(mode) else "special file")
 
 
+#: Folders this run made (--out-dir and missing parents, innermost first): a run that ends refused or failed
+#: removes those still empty, so bad input leaves no trace.
+MADE_FOLDERS: list[Path] = []
+
+
 def _check_writable(out_dir: Path) -> None:
     """Create ``out_dir`` if needed and make sure a file can be written in it, before any bake starts."""
     try:
+        missing = [p for p in (out_dir, *out_dir.parents) if not p.exists()]
         out_dir.mkdir(parents=True, exist_ok=True)
+        MADE_FOLDERS.extend(missing)
         probe = tempfile.NamedTemporaryFile(dir=out_dir, prefix=f".canim-{os.getpid()}-probe.", delete=True)  # noqa: SIM115
         probe.close()
     except OSError as exc:
@@ -742,14 +749,26 @@ def guarded(body: Callable[[], str | None], argv: Sequence[str] | None = None) -
             with stderr_to_stdout():
                 summary = body()
         except (BadInput, FileExistsError) as exc:  # FileExistsError: a target appeared while we worked
+            _remove_made_folders()
             say_error(f"{PROG}: error: {_capped(str(exc))}")
             return EXIT_BAD_INPUT
         except Exception as exc:
+            _remove_made_folders()
             say_error(f"{PROG}: failed: {_capped(_one_line(exc))}{_traceback_note(debug, caught)}")
             return EXIT_FAILED
+        finally:
+            MADE_FOLDERS.clear()
     if summary is not None:
         log(f"{PROG}: done: {summary} ({time.perf_counter() - T0:.2f} s)")
     return EXIT_OK
+
+
+def _remove_made_folders() -> None:
+    for folder in MADE_FOLDERS:  # innermost first; one that holds anything stays, with its parents
+        try:
+            folder.rmdir()
+        except OSError:
+            return
 
 
 #: The longest message we print, in characters: a list of thousands of names (objects, files) stops well before.
