@@ -150,3 +150,70 @@ def test_the_largest_allowed_preset_loads_and_samples():
         assert len(s) == limits.MAX_FRAMES
         assert np.isfinite(s.location).all() and np.isfinite(s.rotation).all()
         np.testing.assert_allclose(np.linalg.norm(s.rotation, axis=1), 1.0, atol=1e-12)
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Limits over the whole motion (core.motion.check_limits): what the keys make of the sampled curves
+
+
+def _checked(data: dict) -> None:
+    motion.compile_checked(anim.from_dict(data, source=SOURCE))
+
+
+def _motion_refusal(data: dict) -> anim.PresetError:
+    with pytest.raises(anim.PresetError) as info:
+        _checked(data)
+    return info.value
+
+
+@pytest.mark.parametrize(("repeat", "field"), [(3, "repeat"), (300, "repeat")])
+def test_an_offset_loop_that_walks_past_the_coordinate_limit_is_refused_at_repeat(repeat, field):
+    data = preset(version=2, loop="offset", repeat=repeat)
+    data["keys"] = [{"time": 0.0, "location": [0, 0, 0]}, {"time": 1.0, "location": [4e5, 0, 0]}]
+    error = _motion_refusal(data)
+    assert (error.file, error.path) == (SOURCE, field)
+    assert "offset loop" in error.reason and f"±{limits.MAX_COORDINATE:g} m" in error.reason
+
+
+def test_an_offset_loop_that_stays_inside_passes():
+    data = preset(version=2, loop="offset", repeat=2)
+    data["keys"] = [{"time": 0.0, "location": [0, 0, 0]}, {"time": 1.0, "location": [4e5, 0, 0]}]
+    _checked(data)  # 8e5 m after two cycles: inside
+
+
+@pytest.mark.parametrize(("field", "index"), [("velocity", 1), ("in_velocity", 1), ("out_velocity", 1)])
+def test_a_velocity_that_throws_the_curve_past_the_limit_is_refused_at_it(field, index):
+    data = with_key(index, **{field: [0, 0, 9e6]})
+    data["version"] = 2
+    data["keys"][1]["time"], data["keys"][2]["time"] = 15.0, 30.0  # long segments: the velocity carries the curve out
+    error = _motion_refusal(data)
+    assert error.path == f"keys[{index}].{field}", error
+
+
+def test_the_limit_check_samples_every_frame_of_both_variants():
+    """The offending sample is found whichever variant and frame it is in: a NaN is past any limit."""
+    data = preset()
+    compiled = motion.compile(anim.from_dict(data, source=SOURCE))
+    samples = compiled.sample_frames()
+    samples["approximating"].location[5, 1] = np.nan
+    with pytest.raises(anim.PresetError, match=r"approximating motion's location\[1\] reaches nan"):
+        motion.check_limits(compiled, samples)
+
+
+@pytest.mark.parametrize(
+    ("index", "field", "refused"),
+    [
+        (0, "in_velocity", True),
+        (2, "out_velocity", True),
+        (0, "out_velocity", False),
+        (2, "in_velocity", False),
+        (0, "velocity", False),  # its outgoing side shapes the path
+    ],
+)
+def test_a_velocity_on_an_open_end_is_refused_at_its_field(index, field, refused):
+    data = with_key(index, **{field: [1, 0, 0]})
+    data["version"] = 2
+    if refused:
+        assert refusal(data).path == f"keys[{index}].{field}"
+    else:
+        anim.from_dict(data, source=SOURCE)
