@@ -611,7 +611,7 @@ def check_replaceable(path: Path, option: str, *, force: bool) -> None:
     replaces the link, never what it points to); never a folder, device, FIFO or socket."""
     try:
         mode = os.lstat(path).st_mode
-    except FileNotFoundError:
+    except (FileNotFoundError, NotADirectoryError):  # a new name (its folder, if not one, is --out-dir's refusal)
         return
     except OSError as exc:
         raise BadInput(f"{path}: {option}: cannot be checked ({exc.strerror or exc})") from None

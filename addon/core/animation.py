@@ -101,9 +101,6 @@ class Key:
     def segment(self) -> str:
         return self.interpolation or "curve"
 
-    def uses_version_2(self) -> bool:
-        given = (self.interpolation, self.tangent, self.in_velocity, self.out_velocity, self.scale_velocity)
-        return any(x is not None for x in (*given, *self.tcb)) or bool(self.easing and not self.easing.is_v1)
 
 
 @dataclass(frozen=True)
@@ -145,10 +142,6 @@ class Animation:
         """The easing of each segment (a key's own, else the animation's default)."""
         return [k.easing or self.easing for k in self.keys[:-1]]
 
-    def uses_version_2(self) -> bool:
-        v2_top = self.interpolating == "monotone" or self.loop_mode in ("ping_pong", "offset") or self.repeat != 1
-        v2_top = v2_top or self.rotation_mode == "follow_path"
-        return v2_top or not self.easing.is_v1 or any(k.uses_version_2() for k in self.keys)
 
     @property
     def cycles(self) -> int:
@@ -269,7 +262,22 @@ def from_dict(data: Any, *, source: str = "<memory>") -> Animation:
         if _generator_expander is None:
             raise PresetError(source, "generator", "generator presets need canned_animations.core.library")
         data = _generator_expander(data, source=source)
-    v = _Validator(source)
+    return _parse(_Validator(source), data)
+
+
+def format_version(data: dict) -> int:
+    """The format version ``data`` needs: 1 unless it uses a field of version 2, as the loader itself decides (it
+    reads ``data`` noting the version-2 fields instead of refusing them); 2 for data it cannot read through."""
+    v = _Validator("<format_version>", recording=True)
+    try:
+        _parse(v, {**data, "version": VERSION})
+    except PresetError:
+        return VERSION
+    return 2 if v.version_2_fields else 1
+
+
+def _parse(v: _Validator, data: Any) -> Animation:
+    source = v.source
     top = v.mapping(data, "")
     v.allowed(
         top,
@@ -282,7 +290,8 @@ def from_dict(data: Any, *, source: str = "<memory>") -> Animation:
     version = top["version"]
     if not isinstance(version, int) or isinstance(version, bool) or version not in VERSIONS:
         v.fail("version", f"unsupported version {version!r}; this reader knows versions 1 and 2")
-    v.version = version
+    if not v.recording:
+        v.version = version
     name = v.string(top["name"], "name")
     if not NAME_PATTERN.fullmatch(name):
         v.fail("name", f"{name!r} must match [a-z0-9_]+ (it is a file stem and an action name: no paths, no spaces)")
@@ -772,12 +781,17 @@ def _kind(value: Any) -> str:
 class _Validator:
     """Small typed readers that raise :class:`PresetError` with the file and JSON path."""
 
-    def __init__(self, source: str):
+    def __init__(self, source: str, *, recording: bool = False):
         self.source = source
         self.version = VERSION
+        #: recording: the fields that need version 2 are noted, not refused (:func:`format_version`)
+        self.recording = recording
+        self.version_2_fields: list[str] = []
 
     def needs_version_2(self, path: str) -> None:
-        if self.version < 2:
+        if self.recording:
+            self.version_2_fields.append(path)
+        elif self.version < 2:
             self.fail(path, 'needs format version 2 (this file says "version": 1)')
 
     def easing(self, value: Any, path: str) -> easings.Easing:
@@ -877,53 +891,153 @@ class _Validator:
 # Writing
 
 
-def to_dict(animation: Animation) -> dict:
-    """The preset JSON object of ``animation`` (only what the preset said; defaults are written out explicitly)."""
-    keys = []
-    for key in animation.keys:
-        entry: dict[str, Any] = {"time": key.time, "location": list(key.location)}
-        if key.rotation_given:
-            if key.euler is not None:
-                entry["rotation"] = {"euler": list(key.euler), "order": key.euler_order}
-            else:
-                entry["rotation"] = {"quaternion": list(key.rotation)}
-        if key.scale_given:
-            entry["scale"] = list(key.scale)
-        if key.easing is not None:
-            entry["easing"] = key.easing.to_json()
-        entry.update(_controls_to_dict(key))
-        keys.append(entry)
-    return {
+def preset_dict(
+    name: str,
+    keys: list[dict],
+    *,
+    description: str = "",
+    shape: str = "sphere",
+    size: float = 1.0,
+    fps: float = 24,
+    loop: bool | str = False,
+    repeat: int = 1,
+    interpolating: str = "catmull_rom",
+    approximating: str = "bspline",
+    options: dict | None = None,
+    constant_speed: bool = False,
+    rotation: str = "slerp",
+    euler_order: str = "XYZ",
+    path_frame: dict | None = None,
+    easing: str | dict = "linear",
+) -> dict:
+    """The one writer of the preset format: the full preset JSON object, every field written out in its canonical
+    layout (so ``to_dict(from_dict(p)) == p``) and the version chosen by the fields used (:func:`format_version`).
+    ``keys`` as :func:`key_dict` writes them; ``loop`` False, True (a cycle) or a loop mode; ``path_frame`` the
+    options of ``rotation="follow_path"`` (:func:`path_frame_dict`). The library, the panel, keys from an action and
+    :func:`to_dict` all call it; nothing is validated here (:func:`from_dict` does that)."""
+    data = {
         "format": FORMAT,
-        "version": 2 if animation.uses_version_2() else 1,
-        "name": animation.name,
-        "description": animation.description,
-        "avatar": {"shape": animation.avatar_shape, "size": animation.avatar_size},
-        "fps": int(animation.fps) if float(animation.fps).is_integer() else animation.fps,
-        "loop": {"none": False, "cycle": True}.get(animation.loop_mode, animation.loop_mode),
-        **({"repeat": animation.repeat} if animation.repeat != 1 else {}),
+        "version": VERSION,
+        "name": name,
+        "description": description,
+        "avatar": {"shape": shape, "size": size},
+        "fps": int(fps) if float(fps).is_integer() else fps,
+        "loop": loop,
+        **({"repeat": repeat} if repeat != 1 else {}),
         "position": {
-            "interpolating": animation.interpolating,
-            "approximating": animation.approximating,
-            "options": dict(animation.options),
-            "constant_speed": animation.constant_speed,
+            "interpolating": interpolating,
+            "approximating": approximating,
+            "options": dict(options or {}),
+            "constant_speed": constant_speed,
         },
-        "rotation": {
-            "interpolation": animation.rotation_mode,
-            "euler_order": animation.euler_order,
-            **_path_frame_to_dict(animation.path_frame),
-        },
-        "timing": {"easing": animation.easing.to_json()},
+        "rotation": {"interpolation": rotation, "euler_order": euler_order, **(path_frame or {})},
+        "timing": {"easing": easing},
         "keys": keys,
+    }
+    data["version"] = format_version(data)
+    return data
+
+
+def key_dict(
+    time: float,
+    location,
+    *,
+    euler=None,
+    order: str = "XYZ",
+    quaternion=None,
+    scale=None,
+    easing: str | dict | None = None,
+    **controls,
+) -> dict:
+    """One key as the preset format writes it: Euler degrees with their order or a wxyz quaternion, the optional
+    scale and easing, then the version-2 per-key fields ``controls`` (``interpolation="linear"``,
+    ``velocity=[...]``, ``tension=0.5`` ...) in their canonical order."""
+    unknown = sorted(set(controls) - set(CONTROL_FIELDS))
+    if unknown:
+        raise ValueError(f"unknown per-key field {unknown[0]!r} (valid: {', '.join(CONTROL_FIELDS)})")
+    entry: dict[str, Any] = {"time": time, "location": list(location)}
+    if euler is not None:
+        entry["rotation"] = {"euler": list(euler), "order": order}
+    elif quaternion is not None:
+        entry["rotation"] = {"quaternion": list(quaternion)}
+    if scale is not None:
+        entry["scale"] = list(scale)
+    if easing is not None:
+        entry["easing"] = easing
+    for name in CONTROL_FIELDS:
+        value = controls.get(name)
+        if value is not None:
+            entry[name] = list(value) if isinstance(value, (list, tuple)) else value
+    return entry
+
+
+def path_frame_dict(
+    forward_axis: str = "X",
+    *,
+    up=(0.0, 0.0, 1.0),
+    frame: str = "up",
+    bank: float = 0.0,
+    max_bank: float = 90.0,
+    offset_interpolation: str = "slerp",
+) -> dict:
+    """The ``follow_path`` options of a preset, every one written out in the canonical order."""
+    return {
+        "forward_axis": forward_axis,
+        "up": list(up),
+        "frame": frame,
+        "bank": bank,
+        "max_bank": max_bank,
+        "offset_interpolation": offset_interpolation,
     }
 
 
-def _path_frame_to_dict(frame: path_frames.PathFrame | None) -> dict:
-    if frame is None:
-        return {}
-    entry = {"forward_axis": frame.forward_axis, "up": list(frame.up), "frame": frame.frame, "bank": frame.bank}
-    entry |= {"max_bank": frame.max_bank, "offset_interpolation": frame.offset_interpolation}
-    return entry
+def to_dict(animation: Animation) -> dict:
+    """The preset JSON object of ``animation`` (only what the preset said; defaults are written out explicitly)."""
+    keys = [_key_to_dict(key) for key in animation.keys]
+    frame = animation.path_frame
+    return preset_dict(
+        animation.name,
+        keys,
+        description=animation.description,
+        shape=animation.avatar_shape,
+        size=animation.avatar_size,
+        fps=animation.fps,
+        loop={"none": False, "cycle": True}.get(animation.loop_mode, animation.loop_mode),
+        repeat=animation.repeat,
+        interpolating=animation.interpolating,
+        approximating=animation.approximating,
+        options=animation.options,
+        constant_speed=animation.constant_speed,
+        rotation=animation.rotation_mode,
+        euler_order=animation.euler_order,
+        path_frame=None if frame is None else _path_frame_to_dict(frame),
+        easing=animation.easing.to_json(),
+    )
+
+
+def _key_to_dict(key: Key) -> dict:
+    given = key.rotation_given
+    return key_dict(
+        key.time,
+        key.location,
+        euler=key.euler if given and key.euler is not None else None,
+        order=key.euler_order,
+        quaternion=key.rotation if given and key.euler is None else None,
+        scale=key.scale if key.scale_given else None,
+        easing=None if key.easing is None else key.easing.to_json(),
+        **_controls_to_dict(key),
+    )
+
+
+def _path_frame_to_dict(frame: path_frames.PathFrame) -> dict:
+    return path_frame_dict(
+        frame.forward_axis,
+        up=frame.up,
+        frame=frame.frame,
+        bank=frame.bank,
+        max_bank=frame.max_bank,
+        offset_interpolation=frame.offset_interpolation,
+    )
 
 
 def _controls_to_dict(key: Key) -> dict:

@@ -420,7 +420,7 @@ def test_any_other_failure_exits_1(tmp_path, monkeypatch):
     assert "Traceback" not in proc.stderr and "Warning" not in proc.stderr
     log = Path(line.split("(traceback in ")[1].split(";")[0])
     assert out not in log.parents and "disk controller on fire" in log.read_text() and "Traceback" in log.read_text()
-    assert not [p for p in out.iterdir()]
+    assert not out.exists(), "the --out-dir this run made is left behind"
     debug = run(BAKE_PRESET, preset, "--out-dir", out, "--formats", "csv", "--debug")
     assert debug.returncode == 1 and "Traceback" in debug.stderr
     assert message(debug) == "bake_preset.py: failed: RuntimeError: disk controller on fire"

@@ -155,7 +155,7 @@ def test_the_glb_holds_the_meshs_clips(applied):
         (["--objects", "Rig"], "export meshes and none of --objects is one"),
         (["--objects", "Cube", "--formats", "blend,csv"], "--formats csv: --apply-to writes blend,fbx,glb only"),
         (["--objects", "Cube", "--stagger", "-1"], "must be a finite number of seconds"),
-        (["--objects", "Cube", "Rig", "--stagger", "100000"], "Blender's frames end"),
+        (["--objects", "Cube", "Rig", "--stagger", "100000"], "--stagger 100000: 2 objects would start up to 100000 s"),
         ([], "name the objects to animate with --objects"),
     ],
 )

@@ -94,7 +94,7 @@ def test_the_default_name_is_the_generators(tmp_path):
 def test_list_generators_prints_every_generator_and_parameter_to_stdout(tmp_path):
     proc = run("--list-generators")
     assert proc.returncode == 0, proc.stderr
-    assert "generators listed" in last_line(proc)
+    assert proc.stderr == "" and "done:" not in proc.stdout  # stdout is the listing alone, ready to pipe
     blocks = proc.stdout.strip().split("\n\n")
     assert [b.split(":", 1)[0] for b in blocks] == list(library.GENERATORS)
     for block, generator in zip(blocks, library.GENERATORS.values(), strict=True):

@@ -231,7 +231,7 @@ def _seam_rotation(draw, first: dict | None) -> dict:
     return {**first, "euler": angles}
 
 
-def _draw_controls(draw, keys: list[dict], *, interpolating: str, easing, constant_speed: bool) -> None:
+def _draw_controls(draw, keys: list[dict], *, interpolating: str, easing, constant_speed: bool, closed: bool) -> None:
     """Version 2's per-key fields, as the loader's rules allow them: a segment kind on any key but the last (no step
     at constant speed), a tangent or velocities (not both; no per-key tangent with natural or monotone, no velocity
     with natural or at constant speed, nor next to a non-linear easing), a scale velocity (likewise by the easings),
@@ -245,17 +245,20 @@ def _draw_controls(draw, keys: list[dict], *, interpolating: str, easing, consta
             if kind is not None:
                 key["interpolation"] = kind
         velocity_ok = interpolating != "natural" and not constant_speed and at_rest
-        # a linear or step segment keeps its chord: no velocity on that side of a key
+        # a linear or step segment keeps its chord: no velocity on that side of a key; an open path's ends have no
+        # outer side at all
         curve_sides = [
             side
             for side, segment in (("in_velocity", i - 1), ("out_velocity", i))
-            if not 0 <= segment < len(keys) - 1 or keys[segment].get("interpolation", "curve") == "curve"
+            if (closed and not 0 <= segment < len(keys) - 1)
+            or (0 <= segment < len(keys) - 1 and keys[segment].get("interpolation", "curve") == "curve")
         ]
+        open_end = not closed and i in (0, len(keys) - 1)
         shape = draw(st.sampled_from(["none", "tangent", "velocity", "broken"]))
         if shape == "tangent":
             tangents = ["auto"] if interpolating in ("natural", "monotone") else list(anim.TANGENTS)
             key["tangent"] = draw(st.sampled_from(tangents))
-        elif shape == "velocity" and velocity_ok and len(curve_sides) == 2:
+        elif shape == "velocity" and velocity_ok and len(curve_sides) == (1 if open_end else 2):
             key["velocity"] = draw(_vector(VELOCITY))
         elif shape == "broken" and velocity_ok and curve_sides:
             sides = draw(st.sampled_from([(side,) for side in curve_sides] + [tuple(curve_sides)]))
@@ -332,7 +335,9 @@ def presets(draw, max_keys: int = DRAWN_MAX_KEYS, max_frames: int = DRAWN_MAX_FR
         seam["rotation"] = _seam_rotation(draw, first.get("rotation"))
         seam["scale"] = list(first.get("scale", [1.0, 1.0, 1.0]))
     if v2:
-        _draw_controls(draw, keys, interpolating=interpolating, easing=easing, constant_speed=constant_speed)
+        _draw_controls(
+            draw, keys, interpolating=interpolating, easing=easing, constant_speed=constant_speed, closed=loop is True
+        )
 
     data = {
         "format": anim.FORMAT,
