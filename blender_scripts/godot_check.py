@@ -41,7 +41,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import struct
 import subprocess
 import sys
 import time
@@ -55,6 +54,7 @@ import numpy as np
 from canned_animations.core import animation as core_animation
 from canned_animations.core import motion as core_motion
 from canned_animations.core.animation import preset_files
+from canned_animations.formats.gltf import container as gltf_container
 
 REPO = Path(__file__).resolve().parents[1]
 GD = REPO / "blender_scripts" / "godot_check.gd"
@@ -187,11 +187,7 @@ def compare_animation(anim: dict, csv_rows: np.ndarray, fps: float, shift_to_zer
 
 def glb_channels(model: Path) -> dict[tuple[str, str], tuple[str, int]]:
     """(animation name, "translation" / "rotation" / "scale") -> (interpolation, key count) of the .glb's samplers."""
-    data = model.read_bytes()
-    length, kind = struct.unpack_from("<I4s", data, 12)
-    if data[:4] != b"glTF" or kind != b"JSON":
-        return {}
-    gltf = json.loads(data[20 : 20 + length])
+    gltf = gltf_container.read_glb(model).doc
     out = {}
     for anim in gltf.get("animations", []):
         for channel in anim["channels"]:

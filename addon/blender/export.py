@@ -23,7 +23,10 @@ import numpy as np
 
 from ..core.animation import VARIANTS
 from ..core.fileio import atomic_output
-from ..formats import gltf_fixups, integrity
+from ..formats import integrity
+from ..formats.gltf import clips as gltf_clips
+from ..formats.gltf import exact as gltf_exact
+from ..formats.gltf import fixups as gltf_fixups
 from . import compat
 from .guides import GUIDES_PREFIX
 
@@ -546,9 +549,9 @@ def _scene_as_take(scene: bpy.types.Scene, name: str, first: int, last: int) -> 
 _NATIVE_GLTF_PATHS = (("location", "translation"), ("scale", "scale"))
 #: A baked avatar's channels: its Samples field, Blender's data path, the glTF path and the Z-up -> Y-up map.
 _BAKED_CHANNELS = (
-    ("location", "location", "translation", gltf_fixups.Y_UP["translation"]),
-    ("rotation", "rotation_quaternion", "rotation", gltf_fixups.ROTATION_Y_UP),
-    ("scale", "scale", "scale", gltf_fixups.Y_UP["scale"]),
+    ("location", "location", "translation", gltf_clips.Y_UP["translation"]),
+    ("rotation", "rotation_quaternion", "rotation", gltf_clips.ROTATION_Y_UP),
+    ("scale", "scale", "scale", gltf_clips.Y_UP["scale"]),
 )
 #: How far (relative to the values) the baked keys may be from the motion written in their place.
 BAKE_CHECK_TOLERANCE = 1e-4
@@ -585,10 +588,10 @@ def _motion_objects(objects: Iterable[bpy.types.Object], motions: Mapping[str, o
 
 
 def glb_native_samplers(objects: Iterable[bpy.types.Object], motions: Mapping[str, object]) -> dict:
-    """``{(animation name, node name, glTF path): gltf_fixups.NativeSampler}`` (Y up) for the location and scale of
+    """``{(animation name, node name, glTF path): gltf.clips.NativeSampler}`` (Y up) for the location and scale of
     each object named in ``motions`` (``{object name: core Motion}``; the motion's bake is on that object), both
     variants: the exact channels. A channel the core samples (``motion.native_channels`` gives None) or that needs
-    more keys than ``gltf_fixups.DENSE_MAX_DEPTH`` allows is left out (it stays sampled).
+    more keys than ``gltf.exact.DENSE_MAX_DEPTH`` allows is left out (it stays sampled).
 
     The object must have no parent and no delta transforms: the glTF node's translation and scale are then the
     object's ``location`` and ``scale``."""
@@ -599,10 +602,10 @@ def glb_native_samplers(objects: Iterable[bpy.types.Object], motions: Mapping[st
             channels = motion.native_channels(variant)
             for channel, path in _NATIVE_GLTF_PATHS:
                 native = channels.get(channel)
-                sampler = None if native is None else gltf_fixups.native_sampler(native)
+                sampler = None if native is None else gltf_exact.native_sampler(native)
                 if sampler is not None:
                     key = (motion.animation.action_name(variant), name, path)
-                    samplers[key] = sampler.mapped(gltf_fixups.Y_UP[path])
+                    samplers[key] = sampler.mapped(gltf_clips.Y_UP[path])
     return samplers
 
 
@@ -627,7 +630,7 @@ def glb_clips(
             values = {"location": samples.location, "rotation": rotation, "scale": samples.scale}
             clip = clips.setdefault(action, {})
             for field, _, path, to_y_up in _BAKED_CHANNELS:
-                sampled = gltf_fixups.NativeSampler("LINEAR", times, values[field] @ to_y_up.T)
+                sampled = gltf_clips.NativeSampler("LINEAR", times, values[field] @ to_y_up.T)
                 clip[(name, path)] = native.get((action, name, path), sampled)
     return clips
 
@@ -693,7 +696,7 @@ def export_glb(
     """Export ``objects`` (meshes; guides skipped) to a binary glTF: one animation per action, named by the action,
     sampled every frame with LINEAR interpolation, key times ``frame / fps``, rotations as sign-continuous
     quaternions, each preset's ``NAME.interpolating`` clip before its ``NAME.approximating`` one (see
-    :mod:`canned_animations.formats.gltf_fixups`).
+    :mod:`canned_animations.formats.gltf.fixups`).
 
     ``fps``: the clips' frame rate; default the scene's, ``render.fps / render.fps_base`` (what Blender plays and the
     FBX exporter writes). A bake's own ``animation.fps`` differs from it by float32 rounding of the base only.
@@ -706,7 +709,7 @@ def export_glb(
     stay sampled LINEAR. Without ``motions`` (the default) Blender's exporter samples every channel.
 
     ``clip_names`` (``{action name: clip name}``): the animations of the actions named become one clip per clip name,
-    with every channel of each (:func:`gltf_fixups.merge_animations`): an animation applied to several objects (one
+    with every channel of each (:func:`gltf.fixups.merge_animations`): an animation applied to several objects (one
     action per object and variant, ``blender.apply``) as one clip per variant that plays the whole group. Each action
     named must be one an exported object plays or holds; two of one clip must animate different objects."""
     objects = exportable(objects)
@@ -739,7 +742,7 @@ def export_glb(
         if clips is None:
             gltf_fixups.retime_glb(tmp, fps, written_rates=written_rates)
         else:
-            gltf_fixups.add_animations(tmp, clips)
+            gltf_clips.add_animations(tmp, clips)
         if groups:  # before fix_glb, which orders the merged clips (interpolating first)
             gltf_fixups.merge_animations(tmp, groups)
         gltf_fixups.fix_glb(tmp)

@@ -4,16 +4,18 @@ after a short write (a full disk), so the file itself is the only witness.
 
 They read structure, not meaning: a ``.blend`` is a complete zstd stream (every frame and block present, the seek
 table last, decoded and ending with its ``ENDB`` block where the ``zstandard`` module is there, as in the bpy wheel)
-or a plain file ending with ``ENDB``; a ``.glb``'s header length is its size and its chunks fill it; an ``.fbx``'s
-top-level records chain to the null record, the footer id and the closing magic; a PNG ends with ``IEND``; a GIF's
-blocks lead to its trailer.
+or a plain file ending with ``ENDB``; a ``.glb`` is read by the one GLB container (``gltf.container``: the header's
+length is the file's, 4-aligned chunks fill it, the first is JSON and parses); an ``.fbx``'s top-level records chain
+to the null record, the footer id and the closing magic; a PNG ends with ``IEND``; a GIF's blocks lead to its
+trailer.
 """
 
 from __future__ import annotations
 
-import json
 import struct
 from pathlib import Path
+
+from .gltf import container
 
 ZSTD_MAGIC = b"\x28\xb5\x2f\xfd"
 #: The last 4 bytes of a seekable zstd file (Blender writes its .blend files so): the seek table's footer.
@@ -92,23 +94,8 @@ def _take(data: bytes, pos: int, count: int) -> bytes:
 
 
 def check_glb(path: str | Path) -> None:
-    data = Path(path).read_bytes()
-    if len(data) < 20 or data[:4] != b"glTF":
-        raise ValueError("no glTF header")
-    version, length = struct.unpack_from("<II", data, 4)
-    if version != 2 or length != len(data):
-        raise ValueError(f"header says version {version}, {length} bytes; the file has {len(data)}")
-    pos, chunks = 12, []
-    while pos < length:
-        size, kind = struct.unpack_from("<II", _take(data, pos, 8))
-        chunks.append((kind, data[pos + 8 : pos + 8 + size]))
-        pos += 8 + size
-    if pos != length or not chunks or chunks[0][0] != 0x4E4F534A:
-        raise ValueError("its chunks do not fill the file, or the first is not JSON")
-    try:
-        json.loads(chunks[0][1])
-    except ValueError as exc:
-        raise ValueError(f"its JSON chunk does not parse ({exc})") from None
+    """The GLB container whole (:func:`.gltf.container.parse_glb`)."""
+    container.parse_glb(Path(path).read_bytes())
 
 
 def check_fbx(path: str | Path) -> None:

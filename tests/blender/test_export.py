@@ -1,5 +1,6 @@
 """Exports read back by independent readers: the .blend reopened in Blender, the .fbx through assimp and Blender's FBX
-importer, the .glb through Khronos gltf-validator and a GLB parser of our own (tests/fixtures/readers.py).
+importer, the .glb through Khronos gltf-validator and the test readers (tests/fixtures/readers.py, on the add-on's GLB
+container). The glTF repairs on hand-made files are tested without Blender (tests/core/test_gltf_fixups.py).
 
 The scene is the fixture shaped like a bake (tests/fixtures/baked_scene.py) so that these tests judge the exporters
 alone; the CSV is the core's writer, read back here with numpy.
@@ -20,7 +21,8 @@ bpy = pytest.importorskip("bpy", reason="needs the bpy module (real Blender)")
 from fixtures import baked_scene, readers  # noqa: E402
 
 from canned_animations.blender import compat, export  # noqa: E402
-from canned_animations.formats import gltf_fixups  # noqa: E402
+from canned_animations.formats.gltf import fixups  # noqa: E402
+from canned_animations.formats.gltf.container import GlbError  # noqa: E402
 
 pytestmark = pytest.mark.blender
 
@@ -274,164 +276,6 @@ def test_glb_plays_the_interpolating_clip_first(exported):
 
 
 # --------------------------------------------------------------------------------------------------------------------
-# The glTF fix-ups on a hand-made file
-
-#: Rotation samples (xyzw, unit): a smooth turn whose samples 2, 4 and 5 are stored negated, as the exporter does.
-_TURN = np.array([[0, 0, np.sin(a / 2), np.cos(a / 2)] for a in np.linspace(0.0, 5.0, 7)], dtype=np.float32)
-_STORED_SIGNS = np.array([1, 1, -1, 1, -1, -1, 1], dtype=np.float32)
-
-
-def _toy_glb(rotation: np.ndarray, near_rotation: np.ndarray) -> tuple[dict, bytes]:
-    """Two clips, the approximating one first. ``toy.interpolating``'s translation and rotation share one interleaved
-    buffer view (byteStride 28: VEC3 at 0, VEC4 at 12); ``toy.approximating``'s rotation sits 16 bytes into a packed
-    view that itself starts after 8 unrelated bytes (view and accessor byteOffset both count)."""
-    n = len(rotation)
-    times = np.arange(n, dtype="<f4") / 24
-    translation = np.column_stack([times, times**2, -times]).astype("<f4")
-    interleaved = np.zeros(n, dtype=[("t", "<f4", 3), ("r", "<f4", 4)])
-    interleaved["t"], interleaved["r"] = translation, rotation
-    assert interleaved.itemsize == 28
-    filler = np.full(2, 7.5, dtype="<f4").tobytes()  # bytes no accessor reads: they must stay as they are
-    packed = np.arange(4, dtype="<f4").tobytes() + np.asarray(near_rotation, dtype="<f4").tobytes()
-    binary = interleaved.tobytes() + times.tobytes() + filler + packed
-    o_times, o_packed = 28 * n, 28 * n + 4 * n + 8
-    doc = {
-        "asset": {"version": "2.0", "generator": "test_export"},
-        "scene": 0,
-        "scenes": [{"nodes": [0]}],
-        "nodes": [{"name": "toy"}],
-        "buffers": [{"byteLength": len(binary)}],
-        "bufferViews": [
-            {"buffer": 0, "byteOffset": 0, "byteLength": 28 * n, "byteStride": 28},
-            {"buffer": 0, "byteOffset": o_times, "byteLength": 4 * n},
-            {"buffer": 0, "byteOffset": o_packed, "byteLength": len(packed)},
-        ],
-        "accessors": [
-            {"bufferView": 1, "componentType": 5126, "count": n, "type": "SCALAR", "min": [0.0], "max": [(n - 1) / 24]},
-            {"bufferView": 0, "byteOffset": 0, "componentType": 5126, "count": n, "type": "VEC3"},
-            {"bufferView": 0, "byteOffset": 12, "componentType": 5126, "count": n, "type": "VEC4"},
-            {"bufferView": 2, "byteOffset": 16, "componentType": 5126, "count": n, "type": "VEC4"},
-        ],
-        "animations": [
-            {
-                "name": "toy.approximating",
-                "samplers": [{"input": 0, "output": 3, "interpolation": "LINEAR"}],
-                "channels": [{"sampler": 0, "target": {"node": 0, "path": "rotation"}}],
-            },
-            {
-                "name": "toy.interpolating",
-                "samplers": [{"input": 0, "output": 1}, {"input": 0, "output": 2, "interpolation": "LINEAR"}],
-                "channels": [
-                    {"sampler": 0, "target": {"node": 0, "path": "translation"}},
-                    {"sampler": 1, "target": {"node": 0, "path": "rotation"}},
-                ],
-            },
-        ],
-    }
-    return doc, binary
-
-
-def test_fixups_make_rotations_sign_continuous_in_an_interleaved_view(tmp_path):
-    stored = _TURN * _STORED_SIGNS[:, None]
-    doc, binary = _toy_glb(stored, -stored)  # the second clip starts negated: its first sample's sign is kept
-    path = readers.write_glb(tmp_path / "toy.glb", doc, binary)
-    assert min(d.min() for d in readers.rotation_dots(readers.animations(*readers.load_glb(path))).values()) < 0
-
-    report = gltf_fixups.fix_glb(path)
-    assert report.rotation_accessors == 2 and report.flipped_samples == 6 and report.min_dot_before < -0.5
-    assert report.animation_order == ("toy.interpolating", "toy.approximating")
-
-    fixed_doc, fixed_binary = readers.load_glb(path)  # checks header length and 4-byte chunks
-    assert [a["name"] for a in fixed_doc["animations"]] == ["toy.interpolating", "toy.approximating"]
-    anims = readers.animations(fixed_doc, fixed_binary)
-    np.testing.assert_array_equal(anims["toy.interpolating"][("toy", "rotation")][1], _TURN)
-    np.testing.assert_array_equal(anims["toy.approximating"][("toy", "rotation")][1], -_TURN)
-    for key, d in readers.rotation_dots(anims).items():
-        assert d.min() >= 0.0, key
-    # every other byte as it was: the translations interleaved with the rotations, the times, the filler
-    _, want = _toy_glb(_TURN, -_TURN)
-    assert fixed_binary == want
-    # the JSON chunk: only the animations' order changed; padded with spaces; the header's lengths add up
-    assert fixed_doc == {**doc, "animations": doc["animations"][::-1]}
-    data = path.read_bytes()
-    json_size, bin_size = struct.unpack_from("<I", data, 12)[0], len(fixed_binary)
-    assert json_size % 4 == 0 and data[20 : 20 + json_size].rstrip(b" ").endswith(b"}")
-    assert len(data) == struct.unpack_from("<I", data, 8)[0] == 12 + 8 + json_size + 8 + bin_size
-    # fixing twice changes nothing more
-    again = gltf_fixups.fix_glb(path)
-    assert again.flipped_samples == 0 and again.min_dot_before >= 0 and path.read_bytes() == data
-    # (no validator run here: glTF forbids byteStride on animation data, which is the point of this file; the real
-    # exports, fixed the same way, are validated above)
-
-
-def test_fixups_keep_a_continuous_file_and_recompute_min_max(tmp_path):
-    doc, binary = _toy_glb(_TURN, _TURN)
-    path = readers.write_glb(tmp_path / "a.glb", doc, binary)
-    assert gltf_fixups.fix_glb(path).flipped_samples == 0
-    assert readers.load_glb(path)[1] == binary
-    stored = _TURN * _STORED_SIGNS[:, None]
-    doc, binary = _toy_glb(stored, _TURN)
-    doc["accessors"][2]["min"] = [float(v) for v in stored.min(axis=0)]
-    doc["accessors"][2]["max"] = [float(v) for v in stored.max(axis=0)]
-    path = readers.write_glb(tmp_path / "b.glb", doc, binary)
-    gltf_fixups.fix_glb(path)
-    fixed = readers.load_glb(path)[0]["accessors"][2]
-    np.testing.assert_array_equal(fixed["min"], _TURN.min(axis=0))
-    np.testing.assert_array_equal(fixed["max"], _TURN.max(axis=0))
-
-
-def _normalized_int16(doc):
-    doc["accessors"][2].update(componentType=5122, normalized=True)
-
-
-def _sparse(doc):
-    doc["accessors"][3]["sparse"] = {"count": 1, "indices": {}, "values": {}}
-
-
-def _cubic(doc):
-    doc["animations"][0]["samplers"][0]["interpolation"] = "CUBICSPLINE"
-
-
-def _aliased(doc):  # a SCALAR reading the rotations' first component
-    doc["accessors"].append({"bufferView": 0, "byteOffset": 12, "componentType": 5126, "count": 7, "type": "SCALAR"})
-
-
-def _narrow_stride(doc):
-    doc["bufferViews"][0]["byteStride"] = 8
-
-
-def _too_many(doc):
-    doc["accessors"][3]["count"] = 40
-
-
-def _external(doc):
-    doc["buffers"][0]["uri"] = "toy.bin"
-
-
-@pytest.mark.parametrize(
-    ("spoil", "words"),
-    [
-        (_normalized_int16, "int16 normalized, not float32"),
-        (_sparse, "sparse"),
-        (_cubic, "CUBICSPLINE"),
-        (_aliased, "shares bytes"),
-        (_narrow_stride, "byteStride 8"),
-        (_too_many, "past its buffer view"),
-        (_external, "not in the GLB's BIN chunk"),
-    ],
-)
-def test_fixups_refuse_what_they_cannot_rewrite_and_leave_the_file(tmp_path, spoil, words):
-    doc, binary = _toy_glb(_TURN * _STORED_SIGNS[:, None], _TURN)
-    spoil(doc)
-    path = readers.write_glb(tmp_path / "toy.glb", doc, binary)
-    before = path.read_bytes()
-    with pytest.raises(gltf_fixups.GlbFixupError, match="refusing") as caught:
-        gltf_fixups.fix_glb(path)
-    assert words in str(caught.value) and str(path) in str(caught.value)
-    assert path.read_bytes() == before
-
-
-# --------------------------------------------------------------------------------------------------------------------
 # Refusals
 
 
@@ -462,10 +306,10 @@ def test_an_existing_file_is_kept_unless_overwrite(scene, tmp_path, fmt):
 def test_a_refused_glb_fixup_writes_nothing(scene, tmp_path, monkeypatch):
     def refuse(path):
         assert Path(path).read_bytes()[:4] == b"glTF"  # runs on the exporter's temporary file, before the rename
-        raise gltf_fixups.GlbFixupError(f"{path}: rotation output accessors[5]: sparse accessor; refusing")
+        raise GlbError(f"{path}: rotation output accessors[5]: sparse accessor; refusing")
 
-    monkeypatch.setattr(gltf_fixups, "fix_glb", refuse)
-    with pytest.raises(gltf_fixups.GlbFixupError, match="refusing"):
+    monkeypatch.setattr(fixups, "fix_glb", refuse)
+    with pytest.raises(GlbError, match="refusing"):
         export.export_glb(tmp_path / "x.glb", [scene])
     assert list(tmp_path.iterdir()) == []
 

@@ -4,13 +4,13 @@ CSV, at integer and fractional rates alike (issue 15, item 2).
 Blender's scene rate is an integer ``render.fps`` over a float ``render.fps_base`` (12.5 fps is 12 / 0.96), and its
 glTF exporter divides frames by ``fps * fps_base``: unfixed, a 12.5 fps clip played 8 % slow and a 0.5 fps one four
 times too fast. Each rate is baked once (module-scoped) from a small preset, exported to every format and read back
-by independent readers: Blender's own evaluation of the reopened .blend, assimp for the .fbx, our GLB parser and the
-Khronos validator for the .glb, numpy for the CSV. All are compared with the core's ``sample()``.
+by readers: Blender's own evaluation of the reopened .blend, assimp for the .fbx, the test readers and the Khronos
+validator for the .glb, numpy for the CSV. All are compared with the core's ``sample()``. (The re-timing itself, on
+hand-made files: tests/core/test_gltf_fixups.py.)
 """
 
 from __future__ import annotations
 
-from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -23,7 +23,6 @@ from fixtures import readers  # noqa: E402
 from canned_animations.blender import bake, compat, export  # noqa: E402
 from canned_animations.core import animation as core_animation  # noqa: E402
 from canned_animations.core import motion  # noqa: E402
-from canned_animations.formats import gltf_fixups  # noqa: E402
 from canned_animations.formats.samples_csv import write_csv  # noqa: E402
 
 pytestmark = pytest.mark.blender
@@ -164,79 +163,3 @@ def test_glb_passes_the_khronos_validator(baked):
         pytest.skip(f"gltf-validator (npm) or node not found ({readers.INSTALL_HINT})")
     issues = readers.validate_gltf(baked.paths["glb"])["issues"]
     assert (issues["numErrors"], issues["numWarnings"]) == (0, 0), issues["messages"][:10]
-
-
-# --------------------------------------------------------------------------------------------------------------------
-# The re-timing on a hand-made file
-
-
-def _timed_glb(tmp_path: Path, times: np.ndarray, name: str = "t.glb") -> Path:
-    """One clip, one translation channel sampled at ``times`` (float32), followed by 8 bytes nothing reads."""
-    times = np.asarray(times, dtype="<f4")
-    n = len(times)
-    values = np.column_stack([times, -times, times**2]).astype("<f4")
-    binary = times.tobytes() + values.tobytes() + np.full(2, 7.5, dtype="<f4").tobytes()
-    doc = {
-        "asset": {"version": "2.0", "generator": "test_frame_rates"},
-        "scene": 0,
-        "scenes": [{"nodes": [0]}],
-        "nodes": [{"name": "toy"}],
-        "buffers": [{"byteLength": len(binary)}],
-        "bufferViews": [
-            {"buffer": 0, "byteOffset": 0, "byteLength": 4 * n},
-            {"buffer": 0, "byteOffset": 4 * n, "byteLength": 12 * n},
-        ],
-        "accessors": [
-            {"bufferView": 0, "componentType": 5126, "count": n, "type": "SCALAR"},
-            {"bufferView": 1, "componentType": 5126, "count": n, "type": "VEC3"},
-        ],
-        "animations": [
-            {
-                "name": "toy.interpolating",
-                "samplers": [{"input": 0, "output": 1, "interpolation": "LINEAR"}],
-                "channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}],
-            }
-        ],
-    }
-    doc["accessors"][0].update(min=[float(times.min())], max=[float(times.max())])
-    return readers.write_glb(tmp_path / name, doc, binary)
-
-
-@pytest.mark.parametrize(
-    ("fps", "fps_int", "base", "writer"),
-    [
-        (12.5, 12, 0.96, "fps * fps_base"),  # Blender 4.1+
-        (12.5, 12, 0.96, "fps"),  # before 4.1
-        (12.5, 12, 0.96, "fps / fps_base"),  # right already: only re-rounded
-        (0.5, 1, 2.0, "fps / fps_base"),  # 2 and 1 fit a 0.5 fps clip too (as frames 4k, 2k): the slowest wins
-        (0.5, 1, 2.0, "fps * fps_base"),
-        (29.97, 30, 1.001, "fps * fps_base"),
-        (0.1, 1, 10.0, "fps * fps_base"),  # the slowest rate the loader takes
-        (999.9, 1000, 1.0001, "fps * fps_base"),  # the fastest fractional one: rates 0.01 % apart
-    ],
-)
-def test_retime_recovers_the_frames_whatever_rate_wrote_them(tmp_path, fps, fps_int, base, writer):
-    base = float(np.float32(base))  # Blender's fps_base is a float32
-    written = {"fps * fps_base": fps_int * base, "fps": float(fps_int), "fps / fps_base": fps_int / base}[writer]
-    frames = np.arange(3, 40)
-    path = _timed_glb(tmp_path, frames / written)
-    _, before = readers.load_glb(path)
-    report = gltf_fixups.retime_glb(path, fps, written_rates=gltf_fixups.exporter_rates(fps_int, base))
-    assert report.written_fps == pytest.approx(written, rel=1e-6) and report.input_accessors == 1
-    doc, binary = readers.load_glb(path)
-    times = readers.accessor(doc, binary, 0)[:, 0]
-    np.testing.assert_array_equal(times, (frames / fps).astype(np.float32))
-    assert doc["accessors"][0]["min"] == [times[0]] and doc["accessors"][0]["max"] == [times[-1]]
-    assert report.end_time == times[-1]
-    assert binary[4 * len(frames) :] == before[4 * len(frames) :], "only the times change"
-    again = gltf_fixups.retime_glb(path, fps, written_rates=gltf_fixups.exporter_rates(fps_int, base))
-    assert again.max_shift == 0.0 and again.written_fps == pytest.approx(fps, rel=1e-6)
-
-
-def test_retime_refuses_times_between_frames_and_leaves_the_file(tmp_path):
-    path = _timed_glb(tmp_path, (np.arange(10) + 0.3) / 24.0)
-    before = path.read_bytes()
-    with pytest.raises(gltf_fixups.GlbFixupError, match="not whole frames") as caught:
-        gltf_fixups.retime_glb(path, 24.0, written_rates=gltf_fixups.exporter_rates(24, 1.0))
-    assert str(path) in str(caught.value)
-    assert path.read_bytes() == before

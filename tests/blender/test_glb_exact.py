@@ -28,7 +28,7 @@ BETWEEN_FRAMES = 10  # samples per frame the exact file is checked at
 EXACT_TOL = 1e-5  # metres (location) and scale factor, between frames too
 PATHS = {"translation": ("location", readers.y_up), "scale": ("scale", readers.y_up_scale)}
 #: Channels that stay sampled (the core samples them: key_tour's approximating curve is re-timed by its easings) and
-#: channels written as denser cubic pieces within gltf_fixups.DENSE_TOLERANCE (easings that are no cubic); every
+#: channels written as denser cubic pieces within gltf.exact.DENSE_TOLERANCE (easings that are no cubic); every
 #: other location and scale channel of the shipped presets is exact.
 SAMPLED = {("key_tour", "approximating", "translation"), ("key_tour", "approximating", "scale")} | {
     # repeated cycles (offset, ping_pong) have no exact curves: the core samples them (a constant scale is 2 keys)
