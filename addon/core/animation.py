@@ -102,7 +102,6 @@ class Key:
         return self.interpolation or "curve"
 
 
-
 @dataclass(frozen=True)
 class Animation:
     name: str
@@ -141,7 +140,6 @@ class Animation:
     def segment_easings(self) -> list[easings.Easing]:
         """The easing of each segment (a key's own, else the animation's default)."""
         return [k.easing or self.easing for k in self.keys[:-1]]
-
 
     @property
     def cycles(self) -> int:
@@ -276,6 +274,19 @@ def format_version(data: dict) -> int:
     return 2 if v.version_2_fields else 1
 
 
+def problems(data: Any, *, source: str = "<memory>") -> list[PresetError]:
+    """Every problem of a parsed preset, not just the first: each rule between fields it breaks (a velocity where
+    nothing arrives, a tangent a family refuses, a repeat without a loop ...) at its field, and then the first
+    problem that stops reading (a missing field, a value of the wrong kind), if any. ``[]``: :func:`from_dict`
+    accepts it. The panel derives which fields are refused, and why, from this."""
+    v = _Validator(source, collecting=True)
+    try:
+        _parse(v, data)
+    except PresetError as exc:
+        return [*v.refusals, exc]
+    return v.refusals
+
+
 def _parse(v: _Validator, data: Any) -> Animation:
     source = v.source
     top = v.mapping(data, "")
@@ -343,7 +354,7 @@ def _parse(v: _Validator, data: Any) -> Animation:
     euler_order = v.choice(rotation.get("euler_order", "XYZ"), "rotation.euler_order", EULER_ORDERS)
     path_frame = _path_frame(v, rotation, rotation_mode)
     if rotation_mode == "follow_path" and loop_mode == "ping_pong":
-        v.fail("loop", "ping_pong with follow_path would turn the avatar round in one frame at each end; use cycle")
+        v.refuse("loop", "ping_pong with follow_path would turn the avatar round in one frame at each end; use cycle")
 
     timing_spec = v.mapping(top.get("timing", {}), "timing")
     v.allowed(timing_spec, "timing", optional={"easing"})
@@ -423,7 +434,7 @@ def _loop_mode(v: _Validator, top: dict) -> tuple[str, int]:
         if value < 1:
             v.fail("repeat", f"must be at least 1 cycle, got {value}")
         if mode == "none" and value != 1:
-            v.fail("repeat", "repeats a loop: give loop cycle, ping_pong or offset")
+            v.refuse("repeat", "repeats a loop: give loop cycle, ping_pong or offset")
         repeat = value
     return mode, repeat
 
@@ -433,7 +444,10 @@ def _path_frame(v: _Validator, rotation: dict, mode: str) -> path_frames.PathFra
     given = [name for name in PATH_FRAME_FIELDS if name in rotation]
     if mode != "follow_path":
         if given:
-            v.fail(f"rotation.{given[0]}", f"a path-frame option: needs rotation.interpolation follow_path, not {mode}")
+            for name in given:
+                v.refuse(
+                    f"rotation.{name}", f"a path-frame option: needs rotation.interpolation follow_path, not {mode}"
+                )
         return None
     v.needs_version_2("rotation.interpolation")
     options: dict[str, Any] = {}
@@ -570,9 +584,9 @@ def _controls(v: _Validator, key: dict, path: str) -> dict:
             v.needs_version_2(f"{path}.{name}")
     if "velocity" in key and ("in_velocity" in key or "out_velocity" in key):
         side = "in_velocity" if "in_velocity" in key else "out_velocity"
-        v.fail(f"{path}.{side}", "give velocity (both sides) or in_velocity / out_velocity (broken), not both")
+        v.refuse(f"{path}.{side}", "give velocity (both sides) or in_velocity / out_velocity (broken), not both")
     if "tangent" in key and any(name in key for name in VELOCITY_FIELDS):
-        v.fail(f"{path}.tangent", "a velocity replaces the tangent: give one or the other")
+        v.refuse(f"{path}.tangent", "a velocity replaces the tangent: give one or the other")
     speed = limits.MAX_VELOCITY
     vectors = {
         n: v.vector(key[n], f"{path}.{n}", 3, limit=speed) for n in (*VELOCITY_FIELDS, "scale_velocity") if n in key
@@ -595,7 +609,7 @@ def _check_controls(v: _Validator, keys: list[Key], *, interpolating: str, easin
     """What per-key fields mean together (the family, the easings, constant speed)."""
     last = len(keys) - 1
     if keys[last].interpolation is not None:
-        v.fail(
+        v.refuse(
             f"keys[{last}].interpolation",
             "the last key starts no segment (interpolation shapes the segment after a key)",
         )
@@ -604,27 +618,29 @@ def _check_controls(v: _Validator, keys: list[Key], *, interpolating: str, easin
         path = f"keys[{i}]"
         tcb_given = [n for n, x in zip(TCB, key.tcb, strict=True) if x is not None]
         if tcb_given and interpolating != "kochanek_bartels":
-            v.fail(
+            v.refuse(
                 f"{path}.{tcb_given[0]}",
                 f"per-key TCB needs position.interpolating kochanek_bartels, not {interpolating}",
             )
         velocity = _velocity_field(key)
         if interpolating == "natural" and (velocity or key.tangent not in (None, "auto")):
             field = velocity or "tangent"
-            v.fail(f"{path}.{field}", "natural takes its tangents from the whole curve: no per-key tangent or velocity")
+            v.refuse(
+                f"{path}.{field}", "natural takes its tangents from the whole curve: no per-key tangent or velocity"
+            )
         if interpolating == "monotone" and key.tangent not in (None, "auto"):
-            v.fail(f"{path}.tangent", "monotone clamps every key's tangent already: leave tangent out (or auto)")
+            v.refuse(f"{path}.tangent", "monotone clamps every key's tangent already: leave tangent out (or auto)")
         if velocity or key.scale_velocity:
             _check_velocity_easing(v, path, velocity or "scale_velocity", segment_easings, i)
         if velocity:
             _check_velocity_sides(v, path, key, keys, i)
         if constant_speed and (velocity or key.interpolation == "step"):
-            v.fail(
+            v.refuse(
                 f"{path}.{velocity or 'interpolation'}",
                 "position.constant_speed re-times the whole path: no velocities or steps with it",
             )
     if constant_speed and any(not e.is_linear for e in segment_easings):
-        v.fail("position.constant_speed", "constant speed re-times the whole path and cannot be combined with easing")
+        v.refuse("position.constant_speed", "constant speed re-times the whole path and cannot be combined with easing")
 
 
 def _check_open_ends(v: _Validator, keys: list[Key], *, closed: bool) -> None:
@@ -634,11 +650,11 @@ def _check_open_ends(v: _Validator, keys: list[Key], *, closed: bool) -> None:
         return
     last = len(keys) - 1
     if keys[0].velocity_broken and keys[0].in_velocity is not None:
-        v.fail(
+        v.refuse(
             "keys[0].in_velocity", "nothing arrives at the first key of an open path (loop it, or give out_velocity)"
         )
     if keys[last].velocity_broken and keys[last].out_velocity is not None:
-        v.fail(
+        v.refuse(
             f"keys[{last}].out_velocity",
             "nothing leaves the last key of an open path (loop it, or give in_velocity)",
         )
@@ -661,7 +677,7 @@ def _check_velocity_sides(v: _Validator, path: str, key: Key, keys: list[Key], i
         field_name = "velocity" if not key.velocity_broken else f"{side}_velocity"
         other = "in_velocity" if side == "out" else "out_velocity"
         hint = f"; give {other} alone for the curve side" if not key.velocity_broken else ""
-        v.fail(
+        v.refuse(
             f"{path}.{field_name}",
             f"the {'incoming' if side == 'in' else 'outgoing'} segment (keys[{segment}] to keys[{segment + 1}]) is "
             f"{keys[segment].segment}: it keeps its "
@@ -673,7 +689,7 @@ def _check_velocity_easing(v: _Validator, path: str, field_name: str, segment_ea
     """An explicit velocity is the velocity of the final motion: an easing on a segment at that key would change it."""
     for segment in (index - 1, index):
         if 0 <= segment < len(segment_easings) and not segment_easings[segment].is_linear:
-            v.fail(
+            v.refuse(
                 f"{path}.{field_name}",
                 f"an explicit velocity is the final motion's; the easing {segment_easings[segment].kind} of segment "
                 f"{segment} (keys[{segment}] to keys[{segment + 1}]) would change it",
@@ -781,12 +797,23 @@ def _kind(value: Any) -> str:
 class _Validator:
     """Small typed readers that raise :class:`PresetError` with the file and JSON path."""
 
-    def __init__(self, source: str, *, recording: bool = False):
+    def __init__(self, source: str, *, recording: bool = False, collecting: bool = False):
         self.source = source
         self.version = VERSION
         #: recording: the fields that need version 2 are noted, not refused (:func:`format_version`)
         self.recording = recording
         self.version_2_fields: list[str] = []
+        #: collecting: a rule's refusal (:meth:`refuse`) is noted and reading goes on (:func:`problems`)
+        self.collecting = collecting
+        self.refusals: list[PresetError] = []
+
+    def refuse(self, path: str, reason: str) -> None:
+        """A rule between fields refused at ``path``: raised, or noted while collecting (the fields themselves are
+        read and valid, so reading can go on and find the next problem)."""
+        if not self.collecting:
+            self.fail(path, reason)
+        if all(error.path != path for error in self.refusals):
+            self.refusals.append(PresetError(self.source, path, reason))
 
     def needs_version_2(self, path: str) -> None:
         if self.recording:

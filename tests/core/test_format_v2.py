@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,6 +11,8 @@ from scipy.interpolate import PchipInterpolator
 
 from canned_animations.core import animation as anim
 from canned_animations.core import motion, rotations
+
+PRESETS = Path(__file__).resolve().parents[2] / "presets"
 
 SOURCE = "presets/v2.json"
 G = 9.81
@@ -270,3 +273,55 @@ def test_a_version_1_file_with_a_version_2_field_is_refused(field, value, path):
     assert error.path == path and "needs format version 2" in error.reason
     error = refusal(THREE, version=1, position={"interpolating": "monotone"})
     assert error.path == "position.interpolating"
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# problems(data): every problem, not just the first; the version the fields need
+
+
+def test_problems_lists_every_rule_a_preset_breaks_each_at_its_field():
+    data = {
+        "format": "canned-animation",
+        "version": 2,
+        "name": "many",
+        "loop": False,
+        "repeat": 3,
+        "position": {"interpolating": "natural"},
+        "keys": [
+            {"time": 0, "location": [0, 0, 0], "in_velocity": [1, 0, 0]},
+            {"time": 1, "location": [1, 0, 0], "tangent": "clamped", "tension": 0.3},
+            {"time": 2, "location": [1, 0, 0], "interpolation": "step"},
+        ],
+    }
+    found = {(e.path, e.reason.split(":")[0]) for e in anim.problems(data, source="many.json")}
+    assert {path for path, _ in found} == {
+        "repeat",
+        "keys[0].in_velocity",
+        "keys[1].tangent",
+        "keys[1].tension",
+        "keys[2].interpolation",
+    }
+    with pytest.raises(anim.PresetError) as first:
+        anim.from_dict(data, source="many.json")
+    assert first.value.path in {path for path, _ in found}  # the loader refuses at one of them
+
+
+def test_problems_ends_with_the_problem_that_stops_reading():
+    data = {"format": "canned-animation", "version": 2, "name": "x", "repeat": 2, "keys": [{"time": 0}, {"time": 1}]}
+    found = anim.problems(data)
+    assert [e.path for e in found] == ["repeat", "keys[0].location"]
+
+
+def test_problems_of_a_good_preset_is_empty():
+    assert anim.problems(anim.to_dict(anim.load(PRESETS / "bouncing_ball.json"))) == []
+
+
+@pytest.mark.parametrize(
+    ("extra", "version"),
+    [({}, 1), ({"loop": "offset"}, 2), ({"timing": {"easing": "back_out"}}, 2), ({"repeat": 2}, 2)],
+)
+def test_format_version_is_the_loaders_own_rule(extra, version):
+    data = {"format": "canned-animation", "version": 2, "name": "v", "loop": True, **extra}
+    data["keys"] = [{"time": t, "location": [x, 0, 0]} for t, x in ((0, 0), (1, 1), (2, 0))]
+    assert anim.format_version(data) == version
+    anim.from_dict({**data, "version": version})  # the version chosen reads back
