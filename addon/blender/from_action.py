@@ -126,15 +126,21 @@ def keys_from_action(
     frames = _key_frames(obj, action, channels, fps)
     poses = {path: _evaluate(obj, channels, path, frames) for path in ("location", rotation_path(obj), "scale")}
     kinds, eased = _segment_kinds(obj, channels, frames, poses[rotation_path(obj)])
+    # (kind, easing) of the segment each key starts; the last key starts none
+    segments = [(kind, easing) for kind, easing in zip(kinds, eased, strict=True)] + [("curve", None)]
     keys = [
-        {"time": float(frame / fps), "location": _floats(location), "rotation": rotation, "scale": _floats(scale)}
-        for frame, location, rotation, scale in zip(
-            frames, poses["location"], _rotations(obj, poses[rotation_path(obj)]), poses["scale"], strict=True
+        core_animation.key_dict(
+            float(frame / fps),
+            _floats(location),
+            scale=_floats(scale),
+            interpolation=kind if kind != "curve" else None,
+            easing=easing.to_json() if easing is not None else None,
+            **rotation,
+        )
+        for frame, location, rotation, scale, (kind, easing) in zip(
+            frames, poses["location"], _rotations(obj, poses[rotation_path(obj)]), poses["scale"], segments, strict=True
         )
     ]
-    for key, kind, easing in zip(keys, kinds, eased, strict=False):  # the last key starts no segment
-        key.update({"interpolation": kind} if kind != "curve" else {})
-        key.update({"easing": easing.to_json()} if easing is not None else {})
     return _preset(obj, action, keys, fps, name=name, rotation_mode=_rotation_mode(obj, channels, kinds))
 
 
@@ -153,16 +159,14 @@ def animation_from_action(
 
 
 def _preset(obj, action, keys: list[dict], fps: float, *, name: str | None, rotation_mode: str) -> dict:
-    euler_order = obj.rotation_mode if obj.rotation_mode in core_animation.EULER_ORDERS else "XYZ"
-    return {
-        "format": core_animation.FORMAT,
-        "version": core_animation.VERSION,
-        "name": name if name is not None else preset_name(obj.name),
-        "description": f"The keys of the action {action.name} of {obj.name}",
-        "fps": int(fps) if float(fps).is_integer() else fps,
-        "rotation": {"interpolation": rotation_mode, "euler_order": euler_order},
-        "keys": keys,
-    }
+    return core_animation.preset_dict(
+        name if name is not None else preset_name(obj.name),
+        keys,
+        description=f"The keys of the action {action.name} of {obj.name}",
+        fps=fps,
+        rotation=rotation_mode,
+        euler_order=obj.rotation_mode if obj.rotation_mode in core_animation.EULER_ORDERS else "XYZ",
+    )
 
 
 def _floats(values) -> list[float]:

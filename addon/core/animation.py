@@ -936,12 +936,14 @@ def preset_dict(
     euler_order: str = "XYZ",
     path_frame: dict | None = None,
     easing: str | dict = "linear",
+    version: int | None = None,
 ) -> dict:
     """The one writer of the preset format: the full preset JSON object, every field written out in its canonical
     layout (so ``to_dict(from_dict(p)) == p``) and the version chosen by the fields used (:func:`format_version`).
     ``keys`` as :func:`key_dict` writes them; ``loop`` False, True (a cycle) or a loop mode; ``path_frame`` the
     options of ``rotation="follow_path"`` (:func:`path_frame_dict`). The library, the panel, keys from an action and
-    :func:`to_dict` all call it; nothing is validated here (:func:`from_dict` does that)."""
+    :func:`to_dict` all call it; nothing is validated here (:func:`from_dict` does that). ``version``: given by a
+    caller that validates the dict at once and keeps no file (the panel's Live: one parse instead of two)."""
     data = {
         "format": FORMAT,
         "version": VERSION,
@@ -961,7 +963,7 @@ def preset_dict(
         "timing": {"easing": easing},
         "keys": keys,
     }
-    data["version"] = format_version(data)
+    data["version"] = format_version(data) if version is None else version
     return data
 
 

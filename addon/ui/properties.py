@@ -937,18 +937,19 @@ def path_frame_to_dict(settings: CANIM_PG_settings) -> dict:
     does); nothing under another rotation mode (the loader refuses them there)."""
     if settings.rotation_mode != "follow_path":
         return {}
-    return {
-        "forward_axis": settings.forward_axis,
-        "up": _vec(settings.up),
-        "frame": settings.frame,
-        "bank": _f(settings.bank),
-        "max_bank": _f(settings.max_bank),
-        "offset_interpolation": settings.offset_interpolation,
-    }
+    return core_animation.path_frame_dict(
+        settings.forward_axis,
+        up=_vec(settings.up),
+        frame=settings.frame,
+        bank=_f(settings.bank),
+        max_bank=_f(settings.max_bank),
+        offset_interpolation=settings.offset_interpolation,
+    )
 
 
-def settings_to_dict(settings: CANIM_PG_settings, *, name: str | None = None) -> dict:
-    """The preset JSON object described by the panel (not validated: :func:`animation_from_settings` does that)."""
+def settings_to_dict(settings: CANIM_PG_settings, *, name: str | None = None, version: int | None = None) -> dict:
+    """The preset JSON object described by the panel (not validated: :func:`animation_from_settings` does that);
+    ``version``: as :func:`core.animation.preset_dict` (default: chosen by the fields used)."""
     interpolating, approximating = settings.interpolating, settings.approximating
     applicable = set(splines.FAMILY_OPTIONS.get(interpolating, ())) | set(splines.FAMILY_OPTIONS.get(approximating, ()))
     options = {
@@ -956,48 +957,45 @@ def settings_to_dict(settings: CANIM_PG_settings, *, name: str | None = None) ->
         for option in OPTION_NAMES
         if option in applicable and getattr(settings, f"{option}_given")
     }
-    keys, items = [], list(settings.keys)
-    for index, key in enumerate(items):
-        entry = {"time": _f(key.time), "location": _vec(key.location)}
-        if key.rotation_input == "EULER":
-            entry["rotation"] = {"euler": _vec(key.euler), "order": key.euler_order}
-        elif key.rotation_input == "QUATERNION":
-            entry["rotation"] = {"quaternion": _vec(key.quaternion)}
-        if key.use_scale:
-            entry["scale"] = _vec(key.scale)
-        if key.easing != "DEFAULT":
-            entry["easing"] = easing_json(key, key.easing)
-        entry.update(key_controls_to_dict(settings, index, keys=items))
-        keys.append(entry)
-    fps = animation_fps(settings)
-    return {
-        "format": core_animation.FORMAT,
-        "version": core_animation.VERSION,
-        "name": settings.name if name is None else name,
-        "description": settings.description,
-        "avatar": {"shape": settings.avatar_shape, "size": _f(settings.avatar_size)},
-        "fps": int(fps) if fps.is_integer() else fps,
-        "loop": {"none": False, "cycle": True}.get(settings.loop, settings.loop),
-        **({"repeat": settings.repeat} if settings.loop != "none" and settings.repeat != 1 else {}),
-        "position": {
-            "interpolating": interpolating,
-            "approximating": approximating,
-            "options": options,
-            "constant_speed": settings.constant_speed,
-        },
-        "rotation": {
-            "interpolation": settings.rotation_mode,
-            "euler_order": settings.euler_order,
-            **path_frame_to_dict(settings),
-        },
-        "timing": {"easing": easing_json(settings, settings.easing)},
-        "keys": keys,
-    }
+    items = list(settings.keys)
+    keys = [
+        core_animation.key_dict(
+            _f(key.time),
+            _vec(key.location),
+            euler=_vec(key.euler) if key.rotation_input == "EULER" else None,
+            order=key.euler_order,
+            quaternion=_vec(key.quaternion) if key.rotation_input == "QUATERNION" else None,
+            scale=_vec(key.scale) if key.use_scale else None,
+            easing=easing_json(key, key.easing) if key.easing != "DEFAULT" else None,
+            **key_controls_to_dict(settings, index, keys=items),
+        )
+        for index, key in enumerate(items)
+    ]
+    return core_animation.preset_dict(
+        settings.name if name is None else name,
+        keys,
+        description=settings.description,
+        shape=settings.avatar_shape,
+        size=_f(settings.avatar_size),
+        fps=animation_fps(settings),
+        loop={"none": False, "cycle": True}.get(settings.loop, settings.loop),
+        repeat=settings.repeat if settings.loop != "none" else 1,
+        interpolating=interpolating,
+        approximating=approximating,
+        options=options,
+        constant_speed=settings.constant_speed,
+        rotation=settings.rotation_mode,
+        euler_order=settings.euler_order,
+        path_frame=path_frame_to_dict(settings) or None,
+        easing=easing_json(settings, settings.easing),
+        version=version,
+    )
 
 
 def animation_from_settings(settings: CANIM_PG_settings, *, name: str | None = None) -> core_animation.Animation:
     """Validate the panel through the preset loader; raises :class:`~core.animation.PresetError` naming the field."""
-    return core_animation.from_dict(settings_to_dict(settings, name=name), source="panel")
+    data = settings_to_dict(settings, name=name, version=core_animation.VERSION)  # validated at once: no file
+    return core_animation.from_dict(data, source="panel")
 
 
 def apply_animation(settings: CANIM_PG_settings, animation: core_animation.Animation) -> None:
