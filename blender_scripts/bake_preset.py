@@ -86,15 +86,27 @@ class BadInput(Exception):
 
 
 # --------------------------------------------------------------------------------------------------------------------
-# Outputs: what each --formats word writes. Later outputs (--plots, --preview) register here the same way and add
-# their flag in add_arguments; plan() checks their targets and run_job() calls them like the others.
+# Outputs: one record per output format (its name, files, writer, what it needs, its flag), in OUTPUTS. plan() checks
+# their targets, run_job() calls their writers; a new output is one more record.
+
+
+def _nothing_missing() -> str | None:
+    return None
 
 
 @dataclass(frozen=True)
 class Output:
-    name: str
+    name: str  # its --formats word (or, with a flag, the flag's name)
     suffixes: tuple[str, ...]  # one file per suffix: NAME + suffix
     write: Callable  # write(baked, targets: dict[suffix, Path], overwrite: bool, args) -> str (a detail for the log)
+    #: what this run lacks to write it (None: nothing), asked when it is requested: refused before anything is baked
+    needs: Callable[[], str | None] = _nothing_missing
+    flag: str | None = None  # asked for by its own flag (--plots) rather than by --formats
+    help: str = ""  # the flag's help
+    default: bool = False  # written when --formats is not given
+    #: --apply-to's writer, apply_write(run: AppliedRun, targets) -> str, and its files (None: not with --apply-to)
+    apply_write: Callable | None = None
+    apply_suffixes: tuple[str, ...] | None = None
 
 
 # The Blender layers are imported where they are used: importing bpy takes most of a second, and bad input is refused
@@ -157,19 +169,6 @@ def _usd_missing() -> str | None:
     return usd_export.missing()
 
 
-OUTPUTS: dict[str, Output] = {
-    "blend": Output("blend", (".blend",), _write_blend),
-    "fbx": Output("fbx", (".fbx",), _write_fbx),
-    "glb": Output("glb", (".glb",), _write_glb),
-    "csv": Output("csv", tuple(f".{v}.csv" for v in VARIANTS), _write_csv),
-    "usd": Output("usd", (".usdc",), _write_usd),  # both animations in one file: the variant set "animation"
-}
-DEFAULT_FORMATS = ("blend", "fbx", "glb", "csv")
-#: Formats that need more than every run has: a function naming what is missing (None: nothing), asked when
-#: --formats names the format, so that a run that could not write it is refused before anything is baked.
-FORMAT_NEEDS = {"usd": _usd_missing}
-
-
 def _write_plots(baked, targets, overwrite, _args):
     from canned_animations.viz import plots
 
@@ -193,10 +192,99 @@ def _write_preview(baked, targets, overwrite, args):
     return ", ".join(p.name for p in targets.values())
 
 
-#: Outputs asked for by their own flag (--plots, --preview), with the modules they need beyond Blender.
-EXTRA_OUTPUTS = {"plots": ("matplotlib", "PIL"), "preview": ("PIL",)}
-OUTPUTS["plots"] = Output("plots", (".plots.png",), _write_plots)
-OUTPUTS["preview"] = Output("preview", (".preview.png", ".gif"), _write_preview)
+@dataclass
+class AppliedRun:
+    """What an apply's writers share: the result, its job, the file's named objects and --force."""
+
+    applied: object  # canned_animations.blender.apply.ApplyResult
+    job: Job
+    objects: list
+    force: bool
+
+    @property
+    def meshes(self) -> list:
+        return [o for o in self.objects if o.type == "MESH"]
+
+    @property
+    def actions(self) -> list:
+        return [a for per in self.applied.actions.values() for a in per.values()]
+
+
+def _apply_blend(run: AppliedRun, paths: dict) -> str:
+    from canned_animations.blender import export
+
+    return export.save_blend(paths[".blend"], overwrite=run.force, actions=run.actions, objects=run.objects).name
+
+
+def _apply_glb(run: AppliedRun, paths: dict) -> str:
+    """One glTF clip per variant with every mesh in it, named as a single bake's (NAME.interpolating): an engine
+    plays the staggered group as one clip. Blender's exporter samples each object's own action (its own key times)."""
+    from canned_animations.blender import export
+
+    actions = run.applied.actions
+    clips = {a.name: run.job.animation.action_name(v) for o in run.meshes for v, a in actions[o.name].items()}
+    return export.export_glb(paths[".glb"], run.meshes, overwrite=run.force, clip_names=clips).name
+
+
+def _apply_fbx(run: AppliedRun, paths: dict) -> str:
+    """NAME.<variant>.fbx: one take per file, NAME.<variant> as a single bake's, in which every mesh plays its own
+    action of that variant (its stagger kept, key times in the scene's frames / fps)."""
+    from canned_animations.blender import export
+
+    for variant in VARIANTS:
+        playing = {o.name: run.applied.actions[o.name][variant] for o in run.meshes}
+        take = run.job.animation.action_name(variant)
+        export.export_fbx_take(paths[f".{variant}.fbx"], run.meshes, actions=playing, take=take, overwrite=run.force)
+    return ", ".join(p.name for p in paths.values())
+
+
+def _modules_missing(*modules: str):
+    """A ``needs`` function: the Python modules of ``modules`` this run cannot import, named for pip."""
+
+    def missing() -> str | None:
+        absent = [m for m in modules if importlib.util.find_spec(m) is None]
+        return f"needs {', '.join(absent)} (pip install matplotlib pillow)" if absent else None
+
+    return missing
+
+
+#: An apply's .fbx: one file per variant, each one take of the whole group (Blender's FBX exporter writes a group's
+#: objects together only in its one scene take; its other modes give each object a take of its own).
+APPLY_FBX = tuple(f".{v}.fbx" for v in VARIANTS)
+
+
+def _outputs() -> dict[str, Output]:
+    """Every output, one record each."""
+    records = (
+        Output("blend", (".blend",), _write_blend, default=True, apply_write=_apply_blend),
+        Output("fbx", (".fbx",), _write_fbx, default=True, apply_write=_apply_fbx, apply_suffixes=APPLY_FBX),
+        Output("glb", (".glb",), _write_glb, default=True, apply_write=_apply_glb),
+        Output("csv", tuple(f".{v}.csv" for v in VARIANTS), _write_csv, default=True),
+        Output("usd", (".usdc",), _write_usd, needs=_usd_missing),  # both animations: the variant set "animation"
+        Output(
+            "plots",
+            (".plots.png",),
+            _write_plots,
+            needs=_modules_missing("matplotlib", "PIL"),
+            flag="--plots",
+            help="also write NAME.plots.png (matplotlib)",
+        ),
+        Output(
+            "preview",
+            (".preview.png", ".gif"),
+            _write_preview,
+            needs=_modules_missing("PIL"),
+            flag="--preview",
+            help="also write NAME.preview.png and NAME.gif (Workbench)",
+        ),
+    )
+    return {output.name: output for output in records}
+
+
+OUTPUTS: dict[str, Output] = _outputs()
+#: What a run without --formats writes; what --apply-to writes.
+DEFAULT_FORMATS = tuple(name for name, output in OUTPUTS.items() if output.default)
+APPLY_FORMATS = tuple(name for name, output in OUTPUTS.items() if output.apply_write is not None)
 
 
 def _whole_number(text: str, *, minimum: int, words: str) -> int:
@@ -227,9 +315,9 @@ class _AddOutput(argparse.Action):
         super().__init__(option_strings, dest, nargs=0, **kwargs)
 
     def __call__(self, parser, namespace, values, option_string=None):
-        missing = [m for m in EXTRA_OUTPUTS[self.dest] if importlib.util.find_spec(m) is None]
+        missing = OUTPUTS[self.dest].needs()
         if missing:
-            parser.error(f"{option_string} needs {', '.join(missing)} (pip install matplotlib pillow)")
+            parser.error(f"{option_string} {missing}")
         namespace.extra_outputs = (*namespace.extra_outputs, self.dest)
         namespace.formats = tuple(dict.fromkeys((*namespace.formats, self.dest)))
 
@@ -258,7 +346,7 @@ def _formats(text: str) -> tuple[str, ...]:
             f"unknown format {', '.join(unknown) or '(none given)'}; choose from {','.join(OUTPUTS)}"
         )
     for word in words:
-        problem = FORMAT_NEEDS[word]() if word in FORMAT_NEEDS else None
+        problem = OUTPUTS[word].needs()
         if problem:
             raise argparse.ArgumentTypeError(f"{word}: {problem}")
     return tuple(dict.fromkeys(words))
@@ -298,8 +386,8 @@ def add_arguments(parser: argparse.ArgumentParser, *, out_dir_required: bool = T
         help=f"comma list of {','.join(OUTPUTS)} (default: {','.join(DEFAULT_FORMATS)})",
     )
     parser.set_defaults(extra_outputs=())
-    parser.add_argument("--plots", action=_AddOutput, help="also write NAME.plots.png (matplotlib)")
-    parser.add_argument("--preview", action=_AddOutput, help="also write NAME.preview.png and NAME.gif (Workbench)")
+    for output in (o for o in OUTPUTS.values() if o.flag):
+        parser.add_argument(output.flag, dest=output.name, action=_AddOutput, help=output.help)
     parser.add_argument("--preview-frames", type=_positive_int, default=8, help="avatars on the contact sheet (8)")
     parser.add_argument("--preview-size", type=_size, help="contact sheet WIDTHxHEIGHT in pixels (640x360)")
     parser.add_argument("--gif-size", type=_size, help="GIF WIDTHxHEIGHT in pixels (320x180)")
@@ -397,6 +485,7 @@ def check_sources(args) -> None:
     if args.from_blend is not None and len(args.objects or ()) != 1:
         given = ", ".join(args.objects or ()) or "none"
         raise BadInput(f"{args.from_blend}: --from-blend: give exactly one object with --objects NAME (got: {given})")
+    check_option_needs(args)
     check_generate(args)
     if args.write_preset is not None and args.from_blend is None and args.generate is None:
         raise BadInput(
@@ -511,12 +600,42 @@ def add_generate_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--list-generators", action="store_true", help="print the generators and their parameters")
 
 
+#: Which options go with which, declared once: (the options, the option they need, the refusal's reason).
+OPTION_NEEDS = (
+    (("--param", "--name"), "--generate", "only with --generate GENERATOR (see --list-generators)"),
+    (
+        ("--relative", "--stagger", "--random-offset", "--seed", "--stagger-order"),
+        "--apply-to",
+        "only with --apply-to FILE.blend",
+    ),
+)
+
+
+def _given(args, option: str) -> bool:
+    """True when ``option`` was given (differs from its default)."""
+    dest = _dest(option)
+    value = getattr(args, dest, None)
+    if dest == "stagger_order":
+        return value not in (None, core_placement.ORDERS[0])
+    return bool(value)
+
+
+def check_option_needs(args) -> None:
+    """BadInput naming the options given without the option they go with (:data:`OPTION_NEEDS`)."""
+    for options, needed, reason in OPTION_NEEDS:
+        given = [option for option in options if hasattr(args, _dest(option)) and _given(args, option)]
+        if given and not _given(args, needed):
+            joiner = " / " if needed == "--generate" else " "
+            raise BadInput(f"{joiner.join(given)}: {reason}")
+
+
+def _dest(option: str) -> str:
+    return option.removeprefix("--").replace("-", "_")
+
+
 def check_generate(args) -> None:
-    """--generate stands in for the preset files; --param and --name go with it."""
+    """--generate stands in for the preset files."""
     if args.generate is None:
-        given = [flag for flag, value in (("--param", args.param), ("--name", args.name)) if value]
-        if given:
-            raise BadInput(f"{' / '.join(given)}: only with --generate GENERATOR (see --list-generators)")
         return
     if args.presets:
         raise BadInput(f"{args.presets[0]}: --generate takes the place of PRESET.json files: give one or the other")
@@ -807,12 +926,6 @@ def _traceback_note(debug: bool, caught: list) -> str:
 # --------------------------------------------------------------------------------------------------------------------
 # --apply-to: the animation onto the objects of a .blend file
 
-#: What an apply writes: the file with the animation applied and the exports of its objects.
-APPLY_FORMATS = ("blend", "fbx", "glb")
-#: An apply's .fbx: one file per variant, each one take of the whole group (Blender's FBX exporter writes a group's
-#: objects together only in its one scene take; its other modes give each object a take of its own).
-APPLY_SUFFIXES = {"fbx": tuple(f".{v}.fbx" for v in VARIANTS)}
-
 
 class Given(float):
     """A number as the user typed it: messages quote ``text``, never a conversion of the value."""
@@ -878,15 +991,8 @@ def add_apply_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def apply_requested(args) -> bool:
-    """True with --apply-to; BadInput for an apply option without it."""
-    if args.apply_to is not None:
-        return True
-    given = ["--relative"] if args.relative else []
-    given += [f"--{n.replace('_', '-')}" for n in ("stagger", "random_offset", "seed") if getattr(args, n)]
-    given += ["--stagger-order"] if args.stagger_order != core_placement.ORDERS[0] else []
-    if given:
-        raise BadInput(f"{' '.join(given)}: only with --apply-to FILE.blend")
-    return False
+    """True with --apply-to (its options without it are refused by check_option_needs)."""
+    return args.apply_to is not None
 
 
 def plan_apply(jobs: list[Job], args) -> tuple[Job, tuple[str, ...]]:
@@ -906,12 +1012,13 @@ def plan_apply(jobs: list[Job], args) -> tuple[Job, tuple[str, ...]]:
     other = [f for f in formats if f not in APPLY_FORMATS]
     if other:
         raise BadInput(f"--formats {','.join(other)}: --apply-to writes {','.join(APPLY_FORMATS)} only")
+    apply_suffixes = {f: OUTPUTS[f].apply_suffixes for f in formats if OUTPUTS[f].apply_suffixes}
     plan(
         jobs,
         args.out_dir,
         formats,
         force=args.force,
-        suffixes=APPLY_SUFFIXES,
+        suffixes=apply_suffixes,
         extra=planned_extra(args),  # --generate's preset (check_sources allows it with no other source)
         inputs=read_inputs(args),
     )
@@ -971,38 +1078,12 @@ def _blender_reason(exc: RuntimeError) -> str:
     return text.rsplit(": ", 1)[-1]
 
 
-def _write_applied(applied, formats, job: Job, objects: list, force: bool, progress: Progress) -> int:
-    from canned_animations.blender import export
-
-    meshes = [o for o in objects if o.type == "MESH"]
-    actions = [a for per in applied.actions.values() for a in per.values()]
-    # One glTF clip per variant with every mesh in it, named as a single bake's (NAME.interpolating): an engine plays
-    # the staggered group as one clip. Blender's exporter samples each object's own action (its own key times).
-    clips = {a.name: job.animation.action_name(v) for o in meshes for v, a in applied.actions[o.name].items()}
-    writers = {
-        "blend": lambda paths: (
-            export.save_blend(paths[".blend"], overwrite=force, actions=actions, objects=objects).name
-        ),
-        "fbx": lambda paths: _write_applied_fbx(applied, meshes, paths, job, force),
-        "glb": lambda paths: export.export_glb(paths[".glb"], meshes, overwrite=force, clip_names=clips).name,
-    }
+def _write_applied(run: AppliedRun, formats, progress: Progress) -> int:
     for name in formats:
         t = time.perf_counter()
-        detail = writers[name](job.targets[name])
-        progress.stage(1, job.name, name, time.perf_counter() - t, detail)
-    return sum(len(job.targets[name]) for name in formats)
-
-
-def _write_applied_fbx(applied, meshes: list, paths: dict, job: Job, force: bool) -> str:
-    """NAME.<variant>.fbx: one take per file, NAME.<variant> as a single bake's, in which every mesh plays its own
-    action of that variant (its stagger kept, key times in the scene's frames / fps)."""
-    from canned_animations.blender import export
-
-    for variant in VARIANTS:
-        playing = {o.name: applied.actions[o.name][variant] for o in meshes}
-        take = job.animation.action_name(variant)
-        export.export_fbx_take(paths[f".{variant}.fbx"], meshes, actions=playing, take=take, overwrite=force)
-    return ", ".join(p.name for p in paths.values())
+        detail = OUTPUTS[name].apply_write(run, run.job.targets[name])
+        progress.stage(1, run.job.name, name, time.perf_counter() - t, detail)
+    return sum(len(run.job.targets[name]) for name in formats)
 
 
 def run_apply(jobs: list[Job], args) -> str:
@@ -1036,7 +1117,7 @@ def run_apply(jobs: list[Job], args) -> str:
         raise BadInput(f"{args.apply_to}: {exc}") from None
     progress.stage(1, job.name, "apply", time.perf_counter() - t, applied.summary())
     write_preset(jobs, args)  # --generate's preset, now that every input is known good
-    files = _write_applied(applied, formats, job, objects, args.force, progress)
+    files = _write_applied(AppliedRun(applied, job, objects, args.force), formats, progress)
     return f"{job.name} applied to {len(objects)} object(s), {files} file(s) in {args.out_dir}"
 
 

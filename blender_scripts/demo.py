@@ -17,7 +17,6 @@ terminal.
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import re
 import subprocess
 import sys
@@ -67,23 +66,20 @@ def report(out_dir: Path) -> Path:
 
 
 def picture_flags() -> list[str]:
-    """The picture flags whose libraries are installed (bake_preset.EXTRA_OUTPUTS says which need what)."""
+    """The picture flags (bake_preset's outputs with a flag) this run can make; a note for each it cannot."""
     flags = []
-    for output, modules in bp.EXTRA_OUTPUTS.items():
-        missing = [m for m in modules if importlib.util.find_spec(m) is None]
+    for output in (o for o in bp.OUTPUTS.values() if o.flag):
+        missing = output.needs()
         if missing:
-            print(
-                f"demo: skipping --{output}: {', '.join(missing)} not installed (pip install '.[plots]')",
-                file=sys.stderr,
-            )
+            print(f"demo: skipping {output.flag}: {missing}", file=sys.stderr)
         else:
-            flags.append(f"--{output}")
+            flags.append(output.flag)
     return flags
 
 
 def usd_formats() -> list[str]:
-    """``["usd"]`` when this Blender can write USD (bake_preset.FORMAT_NEEDS says what it needs), else [] and a note."""
-    problem = bp.FORMAT_NEEDS["usd"]()
+    """``["usd"]`` when this Blender can write USD (its output record says what it needs), else [] and a note."""
+    problem = bp.OUTPUTS["usd"].needs()
     if problem:
         print(f"demo: skipping usd: {problem}", file=sys.stderr)
         return []
