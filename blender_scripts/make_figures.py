@@ -22,7 +22,7 @@ import bootstrap  # noqa: I001  (first: `import canned_animations` finds addon/,
 import numpy as np
 
 from canned_animations.core import animation as core_animation
-from canned_animations.core import easing, examples, rotations
+from canned_animations.core import easing, library, rotations
 from canned_animations.viz import hex_colour, plots
 
 REPO = Path(__file__).resolve().parents[1]
@@ -42,7 +42,7 @@ def figure(name: str):
 
 
 def _preset(name: str) -> core_animation.Animation:
-    return core_animation.from_dict(examples.EXAMPLES[name](), source=name)
+    return core_animation.from_dict(library.shipped_preset(name), source=name)
 
 
 def _preset_dict(name: str, keys: list[dict], **top) -> core_animation.Animation:

@@ -1,10 +1,10 @@
-"""Regenerate the shipped presets (``presets/NAME.json``) from their generators in ``core.examples``.
+"""Regenerate the shipped presets (``presets/NAME.json``) from the library's table of them (``core.library.SHIPPED``).
 
     python blender_scripts/make_presets.py            # write every preset whose file differs (atomically)
     python blender_scripts/make_presets.py --check    # write nothing; exit 1 if a shipped file differs or is missing
 
-Each file is exactly ``core.examples.preset_text(EXAMPLES[name]())``; it is validated by the loader before it is
-written. Needs only numpy (no Blender).
+Each file is exactly ``library.preset_text(library.shipped_preset(NAME))``: a generator at its defaults or a fixed
+preset; it is validated by the loader before it is written. Needs only numpy (no Blender).
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # the blender binary p
 import bootstrap  # noqa: I001  (first: `import canned_animations` finds addon/, also under the blender binary)
 
 
-from canned_animations.core import animation, examples
+from canned_animations.core import animation, library
 from canned_animations.core.fileio import write_text_atomic
 
 PRESETS_DIR = Path(__file__).resolve().parent.parent / "presets"
@@ -26,12 +26,12 @@ PRESETS_DIR = Path(__file__).resolve().parent.parent / "presets"
 def expected_texts() -> dict[str, str]:
     """``{file name: text}`` of every shipped preset, each validated by the loader (a bad generator fails here)."""
     texts = {}
-    for name, generator in examples.EXAMPLES.items():
-        data = generator()
-        animation.from_dict(data, source=f"examples.{name}()")
+    for name in library.SHIPPED:
+        data = library.shipped_preset(name)
+        animation.from_dict(data, source=f"library.shipped_preset({name!r})")
         if data["name"] != name:
-            raise ValueError(f"examples.EXAMPLES[{name!r}] makes a preset named {data['name']!r}")
-        texts[f"{name}.json"] = examples.preset_text(data)
+            raise ValueError(f"library.SHIPPED[{name!r}] makes a preset named {data['name']!r}")
+        texts[f"{name}.json"] = library.preset_text(data)
     return texts
 
 
@@ -56,7 +56,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{len(stale)} preset(s) out of date; run python blender_scripts/make_presets.py", file=sys.stderr)
         return 1
     if not stale:
-        print(f"all {len(examples.EXAMPLES)} presets up to date in {args.dir}")
+        print(f"all {len(library.SHIPPED)} presets up to date in {args.dir}")
     return 0
 
 

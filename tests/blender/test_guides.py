@@ -15,7 +15,7 @@ from fixtures import readers  # noqa: E402
 
 from canned_animations.blender import bake, export, guides  # noqa: E402
 from canned_animations.core import animation as core_animation  # noqa: E402
-from canned_animations.core import examples, motion  # noqa: E402
+from canned_animations.core import library, motion  # noqa: E402
 from canned_animations.viz import COLOURS  # noqa: E402
 
 pytestmark = pytest.mark.blender
@@ -30,7 +30,7 @@ PRESET = "figure_eight"
 
 
 def _animation(name: str = PRESET):
-    return core_animation.from_dict(examples.EXAMPLES[name](), source=name)
+    return core_animation.from_dict(library.shipped_preset(name), source=name)
 
 
 def _data_counts() -> dict[str, int]:
@@ -89,7 +89,7 @@ def _radius(obj) -> float:
 
 
 def _dense(scene, name="crawling_bug", **changes):
-    data = examples.EXAMPLES[name]()
+    data = library.shipped_preset(name)
     data.update(changes)
     animation = core_animation.from_dict(data, source=name)
     return animation, guides.show_guides(scene, animation, handles=True)
@@ -372,7 +372,7 @@ def _splines(obj) -> list[np.ndarray]:
 
 
 def _v2(**changes):
-    data = examples.EXAMPLES["key_tour"]()
+    data = library.shipped_preset("key_tour")
     data.update(changes)
     return core_animation.from_dict(data, source="key_tour")
 
@@ -462,7 +462,7 @@ def test_a_smooth_preset_has_no_marks(baked):
 
 
 def test_a_loops_seam_is_a_corner_of_a_linear_path(scene):
-    data = examples.EXAMPLES[PRESET]()
+    data = library.shipped_preset(PRESET)
     data["position"]["interpolating"] = "linear"
     data["position"]["options"] = {}
     animation = core_animation.from_dict(data, source=PRESET)

@@ -14,7 +14,7 @@ import mathutils  # noqa: E402
 from fixtures.panel import load  # noqa: E402
 
 from canned_animations.blender import bake, compat, guides, rebake  # noqa: E402
-from canned_animations.core import examples  # noqa: E402
+from canned_animations.core import library  # noqa: E402
 from canned_animations.core import motion as core_motion  # noqa: E402
 from canned_animations.ui import live, live_queue, properties  # noqa: E402
 
@@ -29,7 +29,7 @@ EULER_TOL = 1e-5
 @pytest.fixture
 def baked(canim):
     """The figure eight (a cycle) in the panel, an avatar baked by the Bake button (sampled keys), Live off."""
-    load(canim, examples.EXAMPLES["figure_eight"]())
+    load(canim, library.shipped_preset("figure_eight"))
     assert bpy.ops.canim.avatar_create() == {"FINISHED"}
     assert bpy.ops.canim.bake() == {"FINISHED"}
     return canim
@@ -290,7 +290,7 @@ def test_undo_and_redo_re_bake_from_the_keys_that_came_back(baked):
 
 
 def test_without_an_avatar_live_redraws_the_guides(canim):
-    load(canim, examples.EXAMPLES["figure_eight"]())
+    load(canim, library.shipped_preset("figure_eight"))
     canim.show_guides = True
     canim.live = True
     result = live.refresh(bpy.context.scene)

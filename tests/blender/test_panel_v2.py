@@ -19,7 +19,7 @@ from test_addon import V2  # noqa: E402
 from canned_animations.blender import guides  # noqa: E402
 from canned_animations.core import animation as core_animation  # noqa: E402
 from canned_animations.core import easing as core_easing  # noqa: E402
-from canned_animations.core import examples  # noqa: E402
+from canned_animations.core import library  # noqa: E402
 from canned_animations.core import motion as core_motion  # noqa: E402
 from canned_animations.ui import panel, properties  # noqa: E402
 
@@ -189,7 +189,7 @@ def test_a_v2_preset_loads_and_saves_through_the_operators(canim, user_presets, 
 
 
 def test_the_key_tour_round_trips(canim):
-    data = examples.EXAMPLES["key_tour"]()
+    data = library.shipped_preset("key_tour")
     want = core_animation.to_dict(core_animation.from_dict(copy.deepcopy(data)))
     load(canim, data)
     assert_json_close(saved(canim), want)
@@ -469,7 +469,7 @@ def draw_item(canim, index):
 @pytest.mark.parametrize("key_mode", ["sampled", "exact"])
 @pytest.mark.parametrize("name", ["v2", "monotone_loop", "key_tour"])
 def test_the_panels_bake_plays_the_cores_samples(canim, key_mode, name):
-    data = examples.EXAMPLES["key_tour"]() if name == "key_tour" else PRESETS[name]
+    data = library.shipped_preset("key_tour") if name == "key_tour" else PRESETS[name]
     direct = core_motion.compile(core_animation.from_dict(copy.deepcopy(data)))
     load(canim, data)
     canim.key_mode = key_mode

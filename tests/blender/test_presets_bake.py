@@ -10,11 +10,7 @@ bpy = pytest.importorskip("bpy")
 
 from canned_animations.blender import bake  # noqa: E402
 from canned_animations.core import animation as anim  # noqa: E402
-from canned_animations.core import (  # noqa: E402
-    examples,
-    motion,  # noqa: E402
-    rotations,
-)
+from canned_animations.core import library, motion, rotations  # noqa: E402
 
 pytestmark = pytest.mark.blender
 
@@ -42,7 +38,7 @@ def fresh_scene():
 
 
 @pytest.mark.parametrize("key_mode", bake.KEY_MODES)
-@pytest.mark.parametrize("name", sorted(examples.EXAMPLES))
+@pytest.mark.parametrize("name", sorted(library.SHIPPED))
 def test_preset_bakes_and_blender_plays_the_core_samples(fresh_scene, name, key_mode):
     """Both key modes: one LINEAR key per frame, or (where the location is a cubic chain without easing) the chain's
     exact Bezier keys; either way Blender's F-curves must give the core's samples."""

@@ -13,7 +13,7 @@ Image = pytest.importorskip("PIL.Image", reason="needs pillow (the 'plots' extra
 
 from canned_animations.blender import bake, guides, preview  # noqa: E402
 from canned_animations.core import animation as core_animation  # noqa: E402
-from canned_animations.core import examples  # noqa: E402
+from canned_animations.core import library  # noqa: E402
 
 pytestmark = pytest.mark.blender
 
@@ -29,13 +29,13 @@ GIF = (120, 72)
 
 
 def _bake(scene, name, **kwargs):
-    animation = core_animation.from_dict(examples.EXAMPLES[name](), source=name)
+    animation = core_animation.from_dict(library.shipped_preset(name), source=name)
     return bake.bake_animation(animation, scene=scene, **kwargs)
 
 
 @pytest.fixture
 def baked(scene):
-    animation = core_animation.from_dict(examples.EXAMPLES["tumbling_cube"](), source="tumbling_cube")
+    animation = core_animation.from_dict(library.shipped_preset("tumbling_cube"), source="tumbling_cube")
     result = bake.bake_animation(animation, scene=scene)
     guides.show_guides(scene, animation)
     scene.frame_set(5)
@@ -129,7 +129,7 @@ def test_bake_preset_flags_write_plots_and_previews_with_the_usual_rules(tmp_pat
 
     script = Path(__file__).resolve().parents[2] / "blender_scripts" / "bake_preset.py"
     preset = tmp_path / "pendulum.json"
-    preset.write_text(examples.preset_text(examples.EXAMPLES["pendulum"]()), encoding="utf-8")
+    preset.write_text(library.preset_text(library.shipped_preset("pendulum")), encoding="utf-8")
     out = tmp_path / "out"
 
     def run(*extra):

@@ -20,7 +20,7 @@ blf = pytest.importorskip("blf")
 
 from fixtures.panel import load  # noqa: E402
 
-from canned_animations.core import examples  # noqa: E402
+from canned_animations.core import library  # noqa: E402
 from canned_animations.ui import panel, properties  # noqa: E402
 
 pytestmark = pytest.mark.blender
@@ -196,8 +196,8 @@ PANELS = [cls for cls in panel.CLASSES if issubclass(cls, bpy.types.Panel)]
 def _preset_states(canim):
     """The panel empty, then each shipped example with each key active (every few keys of the long ones)."""
     yield "empty"
-    for name in examples.EXAMPLES:
-        load(canim, examples.EXAMPLES[name]())
+    for name in library.SHIPPED:
+        load(canim, library.shipped_preset(name))
         for index in range(0, len(canim.keys), max(1, len(canim.keys) // 12)):
             canim.key_index = index
             yield f"{name} key {index + 1}"
@@ -206,7 +206,7 @@ def _preset_states(canim):
 def _warning_states(canim):
     """Every warning at once: a bad name, another scene rate, two keys at one time, a broken velocity with no side
     ticked, constant speed with easing, follow_path with ping-pong, long reports; each key active in turn."""
-    load(canim, copy.deepcopy(examples.EXAMPLES["key_tour"]()))
+    load(canim, copy.deepcopy(library.shipped_preset("key_tour")))
     canim.name = "Not A Valid Name!"
     bpy.context.scene.render.fps = 25
     canim.keys[2].time = canim.keys[1].time
@@ -282,7 +282,7 @@ def test_each_sub_panel_fits_the_sidebars_height(canim):
 
 def test_the_height_check_can_fail(canim):
     """The key's two sections open at once are taller than the sidebar (so each has its own)."""
-    load(canim, examples.EXAMPLES["bouncing_ball"]())
+    load(canim, library.shipped_preset("bouncing_ball"))
     canim.key_index = 1
     Node.opened = {"canim_key_pose", "canim_key_curve"}
     try:

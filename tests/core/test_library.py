@@ -143,8 +143,17 @@ def test_a_param_refuses_a_default_out_of_its_own_range():
 @pytest.mark.parametrize(("generator", "file"), SHIPPED.items())
 def test_the_shipped_presets_are_the_defaults(generator, file):
     shipped = json.loads((PRESETS / f"{file}.json").read_text(encoding="utf-8"))
+    assert library.SHIPPED[file] is library.get(generator)  # the table make_presets writes the files from
     assert library.get(generator).preset(name=file) == shipped
+    assert library.shipped_preset(file) == shipped
     assert library.get(generator).preset()["name"] == generator
+
+
+def test_the_other_shipped_presets_are_fixed_and_an_unknown_one_is_refused():
+    made = {file for file, source in library.SHIPPED.items() if isinstance(source, library.Generator)}
+    assert made == set(SHIPPED.values())  # the rest are fixed presets (core.library.fixed)
+    with pytest.raises(ValueError, match=r"unknown shipped preset 'pong' \(valid: bouncing_ball, .*platform\)"):
+        library.shipped_preset("pong")
 
 
 # --------------------------------------------------------------------------------------------------------------------

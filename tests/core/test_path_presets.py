@@ -16,7 +16,8 @@ import numpy as np
 import pytest
 
 from canned_animations.core import animation as anim
-from canned_animations.core import examples, motion, path_frames, rotations
+from canned_animations.core import library, motion, path_frames, rotations
+from canned_animations.core.library import ballistic, fixed
 
 RATES = (1, 10)  # every frame, and 10× the frame rate
 FOLLOWING = ("crawling_bug", "crawling_bug_offset", "figure_eight", "loop_the_loop")
@@ -110,7 +111,7 @@ def test_the_forward_axis_is_the_direction_of_travel(name, variant, rate):
 
 
 def test_every_follow_path_preset_is_measured_here():
-    following = {n for n in examples.EXAMPLES if load(n).rotation_mode == "follow_path"}
+    following = {n for n in library.SHIPPED if load(n).rotation_mode == "follow_path"}
     assert following == set(FOLLOWING)
 
 
@@ -135,7 +136,7 @@ def test_bug_keys_hold_only_the_sway_a_roll_about_its_forward_axis():
     assert frame.forward_axis == "X" and frame.frame == "up" and frame.offset_interpolation == "squad"
     eulers = np.array([k.euler for k in animation.keys])
     assert np.all(eulers[:, 1:] == 0)  # no yaw or pitch in the keys: the path gives the heading
-    sway = examples.crawling_bug.__kwdefaults__["sway"]
+    sway = library.get("crawl").param("sway").default
     assert np.abs(eulers[:, 0]).max() == pytest.approx(sway, abs=1e-6)
 
 
@@ -166,8 +167,7 @@ def test_the_offset_bug_chains_its_strides_continuously():
 
 def test_the_offset_bug_crawls_half_a_circle():
     """6 strides of 30° on a 1.2 m circle centred on the origin: from (0, -1.2) facing +x to (0, 1.2) facing -x."""
-    data = examples.crawling_bug_offset
-    radius, turn, repeat = (data.__kwdefaults__[k] for k in ("radius", "turn", "repeat"))
+    radius, turn, repeat = (fixed.CRAWLING_BUG_OFFSET[k] for k in ("radius", "turn", "repeat"))
     animation = load("crawling_bug_offset")
     samples = motion.compile(animation).sample_frames()["interpolating"]
     total = math.radians(turn * repeat)
@@ -180,12 +180,13 @@ def test_the_offset_bug_crawls_half_a_circle():
 
 
 def test_the_offset_bug_needs_whole_frame_strides_and_gait_keys():
-    with pytest.raises(ValueError, match="multiple of 8"):
-        examples.crawling_bug_offset(keys_per_stride=12)
-    with pytest.raises(ValueError, match="whole number of frames"):
-        examples.crawling_bug_offset(stride_time=1.01)
-    with pytest.raises(ValueError, match="turn"):
-        examples.crawling_bug_offset(turn=0.0)
+    for change, message in (
+        ({"keys_per_stride": 12}, "multiple of 8"),
+        ({"stride_time": 1.01}, "whole number of frames"),
+        ({"turn": 0.0}, "turn"),
+    ):
+        with pytest.raises(ValueError, match=message):
+            fixed.offset_crawl(**{**fixed.CRAWLING_BUG_OFFSET, **change})
 
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -219,7 +220,8 @@ def bank_formula(compiled, t: np.ndarray, variant: str, *, capped: bool = True) 
 @pytest.mark.parametrize("variant", anim.VARIANTS)
 def test_figure_eight_banks_as_the_formula_says(variant, rate):
     animation = load("figure_eight")
-    assert animation.path_frame.bank == 1.0 and animation.path_frame.max_bank == examples.FIGURE_EIGHT_MAX_BANK
+    max_bank = library.get("figure_eight").param("max_bank").default
+    assert animation.path_frame.bank == 1.0 and animation.path_frame.max_bank == max_bank
     compiled = motion.compile(animation)
     t = clip_times(animation, rate)
     measured = bank_measured(compiled, t, variant)
@@ -238,7 +240,7 @@ def test_figure_eight_bank_is_continuous_because_its_curvature_is():
     for variant in anim.VARIANTS:
         jump = bank_measured(compiled, inner + JUST, variant) - bank_measured(compiled, inner - JUST, variant)
         assert np.degrees(np.abs(jump)).max() <= BANK_CONTINUITY_DEG, variant
-    data = examples.figure_eight()
+    data = library.shipped_preset("figure_eight")
     data["position"] = {**data["position"], "interpolating": "kochanek_bartels", "options": {"tension": 0.3}}
     c1 = motion.compile(anim.from_dict(data))  # the previous release's family: C1, its curvature jumps at keys
     jump = bank_measured(c1, inner + JUST, "interpolating") - bank_measured(c1, inner - JUST, "interpolating")
@@ -278,7 +280,7 @@ def test_loop_the_loop_never_flips(variant, rate):
 
 
 def test_the_up_frame_would_flip_at_the_top():
-    data = examples.loop_the_loop()
+    data = library.shipped_preset("loop_the_loop")
     data["rotation"]["frame"] = "up"
     compiled = motion.compile(anim.from_dict(data))
     t = clip_times(compiled.animation, 10)
@@ -321,7 +323,7 @@ def test_the_track_does_not_meet_itself_and_the_time_law_is_energy():
     width = animation.avatar_size * animation.keys[0].scale[1]
     assert distance[apart].min() >= width  # the exit passes the entry beside it, not through it
     speed = np.linalg.norm(compiled.curves["interpolating"].velocity(t), axis=1)
-    law = np.sqrt(speed[0] ** 2 - 2 * examples.G * (x[:, 2] - x[0, 2]))
+    law = np.sqrt(speed[0] ** 2 - 2 * ballistic.G * (x[:, 2] - x[0, 2]))
     assert np.abs(speed / law - 1).max() <= ENERGY_RTOL
 
 
@@ -366,22 +368,21 @@ def test_ping_pong_platform_waits_at_its_stops():
 
 
 def test_follow_path_is_refused_with_ping_pong():
-    data = examples.ping_pong_platform()
+    data = library.shipped_preset("ping_pong_platform")
     data["rotation"] = {"interpolation": "follow_path", "euler_order": "XYZ"}
     with pytest.raises(anim.PresetError, match="ping_pong"):
         anim.from_dict(data)
 
 
 @pytest.mark.parametrize(
-    ("generator", "options", "message"),
+    ("build", "numbers", "change", "message"),
     [
-        (examples.loop_the_loop, {"shift": 0.2}, "clear the cart"),
-        (examples.loop_the_loop, {"top_speed_margin": 0.9}, "fall off"),
-        (examples.loop_the_loop, {"transition": 0.5}, "transition"),
-        (examples.ping_pong_platform, {"wait": 0.03}, "whole number of frames"),
-        (examples.ping_pong_platform, {"repeat": 0}, "repeat"),
+        (fixed.ride_the_loop, fixed.LOOP_THE_LOOP, {"shift": 0.2}, "clear the cart"),
+        (fixed.ride_the_loop, fixed.LOOP_THE_LOOP, {"top_speed_margin": 0.9}, "fall off"),
+        (fixed.ride_the_loop, fixed.LOOP_THE_LOOP, {"transition": 0.5}, "transition"),
+        (fixed.shuttle, fixed.PING_PONG_PLATFORM, {"wait": 0.03}, "whole number of frames"),
     ],
 )
-def test_path_generators_refuse_bad_options(generator, options, message):
+def test_the_showcases_refuse_numbers_that_break_their_promise(build, numbers, change, message):
     with pytest.raises(ValueError, match=message):
-        generator(**options)
+        build(**{**numbers, **change})

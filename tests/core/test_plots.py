@@ -13,11 +13,7 @@ pytest.importorskip("matplotlib", reason="needs matplotlib (the 'plots' extra)")
 Image = pytest.importorskip("PIL.Image", reason="needs pillow (the 'plots' extra)")
 
 from canned_animations.core import animation as core_animation  # noqa: E402
-from canned_animations.core import (  # noqa: E402
-    examples,
-    motion,  # noqa: E402
-    splines,
-)
+from canned_animations.core import library, motion, splines  # noqa: E402
 from canned_animations.viz import plots  # noqa: E402
 
 #: A blank (one-colour) sheet has no variance; axes, lines and text give far more (0–1 grey values).
@@ -32,7 +28,7 @@ DPI = 40
 
 
 def _animation(name: str):
-    return core_animation.from_dict(examples.EXAMPLES[name](), source=name)
+    return core_animation.from_dict(library.shipped_preset(name), source=name)
 
 
 def _grey(path) -> np.ndarray:
@@ -48,9 +44,9 @@ def test_sheet_is_drawn_without_bpy(tmp_path):
         import sys
         sys.modules["bpy"] = None  # any import of bpy now raises ImportError
         sys.modules["mathutils"] = None
-        from canned_animations.core import animation, examples
+        from canned_animations.core import animation, library
         from canned_animations.viz import plots
-        anim = animation.from_dict(examples.EXAMPLES["gimbal_lock"]())
+        anim = animation.from_dict(library.shipped_preset("gimbal_lock"))
         plots.plot_sheet(anim, {str(target)!r}, dpi={DPI})
         """
     )
@@ -63,7 +59,7 @@ def test_sheet_is_drawn_without_bpy(tmp_path):
     assert np.mean(grey < 0.9) > MIN_INK
 
 
-@pytest.mark.parametrize("name", sorted(examples.EXAMPLES))
+@pytest.mark.parametrize("name", sorted(library.SHIPPED))
 def test_every_shipped_example_has_a_sheet(name, tmp_path):
     path = plots.plot_sheet(_animation(name), tmp_path / f"{name}.plots.png", dpi=DPI)
     assert _grey(path).std() > MIN_PIXEL_STD
@@ -177,7 +173,7 @@ def test_the_sheet_of_a_flat_path_keeps_its_size(tmp_path):
 # --------------------------------------------------------------------------------------------------------------------
 # follow_path: the avatar's axes along the path, and the path's turning rate
 
-FOLLOW_PATH = sorted(n for n in examples.EXAMPLES if _animation(n).rotation_mode == "follow_path")
+FOLLOW_PATH = sorted(n for n in library.SHIPPED if _animation(n).rotation_mode == "follow_path")
 FRAME_GIDS = {f"frame-{name}" for name, _ in plots.FRAME_AXES}
 FORWARD_TOL_DEG = 0.01  # a drawn forward axis is along the path's velocity (follow_path: by construction)
 TURNING_RTOL = 0.01  # the turning rate from the samples' differences against |v × a| / |v|² of the curve

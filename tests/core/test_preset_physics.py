@@ -5,7 +5,6 @@ the exact large-amplitude solution (scipy's Jacobi elliptic functions as the ind
 from __future__ import annotations
 
 import dataclasses
-import inspect
 import math
 from pathlib import Path
 
@@ -14,11 +13,12 @@ import pytest
 from scipy.special import ellipj, ellipk
 
 from canned_animations.core import animation as anim
-from canned_animations.core import examples, motion, rotations
+from canned_animations.core import library, motion, rotations
+from canned_animations.core.library import ballistic, swing
 from canned_animations.formats import samples_csv
 
 PRESETS = Path(__file__).resolve().parents[2] / "presets"
-G = examples.G
+G = ballistic.G
 
 BALLISTIC_RTOL = 0.01  # in flight the acceleration is (0, 0, -g) to this fraction of g at every frame (measured 5e-5)
 IN_FLIGHT_SHARE = 0.75  # ... and most frames are in flight (59 of the 73 second differences)
@@ -48,9 +48,9 @@ def load(name: str) -> anim.Animation:
     return anim.load(PRESETS / f"{name}.json")
 
 
-def inspect_default(option: str):
-    """The bouncing ball generator's default for ``option`` (the shipped file is made with the defaults)."""
-    return inspect.signature(examples.bouncing_ball).parameters[option].default
+def bounce_default(option: str):
+    """The bounce generator's default for ``option`` (the shipped bouncing ball is made with the defaults)."""
+    return library.get("bounce").param(option).default
 
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -118,7 +118,7 @@ def test_ball_flights_are_free_fall_at_every_frame(ball_csv):
 
 def test_ball_is_dropped_from_rest(ball_csv):
     animation = load("bouncing_ball")
-    drift = inspect_default("drift")
+    drift = bounce_default("speed")
     curve = motion.compile(animation).curves["interpolating"]
     assert np.abs(curve.velocity(animation.times[:1])[0] - [drift, 0.0, 0.0]).max() <= FREE_FALL_TOL  # at rest
     t1 = ball_csv.time[1]
@@ -138,8 +138,8 @@ def test_ball_apex_heights_decay_by_e_squared(ball_csv):
         assert a == pytest.approx(-G / 2, rel=BALLISTIC_RTOL)
         apexes.append(c - b * b / (4 * a) - radius)
     apexes = np.array(apexes)
-    e = inspect_default("restitution")
-    assert apexes[0] == pytest.approx(inspect_default("height"), abs=KEY_TOL)
+    e = bounce_default("restitution")
+    assert apexes[0] == pytest.approx(bounce_default("height"), abs=KEY_TOL)
     assert np.abs(apexes[1:] / apexes[:-1] - e**2).max() <= APEX_RATIO_TOL
 
 
@@ -161,7 +161,7 @@ def test_ball_velocity_turns_at_the_squash():
     """Touch-down arrives at the impact speed and the linear compression keeps it; at the squash key the velocity
     turns to e times it, which the rebound keeps up to lift-off, where the next parabola starts with it."""
     animation = load("bouncing_ball")
-    e, drift = inspect_default("restitution"), inspect_default("drift")
+    e, drift = bounce_default("restitution"), bounce_default("speed")
     chain = motion.compile(animation).curves["interpolating"]
     cp, h = chain.control_points, np.diff(chain.times)
     arrive = np.concatenate([[[np.nan] * 3], 3 * (cp[:, 3] - cp[:, 2]) / h[:, None]])  # per key
@@ -201,37 +201,37 @@ def test_ball_keeps_its_volume():
 @pytest.mark.parametrize("m", [0.0, 0.09, 0.5, 0.9, 0.999])
 def test_jacobi_functions_match_scipy(m):
     u = np.linspace(-12.0, 12.0, 2001)
-    ours = examples.jacobi_sn_cn_dn(u, m)
+    ours = swing.jacobi_sn_cn_dn(u, m)
     theirs = ellipj(u, m)[:3]
     for name, a, b in zip(("sn", "cn", "dn"), ours, theirs, strict=True):
         assert np.abs(a - b).max() <= ELLIPTIC_TOL, name
     with pytest.raises(ValueError, match="m must be"):
-        examples.jacobi_sn_cn_dn(u, 1.0)
+        swing.jacobi_sn_cn_dn(u, 1.0)
 
 
 def test_pendulum_motion_is_the_exact_solution():
     length, amplitude = 1.4816, 35.0
     theta0 = math.radians(amplitude)
-    period = examples.pendulum_period(length, amplitude)
+    period = swing.pendulum_period(length, amplitude)
     k = math.sin(theta0 / 2)
     assert period == pytest.approx(4 * math.sqrt(length / G) * ellipk(k * k), rel=1e-14)
-    theta, rate = examples.pendulum_motion(np.array([0.0, period / 4, period / 2, period]), length, amplitude)
+    theta, rate = swing.pendulum_motion(np.array([0.0, period / 4, period / 2, period]), length, amplitude)
     assert np.allclose(theta, [theta0, 0.0, -theta0, theta0], atol=1e-12)
     assert np.allclose(rate[[0, 2, 3]], 0.0, atol=1e-12) and rate[1] < 0  # released from rest, swinging down
     t = np.linspace(0.0, period, 1001)
-    theta, rate = examples.pendulum_motion(t, length, amplitude)
+    theta, rate = swing.pendulum_motion(t, length, amplitude)
     energy = rate**2 / 2 - G / length * np.cos(theta)
     assert np.ptp(energy) <= ENERGY_TOL * abs(energy).max()
     step = 1e-4
-    behind, _ = examples.pendulum_motion(t - step, length, amplitude)
-    ahead, _ = examples.pendulum_motion(t + step, length, amplitude)
+    behind, _ = swing.pendulum_motion(t - step, length, amplitude)
+    ahead, _ = swing.pendulum_motion(t + step, length, amplitude)
     assert np.allclose((ahead - behind) / (2 * step), rate, rtol=0, atol=ODE_RTOL * np.abs(rate).max())
     accel = (ahead - 2 * theta + behind) / step**2
     assert np.allclose(accel, -G / length * np.sin(theta), rtol=0, atol=ODE_RTOL * G / length)
 
 
 def exact_pendulum(t, length, amplitude_deg):
-    """The sphere's position and velocity from scipy (independent of examples.py)."""
+    """The sphere's position and velocity from scipy (independent of core.library.swing)."""
     k = math.sin(math.radians(amplitude_deg) / 2)
     omega = math.sqrt(G / length)
     sn, cn, _, _ = ellipj(ellipk(k * k) - omega * np.asarray(t), k * k)
@@ -248,9 +248,7 @@ def rod_length(animation) -> float:
 
 def test_pendulum_keys_carry_the_exact_motion():
     animation = load("pendulum")
-    assert (
-        len(animation.keys) == examples.pendulum.__kwdefaults__["keys_per_period"] + 1
-    )  # the keys per period and the seam
+    assert len(animation.keys) == swing.KEYS_PER_PERIOD + 1  # the keys per period and the seam
     length = rod_length(animation)
     position, velocity, theta = exact_pendulum(animation.times, length, 35.0)
     assert np.abs(np.array([k.location for k in animation.keys]) - position).max() <= 2 * KEY_TOL
@@ -281,11 +279,16 @@ def test_pendulum_keeps_to_its_circle_and_its_rod(rate):
     assert off <= CIRCLE_TOL and apart <= EXACT_TOL and rod <= ROD_TOL_DEG, (off, apart, rod)
 
 
+def pendulum_with(*, keys_per_period: int) -> dict:
+    """The pendulum generator's preset at its defaults with another key count."""
+    return swing.pendulum_preset(**library.get("pendulum").defaults(), keys_per_period=keys_per_period)
+
+
 def test_pendulum_needs_its_key_count_and_squad():
     animation = load("pendulum")
-    sparse = anim.from_dict(examples.pendulum(keys_per_period=SPARSE_KEYS))
+    sparse = anim.from_dict(pendulum_with(keys_per_period=SPARSE_KEYS))
     assert circle_errors(sparse, FINE * sparse.fps)[0] > CIRCLE_TOL
     slerp = dataclasses.replace(animation, rotation_mode="slerp")
     assert circle_errors(slerp, animation.fps)[2] > SLERP_ROD_DEG
     with pytest.raises(ValueError, match="multiple of 4"):
-        examples.pendulum(keys_per_period=10)
+        pendulum_with(keys_per_period=10)

@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import dataclasses
-import inspect
 import json
 import math
 import subprocess
@@ -17,12 +16,15 @@ import pytest
 
 from canned_animations.core import animation as anim
 from canned_animations.core import easing as easings
-from canned_animations.core import examples, motion, rotations
+from canned_animations.core import library, motion, rotations
+from canned_animations.core.library import ballistic, paths, swing
 
 ROOT = Path(__file__).resolve().parents[2]
 PRESETS = ROOT / "presets"
 SCHEMA = json.loads((PRESETS / "schema.json").read_text(encoding="utf-8"))
-NAMES = sorted(examples.EXAMPLES)
+NAMES = sorted(library.SHIPPED)
+BOUNCE, CRAWL = library.get("bounce"), library.get("crawl")
+G = ballistic.G
 
 THROUGH_KEYS_TOL = 1e-9  # an interpolating curve hits its keys (pure math)
 ROUNDING = 0.5e-6  # the files round every number to 6 decimals
@@ -54,10 +56,6 @@ def load(name: str) -> anim.Animation:
     return anim.load(PRESETS / f"{name}.json")
 
 
-def default(generator, option: str):
-    return inspect.signature(generator).parameters[option].default
-
-
 def key_array(animation: anim.Animation, attribute: str) -> np.ndarray:
     return np.array([getattr(k, attribute) for k in animation.keys], dtype=float)
 
@@ -68,14 +66,14 @@ def key_array(animation: anim.Animation, attribute: str) -> np.ndarray:
 
 def test_the_shipped_files_are_exactly_the_generators():
     shipped = {p.stem for p in PRESETS.glob("*.json")} - {"schema"}
-    assert shipped == set(examples.EXAMPLES)
+    assert shipped == set(library.SHIPPED)
 
 
 @pytest.mark.parametrize("name", NAMES)
 def test_shipped_file_is_its_generators_output(name):
     text = (PRESETS / f"{name}.json").read_text(encoding="utf-8")
-    assert text == json.dumps(examples.EXAMPLES[name](), indent=2) + "\n"
-    assert text == examples.preset_text(examples.EXAMPLES[name]())
+    assert text == json.dumps(library.shipped_preset(name), indent=2) + "\n"
+    assert text == library.preset_text(library.shipped_preset(name))
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -104,7 +102,7 @@ def test_make_presets_check_passes_and_notices_a_stale_file(tmp_path):
     ok = subprocess.run([sys.executable, str(script), "--check"], capture_output=True, text=True, check=False)
     assert ok.returncode == 0, ok.stderr
     for name in NAMES:
-        (tmp_path / f"{name}.json").write_text(examples.preset_text(examples.EXAMPLES[name]()), encoding="utf-8")
+        (tmp_path / f"{name}.json").write_text(library.preset_text(library.shipped_preset(name)), encoding="utf-8")
     (tmp_path / "pendulum.json").write_text("{}\n", encoding="utf-8")
     stale = subprocess.run(
         [sys.executable, str(script), "--check", "--dir", str(tmp_path)], capture_output=True, text=True, check=False
@@ -125,7 +123,7 @@ def ball_schedule(*, height, restitution, bounces, radius, squash):
     """The physics, independently: apex, touch-down, squash and lift-off times, apex heights (bottom above the
     ground) and impact speeds. A contact sinks the centre ``radius squash e^k`` at the impact speed ``v_k`` and lifts
     it back at ``e v_k``: both phases take the same time for every bounce."""
-    g, e = examples.G, restitution
+    g, e = G, restitution
     v0 = math.sqrt(2 * g * height)
     compress, rebound = radius * squash / v0, radius * squash / (e * v0)
     apex_t, apex_h, touch_t, impact = [], [], [], []
@@ -158,29 +156,27 @@ def ball_roles(animation, radius):
 
 BALL_VARIANTS = [
     {},
-    {"height": 1.0, "restitution": 0.5, "bounces": 2, "radius": 0.1, "drift": 0.0},
-    {"height": 3.0, "restitution": 0.8, "bounces": 6, "radius": 0.3, "squash": 0.2, "fps": 30},
+    {"height": 1.0, "restitution": 0.5, "bounces": 2, "size": 0.2, "speed": 0.0},
+    {"height": 3.0, "restitution": 0.8, "bounces": 6, "size": 0.6, "squash": 0.2},
 ]
 
 
 @pytest.mark.parametrize("options", BALL_VARIANTS, ids=["shipped", "low", "lively"])
 def test_ball_times_and_heights_come_from_the_physics(options):
-    gen = examples.bouncing_ball
-    names = ("height", "restitution", "bounces", "radius", "squash", "drift")
-    p = {k: options.get(k, default(gen, k)) for k in names}
-    data = gen(**options)
+    p = BOUNCE.defaults() | options
+    data = BOUNCE.preset(options, name="bouncing_ball")
     assert data["version"] == 2  # per-key velocities, linear contacts, scale velocities
     if not options:
         assert data == json.loads((PRESETS / "bouncing_ball.json").read_text(encoding="utf-8"))
     animation = anim.from_dict(data)
-    radius, e = p["radius"], p["restitution"]
+    radius, e = p["size"] / 2, p["restitution"]
     assert animation.avatar_shape == "sphere" and animation.avatar_size == pytest.approx(2 * radius)
     touch, squash, lift, apex = ball_roles(animation, radius)
     assert len(touch) == len(lift) == len(squash) == len(apex) == p["bounces"] + 1
     assert lift[-1] == len(animation.keys) - 1  # after the last contact the ball rests on the ground
     times = animation.times
     apex_t, apex_h, touch_t, squash_t, lift_t, impact = ball_schedule(
-        **{k: p[k] for k in ("height", "restitution", "bounces", "radius", "squash")}
+        height=p["height"], restitution=e, bounces=p["bounces"], radius=radius, squash=p["squash"]
     )
     loc = key_array(animation, "location")
     # contacts on the ground; the apex heights decay by e^2 and the times are the fall's and the contact's
@@ -190,12 +186,12 @@ def test_ball_times_and_heights_come_from_the_physics(options):
     assert np.all(np.abs(heights[1:] - e**2 * heights[:-1]) <= KEY_TOL)
     for got, want in ((apex, apex_t), (touch, touch_t), (squash, squash_t), (lift, lift_t)):
         assert np.all(np.abs(times[got] - want) <= 2 * KEY_TOL)
-    assert times[touch[0]] == pytest.approx(math.sqrt(2 * p["height"] / examples.G), abs=KEY_TOL)  # the first fall
+    assert times[touch[0]] == pytest.approx(math.sqrt(2 * p["height"] / G), abs=KEY_TOL)  # the first fall
     airtime = times[touch[1:]] - times[lift[:-1]]
-    assert np.all(np.abs(airtime - 2 * np.sqrt(2 * apex_h[1:] / examples.G)) <= 2 * KEY_TOL)
+    assert np.all(np.abs(airtime - 2 * np.sqrt(2 * apex_h[1:] / G)) <= 2 * KEY_TOL)
     # the keys' velocities: ballistic in flight, the impact arriving at touch-down, e times it leaving at lift-off
     keys = animation.keys
-    drift = p["drift"]
+    drift = p["speed"]
     for i, key in enumerate(keys):
         if i in touch:
             assert key.velocity_broken and key.out_velocity is None and key.interpolation == "linear"
@@ -208,7 +204,7 @@ def test_ball_times_and_heights_come_from_the_physics(options):
             assert key.in_velocity is None and (key.out_velocity == pytest.approx(want, abs=KEY_TOL))
         else:  # in flight j (it ends at touch-down j): the velocity of the parabola through apex key j
             j = int(np.searchsorted(touch_t, key.time))
-            vz = -examples.G * (key.time - times[apex[j]])
+            vz = -G * (key.time - times[apex[j]])
             assert not key.velocity_broken and key.in_velocity == pytest.approx((drift, 0.0, vz), abs=KEY_TOL)
     # squash between touch-down and lift-off, bottom on the ground; every scale key keeps the volume
     scale = key_array(animation, "scale")
@@ -229,7 +225,7 @@ def test_ball_times_and_heights_come_from_the_physics(options):
 
 def test_ball_drifts_steadily_through_the_contacts():
     animation = load("bouncing_ball")
-    drift = default(examples.bouncing_ball, "drift")
+    drift = BOUNCE.defaults()["speed"]
     loc = key_array(animation, "location")
     assert np.allclose(loc[:, 0], drift * animation.times, atol=KEY_TOL)  # the drift that makes the path visible
     samples = motion.sample(animation)["interpolating"]
@@ -252,12 +248,19 @@ def test_ball_drifts_steadily_through_the_contacts():
     ],
 )
 def test_ball_refuses_bad_options(options, message):
-    with pytest.raises(ValueError, match=message):
-        examples.bouncing_ball(**options)
+    with pytest.raises(anim.PresetError, match=f"params.{message}: must be in"):
+        BOUNCE.preset(options)
 
 
 # --------------------------------------------------------------------------------------------------------------------
 # crawling bug
+
+
+def crawl(**options) -> anim.Animation:
+    """The crawl generator's bug at its defaults with ``options`` of :func:`paths.crawl_preset` (eight keys per
+    stride, heading follow_path, unless given)."""
+    given = {"keys_per_stride": paths.KEYS_PER_STRIDE, "heading": "follow_path", **options}
+    return anim.from_dict(paths.crawl_preset(**CRAWL.defaults(), **given))
 
 
 def heading_errors_deg(animation, variant: str, *, fps=None) -> np.ndarray:
@@ -283,8 +286,8 @@ def test_bug_heading_follows_its_velocity_at_every_frame(variant):
 @pytest.mark.parametrize("variant", anim.VARIANTS)
 def test_bug_with_yaw_keys_follows_its_velocity_within_a_couple_of_degrees(variant):
     """The previous release's construction (yaw keys from the curve's velocity, slerp between them), kept as
-    ``crawling_bug(heading="keys")`` to measure against: within HEADING_TOL_DEG (0.65° measured), not exactly."""
-    animation = anim.from_dict(examples.crawling_bug(heading="keys"))
+    ``crawl_preset(heading="keys")`` to measure against: within HEADING_TOL_DEG (0.65° measured), not exactly."""
+    animation = crawl(heading="keys")
     assert animation.loop and animation.rotation_mode == "slerp"
     errors = [heading_errors_deg(animation, variant, fps=f * animation.fps).max() for f in (1, 10)]
     assert max(errors) <= HEADING_TOL_DEG
@@ -292,21 +295,21 @@ def test_bug_with_yaw_keys_follows_its_velocity_within_a_couple_of_degrees(varia
 
 
 def test_bug_with_yaw_keys_is_exact_at_the_keys_and_needs_its_key_count():
-    animation = anim.from_dict(examples.crawling_bug(heading="keys"))
+    animation = crawl(heading="keys")
     curve = motion.compile(animation).curves["interpolating"]
     v = curve.velocity(animation.times)
     forward = rotations.rotate_vectors(key_array(animation, "rotation"), np.array([1.0, 0.0, 0.0]))
     diff = np.arctan2(forward[:, 1], forward[:, 0]) - np.arctan2(v[:, 1], v[:, 0])
     assert np.abs(np.degrees(np.angle(np.exp(1j * diff)))).max() <= KEY_HEADING_TOL_DEG
-    sparse = anim.from_dict(examples.crawling_bug(keys_per_stride=4, heading="keys"))  # slerp cuts the corners
+    sparse = crawl(keys_per_stride=4, heading="keys")  # slerp cuts the corners
     assert heading_errors_deg(sparse, "interpolating").max() > HEADING_TOL_DEG
-    follows = anim.from_dict(examples.crawling_bug(keys_per_stride=4))  # the path's frame needs no key count
+    follows = crawl(keys_per_stride=4)  # the path's frame needs no key count
     assert heading_errors_deg(follows, "interpolating").max() <= FOLLOW_HEADING_TOL_DEG
 
 
 def test_bug_refuses_an_unknown_heading():
     with pytest.raises(ValueError, match="heading"):
-        examples.crawling_bug(heading="yaw")
+        crawl(heading="yaw")
 
 
 def seam_velocity_jump(curve, start: float, end: float) -> tuple[float, float]:
@@ -339,7 +342,7 @@ def test_loops_repeat_their_first_key_and_are_c1_at_the_seam(name):
 
 
 def test_seam_check_notices_a_kink():
-    data = examples.figure_eight()
+    data = library.shipped_preset("figure_eight")
     data["position"]["interpolating"] = "kochanek_bartels"
     data["position"]["options"] = {"continuity": 0.5}  # TCB continuity != 0 breaks C1 at every key, the seam too
     animation = anim.from_dict(data)
@@ -351,7 +354,7 @@ def test_seam_check_notices_a_kink():
 
 def test_bug_gait_bobs_and_sways():
     animation = load("crawling_bug")
-    bob, sway = default(examples.crawling_bug, "bob"), default(examples.crawling_bug, "sway")
+    bob, sway = CRAWL.defaults()["bob"], CRAWL.defaults()["sway"]
     z = key_array(animation, "location")[:, 2]
     assert np.ptp(z) == pytest.approx(bob, abs=2 * ROUNDING)
     roll = np.degrees(rotations.to_euler(key_array(animation, "rotation"), order="XYZ")[:, 0])
@@ -414,23 +417,23 @@ def test_gimbal_preset_shows_the_flip_slerp_avoids():
 
 def test_pendulum_period_is_the_exact_one():
     length = 1.5
-    small = examples.pendulum_period(length, 1e-4)
-    assert small == pytest.approx(2 * math.pi * math.sqrt(length / examples.G), rel=SMALL_ANGLE_RTOL)
+    small = swing.pendulum_period(length, 1e-4)
+    assert small == pytest.approx(2 * math.pi * math.sqrt(length / G), rel=SMALL_ANGLE_RTOL)
     theta = math.radians(35)
-    series = 2 * math.pi * math.sqrt(length / examples.G) * (1 + theta**2 / 16 + 11 * theta**4 / 3072)
-    assert examples.pendulum_period(length, 35) == pytest.approx(series, rel=SERIES_RTOL)
+    series = 2 * math.pi * math.sqrt(length / G) * (1 + theta**2 / 16 + 11 * theta**4 / 3072)
+    assert swing.pendulum_period(length, 35) == pytest.approx(series, rel=SERIES_RTOL)
     pendulum = load("pendulum")
     locations = key_array(pendulum, "location")
     bottom = locations[np.argmin(locations[:, 2])]
     assert abs(bottom[0]) <= KEY_TOL  # a key at the bottom, straight below the pivot
     rod = 2.0 - bottom[2]  # the pivot is 2 m up
-    assert pendulum.duration == pytest.approx(examples.pendulum_period(rod, 35), abs=PERIOD_TOL_S)
+    assert pendulum.duration == pytest.approx(swing.pendulum_period(rod, 35), abs=PERIOD_TOL_S)
     frames = pendulum.duration * pendulum.fps
     assert frames == pytest.approx(
         round(frames), abs=WHOLE_FRAMES_TOL
     )  # a whole number of frames: the loop repeats seamlessly
     with pytest.raises(ValueError, match="amplitude"):
-        examples.pendulum_period(length, 180)
+        swing.pendulum_period(length, 180)
 
 
 def turning_ratios(animation) -> tuple[float, float]:

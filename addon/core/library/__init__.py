@@ -15,6 +15,9 @@ gives per-key velocities where physics knows them and, where it loops, a seam th
 same velocity. Families (one module each): :mod:`.ballistic` (bounce, jump), :mod:`.impulse` (punch_*, shake_*),
 :mod:`.cycles` (spin, hover, pulse, orbit), :mod:`.swing` (wobble, pendulum), :mod:`.paths` (figure_eight, crawl,
 tumble). ``docs/library.md`` is the gallery; its parameter tables are made from this registry.
+
+The shipped presets (``presets/*.json``) come from here too: :data:`SHIPPED` names, for each file, the generator
+that makes it at its defaults or the fixed preset of :mod:`.fixed` (:func:`shipped_preset`, :func:`preset_text`).
 """
 
 from __future__ import annotations
@@ -24,8 +27,19 @@ from typing import Any
 from .. import animation
 from . import ballistic, cycles, impulse, paths, swing
 from .base import Generator, Param, ParamError
+from .shipped import SHIPPED, preset_text, shipped_preset
 
-__all__ = ["GENERATORS", "Generator", "Param", "ParamError", "expand", "get"]
+__all__ = [
+    "GENERATORS",
+    "SHIPPED",
+    "Generator",
+    "Param",
+    "ParamError",
+    "expand",
+    "get",
+    "preset_text",
+    "shipped_preset",
+]
 
 #: Every generator by name; the order is the gallery's.
 GENERATORS: dict[str, Generator] = {

@@ -1,6 +1,6 @@
-"""What the generator families share: the key and preset writers of :mod:`core.examples` (numbers rounded to its
-6 decimals), the frame rate and key spacing every generator keeps, loop durations, a portable random stream and the
-parameters most generators take."""
+"""What the generator families share: the key, preset and path-frame writers (``core.animation``'s, with every
+number rounded to :data:`DECIMALS` first), the frame rate and key spacing every generator keeps, loop durations, a
+portable random stream and the parameters most generators take."""
 
 from __future__ import annotations
 
@@ -8,33 +8,135 @@ import math
 
 import numpy as np
 
-from .. import limits
-from ..examples import DECIMALS, G, _key, _path_frame, _preset, _r, _volume_rate, _volume_scale, loop_seconds
+from .. import animation, limits
 from .base import Param
 
 __all__ = [
     "DECIMALS",
     "FPS",
-    "G",
     "SPACING",
-    "_key",
-    "_path_frame",
-    "_preset",
-    "_r",
-    "_volume_rate",
-    "_volume_scale",
     "cycle_times",
     "loop_seconds",
+    "make_key",
+    "make_path_frame",
+    "make_preset",
+    "rounded",
+    "rounded_vector",
     "size_param",
+    "turned_away",
     "uniform",
     "unit_vectors",
+    "volume_rate",
+    "volume_scale",
 ]
 
+#: Every number in a generated preset (and so in a shipped file) is rounded to this many decimals: readable, stable.
+DECIMALS = 6
 #: Every generated preset runs at this frame rate (the shipped presets' rate).
 FPS = 24
 #: Consecutive generated keys stay at least this far apart: twice the loader's spacing at FPS (10.4 ms), so rounding
 #: the times to DECIMALS never brings two keys under it.
 SPACING = 2 * max(limits.MIN_KEY_SPACING, limits.MIN_KEY_SPACING_FRAMES / FPS)
+
+#: The per-key fields that are vectors (rounded component by component).
+VECTOR_CONTROLS = (*animation.VELOCITY_FIELDS, "scale_velocity")
+
+
+def rounded(x: float) -> float:
+    """``x`` rounded to :data:`DECIMALS` places as a Python float (no ``-0.0``)."""
+    return float(round(float(x), DECIMALS)) + 0.0
+
+
+def rounded_vector(v) -> list[float]:
+    return [rounded(c) for c in v]
+
+
+def make_key(time, location, *, euler=None, scale=None, easing=None, order="XYZ", **controls) -> dict:
+    """One key as ``core.animation.key_dict`` writes it, its numbers rounded; ``controls`` are the version-2 per-key
+    fields (``interpolation="linear"``, ``velocity=[...]``, ``tension=0.5`` …)."""
+    return animation.key_dict(
+        rounded(time),
+        rounded_vector(location),
+        euler=None if euler is None else rounded_vector(euler),
+        order=order,
+        scale=None if scale is None else rounded_vector(scale),
+        easing=easing,
+        **{name: _rounded_control(name, value) for name, value in controls.items()},
+    )
+
+
+def _rounded_control(name: str, value):
+    if value is None or name not in (*VECTOR_CONTROLS, *animation.TCB):
+        return value  # a word (interpolation, tangent), or a field key_dict refuses by name
+    return rounded_vector(value) if name in VECTOR_CONTROLS else rounded(value)
+
+
+def make_preset(
+    name: str,
+    description: str,
+    keys: list[dict],
+    *,
+    shape: str,
+    size: float,
+    loop: bool | str = False,
+    repeat: int = 1,
+    interpolating: str = "catmull_rom",
+    rotation: str = "slerp",
+    path_frame: dict | None = None,
+) -> dict:
+    """The full preset dict (``core.animation.preset_dict``) at :data:`FPS`, the size rounded; every generated
+    preset writes Euler order XYZ, constant speed off, linear timing and the B-spline as its approximating curve."""
+    return animation.preset_dict(
+        name,
+        keys,
+        description=description,
+        shape=shape,
+        size=rounded(size),
+        fps=FPS,
+        loop=loop,
+        repeat=repeat,
+        interpolating=interpolating,
+        approximating="bspline",
+        options={},
+        constant_speed=False,
+        rotation=rotation,
+        euler_order="XYZ",
+        path_frame=path_frame,
+        easing="linear",
+    )
+
+
+def make_path_frame(*, frame: str = "up", bank: float = 0.0, max_bank: float = 90.0, offset: str = "slerp") -> dict:
+    """The ``follow_path`` options (``core.animation.path_frame_dict``): the body's local x forward, the world up
+    +z, the angles rounded; ``offset`` interpolates the keys' rotations in the path's frame."""
+    return animation.path_frame_dict(
+        "X",
+        up=(0.0, 0.0, 1.0),
+        frame=frame,
+        bank=rounded(bank),
+        max_bank=rounded(max_bank),
+        offset_interpolation=offset,
+    )
+
+
+def volume_scale(sz: float) -> list[float]:
+    """``(1/sqrt(sz), 1/sqrt(sz), sz)``: stretched or squashed along z with the volume kept."""
+    side = 1.0 / math.sqrt(sz)
+    return [side, side, sz]
+
+
+def volume_rate(sz: float, rate: float) -> list[float]:
+    """The scale velocity of :func:`volume_scale` when ``sz`` changes at ``rate`` (1/s): volume kept to first order."""
+    side = -rate / (2 * sz**1.5)
+    return [side, side, rate]
+
+
+def loop_seconds(seconds: float) -> float:
+    """The loop duration nearest ``seconds``: a whole number of frames at :data:`FPS` (a frame-based player repeats
+    a loop after whole frames) that is also exact in :data:`DECIMALS` decimals, so the seam's rounded time stays on
+    its frame (the loader allows 1e-6 frame): a multiple of 3 frames, 1/8 s; at least one such step."""
+    step = FPS // math.gcd(FPS, 10**DECIMALS)
+    return max(1, round(seconds * FPS / step)) * step / FPS
 
 
 def size_param(default: float, shape: str, *, maximum: float = 4.0) -> Param:

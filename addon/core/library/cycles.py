@@ -1,7 +1,7 @@
 """Loops (rotation ``slerp`` / ``squad``, loop ``cycle``): ``spin``, ``hover``, ``pulse`` and ``orbit``.
 
 Each cycle lasts a whole number of frames at 24 fps that is exact in the files' 6 decimals (``period`` is rounded to
-the nearest 1/8 s, see :func:`core.examples.loop_seconds`); the last key is the seam and repeats the first, with
+the nearest 1/8 s, see :func:`._common.loop_seconds`); the last key is the seam and repeats the first, with
 the same velocity, so the loop is C1 across it. Keys carry the exact velocity (and scale velocity) of the motion
 they sample.
 """
@@ -12,17 +12,22 @@ import math
 
 import numpy as np
 
-from ._common import FPS, _key, _path_frame, _preset, _volume_rate, _volume_scale, cycle_times, loop_seconds, size_param
+from ._common import (
+    cycle_times,
+    loop_seconds,
+    make_key,
+    make_path_frame,
+    make_preset,
+    size_param,
+    volume_rate,
+    volume_scale,
+)
 from .base import Generator, Param
 
 KEYS_PER_CYCLE = 8
 #: The orbit's keys per round: Hermite pieces with the exact tangent keep the circle within 6e-5 of the radius
 #: (8 keys: 1e-3).
 ORBIT_KEYS = 16
-
-
-def _period(seconds: float) -> float:
-    return loop_seconds(seconds, FPS)
 
 
 def _period_param(default: float, what: str) -> Param:
@@ -36,10 +41,12 @@ def _spin(*, period, tilt, clockwise, height, size) -> dict:
     """A quarter turn per segment about the body's own z axis, tilted ``tilt`` about y (Euler ``(0, tilt, angle)``
     in order ZYX: ``R = Ry(tilt) Rz(angle)``): slerp between such keys turns at one constant angular velocity,
     ``A ẑ 2π / period``, the seam included."""
-    period = _period(period)
+    period = loop_seconds(period)
     sign = -1.0 if clockwise else 1.0
     times = cycle_times(period, 4)
-    keys = [_key(t, [0.0, 0.0, height], euler=[0.0, tilt, sign * 90.0 * i], order="ZYX") for i, t in enumerate(times)]
+    keys = [
+        make_key(t, [0.0, 0.0, height], euler=[0.0, tilt, sign * 90.0 * i], order="ZYX") for i, t in enumerate(times)
+    ]
     keys[0]["scale"] = [1.0, 1.0, 1.0]
     direction = "clockwise" if clockwise else "counter-clockwise"
     description = (
@@ -47,7 +54,7 @@ def _spin(*, period, tilt, clockwise, height, size) -> dict:
         f"axis, tilted {tilt:g}° about y: a quarter turn per segment, slerp between the keys, so the angular velocity "
         "is one constant vector, across the seam too."
     )
-    return _preset("spin", description, keys, shape="cube", size=size, loop=True)
+    return make_preset("spin", description, keys, shape="cube", size=size, loop=True)
 
 
 SPIN = Generator(
@@ -65,7 +72,7 @@ SPIN = Generator(
 
 
 def _hover(*, amplitude, period, sway, height, size) -> dict:
-    period = _period(period)
+    period = loop_seconds(period)
     times = cycle_times(period, KEYS_PER_CYCLE)
     phase = 2 * math.pi * times / period
     omega = 2 * math.pi / period
@@ -73,7 +80,7 @@ def _hover(*, amplitude, period, sway, height, size) -> dict:
     roll = sway * np.cos(phase)
     z[-1], roll[-1] = z[0], roll[0]  # the seam repeats the first key exactly
     keys = [
-        _key(t, [0.0, 0.0, h], euler=[r, 0.0, 0.0], velocity=[0.0, 0.0, v])
+        make_key(t, [0.0, 0.0, h], euler=[r, 0.0, 0.0], velocity=[0.0, 0.0, v])
         for t, h, v, r in zip(times, z, vz, roll, strict=True)
     ]
     keys[0]["scale"] = [1.0, 1.0, 1.0]
@@ -82,7 +89,7 @@ def _hover(*, amplitude, period, sway, height, size) -> dict:
         f"({KEYS_PER_CYCLE} keys with its exact velocity), and sways {sway:g}° about x a quarter period ahead (squad). "
         "Loops seamlessly, the velocity continuous across the seam."
     )
-    return _preset("hover", description, keys, shape="cube", size=size, loop=True, rotation="squad")
+    return make_preset("hover", description, keys, shape="cube", size=size, loop=True, rotation="squad")
 
 
 HOVER = Generator(
@@ -100,25 +107,25 @@ HOVER = Generator(
 
 
 def _pulse(*, amount, period, keep_volume, height, size) -> dict:
-    period = _period(period)
+    period = loop_seconds(period)
     times = cycle_times(period, KEYS_PER_CYCLE)
     phase = 2 * math.pi * times / period
     grow = 1 + amount * (1 - np.cos(phase)) / 2
     rate = amount * math.pi / period * np.sin(phase)
     grow[-1], rate[-1] = grow[0], rate[0]
     if keep_volume:
-        scales = [_volume_scale(s) for s in grow]
-        rates = [_volume_rate(s, r) for s, r in zip(grow, rate, strict=True)]
+        scales = [volume_scale(s) for s in grow]
+        rates = [volume_rate(s, r) for s, r in zip(grow, rate, strict=True)]
     else:
         scales, rates = [[s] * 3 for s in grow], [[r] * 3 for r in rate]
     location = [0.0, 0.0, height]
-    keys = [_key(t, location, scale=s, scale_velocity=r) for t, s, r in zip(times, scales, rates, strict=True)]
+    keys = [make_key(t, location, scale=s, scale_velocity=r) for t, s, r in zip(times, scales, rates, strict=True)]
     how = "along z with the volume kept (x and y by 1/sqrt)" if keep_volume else "uniformly"
     description = (
         f"A cube pulsing {how}: its scale swells from 1 to {1 + amount:g} and back once every {period:g} s, "
         f"1 + a (1 - cos)/2 ({KEYS_PER_CYCLE} keys with the exact scale velocity). Loops seamlessly."
     )
-    return _preset("pulse", description, keys, shape="cube", size=size, loop=True)
+    return make_preset("pulse", description, keys, shape="cube", size=size, loop=True)
 
 
 PULSE = Generator(
@@ -136,7 +143,7 @@ PULSE = Generator(
 
 
 def _orbit(*, radius, period, height, incline, clockwise, face_path, size) -> dict:
-    period = _period(period)
+    period = loop_seconds(period)
     times = cycle_times(period, ORBIT_KEYS)
     sign = -1.0 if clockwise else 1.0
     angle = sign * 2 * math.pi * times / period
@@ -146,16 +153,16 @@ def _orbit(*, radius, period, height, incline, clockwise, face_path, size) -> di
     along = np.column_stack([-np.sin(angle), np.cos(angle) * math.cos(tilt), np.cos(angle) * math.sin(tilt)])
     locations, velocities = radius * ring + [0.0, 0.0, height], speed * along
     locations[-1], velocities[-1] = locations[0], velocities[0]
-    keys = [_key(t, p, velocity=v) for t, p, v in zip(times, locations, velocities, strict=True)]
+    keys = [make_key(t, p, velocity=v) for t, p, v in zip(times, locations, velocities, strict=True)]
     keys[0]["scale"] = [1.4, 0.7, 0.5]  # longer than wide: its heading shows
-    frame = {"rotation": "follow_path", "path_frame": _path_frame("X")} if face_path else {}
+    frame = {"rotation": "follow_path", "path_frame": make_path_frame()} if face_path else {}
     facing = "faces along its path (follow_path)" if face_path else "keeps its orientation"
     description = (
         f"A cube orbiting a circle of radius {radius:g} m at {height:g} m, inclined {incline:g}°, once every "
         f"{period:g} s at a constant {abs(speed):.3g} m/s ({ORBIT_KEYS} keys with the exact tangent velocity); it "
         f"{facing}. Loops seamlessly."
     )
-    return _preset("orbit", description, keys, shape="cube", size=size, loop=True, **frame)
+    return make_preset("orbit", description, keys, shape="cube", size=size, loop=True, **frame)
 
 
 ORBIT = Generator(

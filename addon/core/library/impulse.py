@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from ._common import _key, _preset, size_param, turned_away, uniform, unit_vectors
+from ._common import make_key, make_preset, size_param, turned_away, uniform, unit_vectors
 from .base import Generator, Param
 
 HEIGHT = Param("height", float, 1.0, 0.0, 10.0, "m", "the centre's height above the ground at rest")
@@ -76,30 +76,30 @@ def _punch_description(what: str, unit: str, vector, duration, vibrato, elastici
 def _punch_position(*, x, y, z, duration, vibrato, elasticity, height, size) -> dict:
     punch, times, values, slopes = _punch_common(x, y, z, duration, vibrato, elasticity)
     start = np.array([0.0, 0.0, height])
-    keys = [_key(t, start + f * punch, velocity=df * punch) for t, f, df in zip(times, values, slopes, strict=True)]
+    keys = [make_key(t, start + f * punch, velocity=df * punch) for t, f, df in zip(times, values, slopes, strict=True)]
     keys[0]["scale"] = [1.0, 1.0, 1.0]
     description = _punch_description("position", "m", punch, duration, vibrato, elasticity)
-    return _preset("punch_position", description, keys, shape="cube", size=size)
+    return make_preset("punch_position", description, keys, shape="cube", size=size)
 
 
 def _punch_rotation(*, x, y, z, duration, vibrato, elasticity, height, size) -> dict:
     punch, times, values, slopes = _punch_common(x, y, z, duration, vibrato, elasticity)
     times, values = halfway(times, values, slopes)
-    keys = [_key(t, [0.0, 0.0, height], euler=f * punch) for t, f in zip(times, values, strict=True)]
+    keys = [make_key(t, [0.0, 0.0, height], euler=f * punch) for t, f in zip(times, values, strict=True)]
     description = _punch_description("rotation (Euler XYZ)", "°", punch, duration, vibrato, elasticity)
     description += " Keys at the turning points and half-way between them, squad (C1) between the keys."
-    return _preset("punch_rotation", description, keys, shape="cube", size=size, rotation="squad")
+    return make_preset("punch_rotation", description, keys, shape="cube", size=size, rotation="squad")
 
 
 def _punch_scale(*, x, y, z, duration, vibrato, elasticity, height, size) -> dict:
     punch, times, values, slopes = _punch_common(x, y, z, duration, vibrato, elasticity)
     location = [0.0, 0.0, height]
     keys = [
-        _key(t, location, scale=1 + f * punch, scale_velocity=df * punch)
+        make_key(t, location, scale=1 + f * punch, scale_velocity=df * punch)
         for t, f, df in zip(times, values, slopes, strict=True)
     ]
     description = _punch_description("scale", "(added to 1)", punch, duration, vibrato, elasticity)
-    return _preset("punch_scale", description, keys, shape="cube", size=size)
+    return make_preset("punch_scale", description, keys, shape="cube", size=size)
 
 
 def _punch_params(unit: str, default: tuple[float, float, float], limit: float, what: str) -> tuple[Param, ...]:
@@ -173,11 +173,11 @@ def _shake_position(*, strength, duration, vibrato, randomness, fade_out, seed, 
         stream=0,
     )
     locations = offsets + [0.0, 0.0, height]
-    keys = [_key(t, p) for t, p in zip(times, locations, strict=True)]
+    keys = [make_key(t, p) for t, p in zip(times, locations, strict=True)]
     keys[0] |= {"scale": [1.0, 1.0, 1.0], "velocity": [0.0, 0.0, 0.0]}
     keys[-1]["velocity"] = [0.0, 0.0, 0.0]
     description = _shake_description("position", "m", strength, duration, vibrato, randomness, fade_out, seed)
-    return _preset("shake_position", description, keys, shape="cube", size=size)
+    return make_preset("shake_position", description, keys, shape="cube", size=size)
 
 
 def _shake_rotation(*, strength, duration, vibrato, randomness, fade_out, seed, height, size) -> dict:
@@ -190,11 +190,11 @@ def _shake_rotation(*, strength, duration, vibrato, randomness, fade_out, seed, 
         seed=seed,
         stream=1,
     )
-    keys = [_key(t, [0.0, 0.0, height], euler=angles) for t, angles in zip(times, offsets, strict=True)]
+    keys = [make_key(t, [0.0, 0.0, height], euler=angles) for t, angles in zip(times, offsets, strict=True)]
     description = _shake_description(
         "rotation", "° (Euler XYZ)", strength, duration, vibrato, randomness, fade_out, seed
     )
-    return _preset(
+    return make_preset(
         "shake_rotation", description + " Squad (C1) between the keys.", keys, shape="cube", size=size, rotation="squad"
     )
 

@@ -1,5 +1,5 @@
-"""Damped and undamped swings: ``wobble`` (a damped rotation) and ``pendulum`` (the shipped exact pendulum,
-:func:`core.examples.pendulum`)."""
+"""Damped and undamped swings: ``wobble`` (a damped rotation) and ``pendulum`` (the exact large-amplitude pendulum,
+the shipped ``pendulum.json`` at its defaults)."""
 
 from __future__ import annotations
 
@@ -7,9 +7,8 @@ import math
 
 import numpy as np
 
-from .. import examples
-from ._common import SPACING, _key, _preset, size_param
-from .ballistic import GRAVITY
+from ._common import FPS, SPACING, loop_seconds, make_key, make_preset, rounded, size_param
+from .ballistic import GRAVITY, G
 from .base import Generator, Param
 
 #: The wobble ends where its envelope has fallen to this share of the first swing's.
@@ -51,7 +50,8 @@ def _wobble(*, angle, frequency, damping, pivot, height, size) -> dict:
     centre = np.column_stack([pivot * np.sin(radians), np.zeros(count + 1), height - pivot + pivot * np.cos(radians)])
     velocity = pivot * rad_rate[:, None] * np.column_stack([np.cos(radians), np.zeros(count + 1), -np.sin(radians)])
     keys = [
-        _key(t, p, euler=[0.0, th, 0.0], velocity=v) for t, p, th, v in zip(times, centre, theta, velocity, strict=True)
+        make_key(t, p, euler=[0.0, th, 0.0], velocity=v)
+        for t, p, th, v in zip(times, centre, theta, velocity, strict=True)
     ]
     keys[0]["scale"] = [1.0, 1.0, 1.0]
     about = "its centre" if pivot == 0 else f"a pivot {pivot:g} m below its centre"
@@ -61,7 +61,7 @@ def _wobble(*, angle, frequency, damping, pivot, height, size) -> dict:
         f"(squad; the centre's keys carry its exact velocity). It comes to rest upright after {duration:.3g} s, where "
         f"the swing has died down to {SETTLED:.0%}."
     )
-    return _preset("wobble", description, keys, shape="cube", size=size, rotation="squad")
+    return make_preset("wobble", description, keys, shape="cube", size=size, rotation="squad")
 
 
 WOBBLE = Generator(
@@ -81,8 +81,110 @@ WOBBLE = Generator(
 )
 
 
+# --------------------------------------------------------------------------------------------------------------------
+# the exact pendulum
+
+#: The pendulum's keys per period (a multiple of 4: keys at both turning points and the bottom), its pivot's height
+#: and the sphere's diameter.
+KEYS_PER_PERIOD = 12
+PIVOT_Z = 2.0
+BOB_SIZE = 0.3
+
+
+def pendulum_period(length: float, amplitude_deg: float, *, g: float = G) -> float:
+    """The exact period of a pendulum of ``length`` swinging ``amplitude_deg`` either side:
+    ``4 sqrt(L/g) K(sin(θ0/2))`` (complete elliptic integral of the first kind by the arithmetic-geometric mean,
+    ``K(k) = π / (2 AGM(1, sqrt(1 - k²)))``); tends to the small-angle ``2π sqrt(L/g)``."""
+    if not length > 0:
+        raise ValueError(f"length must be greater than 0, got {length!r}")
+    if not 0 < amplitude_deg < 180:
+        raise ValueError(f"amplitude_deg must be in (0, 180), got {amplitude_deg!r}")
+    k = math.sin(math.radians(amplitude_deg) / 2)
+    a, b = 1.0, math.sqrt(1 - k * k)
+    while abs(a - b) > 1e-15 * a:
+        a, b = (a + b) / 2, math.sqrt(a * b)
+    return 4 * math.sqrt(length / g) * math.pi / (2 * a)
+
+
+def jacobi_sn_cn_dn(u, m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Jacobi's elliptic functions ``sn, cn, dn`` of ``u`` (any shape) for the parameter ``m = k²`` in [0, 1), numpy
+    only: the descending Landen transformation by the arithmetic-geometric mean (Abramowitz & Stegun 16.4, the
+    algorithm of Cephes' ``ellpj`` and so of ``scipy.special.ellipj``) for the amplitude φ, ``sn = sin φ``,
+    ``cn = cos φ``, ``dn = sqrt(1 - m sn²)``."""
+    if not 0 <= m < 1:
+        raise ValueError(f"m must be in [0, 1), got {m!r}")
+    u = np.asarray(u, dtype=float)
+    a, b, c = [1.0], math.sqrt(1 - m), [math.sqrt(m)]
+    while abs(c[-1]) > 1e-16 * a[-1] and len(a) < 32:  # quadratic convergence: a handful of rounds
+        a.append((a[-1] + b) / 2)
+        c.append((a[-2] - b) / 2)
+        b = math.sqrt(a[-2] * b)
+    n = len(a) - 1
+    phi = 2.0**n * a[n] * u
+    for i in range(n, 0, -1):  # back down the AGM levels (a loop over levels, each vectorised)
+        phi = (np.arcsin(c[i] * np.sin(phi) / a[i]) + phi) / 2
+    sn = np.sin(phi)
+    return sn, np.cos(phi), np.sqrt(1 - m * sn * sn)  # dn >= sqrt(1 - m) > 0
+
+
+def pendulum_motion(t, length: float, amplitude_deg: float, *, g: float = G) -> tuple[np.ndarray, np.ndarray]:
+    """The exact large-amplitude pendulum released from rest at ``+amplitude_deg`` at t = 0: the angle ``θ(t)``
+    (radians, from straight down) and its rate ``θ'(t)`` (rad/s). With ``k = sin(θ0/2)`` and ``ω = sqrt(g/L)``:
+    ``sin(θ/2) = k sn(K(k) - ω t, k)`` and ``θ' = -2 k ω cn(K(k) - ω t, k)`` (K the quarter period in ``ω t``)."""
+    period = pendulum_period(length, amplitude_deg, g=g)
+    k = math.sin(math.radians(amplitude_deg) / 2)
+    omega = math.sqrt(g / length)
+    quarter = period * omega / 4  # K(k)
+    sn, cn, _ = jacobi_sn_cn_dn(quarter - omega * np.asarray(t, dtype=float), k * k)
+    return 2 * np.arcsin(np.clip(k * sn, -1.0, 1.0)), -2 * k * omega * cn
+
+
+def pendulum_preset(*, length, amplitude, gravity, keys_per_period) -> dict:
+    """A sphere on a rod swinging ``amplitude`` degrees either side, one exact period (:func:`pendulum_period`) per
+    loop, ``keys_per_period`` evenly spaced keys (a multiple of 4: keys at the turning points and the bottom) and the
+    seam. The generator ``pendulum`` takes :data:`KEYS_PER_PERIOD`; fewer keys show why (the path leaves its circle).
+
+    A loop must last a whole number of frames to repeat seamlessly in a frame-based player, so the period is rounded
+    to whole frames (:func:`._common.loop_seconds`) and the rod length is the one whose exact period that is (the
+    period grows as the square root of the length: ``L = length (T / T(length))²``; 1.5 m → 1.4816 m for 60 frames
+    at 24 fps).
+
+    Each key is the exact pendulum (:func:`pendulum_motion`, Jacobi's elliptic functions): the sphere on its circle
+    at ``θ(t)`` with its exact velocity ``L θ' (cos θ, 0, sin θ)`` (``velocity``), so the cubic between keys follows
+    the circle and the true time law closely: speed 0 at the turning points, the top speed at the bottom. The sphere
+    turns with the rod (Euler ``(0, -θ, 0)``); rotation ``squad`` is C1 and, with the keys symmetric about each
+    turning point, comes to rest there too."""
+    if keys_per_period % 4:
+        raise ValueError(
+            f"keys_per_period must be a multiple of 4 (keys at both turning points and the bottom), got "
+            f"{keys_per_period!r}"
+        )
+    exact = pendulum_period(length, amplitude, g=gravity)
+    period = loop_seconds(exact)
+    rod = rounded(length * (period / exact) ** 2)
+    times = np.array([rounded(t) for t in np.arange(keys_per_period + 1) * period / keys_per_period])
+    theta, rate = pendulum_motion(times, rod, amplitude, g=gravity)  # the motion at the file's times
+    theta[[0, -1]], rate[[0, -1]] = math.radians(amplitude), 0.0  # the turning point at the seam, exactly
+    keys = [_pendulum_key(t, th, w, rod) for t, th, w in zip(times, theta, rate, strict=True)]
+    description = (
+        f"A sphere on a {rod:g} m rod swinging {amplitude:g}° either side, one period "
+        f"({period:.3f} s = {round(period * FPS)} frames, exact for that length and amplitude) per loop. "
+        f"{keys_per_period} keys per period carry the exact large-amplitude pendulum (Jacobi elliptic functions): "
+        "position and velocity, so the sphere keeps to its circle, slows to rest at each turning point and is fastest "
+        "at the bottom. It turns with the rod (squad between the keys)."
+    )
+    return make_preset("pendulum", description, keys, shape="sphere", size=BOB_SIZE, loop=True, rotation="squad")
+
+
+def _pendulum_key(t: float, theta: float, rate: float, rod: float) -> dict:
+    """The sphere at angle ``theta`` from straight down (turning at ``rate``), turned with the rod."""
+    location = [rod * math.sin(theta), 0.0, PIVOT_Z - rod * math.cos(theta)]
+    velocity = [rod * rate * math.cos(theta), 0.0, rod * rate * math.sin(theta)]
+    return make_key(t, location, euler=[0.0, -math.degrees(theta), 0.0], velocity=velocity)
+
+
 def _pendulum(*, length, amplitude, gravity) -> dict:
-    return examples.pendulum(nominal_length=length, amplitude=amplitude, gravity=gravity)
+    return pendulum_preset(length=length, amplitude=amplitude, gravity=gravity, keys_per_period=KEYS_PER_PERIOD)
 
 
 PENDULUM = Generator(
