@@ -40,7 +40,7 @@ import canned_animations
 from canned_animations.blender import bake, guides
 from canned_animations.core import animation as core_animation
 from canned_animations.core import motion as core_motion
-from canned_animations.ui import live, live_queue, properties
+from canned_animations.ui import live, live_queue, preset_conversion, properties
 
 GOAL_MS = 50.0
 FRAMES_APART = 3
@@ -76,7 +76,7 @@ def prepare(n: int, *, handles: bool):
     bpy.ops.wm.read_factory_settings(use_empty=True)
     canned_animations.register()
     settings = bpy.context.scene.canim
-    properties.apply_animation(settings, generated(n))
+    preset_conversion.apply_animation(settings, generated(n))
     bpy.ops.canim.avatar_create()
     bpy.ops.canim.bake()
     settings.show_handles = handles
@@ -145,7 +145,7 @@ def run_rebuild(settings, repeat: int) -> dict:
     try:
         settings.keys[index].location = where
         start = time.perf_counter()
-        motion = core_motion.compile(properties.animation_from_settings(settings))
+        motion = core_motion.compile(preset_conversion.animation_from_settings(settings))
         samples = motion.sample_frames()
         timings["compile"] = time.perf_counter() - start
         start = time.perf_counter()

@@ -64,13 +64,35 @@ DEFAULTS = {
 }
 
 
+#: The rules between fields the loader refuses at a field (``PresetError.rule``), each with its one text in the
+#: code that checks it; the panel decides from these which fields it draws disabled (core.animation.problems).
+RULES = (
+    "ping_pong_follow_path",
+    "repeat_needs_loop",
+    "path_frame_needs_follow_path",
+    "one_velocity_form",
+    "velocity_replaces_tangent",
+    "last_key_segment",
+    "tcb_needs_kochanek_bartels",
+    "natural_tangents",
+    "monotone_tangents",
+    "constant_speed_retimes",
+    "constant_speed_easing",
+    "open_end",
+    "straight_segment_chord",
+    "velocity_easing",
+)
+
+
 class PresetError(ValueError):
     """A preset that cannot be used. ``str(e)`` is ``"FILE: JSON.PATH: reason"``."""
 
-    def __init__(self, file: str, path: str, reason: str):
+    def __init__(self, file: str, path: str, reason: str, *, rule: str = ""):
         self.file = str(file)
         self.path = path or "(top level)"
         self.reason = reason
+        #: a rule between fields that refused it (:data:`RULES`), "" for a field's own value
+        self.rule = rule
         super().__init__(f"{self.file}: {self.path}: {self.reason}")
 
 
@@ -354,7 +376,11 @@ def _parse(v: _Validator, data: Any) -> Animation:
     euler_order = v.choice(rotation.get("euler_order", "XYZ"), "rotation.euler_order", EULER_ORDERS)
     path_frame = _path_frame(v, rotation, rotation_mode)
     if rotation_mode == "follow_path" and loop_mode == "ping_pong":
-        v.refuse("loop", "ping_pong with follow_path would turn the avatar round in one frame at each end; use cycle")
+        v.refuse(
+            "loop",
+            "ping_pong with follow_path would turn the avatar round in one frame at each end; use cycle",
+            rule="ping_pong_follow_path",
+        )
 
     timing_spec = v.mapping(top.get("timing", {}), "timing")
     v.allowed(timing_spec, "timing", optional={"easing"})
@@ -434,7 +460,7 @@ def _loop_mode(v: _Validator, top: dict) -> tuple[str, int]:
         if value < 1:
             v.fail("repeat", f"must be at least 1 cycle, got {value}")
         if mode == "none" and value != 1:
-            v.refuse("repeat", "repeats a loop: give loop cycle, ping_pong or offset")
+            v.refuse("repeat", "repeats a loop: give loop cycle, ping_pong or offset", rule="repeat_needs_loop")
         repeat = value
     return mode, repeat
 
@@ -446,7 +472,9 @@ def _path_frame(v: _Validator, rotation: dict, mode: str) -> path_frames.PathFra
         if given:
             for name in given:
                 v.refuse(
-                    f"rotation.{name}", f"a path-frame option: needs rotation.interpolation follow_path, not {mode}"
+                    f"rotation.{name}",
+                    f"a path-frame option: needs rotation.interpolation follow_path, not {mode}",
+                    rule="path_frame_needs_follow_path",
                 )
         return None
     v.needs_version_2("rotation.interpolation")
@@ -584,9 +612,17 @@ def _controls(v: _Validator, key: dict, path: str) -> dict:
             v.needs_version_2(f"{path}.{name}")
     if "velocity" in key and ("in_velocity" in key or "out_velocity" in key):
         side = "in_velocity" if "in_velocity" in key else "out_velocity"
-        v.refuse(f"{path}.{side}", "give velocity (both sides) or in_velocity / out_velocity (broken), not both")
+        v.refuse(
+            f"{path}.{side}",
+            "give velocity (both sides) or in_velocity / out_velocity (broken), not both",
+            rule="one_velocity_form",
+        )
     if "tangent" in key and any(name in key for name in VELOCITY_FIELDS):
-        v.refuse(f"{path}.tangent", "a velocity replaces the tangent: give one or the other")
+        v.refuse(
+            f"{path}.tangent",
+            "a velocity replaces the tangent: give one or the other",
+            rule="velocity_replaces_tangent",
+        )
     speed = limits.MAX_VELOCITY
     vectors = {
         n: v.vector(key[n], f"{path}.{n}", 3, limit=speed) for n in (*VELOCITY_FIELDS, "scale_velocity") if n in key
@@ -612,6 +648,7 @@ def _check_controls(v: _Validator, keys: list[Key], *, interpolating: str, easin
         v.refuse(
             f"keys[{last}].interpolation",
             "the last key starts no segment (interpolation shapes the segment after a key)",
+            rule="last_key_segment",
         )
     segment_easings = [k.easing or easing for k in keys[:-1]]
     for i, key in enumerate(keys):
@@ -620,16 +657,23 @@ def _check_controls(v: _Validator, keys: list[Key], *, interpolating: str, easin
         if tcb_given and interpolating != "kochanek_bartels":
             v.refuse(
                 f"{path}.{tcb_given[0]}",
-                f"per-key TCB needs position.interpolating kochanek_bartels, not {interpolating}",
+                f"per-key TCB needs kochanek_bartels (position.interpolating is {interpolating})",
+                rule="tcb_needs_kochanek_bartels",
             )
         velocity = _velocity_field(key)
         if interpolating == "natural" and (velocity or key.tangent not in (None, "auto")):
             field = velocity or "tangent"
             v.refuse(
-                f"{path}.{field}", "natural takes its tangents from the whole curve: no per-key tangent or velocity"
+                f"{path}.{field}",
+                "natural takes its tangents from the whole curve: no per-key tangent or velocity",
+                rule="natural_tangents",
             )
         if interpolating == "monotone" and key.tangent not in (None, "auto"):
-            v.refuse(f"{path}.tangent", "monotone clamps every key's tangent already: leave tangent out (or auto)")
+            v.refuse(
+                f"{path}.tangent",
+                "monotone clamps every key's tangent already: leave tangent out (or auto)",
+                rule="monotone_tangents",
+            )
         if velocity or key.scale_velocity:
             _check_velocity_easing(v, path, velocity or "scale_velocity", segment_easings, i)
         if velocity:
@@ -638,9 +682,14 @@ def _check_controls(v: _Validator, keys: list[Key], *, interpolating: str, easin
             v.refuse(
                 f"{path}.{velocity or 'interpolation'}",
                 "position.constant_speed re-times the whole path: no velocities or steps with it",
+                rule="constant_speed_retimes",
             )
     if constant_speed and any(not e.is_linear for e in segment_easings):
-        v.refuse("position.constant_speed", "constant speed re-times the whole path and cannot be combined with easing")
+        v.refuse(
+            "position.constant_speed",
+            "constant speed re-times the whole path and cannot be combined with easing",
+            rule="constant_speed_easing",
+        )
 
 
 def _check_open_ends(v: _Validator, keys: list[Key], *, closed: bool) -> None:
@@ -651,12 +700,15 @@ def _check_open_ends(v: _Validator, keys: list[Key], *, closed: bool) -> None:
     last = len(keys) - 1
     if keys[0].velocity_broken and keys[0].in_velocity is not None:
         v.refuse(
-            "keys[0].in_velocity", "nothing arrives at the first key of an open path (loop it, or give out_velocity)"
+            "keys[0].in_velocity",
+            "nothing arrives at the first key of an open path (loop it, or give out_velocity)",
+            rule="open_end",
         )
     if keys[last].velocity_broken and keys[last].out_velocity is not None:
         v.refuse(
             f"keys[{last}].out_velocity",
             "nothing leaves the last key of an open path (loop it, or give in_velocity)",
+            rule="open_end",
         )
 
 
@@ -682,6 +734,7 @@ def _check_velocity_sides(v: _Validator, path: str, key: Key, keys: list[Key], i
             f"the {'incoming' if side == 'in' else 'outgoing'} segment (keys[{segment}] to keys[{segment + 1}]) is "
             f"{keys[segment].segment}: it keeps its "
             f"own straight chord, so this velocity would be lost{hint}",
+            rule="straight_segment_chord",
         )
 
 
@@ -693,6 +746,7 @@ def _check_velocity_easing(v: _Validator, path: str, field_name: str, segment_ea
                 f"{path}.{field_name}",
                 f"an explicit velocity is the final motion's; the easing {segment_easings[segment].kind} of segment "
                 f"{segment} (keys[{segment}] to keys[{segment + 1}]) would change it",
+                rule="velocity_easing",
             )
 
 
@@ -807,13 +861,14 @@ class _Validator:
         self.collecting = collecting
         self.refusals: list[PresetError] = []
 
-    def refuse(self, path: str, reason: str) -> None:
-        """A rule between fields refused at ``path``: raised, or noted while collecting (the fields themselves are
-        read and valid, so reading can go on and find the next problem)."""
+    def refuse(self, path: str, reason: str, *, rule: str) -> None:
+        """A rule between fields (one of :data:`RULES`) refused at ``path``: raised, or noted while collecting (the
+        fields themselves are read and valid, so reading can go on and find the next problem)."""
+        error = PresetError(self.source, path, reason, rule=rule)
         if not self.collecting:
-            self.fail(path, reason)
-        if all(error.path != path for error in self.refusals):
-            self.refusals.append(PresetError(self.source, path, reason))
+            raise error
+        if all((known.path, known.rule) != (path, rule) for known in self.refusals):
+            self.refusals.append(error)
 
     def needs_version_2(self, path: str) -> None:
         if self.recording:

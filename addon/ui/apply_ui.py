@@ -17,7 +17,7 @@ from ..blender import apply
 from ..core import motion as core_motion
 from ..core import placement
 from ..core.animation import PresetError
-from .properties import animation_from_settings, panel_error
+from .preset_conversion import animation_from_settings, panel_error
 
 ORDER_DESCRIPTIONS = {
     "name": "Objects start in the order of their names",

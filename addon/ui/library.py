@@ -8,7 +8,7 @@ in the label, as the panel's other angles: what is typed is what the generator g
 range as the tooltip. Each generator keeps its own values while another is chosen.
 
 Generate (undoable) validates the values (``Generator.check``), builds the animation and puts it into the panel
-exactly as loading a preset does (``properties.apply_animation``). With Live on, every change of a parameter
+exactly as loading a preset does (``preset_conversion.apply_animation``). With Live on, every change of a parameter
 generates again inside that change's own update (so its undo step holds the new keys too) and re-bakes and redraws
 the guides through ``live.refresh``; ``benchmarks/bench_library_live.py`` measures what a change costs.
 """
@@ -27,7 +27,7 @@ from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, St
 from ..core import library
 from ..core.animation import PresetError
 from . import live
-from .properties import apply_animation, panel_error
+from .preset_conversion import apply_animation, panel_error
 
 SEPARATOR = "__"
 #: How far inside an open end of its range a parameter's hard limit sits, relative to the range's span.

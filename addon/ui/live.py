@@ -32,7 +32,7 @@ from bpy.app.handlers import persistent
 from ..blender import guides, rebake
 from ..core import motion as core_motion
 from ..core.animation import PresetError
-from . import live_queue, properties
+from . import live_queue, preset_conversion, properties
 
 _syncing = [False]  # inside the handler's own writes
 
@@ -68,9 +68,9 @@ def refresh(scene: bpy.types.Scene, *, bake: bool = True) -> Refresh:
     if settings.show_guides:
         sync_markers(scene, guides.key_markers_in(scene))
     try:
-        motion, samples = core_motion.compile_checked(properties.animation_from_settings(settings))
+        motion, samples = core_motion.compile_checked(preset_conversion.animation_from_settings(settings))
     except PresetError as exc:
-        result.error = properties.panel_error(exc)
+        result.error = preset_conversion.panel_error(exc)
         if bake:
             _set(settings, "live_report", f"Live: cannot bake: {result.error}")
         return result

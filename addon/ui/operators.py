@@ -1,7 +1,7 @@
 """The panel's operators: avatar, key list, bake, which variant plays.
 
 Every input is checked here and a problem becomes an ERROR report plus ``{"CANCELLED"}`` (never a traceback).
-The bake goes through :func:`properties.animation_from_settings` (the preset validator) and
+The bake goes through :func:`preset_conversion.animation_from_settings` (the preset validator) and
 :func:`bake.bake_animation`: the same code path as the headless scripts.
 """
 
@@ -21,16 +21,8 @@ from ..core import motion as core_motion
 from ..core import rotations
 from ..core.animation import PresetError
 from . import live
-from .properties import (
-    animation_fps,
-    animation_from_settings,
-    apply_animation,
-    euler_degrees,
-    frame_label,
-    panel_error,
-    quiet,
-    sort_keys,
-)
+from .preset_conversion import animation_from_settings, apply_animation, panel_error
+from .properties import animation_fps, euler_degrees, frame_label, quiet, sort_keys
 
 #: Two key times closer than this (seconds) are the same time.
 TIME_EPSILON = 1e-6

@@ -2,27 +2,26 @@
 
 from __future__ import annotations
 
+import re
+
 import blf
 import bpy
 
 from ..blender import bake
 from ..core import animation as core_animation
 from ..core import splines
-from .properties import (
+from .items import OPTION_NAMES, TCB_NAMES
+from .preset_conversion import (
     LOOP_NOTES,
     MINIMAL_UP_NOTE,
-    OPTION_NAMES,
-    TCB_NAMES,
-    animation_fps,
     curve_field_reasons,
     curve_problems,
     easing_parameters,
-    frame_label,
     key_field_reasons,
     key_problems,
-    scene_fps,
     unused_key_fields,
 )
+from .properties import animation_fps, frame_label, scene_fps
 
 _ROTATION_ICONS = {"EULER": "ORIENTATION_GIMBAL", "QUATERNION": "CON_ROTLIKE", "HOLD": "DOT"}
 _SEGMENT_ICONS = {"linear": "IPO_LINEAR", "step": "IPO_CONSTANT"}
@@ -149,9 +148,22 @@ def _reasons(layout, context, reasons, *, said: set | None = None) -> None:
     """The reasons of a group of fields, each once, under the group (Blender has no per-draw tooltips); ``said``:
     the reasons said above in the same panel, left out here (and added to)."""
     said = set() if said is None else said
-    for text in dict.fromkeys(r.text for r in reasons if r is not None and r.text not in said):
+    for text in dict.fromkeys(brief(r.text) for r in reasons if r is not None and brief(r.text) not in said):
         said.add(text)
         wrapped_labels(layout, context, _capitalised(text), "INFO")
+
+
+#: A reason longer than this is said by its claim alone (the part before its first ": ", if that says enough).
+BRIEF_REASON, BRIEF_CLAIM = 60, 25
+
+
+def brief(reason: str) -> str:
+    """The loader's reason as the sidebar says it: its claim without the advice after ``": "`` when it is long, and
+    without parenthesised detail (the bake's message says it whole)."""
+    claim = reason.split(": ", 1)[0]
+    if len(reason) > BRIEF_REASON and len(claim) >= BRIEF_CLAIM:
+        reason = claim
+    return re.sub(r" \([^)]*\)", "", reason)
 
 
 def draw_easing_parameters(layout, holder, kind: str) -> None:
@@ -398,9 +410,7 @@ class VIEW3D_PT_canim_curves(_SubPanel, bpy.types.Panel):
         col.separator()
         col.prop(settings, "easing")
         draw_easing_parameters(col, settings, settings.easing)
-        col.prop(settings, "constant_speed")
-        if settings.constant_speed and settings.easing != "linear":
-            wrapped_labels(col, context, "Constant speed needs linear easing", "ERROR")
+        col.prop(settings, "constant_speed")  # with easing: the loader's refusal is said below (curve_problems)
         reasons = curve_field_reasons(settings)
         _draw_loop(col, context, settings, reasons)
         col.separator()

@@ -17,7 +17,7 @@ from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from ..core import animation as core_animation
 from . import live
-from .properties import animation_from_settings, apply_animation
+from .preset_conversion import animation_from_settings, apply_animation
 
 PRESET_EXT = ".json"
 LEGACY_SUBDIR = "presets/canned_animations"

@@ -1,25 +1,16 @@
-"""The panel's data: ``scene.canim`` (:class:`CANIM_PG_settings`) holding the key list (:class:`CANIM_PG_key`).
+"""The panel's data: ``scene.canim`` (:class:`CANIM_PG_settings`) holding the key list (:class:`CANIM_PG_key`), their
+update callbacks and the small helpers the operators and the panel share.
 
 The properties mirror the preset format (version 2: per-key segment, tangent, velocities, TCB and easing with its
-parameters; the loop modes and repeat; follow_path with its path-frame options) one to one, so a preset loaded into
-the panel and saved again gives the same JSON (:func:`apply_animation` / :func:`settings_to_dict`). Nothing is
-computed here beyond the Euler <-> quaternion display sync, and that goes through
+parameters; the loop modes and repeat; follow_path with its path-frame options) one to one; converting them to and
+from a preset, and which fields apply where, is :mod:`.preset_conversion`; the enum items are :mod:`.items`. Nothing
+is computed here beyond the Euler <-> quaternion display sync, and that goes through
 :mod:`canned_animations.core.rotations`.
-
-A per-key field that does not apply where it is (:func:`key_field_reasons`) carries its reason, which the panel shows
-under it: *refused* (the loader would refuse it here, e.g. per-key TCB without Kochanek-Bartels): the field is
-disabled and not written, as a family option the family does not read is not; *no effect* (the loader accepts it,
-the curve does not use it, e.g. the seam key's tangent in a loop): the field is drawn inactive, stays editable and
-is written as given. The animation-wide fields of the Curves panel do the same (:func:`curve_field_reasons`: the
-repeat without a loop, the path-frame options without Follow Path), and :func:`curve_problems` says what the loader
-will refuse of their combination (Follow Path with Ping-pong).
 """
 
 from __future__ import annotations
 
 import contextlib
-import re
-from typing import NamedTuple
 
 import bpy
 import numpy as np
@@ -35,170 +26,28 @@ from bpy.props import (
 )
 
 from ..blender import guides
-from ..core import animation as core_animation
-from ..core import easing as easings
-from ..core import limits, path_frames, rotations, splines
+from ..core import limits, rotations
 from ..core.animation import PresetError
 from . import live_queue
-
-_LABELS = {
-    "catmull_rom": "Catmull-Rom",
-    "kochanek_bartels": "Kochanek-Bartels",
-    "bspline": "B-spline",
-    "euler_shortest": "Euler (shortest)",
-    "slerp": "Slerp",
-    "squad": "Squad",
-    "follow_path": "Follow Path",
-}
-_DESCRIPTIONS = {
-    "linear": "Straight segments between the keys",
-    "catmull_rom": "Smooth cubic through the keys, tangents from the neighbours",
-    "cardinal": "Catmull-Rom with a tension (1 = straight, 0 = Catmull-Rom)",
-    "kochanek_bartels": "Cardinal with continuity and bias (TCB spline)",
-    "natural": "C2 cubic spline through the keys (zero curvature at the ends)",
-    "monotone": "Cubic through the keys with every tangent clamped (scipy PCHIP): no overshoot between keys",
-    "bezier": "One Bezier curve of degree K-1: the keys are its control points",
-    "bspline": "Clamped cubic B-spline: the keys are its control points (C2)",
-    "slerp": "Constant angular speed between keys (shortest arc)",
-    "squad": "Spherical spline through the key orientations (smooth angular velocity)",
-    "euler": "Interpolate the Euler angles as typed (may wobble, shows gimbal effects)",
-    "euler_shortest": "Interpolate Euler angles, each angle the short way round",
-    "follow_path": "The avatar's forward axis along the path and its up near the up vector (the path-frame options "
-    "below); the keys' orientations are offsets in that frame",
-}
-OPTION_NAMES = ("tension", "continuity", "bias")
-#: Per-key TCB (Kochanek-Bartels at that key), the same three names as the family options.
-TCB_NAMES = core_animation.TCB
-
-
-def _items(names, extra=()):
-    """Enum items from the core's names (identifiers are the preset's own strings, so nothing needs mapping)."""
-    items = [
-        (n, _LABELS.get(n, n.replace("_", " ").capitalize()), _DESCRIPTIONS.get(n, n.replace("_", " "))) for n in names
-    ]
-    return list(extra) + items
-
-
-def _easing_label(kind: str) -> str:
-    if kind in easings.V1_KINDS:
-        return _LABELS.get(kind, kind.replace("_", " ").title().replace("In Out", "In-Out"))
-    family, direction = kind.split("_", 1)
-    return f"{family.capitalize()} {direction.replace('_', '-').title()}"
-
-
-_V1_EASING_DESCRIPTIONS = {
-    "linear": "Constant speed along the segment",
-    "ease_in": "Starts at rest (u squared)",
-    "ease_out": "Comes to rest (1 - (1 - u) squared)",
-    "ease_in_out": "Starts and comes to rest (cubic halves)",
-    "smoothstep": "Starts and comes to rest (3u squared - 2u cubed)",
-}
-_DIRECTION_WORDS = {"in": "at rest at the start", "out": "at rest at the end", "in_out": "at rest at both ends"}
-_EASING_ICONS = {"linear": "IPO_LINEAR", "ease_in": "IPO_EASE_IN", "ease_out": "IPO_EASE_OUT"}
-
-
-def _easing_item(kind: str, number: int) -> tuple:
-    if kind in easings.V1_KINDS:
-        description, icon = _V1_EASING_DESCRIPTIONS[kind], _EASING_ICONS.get(kind, "IPO_EASE_IN_OUT")
-    else:
-        family, direction = kind.split("_", 1)
-        description = f"Blender's {family} easing, {_DIRECTION_WORDS[direction]}"
-        icon = f"IPO_{family.upper()}"
-    return (kind, _easing_label(kind), description, icon, number)
-
-
-INTERPOLATING_ITEMS = _items(core_animation.INTERPOLATING_FAMILIES)
-APPROXIMATING_ITEMS = _items(splines.APPROXIMATING)
-# Numbered as the v1 items were (a saved .blend stores the number): the v1 kinds first, then Blender's set.
-EASING_ITEMS = [_easing_item(kind, i) for i, kind in enumerate(easings.KINDS)]
-KEY_EASING_ITEMS = [("DEFAULT", "Default", "The animation's easing (Curves panel)", "NONE", 0)] + [
-    _easing_item(kind, i + 1) for i, kind in enumerate(easings.KINDS)
-]
-_SEGMENT_ITEMS = {
-    "curve": ("Curve", "The animation's curve family shapes the segment to the next key", "IPO_BEZIER"),
-    "linear": ("Linear", "Straight to the next key at constant speed (rotation by slerp, scale by lerp)", "IPO_LINEAR"),
-    "step": (
-        "Step",
-        "The whole pose holds until the next key, then jumps (Blender CONSTANT, glTF STEP)",
-        "IPO_CONSTANT",
-    ),
-}
-SEGMENT_ITEMS = [(n, *_SEGMENT_ITEMS[n], i) for i, n in enumerate(core_animation.SEGMENT_KINDS)]
-_TANGENT_ITEMS = {
-    "auto": ("Auto", "The family's own tangent", "HANDLE_AUTO"),
-    "clamped": (
-        "Clamped",
-        "Per component as scipy PCHIP: flat at a local extremum, no overshoot",
-        "HANDLE_AUTOCLAMPED",
-    ),
-    "corner": (
-        "Corner",
-        "Arrives along the chord from the previous key, leaves along the chord to the next",
-        "HANDLE_VECTOR",
-    ),
-}
-TANGENT_ITEMS = [(n, *_TANGENT_ITEMS[n], i) for i, n in enumerate(core_animation.TANGENTS)]
-#: Easing parameter -> (default, lo, hi), over the families that have one (each name belongs to one family).
-EASING_PARAMETERS = {name: spec for family in easings.PARAMETERS.values() for name, spec in family.items()}
-_PARAMETER_DESCRIPTIONS = {
-    "overshoot": "How far back swings past the keys (Penner's s; 1.70158, Blender's default, overshoots by 10 %)",
-    "amplitude": "The elastic swing relative to the segment's change (1: the plain wave; below 1 damped, above wider)",
-    "period": "The elastic wave's period as a fraction of the segment's duration",
-}
-ROTATION_MODE_ITEMS = _items(core_animation.ROTATION_MODES)
-#: The key interpolations alone: the offsets' interpolation under Follow Path.
-OFFSET_MODE_ITEMS = _items(rotations.ROTATION_MODES)
-_LOOP_ITEMS = {
-    "none": ("Off", "Plays once, from the first key to the last", "NONE"),
-    "cycle": (
-        "Cycle",
-        "The last key is the seam and repeats the first: the closed path plays round and round (true in a preset)",
-        "FILE_REFRESH",
-    ),
-    "ping_pong": (
-        "Ping-pong",
-        "Plays forward, then back; each there-and-back is one repeat (starts and ends on whole frames)",
-        "ARROW_LEFTRIGHT",
-    ),
-    "offset": (
-        "Offset",
-        "Each cycle starts where the last ended, moved by the change from the first pose to the last (location and "
-        "rotation; scale not accumulated)",
-        "FORWARD",
-    ),
-}
-# Numbered in the core's order: none 0 and cycle 1, as the v1 Loop toggle's False / True (a saved .blend stores the
-# number, so an old file's ticked Loop reads as Cycle).
-LOOP_ITEMS = [(n, *_LOOP_ITEMS[n], i) for i, n in enumerate(core_animation.LOOP_MODES)]
-FORWARD_AXIS_ITEMS = [
-    (axis, axis, f"The avatar's local {axis if axis.startswith('-') else '+' + axis} points along the path")
-    for axis in path_frames.AXES
-]
-_FRAME_ITEMS = {
-    "up": (
-        "Up Vector",
-        "The avatar's up stays as near the up vector as the path allows (it holds where the path runs along it)",
-    ),
-    "minimal": (
-        "Minimal",
-        "A rotation-minimising frame: it turns as little as the path allows and never flips where the path passes "
-        "vertical; the up vector sets only its start",
-    ),
-}
-FRAME_ITEMS = [(n, *_FRAME_ITEMS[n]) for n in path_frames.FRAMES]
-EULER_ORDER_ITEMS = [
-    (o, o, f"Euler angles applied {' then '.join(o)} about fixed axes") for o in core_animation.EULER_ORDERS
-]
-SHAPE_ITEMS = [("sphere", "Sphere", "UV sphere, size = diameter"), ("cube", "Cube", "Cube, size = edge")]
-KEY_MODE_ITEMS = [
-    ("sampled", "Sampled", "One linear key per frame (what game engines read)"),
-    ("exact", "Exact", "Bezier keys that reproduce cubic location curves exactly (sampled where not cubic)"),
-]
-ROTATION_INPUT_ITEMS = [
-    ("EULER", "Euler", "Orientation typed as Euler angles in degrees (stored as a quaternion too)"),
-    ("QUATERNION", "Quaternion", "Orientation given as a quaternion (w, x, y, z)"),
-    ("HOLD", "Hold", "No orientation given: the key holds the previous key's"),
-]
+from .items import (
+    APPROXIMATING_ITEMS,
+    EASING_ITEMS,
+    EASING_PARAMETERS,
+    EULER_ORDER_ITEMS,
+    FORWARD_AXIS_ITEMS,
+    FRAME_ITEMS,
+    INTERPOLATING_ITEMS,
+    KEY_EASING_ITEMS,
+    KEY_MODE_ITEMS,
+    LOOP_ITEMS,
+    OFFSET_MODE_ITEMS,
+    PARAMETER_DESCRIPTIONS,
+    ROTATION_INPUT_ITEMS,
+    ROTATION_MODE_ITEMS,
+    SEGMENT_ITEMS,
+    SHAPE_ITEMS,
+    TANGENT_ITEMS,
+)
 
 # --------------------------------------------------------------------------------------------------------------------
 # Update callbacks. Python assignments fire them too, so bulk changes (loading a preset) run inside ``quiet()``.
@@ -297,7 +146,7 @@ def _easing_parameter(name: str) -> FloatProperty:
     default, lo, hi = EASING_PARAMETERS[name]
     return FloatProperty(
         name=name.capitalize(),
-        description=f"{_PARAMETER_DESCRIPTIONS[name]} (from {lo:g} to {hi:g})",
+        description=f"{PARAMETER_DESCRIPTIONS[name]} (from {lo:g} to {hi:g})",
         default=default,
         soft_min=lo,
         soft_max=hi,
@@ -338,6 +187,9 @@ def on_show_guides_changed(self, _context):
     if not self.show_guides:
         guides.remove_guides(scene)
         return
+    # at call time: the preset conversion reads these property groups (imports this module)
+    from .preset_conversion import animation_from_settings, panel_error
+
     try:
         animation = animation_from_settings(self)
     except PresetError as exc:
@@ -654,17 +506,6 @@ def frame_label(time: float, fps: float, *, prefix: str = "frame") -> str:
     return f"{prefix} {whole}" if abs(frame - whole) < WHOLE_FRAME_TOL else f"{prefix} {frame:.2f}"
 
 
-def key_words(message: str) -> str:
-    """A validator message in the panel's words: its JSON paths count keys from 0, the key list from 1."""
-    return re.sub(r"keys\[(\d+)\]", lambda m: f"key {int(m.group(1)) + 1}", message)
-
-
-def panel_error(exc: PresetError) -> str:
-    """What the panel says about keys the validator refuses, for the bake and the guides alike:
-    ``"key 3.time: times must strictly increase ..."`` (keys counted from 1, as the list shows them)."""
-    return key_words(f"{exc.path}: {exc.reason}")
-
-
 def key_index(key: CANIM_PG_key) -> int:
     """The index of ``key`` in its collection (from its RNA path ``canim.keys[i]``)."""
     path = key.path_from_id()
@@ -696,369 +537,3 @@ def _f(value) -> float:
 
 def _vec(values) -> list[float]:
     return [_f(v) for v in values]
-
-
-class Reason(NamedTuple):
-    """Why a per-key field does not apply where it is: ``refused`` (the loader would refuse it: drawn disabled, not
-    written) or not (it has no effect there: drawn inactive, written as given)."""
-
-    text: str
-    refused: bool
-
-
-NATURAL_TANGENTS = "natural takes its tangents from the whole curve"
-MONOTONE_TANGENTS = "monotone clamps every key's tangent already"
-TCB_NEEDS_KB = "per-key TCB needs Kochanek-Bartels"
-LAST_KEY_SEGMENT = "the last key starts no segment"
-#: The fields :func:`key_field_reasons` speaks of (``velocity`` is the toggle and both-sides vector; ``tcb`` all three).
-KEY_FIELDS = ("interpolation", "easing", "tangent", "velocity", "in_velocity", "out_velocity", "scale_velocity", "tcb")
-
-
-def key_field_reasons(settings: CANIM_PG_settings, index: int, *, keys=None) -> dict[str, Reason]:
-    """For key ``index``: the :data:`KEY_FIELDS` that do not apply there, each with its :class:`Reason`. The refusals
-    follow the loader's rules; the rest say where the curve does not use a field (so nothing is ignored silently).
-    ``keys``: ``list(settings.keys)``, for callers that go over every key (a collection's ``[i]`` walks its list)."""
-    keys = list(settings.keys) if keys is None else keys
-    n, key = len(keys), keys[index]
-    family, loop = settings.interpolating, settings.loop == "cycle"  # only a cycle closes the path
-    last = index == n - 1
-    reasons: dict[str, Reason] = {}
-
-    def add(field_name: str, text: str, refused: bool = False) -> None:
-        reasons.setdefault(field_name, Reason(text, refused))
-
-    if last:
-        add("interpolation", LAST_KEY_SEGMENT, True)
-        add("easing", LAST_KEY_SEGMENT)
-    elif key.interpolation == "step":
-        add("easing", "a step holds the pose until the next key: no easing")
-    if family == "natural":
-        add("tangent", NATURAL_TANGENTS, True)
-        add("velocity", NATURAL_TANGENTS, True)
-    elif family == "monotone":
-        add("tangent", MONOTONE_TANGENTS, True)
-    if key.use_velocity:
-        add("tangent", "a velocity replaces the tangent", True)
-    if family != "kochanek_bartels":
-        add("tcb", TCB_NEEDS_KB, True)
-    shaping = ("tangent", "velocity", "in_velocity", "out_velocity", "scale_velocity", "tcb")
-    if loop and last:
-        for name in shaping:
-            add(name, "in a loop the last key is the seam: key 1's tangent, velocities and TCB apply there")
-        return reasons
-    # The segments arriving at and leaving the key (None: none at an open end; a loop's first key arrives by the seam,
-    # the segment that starts at the key before the seam).
-    before = keys[index - 1].interpolation if index > 0 else (keys[n - 2].interpolation if loop and n > 1 else None)
-    after = key.interpolation if not last else None
-    for side, kind, end in (("in", before, "first"), ("out", after, "last")):
-        if kind is None:
-            verb = "arrives at" if side == "in" else "leaves"
-            add(f"{side}_velocity", f"nothing {verb} the {end} key of an open path")
-        elif kind != "curve":
-            add(f"{side}_velocity", f"the {kind} segment {'arriving' if side == 'in' else 'leaving'} takes its chord")
-    if "curve" not in (before, after) and (before or after):
-        straight = "the segments at this key are straight (linear / step): they take their chords"
-        for name in shaping:
-            add(name, straight)
-    if key.use_velocity and "velocity" not in reasons:
-        add("tcb", "the velocity replaces the TCB tangent here")
-    elif key.tangent != "auto" and "tangent" not in reasons:
-        add("tcb", f"the {key.tangent} tangent replaces TCB here")
-    return reasons
-
-
-def easing_json(holder, kind: str) -> str | dict:
-    """An easing's preset JSON from ``holder``'s ``easing_*`` parameter fields: its name while every parameter of its
-    family has the default (as :meth:`core.easing.Easing.to_json` writes it), else ``{"kind": ..., parameters}``."""
-    family = easings.Easing(kind).family
-    params = {name: _f(getattr(holder, f"easing_{name}")) for name in easings.PARAMETERS.get(family, {})}
-    if all(value == EASING_PARAMETERS[name][0] for name, value in params.items()):
-        return kind
-    return {"kind": kind, **params}
-
-
-def easing_parameters(kind: str) -> tuple[str, ...]:
-    """The parameter names of an easing kind (back: overshoot; elastic: amplitude, period; else none)."""
-    if kind not in easings.KINDS:
-        return ()
-    return tuple(easings.PARAMETERS.get(easings.Easing(kind).family, ()))
-
-
-def _set_easing(holder, easing: easings.Easing | None, *, default: str) -> None:
-    holder.easing = default if easing is None else easing.kind
-    params = {} if easing is None else easing.params
-    for name, (value, _lo, _hi) in EASING_PARAMETERS.items():
-        setattr(holder, f"easing_{name}", params.get(name, value))
-
-
-def key_controls_to_dict(settings: CANIM_PG_settings, index: int, *, keys=None) -> dict:
-    """The version-2 fields of key ``index`` as the preset writes them; a refused field (:func:`key_field_reasons`) is
-    left out, as the options a family does not read are. ``keys``: as for :func:`key_field_reasons`."""
-    keys = list(settings.keys) if keys is None else keys
-    key = keys[index]
-    reasons = key_field_reasons(settings, index, keys=keys)
-
-    def refused(name: str) -> bool:
-        return name in reasons and reasons[name].refused
-
-    entry: dict = {}
-    if key.interpolation_given and not refused("interpolation"):
-        entry["interpolation"] = key.interpolation
-    if key.use_velocity and not refused("velocity"):
-        if not key.velocity_broken:
-            entry["velocity"] = _vec(key.velocity)
-        else:
-            for side in ("in", "out"):
-                if getattr(key, f"use_{side}_velocity"):
-                    entry[f"{side}_velocity"] = _vec(getattr(key, f"{side}_velocity"))
-    has_velocity = any(name in entry for name in core_animation.VELOCITY_FIELDS)
-    # An explicit "auto" is every family's own tangent (the loader takes it with natural and monotone too).
-    if key.tangent_given and (not refused("tangent") or (key.tangent == "auto" and not has_velocity)):
-        entry["tangent"] = key.tangent
-    if key.use_scale_velocity:
-        entry["scale_velocity"] = _vec(key.scale_velocity)
-    if not refused("tcb"):
-        entry.update({name: _f(getattr(key, name)) for name in TCB_NAMES if getattr(key, f"{name}_given")})
-    return entry
-
-
-def unused_key_fields(settings: CANIM_PG_settings) -> list[tuple[str, list[int]]]:
-    """``[(reason, [key numbers from 1]), ...]``: keys whose given tangent, velocity or TCB the curve family refuses
-    (so the bake and a saved preset leave them out; the panel keeps them for when the family changes back)."""
-    found: dict[str, list[int]] = {}
-    if settings.interpolating == "kochanek_bartels":
-        return []  # it reads every key's tangent, velocity and TCB (a velocity replacing the tangent is the key's own)
-    keys = list(settings.keys)
-    for i, key in enumerate(keys):
-        given = {
-            "tangent": key.tangent_given and key.tangent != "auto" and not key.use_velocity,
-            "velocity": key.use_velocity,
-            "tcb": any(getattr(key, f"{name}_given") for name in TCB_NAMES),
-        }
-        if not any(given.values()):
-            continue
-        reasons = key_field_reasons(settings, i, keys=keys)
-        for name, is_given in given.items():
-            reason = reasons.get(name)
-            if is_given and reason is not None and reason.refused:
-                numbers = found.setdefault(reason.text, [])
-                if i + 1 not in numbers:
-                    numbers.append(i + 1)
-    return list(found.items())
-
-
-def key_problems(settings: CANIM_PG_settings, index: int) -> list[str]:
-    """What the loader will refuse about key ``index``'s velocities and steps, in the words the bake reports
-    (:func:`panel_error`): an explicit velocity beside a segment with a non-linear easing, and velocities or steps
-    with constant speed. Checked here so the key's box says it while the key is edited."""
-    keys = list(settings.keys)
-    entry = key_controls_to_dict(settings, index, keys=keys)
-    path = f"keys[{index}]"
-    velocity = next((name for name in core_animation.VELOCITY_FIELDS if name in entry), None)
-    problems = []
-    if velocity or "scale_velocity" in entry:
-        default = settings.easing
-        for segment in (index - 1, index):
-            if not 0 <= segment < len(keys) - 1:
-                continue
-            kind = keys[segment].easing if keys[segment].easing != "DEFAULT" else default
-            if kind != "linear":
-                reason = (
-                    f"an explicit velocity is the final motion's; the easing {kind} of segment {segment} "
-                    f"(keys[{segment}] to keys[{segment + 1}]) would change it"
-                )
-                problems.append(key_words(f"{path}.{velocity or 'scale_velocity'}: {reason}"))
-                break
-    if settings.constant_speed and (velocity or entry.get("interpolation") == "step"):
-        reason = "position.constant_speed re-times the whole path: no velocities or steps with it"
-        problems.append(key_words(f"{path}.{velocity or 'interpolation'}: {reason}"))
-    return problems
-
-
-#: The animation-wide fields :func:`curve_field_reasons` speaks of: the repeat and Follow Path's options.
-CURVE_FIELDS = ("repeat", *core_animation.PATH_FRAME_FIELDS)
-REPEAT_NEEDS_LOOP = "repeat repeats a loop: choose Cycle, Ping-pong or Offset"
-PATH_FRAME_NEEDS_FOLLOW_PATH = "the path-frame options need the rotation Follow Path"
-NO_BANK = "no bank: nothing to cap"
-NO_OFFSETS = "no key turns the avatar in the path's frame: no offsets to interpolate"
-#: The loader's refusal (core.animation), in its words: the panel says it before the bake does.
-PING_PONG_FOLLOW_PATH = (
-    "loop: ping_pong with follow_path would turn the avatar round in one frame at each end; use cycle"
-)
-#: Under Up when the frame is Minimal: the up vector is not ignored there, it sets the start.
-MINIMAL_UP_NOTE = (
-    "Minimal frame: the up vector sets only the start (the first frame's up is the nearest to it); from there "
-    "the frame turns as little as the path allows"
-)
-#: What each loop mode asks of the keys, said under the Loop field.
-LOOP_NOTES = {
-    "cycle": "The last key must repeat the first",
-    "ping_pong": "The first and the last key on whole frames; each there-and-back is one repeat",
-    "offset": "The first and the last key on whole frames; each cycle goes on from where the last one ended",
-}
-
-
-def _turns(key: CANIM_PG_key) -> bool:
-    """The key gives an orientation other than the identity (an offset in the path's frame under Follow Path)."""
-    if key.rotation_input == "HOLD":
-        return False
-    return abs(abs(float(key.quaternion[0])) - 1.0) > 1e-7 or any(abs(float(c)) > 1e-7 for c in key.quaternion[1:])
-
-
-def curve_field_reasons(settings: CANIM_PG_settings) -> dict[str, Reason]:
-    """The :data:`CURVE_FIELDS` that do not apply, each with its :class:`Reason` (as :func:`key_field_reasons` does
-    for a key's): refused (drawn disabled, not written) are the repeat without a loop and the path-frame options
-    without Follow Path; of no effect (drawn inactive, written as given) the bank's cap without a bank and the
-    offsets' interpolation when no key turns the avatar."""
-    reasons: dict[str, Reason] = {}
-    if settings.loop == "none":
-        reasons["repeat"] = Reason(REPEAT_NEEDS_LOOP, True)
-    if settings.rotation_mode != "follow_path":
-        for name in core_animation.PATH_FRAME_FIELDS:
-            reasons[name] = Reason(PATH_FRAME_NEEDS_FOLLOW_PATH, True)
-        return reasons
-    if _f(settings.bank) == 0.0:
-        reasons["max_bank"] = Reason(NO_BANK, False)
-    if not any(_turns(key) for key in settings.keys):
-        reasons["offset_interpolation"] = Reason(NO_OFFSETS, False)
-    return reasons
-
-
-def curve_problems(settings: CANIM_PG_settings) -> list[str]:
-    """What the loader will refuse of the Curves panel's loop and rotation together, in the words the bake reports
-    (:func:`panel_error`), so the panel says it while they are chosen."""
-    if settings.rotation_mode == "follow_path" and settings.loop == "ping_pong":
-        return [PING_PONG_FOLLOW_PATH]
-    return []
-
-
-def path_frame_to_dict(settings: CANIM_PG_settings) -> dict:
-    """Follow Path's options as the preset's ``rotation`` writes them (every one, as ``core.animation.to_dict``
-    does); nothing under another rotation mode (the loader refuses them there)."""
-    if settings.rotation_mode != "follow_path":
-        return {}
-    return core_animation.path_frame_dict(
-        settings.forward_axis,
-        up=_vec(settings.up),
-        frame=settings.frame,
-        bank=_f(settings.bank),
-        max_bank=_f(settings.max_bank),
-        offset_interpolation=settings.offset_interpolation,
-    )
-
-
-def settings_to_dict(settings: CANIM_PG_settings, *, name: str | None = None, version: int | None = None) -> dict:
-    """The preset JSON object described by the panel (not validated: :func:`animation_from_settings` does that);
-    ``version``: as :func:`core.animation.preset_dict` (default: chosen by the fields used)."""
-    interpolating, approximating = settings.interpolating, settings.approximating
-    applicable = set(splines.FAMILY_OPTIONS.get(interpolating, ())) | set(splines.FAMILY_OPTIONS.get(approximating, ()))
-    options = {
-        option: _f(getattr(settings, option))
-        for option in OPTION_NAMES
-        if option in applicable and getattr(settings, f"{option}_given")
-    }
-    items = list(settings.keys)
-    keys = [
-        core_animation.key_dict(
-            _f(key.time),
-            _vec(key.location),
-            euler=_vec(key.euler) if key.rotation_input == "EULER" else None,
-            order=key.euler_order,
-            quaternion=_vec(key.quaternion) if key.rotation_input == "QUATERNION" else None,
-            scale=_vec(key.scale) if key.use_scale else None,
-            easing=easing_json(key, key.easing) if key.easing != "DEFAULT" else None,
-            **key_controls_to_dict(settings, index, keys=items),
-        )
-        for index, key in enumerate(items)
-    ]
-    return core_animation.preset_dict(
-        settings.name if name is None else name,
-        keys,
-        description=settings.description,
-        shape=settings.avatar_shape,
-        size=_f(settings.avatar_size),
-        fps=animation_fps(settings),
-        loop={"none": False, "cycle": True}.get(settings.loop, settings.loop),
-        repeat=settings.repeat if settings.loop != "none" else 1,
-        interpolating=interpolating,
-        approximating=approximating,
-        options=options,
-        constant_speed=settings.constant_speed,
-        rotation=settings.rotation_mode,
-        euler_order=settings.euler_order,
-        path_frame=path_frame_to_dict(settings) or None,
-        easing=easing_json(settings, settings.easing),
-        version=version,
-    )
-
-
-def animation_from_settings(settings: CANIM_PG_settings, *, name: str | None = None) -> core_animation.Animation:
-    """Validate the panel through the preset loader; raises :class:`~core.animation.PresetError` naming the field."""
-    data = settings_to_dict(settings, name=name, version=core_animation.VERSION)  # validated at once: no file
-    return core_animation.from_dict(data, source="panel")
-
-
-def apply_animation(settings: CANIM_PG_settings, animation: core_animation.Animation) -> None:
-    """Put ``animation`` (keys and settings) into the panel, keeping per key how its rotation and scale were given."""
-    with quiet():
-        settings.name = animation.name
-        settings.description = animation.description
-        settings.avatar_shape = animation.avatar_shape
-        settings.avatar_size = animation.avatar_size
-        settings.fps = animation.fps
-        settings.loop = animation.loop_mode
-        settings.repeat = animation.repeat
-        settings.interpolating = animation.interpolating
-        settings.approximating = animation.approximating
-        for option in OPTION_NAMES:
-            setattr(settings, option, animation.options.get(option, 0.0))
-            setattr(settings, f"{option}_given", option in animation.options)
-        settings.constant_speed = animation.constant_speed
-        settings.rotation_mode = animation.rotation_mode
-        settings.euler_order = animation.euler_order
-        frame = animation.path_frame or path_frames.PathFrame()  # the defaults, for a switch to Follow Path
-        for name in core_animation.PATH_FRAME_FIELDS:
-            setattr(settings, name, getattr(frame, name))
-        _set_easing(settings, animation.easing, default="linear")
-        settings.keys.clear()
-        for key in animation.keys:
-            item = settings.keys.add()
-            item.time = key.time
-            item.location = key.location
-            item.quaternion = key.rotation
-            item.euler_order = key.euler_order or animation.euler_order
-            # A held orientation holds the previous key's Euler angles too (the loader keeps them): still a hold.
-            if not key.rotation_given:
-                item.rotation_input = "HOLD"
-            else:
-                item.rotation_input = "EULER" if key.euler is not None else "QUATERNION"
-            if key.euler is not None:
-                item.euler = key.euler
-            else:
-                item.euler = euler_degrees(key.rotation, item.euler_order)
-            item.use_scale = key.scale_given
-            item.scale = key.scale
-            _set_easing(item, key.easing, default="DEFAULT")
-            _apply_controls(item, key)
-        settings.key_index = 0
-
-
-def _apply_controls(item: CANIM_PG_key, key: core_animation.Key) -> None:
-    """A key's version-2 fields into its panel item (inside ``quiet()``: each ``_given`` flag set explicitly)."""
-    item.interpolation = key.interpolation or "curve"
-    item.interpolation_given = key.interpolation is not None
-    item.tangent = key.tangent or "auto"
-    item.tangent_given = key.tangent is not None
-    item.use_velocity = key.in_velocity is not None or key.out_velocity is not None
-    item.velocity_broken = key.velocity_broken
-    if not key.velocity_broken and key.in_velocity is not None:
-        item.velocity = key.in_velocity
-    for side in ("in", "out"):
-        value = getattr(key, f"{side}_velocity")
-        setattr(item, f"use_{side}_velocity", key.velocity_broken and value is not None)
-        setattr(item, f"{side}_velocity", value if value is not None else (0.0, 0.0, 0.0))
-    item.use_scale_velocity = key.scale_velocity is not None
-    item.scale_velocity = key.scale_velocity if key.scale_velocity is not None else (0.0, 0.0, 0.0)
-    for name, value in zip(TCB_NAMES, key.tcb, strict=True):
-        setattr(item, name, 0.0 if value is None else value)
-        setattr(item, f"{name}_given", value is not None)

@@ -18,7 +18,7 @@ import canned_animations  # noqa: E402
 from canned_animations.blender import bake, guides  # noqa: E402
 from canned_animations.core import animation as core_animation  # noqa: E402
 from canned_animations.core import motion  # noqa: E402
-from canned_animations.ui import operators, panel, presets_ui, properties  # noqa: E402
+from canned_animations.ui import operators, panel, preset_conversion, presets_ui, properties  # noqa: E402
 
 #: The panels, in the order they stack in the sidebar.
 PANELS = (
@@ -429,7 +429,7 @@ def test_preset_load_save_round_trip(canim, user_presets, tmp_path, data):
         fields = {name for key in saved["keys"] for name in key} | {"timing.easing"}
         assert set(core_animation.CONTROL_FIELDS) <= fields
     # The panel bakes what the headless path bakes.
-    panel = motion.sample(properties.animation_from_settings(canim))
+    panel = motion.sample(preset_conversion.animation_from_settings(canim))
     direct = motion.sample(core_animation.load(source))
     for variant in core_animation.VARIANTS:
         np.testing.assert_allclose(panel[variant].location, direct[variant].location, atol=1e-5)

@@ -16,7 +16,7 @@ from fixtures.panel import load  # noqa: E402
 from canned_animations.blender import bake, compat, guides, rebake  # noqa: E402
 from canned_animations.core import library  # noqa: E402
 from canned_animations.core import motion as core_motion  # noqa: E402
-from canned_animations.ui import live, live_queue, properties  # noqa: E402
+from canned_animations.ui import live, live_queue, preset_conversion  # noqa: E402
 
 pytestmark = pytest.mark.blender
 
@@ -49,7 +49,7 @@ def assert_plays(canim, animation=None) -> None:
     """Both actions hold the core's samples of the panel's keys at every frame (the oracle: the core sampler), the
     rotation in the avatar's rotation mode (an Euler one: Blender's own conversion of the keys to quaternions)."""
     obj = canim.avatar
-    animation = animation or properties.animation_from_settings(canim)
+    animation = animation or preset_conversion.animation_from_settings(canim)
     samples = core_motion.compile(animation).sample_frames()
     actions = rebake.baked_actions(obj)
     mode = obj.rotation_mode
@@ -107,7 +107,7 @@ def test_the_in_place_keys_are_a_full_bakes(baked):
     baked.keys[3].euler = (0.0, 30.0, 0.0)
     live_queue._tick()
     ours = {v: channel_keys(a, baked.avatar) for v, a in rebake.baked_actions(baked.avatar).items()}
-    animation = dataclasses.replace(properties.animation_from_settings(baked), name="oracle")
+    animation = dataclasses.replace(preset_conversion.animation_from_settings(baked), name="oracle")
     fresh = bpy.data.objects.new("oracle", None)
     bpy.context.scene.collection.objects.link(fresh)
     fresh.rotation_mode = baked.avatar.rotation_mode  # a bake keys the object's own rotation mode
@@ -141,7 +141,7 @@ def test_an_euler_avatar_re_bakes_in_place_in_its_own_mode(baked):
     assert_plays(baked)
     assert [f.as_pointer() for f in compat.action_fcurves(obj.animation_data.action, obj)] == fcurves
     ours = {v: channel_keys(a, obj) for v, a in rebake.baked_actions(obj).items()}
-    animation = dataclasses.replace(properties.animation_from_settings(baked), name="oracle")
+    animation = dataclasses.replace(preset_conversion.animation_from_settings(baked), name="oracle")
     fresh = bpy.data.objects.new("oracle", None)
     bpy.context.scene.collection.objects.link(fresh)
     fresh.rotation_mode = "ZXY"
@@ -159,7 +159,7 @@ def test_a_rotation_mode_change_re_bakes_in_full(baked):
     so Live bakes in full, and the actions then hold rotation_euler keys only."""
     obj = baked.avatar
     baked.live = True  # re-bakes at once, in place (still quaternion)
-    animation = properties.animation_from_settings(baked)
+    animation = preset_conversion.animation_from_settings(baked)
     samples = core_motion.compile(animation).sample_frames()
     assert rebake.baked_layout(obj, animation, samples, scene=bpy.context.scene) is not None
     obj.rotation_mode = "XYZ"
@@ -241,7 +241,7 @@ def test_an_exact_bake_is_replaced_by_a_sampled_one(baked):
     baked.key_mode = "exact"
     assert bpy.ops.canim.bake() == {"FINISHED"}
     obj = baked.avatar
-    animation = properties.animation_from_settings(baked)
+    animation = preset_conversion.animation_from_settings(baked)
     samples = core_motion.compile(animation).sample_frames()
     assert rebake.baked_layout(obj, animation, samples, scene=bpy.context.scene) is None
     baked.live = True

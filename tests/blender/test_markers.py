@@ -18,7 +18,7 @@ from fixtures.panel import load  # noqa: E402
 
 from canned_animations.blender import bake, export, guides  # noqa: E402
 from canned_animations.core import rotations  # noqa: E402
-from canned_animations.ui import live, live_queue, properties  # noqa: E402
+from canned_animations.ui import live, live_queue, preset_conversion, properties  # noqa: E402
 
 pytestmark = pytest.mark.blender
 
@@ -88,7 +88,7 @@ def test_each_marker_stands_at_its_keys_pose_as_the_key_gives_it(shown):
     held = rotations.from_euler(np.asarray(found[3].rotation_euler, dtype=float), order="XYZ")
     assert abs(abs(float(np.dot(held, [0.5, 0.5, 0.5, 0.5]))) - 1.0) < 1e-6
     # Their own size is delta_scale (the key's scale multiplies it), the marker radii of the guides.
-    radii = guides.marker_radii(properties.animation_from_settings(shown))
+    radii = guides.marker_radii(preset_conversion.animation_from_settings(shown))
     np.testing.assert_allclose([m.delta_scale[0] for m in found], radii, rtol=1e-6)
 
 
@@ -167,7 +167,7 @@ def test_rotating_a_held_keys_marker_gives_the_key_an_orientation(shown):
     update()
     assert key.rotation_input == "EULER"
     np.testing.assert_allclose(key.euler, (0.0, 0.0, 33.0), atol=DEGREE_TOL)
-    assert properties.animation_from_settings(shown).keys[3].rotation_given
+    assert preset_conversion.animation_from_settings(shown).keys[3].rotation_given
 
 
 def test_scaling_a_marker_sets_its_keys_scale(shown):
@@ -241,7 +241,7 @@ def test_redrawing_keeps_the_markers_and_places_them_in_place(shown):
 
 def test_keys_added_removed_and_resorted_rebuild_the_markers(shown):
     scene = bpy.context.scene
-    shown.avatar = bake.bake_animation(properties.animation_from_settings(shown), scene=scene).object
+    shown.avatar = bake.bake_animation(preset_conversion.animation_from_settings(shown), scene=scene).object
     scene.frame_set(60)  # 2.5 s: after the last key
     assert bpy.ops.canim.key_add() == {"FINISHED"}
     assert len(markers(scene)) == len(shown.keys) == 6
@@ -267,7 +267,7 @@ def test_markers_follow_the_avatars_parent(shown):
     """Under a parent the markers take the avatar's parent relation: their transform is the key's, in the space the
     avatar's keys are in, and a move reads back as the key's location there."""
     scene = bpy.context.scene
-    obj = bake.bake_animation(properties.animation_from_settings(shown), scene=scene).object
+    obj = bake.bake_animation(preset_conversion.animation_from_settings(shown), scene=scene).object
     shown.avatar = obj
     rig = new_object("rig")
     rig.location = (10.0, 0.0, 0.0)
@@ -288,7 +288,7 @@ def test_markers_follow_the_avatars_parent(shown):
 def test_markers_never_export(shown, tmp_path):
     """The markers, selected with the avatar and a parent mesh they share with it, are in no .glb node."""
     scene = bpy.context.scene
-    obj = bake.bake_animation(properties.animation_from_settings(shown), scene=scene).object
+    obj = bake.bake_animation(preset_conversion.animation_from_settings(shown), scene=scene).object
     shown.avatar = obj
     base = new_object("base", bpy.data.meshes.new("base"))
     obj.parent = base

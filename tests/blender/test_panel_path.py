@@ -20,7 +20,7 @@ from canned_animations.blender import export, guides  # noqa: E402
 from canned_animations.core import animation as core_animation  # noqa: E402
 from canned_animations.core import motion as core_motion  # noqa: E402
 from canned_animations.core import path_frames, rotations  # noqa: E402
-from canned_animations.ui import panel, properties  # noqa: E402
+from canned_animations.ui import panel, preset_conversion, properties  # noqa: E402
 from canned_animations.viz import COLOURS  # noqa: E402
 
 pytestmark = pytest.mark.blender
@@ -164,7 +164,7 @@ def test_a_preset_round_trips_through_the_panel(canim, name):
     animation = load(canim, data)
     want = core_animation.to_dict(animation)
     assert saved(canim) == want  # short decimals survive float32 exactly
-    assert_json_close(core_animation.to_dict(core_animation.from_dict(properties.settings_to_dict(canim))), want)
+    assert_json_close(core_animation.to_dict(core_animation.from_dict(preset_conversion.settings_to_dict(canim))), want)
     assert canim.loop == animation.loop_mode and canim.repeat == animation.repeat
     if animation.path_frame is not None:
         for field_name in core_animation.PATH_FRAME_FIELDS:
@@ -182,7 +182,7 @@ def test_a_preset_loads_and_saves_through_the_operators(canim, user_presets, tmp
 def test_loop_true_loads_as_cycle_and_saves_as_true(canim):
     load(canim, LEGACY_LOOP)
     assert canim.loop == "cycle" and canim.repeat == 1
-    written = properties.settings_to_dict(canim)
+    written = preset_conversion.settings_to_dict(canim)
     assert written["loop"] is True and "repeat" not in written
     assert saved(canim)["loop"] is True and saved(canim)["version"] == 1
 
@@ -200,7 +200,7 @@ def test_shipped_presets_with_the_new_options_round_trip(canim):
         ):
             continue
         found.append(path.name)
-        properties.apply_animation(canim, animation)
+        preset_conversion.apply_animation(canim, animation)
         assert_json_close(saved(canim), core_animation.to_dict(animation), path.name)
     if not found:
         pytest.skip("no shipped preset uses follow_path, ping_pong, offset or repeat yet")
@@ -210,10 +210,10 @@ def test_what_does_not_apply_is_not_written(canim):
     load(canim, FOLLOW_OFFSET)
     canim.rotation_mode = "squad"  # the path-frame options stay in the panel, out of the preset
     canim.loop = "none"  # the repeat too
-    written = properties.settings_to_dict(canim)
+    written = preset_conversion.settings_to_dict(canim)
     assert set(written["rotation"]) == {"interpolation", "euler_order"}
     assert "repeat" not in written and written["loop"] is False
-    assert properties.animation_from_settings(canim).path_frame is None
+    assert preset_conversion.animation_from_settings(canim).path_frame is None
     canim.rotation_mode, canim.loop = "follow_path", "offset"  # back: as they were
     assert saved(canim) == core_animation.to_dict(core_animation.from_dict(copy.deepcopy(FOLLOW_OFFSET)))
 
@@ -227,14 +227,15 @@ def test_repeat_needs_a_loop(canim):
     canim.loop = "none"
     layout = tree(panel.VIEW3D_PT_canim_curves)
     assert not layout.drawn("repeat").enabled
-    assert layout.texts().count(capitalised(properties.REPEAT_NEEDS_LOOP)) == 1
-    assert properties.curve_field_reasons(canim)["repeat"] == properties.Reason(properties.REPEAT_NEEDS_LOOP, True)
+    refusal = "repeats a loop: give loop cycle, ping_pong or offset"  # the loader's words
+    assert layout.texts().count(capitalised(refusal)) == 1
+    assert preset_conversion.curve_field_reasons(canim)["repeat"] == preset_conversion.Reason(refusal, True)
     for mode in ("cycle", "ping_pong", "offset"):
         canim.loop = mode
         layout = tree(panel.VIEW3D_PT_canim_curves)
         assert layout.drawn("repeat").enabled and layout.drawn("repeat").active
-        assert capitalised(properties.REPEAT_NEEDS_LOOP) not in layout.texts()
-        assert properties.LOOP_NOTES[mode] in layout.texts()
+        assert capitalised(refusal) not in layout.texts()
+        assert preset_conversion.LOOP_NOTES[mode] in layout.texts()
 
 
 def test_the_path_frame_options_need_follow_path(canim):
@@ -242,12 +243,12 @@ def test_the_path_frame_options_need_follow_path(canim):
     for mode in core_animation.ROTATION_MODES:
         canim.rotation_mode = mode
         layout = tree(panel.VIEW3D_PT_canim_curves)
-        reasons = properties.curve_field_reasons(canim)
+        reasons = preset_conversion.curve_field_reasons(canim)
         for name in core_animation.PATH_FRAME_FIELDS:
             drawn = layout.drawn(name, canim)
             assert drawn is not None, name
             assert drawn.enabled == (mode == "follow_path"), (mode, name)
-        refused = capitalised(properties.PATH_FRAME_NEEDS_FOLLOW_PATH)
+        refused = f"A path-frame option: needs rotation.interpolation follow_path, not {mode}"
         assert layout.texts().count(refused) == (mode != "follow_path"), "the reason, said once"
         assert all(n in reasons and reasons[n].refused for n in core_animation.PATH_FRAME_FIELDS) == (
             mode != "follow_path"
@@ -260,17 +261,17 @@ def test_the_caps_and_offsets_without_effect_are_inactive(canim):
     assert all(
         layout.drawn(n, canim).enabled and layout.drawn(n, canim).active for n in core_animation.PATH_FRAME_FIELDS
     )
-    assert not properties.curve_field_reasons(canim)
+    assert not preset_conversion.curve_field_reasons(canim)
     canim.bank = 0.0
     max_bank = tree(panel.VIEW3D_PT_canim_curves).drawn("max_bank", canim)
     assert max_bank.enabled and not max_bank.active  # no effect, still editable and written
-    assert capitalised(properties.NO_BANK) in tree(panel.VIEW3D_PT_canim_curves).texts()
-    assert properties.settings_to_dict(canim)["rotation"]["max_bank"] == 30.0
+    assert capitalised(preset_conversion.NO_BANK) in tree(panel.VIEW3D_PT_canim_curves).texts()
+    assert preset_conversion.settings_to_dict(canim)["rotation"]["max_bank"] == 30.0
     load(canim, LOOP_THE_LOOP)  # no key turns the avatar: no offsets
     offsets = tree(panel.VIEW3D_PT_canim_curves).drawn("offset_interpolation", canim)
     assert offsets.enabled and not offsets.active
-    assert properties.curve_field_reasons(canim)["offset_interpolation"] == properties.Reason(
-        properties.NO_OFFSETS, False
+    assert preset_conversion.curve_field_reasons(canim)["offset_interpolation"] == preset_conversion.Reason(
+        preset_conversion.NO_OFFSETS, False
     )
 
 
@@ -279,11 +280,11 @@ def test_the_minimal_frame_says_the_up_sets_only_the_start(canim):
     layout = tree(panel.VIEW3D_PT_canim_curves)
     up = layout.drawn("up", canim)
     assert up.enabled and up.active  # used: the start's reference
-    assert properties.MINIMAL_UP_NOTE in layout.texts()
+    assert preset_conversion.MINIMAL_UP_NOTE in layout.texts()
     canim.frame = "up"
-    assert properties.MINIMAL_UP_NOTE not in tree(panel.VIEW3D_PT_canim_curves).texts()
+    assert preset_conversion.MINIMAL_UP_NOTE not in tree(panel.VIEW3D_PT_canim_curves).texts()
     canim.frame, canim.rotation_mode = "minimal", "slerp"  # no Follow Path: the refusal, not the note
-    assert properties.MINIMAL_UP_NOTE not in tree(panel.VIEW3D_PT_canim_curves).texts()
+    assert preset_conversion.MINIMAL_UP_NOTE not in tree(panel.VIEW3D_PT_canim_curves).texts()
 
 
 def test_follow_path_with_ping_pong_shows_the_loaders_refusal(canim):
@@ -294,12 +295,13 @@ def test_follow_path_with_ping_pong_shows_the_loaders_refusal(canim):
     canim.loop = "ping_pong"
     shown = tree(panel.VIEW3D_PT_canim_curves).texts("ERROR")
     error = bake_error()
-    assert error == f"cannot bake: {properties.PING_PONG_FOLLOW_PATH}"
+    refusal = "loop: ping_pong with follow_path would turn the avatar round in one frame at each end; use cycle"
+    assert error == f"cannot bake: {refusal}"
     assert "would turn the avatar round in one frame at each end" in error
     assert shown == [capitalised(error)]  # the Curves panel says what the bake reports, in the same words
     with pytest.raises(core_animation.PresetError) as info:
-        properties.animation_from_settings(canim)
-    assert properties.panel_error(info.value) == properties.PING_PONG_FOLLOW_PATH
+        preset_conversion.animation_from_settings(canim)
+    assert preset_conversion.panel_error(info.value) == refusal
     canim.rotation_mode = "slerp"
     assert not tree(panel.VIEW3D_PT_canim_curves).texts("ERROR")
     assert bpy.ops.canim.bake() == {"FINISHED"}
@@ -389,7 +391,7 @@ def test_the_guides_draw_the_path_frame_when_toggled(canim):
     canim.show_frames = True  # redraws, now with the path frame
     drawn = frame_objects(scene, animation.name)
     assert all(obj is not None for obj in drawn.values())
-    numbers, want = guides.frame_axes(properties.animation_from_settings(canim))
+    numbers, want = guides.frame_axes(preset_conversion.animation_from_settings(canim))
     assert len(numbers) > 10 and numbers[-1] == 108  # along every cycle of the offset loop, to its last frame
     for axis, obj in drawn.items():
         np.testing.assert_allclose(_segments(obj), want[axis], atol=POINT_TOL)

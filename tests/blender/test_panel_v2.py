@@ -21,7 +21,7 @@ from canned_animations.core import animation as core_animation  # noqa: E402
 from canned_animations.core import easing as core_easing  # noqa: E402
 from canned_animations.core import library  # noqa: E402
 from canned_animations.core import motion as core_motion  # noqa: E402
-from canned_animations.ui import panel, properties  # noqa: E402
+from canned_animations.ui import items, panel, preset_conversion, properties  # noqa: E402
 
 pytestmark = pytest.mark.blender
 
@@ -162,12 +162,12 @@ def test_the_key_properties_cover_the_format(canim):
     assert rna["velocity"].unit == "VELOCITY" and rna["in_velocity"].unit == "VELOCITY"
     assert rna["velocity"].subtype == "VELOCITY" and rna["velocity"].array_length == 3
     for holder in (rna, settings_rna):
-        for name, (default, lo, hi) in properties.EASING_PARAMETERS.items():
+        for name, (default, lo, hi) in items.EASING_PARAMETERS.items():
             prop = holder[f"easing_{name}"]
             assert (prop.default, prop.soft_min, prop.soft_max) == pytest.approx((default, lo, hi))
-    assert properties.easing_parameters("back_in") == ("overshoot",)
-    assert properties.easing_parameters("elastic_in_out") == ("amplitude", "period")
-    assert properties.easing_parameters("quad_in") == properties.easing_parameters("DEFAULT") == ()
+    assert preset_conversion.easing_parameters("back_in") == ("overshoot",)
+    assert preset_conversion.easing_parameters("elastic_in_out") == ("amplitude", "period")
+    assert preset_conversion.easing_parameters("quad_in") == preset_conversion.easing_parameters("DEFAULT") == ()
 
 
 @pytest.mark.parametrize("name", list(PRESETS))
@@ -179,7 +179,7 @@ def test_a_v2_preset_round_trips_through_the_panel(canim, name):
     got = saved(canim)
     assert got == want  # short decimals survive float32 exactly
     # settings_to_dict itself says what the preset said (normalised as the loader normalises it)
-    direct = properties.settings_to_dict(canim)
+    direct = preset_conversion.settings_to_dict(canim)
     assert_json_close(core_animation.to_dict(core_animation.from_dict(direct)), want)
 
 
@@ -236,41 +236,41 @@ def test_editing_marks_fields_given_and_a_default_choice_unmarks_them(canim):
     assert other.continuity_given
     other.interpolation = "step"
     assert other.interpolation_given
-    entry = properties.settings_to_dict(canim)["keys"][10]
+    entry = preset_conversion.settings_to_dict(canim)["keys"][10]
     assert entry["interpolation"] == "step" and entry["continuity"] == 0.5 and "tangent" not in entry
     # An easing with default parameters is its name; changed parameters make the object form.
     other.easing = "back_in"
-    assert properties.settings_to_dict(canim)["keys"][10]["easing"] == "back_in"
+    assert preset_conversion.settings_to_dict(canim)["keys"][10]["easing"] == "back_in"
     other.easing_overshoot = 3.0
-    assert properties.settings_to_dict(canim)["keys"][10]["easing"] == {"kind": "back_in", "overshoot": 3.0}
-    assert "interpolation" not in properties.settings_to_dict(canim)["keys"][12]
+    assert preset_conversion.settings_to_dict(canim)["keys"][10]["easing"] == {"kind": "back_in", "overshoot": 3.0}
+    assert "interpolation" not in preset_conversion.settings_to_dict(canim)["keys"][12]
     key.interpolation = "linear"  # the last key starts no segment: refused, left out
-    assert "interpolation" not in properties.settings_to_dict(canim)["keys"][12]
+    assert "interpolation" not in preset_conversion.settings_to_dict(canim)["keys"][12]
 
 
 def test_a_broken_velocity_side_by_side(canim):
     load(canim, V2)
     key = canim.keys[9]  # a corner key: give it a broken velocity instead
     key.use_velocity, key.velocity_broken = True, True
-    assert "velocity" not in properties.settings_to_dict(canim)["keys"][9]
-    assert "in_velocity" not in properties.settings_to_dict(canim)["keys"][9]
+    assert "velocity" not in preset_conversion.settings_to_dict(canim)["keys"][9]
+    assert "in_velocity" not in preset_conversion.settings_to_dict(canim)["keys"][9]
     assert "Broken: tick In, Out or both" in key_tree(canim, 9).texts()
     key.use_out_velocity, key.out_velocity = True, (0.5, 0.0, 0.0)
-    entry = properties.settings_to_dict(canim)["keys"][9]
+    entry = preset_conversion.settings_to_dict(canim)["keys"][9]
     assert entry["out_velocity"] == [0.5, 0.0, 0.0] and "in_velocity" not in entry
     assert "tangent" not in entry  # a velocity replaces the tangent (the loader refuses both)
     key.velocity_broken = False
     key.velocity = (0.25, 0.5, 0.0)
-    entry = properties.settings_to_dict(canim)["keys"][9]
+    entry = preset_conversion.settings_to_dict(canim)["keys"][9]
     assert entry["velocity"] == [0.25, 0.5, 0.0] and "out_velocity" not in entry
 
 
 def test_moving_a_key_moves_its_curve_fields(canim):
     load(canim, V2)
-    before = properties.settings_to_dict(canim)["keys"]
+    before = preset_conversion.settings_to_dict(canim)["keys"]
     canim.key_index = 3
     assert bpy.ops.canim.key_move(direction="DOWN") == {"FINISHED"}
-    after = properties.settings_to_dict(canim)["keys"]
+    after = preset_conversion.settings_to_dict(canim)["keys"]
     for field_name in ("velocity", "easing"):
         assert after[4].get(field_name) == before[3].get(field_name)
     assert after[3].get("in_velocity") == before[4].get("in_velocity")
@@ -296,16 +296,20 @@ def test_tcb_needs_kochanek_bartels(canim, family):
     tension = layout.drawn("tension", canim.keys[6])
     if family == "kochanek_bartels":
         assert tension.enabled and tension.active
-        assert "tcb" not in properties.key_field_reasons(canim, 6)
-        assert properties.settings_to_dict(canim)["keys"][6]["bias"] == -0.5
-        assert not properties.unused_key_fields(canim)
+        assert "tcb" not in preset_conversion.key_field_reasons(canim, 6)
+        assert preset_conversion.settings_to_dict(canim)["keys"][6]["bias"] == -0.5
+        assert not preset_conversion.unused_key_fields(canim)
         return
     assert not tension.enabled and not layout.drawn("bias_given", canim.keys[6]).enabled
-    assert capitalised(properties.TCB_NEEDS_KB) in layout.texts()
-    assert not set(core_animation.TCB) & set(properties.settings_to_dict(canim)["keys"][6])  # left out, not refused
+    refusal = f"per-key TCB needs kochanek_bartels (position.interpolating is {family})"  # the loader's words
+    assert preset_conversion.key_field_reasons(canim, 6)["tcb"] == preset_conversion.Reason(refusal, True)
+    assert "Per-key TCB needs kochanek_bartels" in layout.texts()  # said briefly (panel.brief)
+    assert not set(core_animation.TCB) & set(
+        preset_conversion.settings_to_dict(canim)["keys"][6]
+    )  # left out, not refused
     # The Curves panel says which keys keep TCB it will not use.
     curves = draw(panel.VIEW3D_PT_canim_curves).text("INFO")
-    assert f"Not used on keys 3, 7: {properties.TCB_NEEDS_KB}" in curves
+    assert f"Not used on keys 3, 7: {refusal}" in curves
 
 
 @pytest.mark.parametrize("family", core_animation.INTERPOLATING_FAMILIES)
@@ -315,16 +319,16 @@ def test_tangent_and_velocity_per_family(canim, family):
     tangent = clamped.drawn("tangent", canim.keys[1])
     use_velocity = velocity.drawn("use_velocity", canim.keys[3])
     vector = velocity.drawn("velocity", canim.keys[3])
-    entries = properties.settings_to_dict(canim)["keys"]
+    entries = preset_conversion.settings_to_dict(canim)["keys"]
     if family == "natural":
         assert not tangent.enabled and not use_velocity.enabled and not vector.enabled
-        assert capitalised(properties.NATURAL_TANGENTS) in clamped.texts()
-        assert capitalised(properties.NATURAL_TANGENTS) in velocity.texts()
+        natural = "Natural takes its tangents from the whole curve"  # the loader's claim (panel.brief)
+        assert natural in clamped.texts() and natural in velocity.texts()
         assert "tangent" not in entries[1] and "velocity" not in entries[3]
         assert entries[2]["tangent"] == "auto"  # an explicit auto is natural's own: the loader takes it
     elif family == "monotone":
         assert not tangent.enabled and use_velocity.enabled and vector.enabled
-        assert capitalised(properties.MONOTONE_TANGENTS) in clamped.texts()
+        assert "Monotone clamps every key's tangent already" in clamped.texts()
         assert "tangent" not in entries[1] and entries[3]["velocity"] == [1.5, -0.5, 0.25]
     else:
         assert tangent.enabled and tangent.active and use_velocity.enabled
@@ -332,14 +336,14 @@ def test_tangent_and_velocity_per_family(canim, family):
     # A velocity replaces the tangent, whatever the family.
     assert not velocity.drawn("tangent", canim.keys[3]).enabled
     if family not in ("natural", "monotone"):
-        assert "A velocity replaces the tangent" in velocity.texts()
+        assert "A velocity replaces the tangent: give one or the other" in velocity.texts()
 
 
 @pytest.mark.parametrize("family", core_animation.INTERPOLATING_FAMILIES)
 def test_what_the_panel_sends_the_loader_takes(canim, family):
     """Whatever the family, the panel leaves out what the loader would refuse for it: the V2 keys validate."""
     _keys(canim, family)
-    animation = properties.animation_from_settings(canim)
+    animation = preset_conversion.animation_from_settings(canim)
     assert animation.interpolating == family
     core_motion.compile(animation).sample_frames()
 
@@ -350,10 +354,14 @@ def test_the_last_key_starts_no_segment(canim):
     assert not layout.drawn("interpolation", canim.keys[12]).enabled
     easing = layout.drawn("easing", canim.keys[12])
     assert easing.enabled and not easing.active  # accepted by the loader, but no segment uses it
-    assert capitalised(properties.LAST_KEY_SEGMENT) in layout.texts()
+    reasons = preset_conversion.key_field_reasons(canim, 12)
+    assert reasons["interpolation"] == preset_conversion.Reason(
+        "the last key starts no segment (interpolation shapes the segment after a key)", True
+    )  # the loader's words; the sidebar says them without the parenthesis (panel.brief), once for both fields
+    assert "The last key starts no segment" in layout.texts()
     inner = key_tree(canim, 11)
     assert inner.drawn("interpolation", canim.keys[11]).enabled and inner.drawn("easing", canim.keys[11]).active
-    assert capitalised(properties.LAST_KEY_SEGMENT) not in inner.texts()
+    assert not any(text.startswith("The last key starts no segment") for text in inner.texts())
 
 
 def test_a_step_has_no_easing_and_straight_segments_take_their_chords(canim):
@@ -363,19 +371,22 @@ def test_a_step_has_no_easing_and_straight_segments_take_their_chords(canim):
     assert easing.enabled and not easing.active
     assert "A step holds the pose until the next key: no easing" in step.texts()
     # Key 9 sits between a linear segment and a curve: its in side is the chord, the tangent still shapes the curve.
-    reasons = properties.key_field_reasons(canim, 9)
-    assert reasons["in_velocity"] == properties.Reason("the linear segment arriving takes its chord", False)
+    reasons = preset_conversion.key_field_reasons(canim, 9)
+    assert not reasons["in_velocity"].refused  # inactive: given, the loader would refuse what the chord would lose
+    assert "(key 9 to key 10)" in reasons["in_velocity"].text  # the loader's refusal of an in velocity here
     assert "tangent" not in reasons
     # Key 8 sits between a step and a linear segment: no curve side at all.
-    reasons = properties.key_field_reasons(canim, 8)
+    reasons = preset_conversion.key_field_reasons(canim, 8)
     assert (
         reasons["tangent"].text.startswith("the segments at this key are straight") and not reasons["tangent"].refused
     )
     # Open ends: nothing arrives at the first key, nothing leaves the last.
-    assert (
-        properties.key_field_reasons(canim, 0)["in_velocity"].text == "nothing arrives at the first key of an open path"
+    first = preset_conversion.key_field_reasons(canim, 0)["in_velocity"]
+    assert first == preset_conversion.Reason(
+        "nothing arrives at the first key of an open path (loop it, or give out_velocity)", True
     )
-    assert properties.key_field_reasons(canim, 12)["out_velocity"].text == "nothing leaves the last key of an open path"
+    last = preset_conversion.key_field_reasons(canim, 12)["out_velocity"]
+    assert last.refused and last.text.startswith("nothing leaves the last key of an open path")
 
 
 def test_in_a_loop_the_seam_takes_the_first_keys_controls(canim):
@@ -389,9 +400,9 @@ def test_in_a_loop_the_seam_takes_the_first_keys_controls(canim):
         assert not (drawn.enabled and drawn.active), name
     assert layout.drawn("use_velocity", canim.keys[last]).enabled  # no effect, but editable
     assert any(text.startswith("In a loop the last key is the seam") for text in layout.texts())
-    assert "scale_velocity" in properties.settings_to_dict(canim)["keys"][last]  # no effect, still as given
+    assert "scale_velocity" in preset_conversion.settings_to_dict(canim)["keys"][last]  # no effect, still as given
     # The loop's first key arrives by the seam: its in side is a curve, not an open end.
-    assert "in_velocity" not in properties.key_field_reasons(canim, 0)
+    assert "in_velocity" not in preset_conversion.key_field_reasons(canim, 0)
 
 
 def test_a_velocity_beside_an_easing_shows_the_loaders_refusal(canim):
@@ -437,8 +448,8 @@ def test_every_panel_draws_for_every_family_and_key(canim, family, loop):
     for kind in core_easing.KINDS:  # every easing kind, with its parameters where it has them
         canim.easing = canim.keys[0].easing = kind
         curves, keys = tree(panel.VIEW3D_PT_canim_curves), key_tree(canim, 0)
-        for name in properties.EASING_PARAMETERS:
-            shown = name in properties.easing_parameters(kind)
+        for name in items.EASING_PARAMETERS:
+            shown = name in preset_conversion.easing_parameters(kind)
             assert (curves.drawn(f"easing_{name}", canim) is not None) == shown
             assert (keys.drawn(f"easing_{name}", canim.keys[0]) is not None) == shown
 
@@ -502,7 +513,7 @@ def test_the_guides_toggle_marks_corners_and_steps(canim):
     names = {o.name for o in collection.all_objects}
     assert {f"CANIM_guides.corners.{V2['name']}", f"CANIM_guides.steps.{V2['name']}"} <= names
     assert {f"CANIM_guides.jumps.{V2['name']}.{variant}" for variant in core_animation.VARIANTS} <= names
-    kinds = guides.key_kinds(properties.animation_from_settings(canim))
+    kinds = guides.key_kinds(preset_conversion.animation_from_settings(canim))
     assert [i for i, kind in enumerate(kinds) if kind == "step"] == [7]
     assert kinds[9] == "corner"  # the corner tangent
     assert kinds[8] == "smooth"  # it ends a step: a jump lands there, no kink

@@ -1,0 +1,463 @@
+"""The panel and the preset format, both ways, and which of the panel's fields apply where.
+
+:func:`settings_to_dict` writes the panel as a preset with the core's one writer (``core.animation.preset_dict``);
+:func:`apply_animation` puts a loaded preset into the panel; a preset loaded and saved again gives the same JSON.
+
+Which fields apply is the loader's to say (``core.animation.problems``), never restated here: a field is asked
+about as if it were given, and the loader's refusal, in its own words, disables it (*refused*: drawn disabled and
+not written, as a family option the family does not read is not) when the rule is one of :data:`KEPT_UNWRITTEN`;
+any other refusal is an error said under the field while it is edited (:func:`key_problems`, :func:`curve_problems`).
+What the panel adds are notes on fields the loader accepts and the curve does not use (*no effect*: drawn inactive,
+written as given, e.g. the seam key's tangent in a loop).
+"""
+
+from __future__ import annotations
+
+import copy
+import functools
+import json
+import re
+from typing import NamedTuple
+
+from ..core import animation as core_animation
+from ..core import easing as easings
+from ..core import path_frames, splines
+from ..core.animation import PresetError
+from .items import EASING_PARAMETERS, OPTION_NAMES, TCB_NAMES
+from .properties import CANIM_PG_key, CANIM_PG_settings, _f, _vec, animation_fps, euler_degrees, quiet
+
+
+def key_words(message: str) -> str:
+    """A validator message in the panel's words: its JSON paths count keys from 0, the key list from 1."""
+    return re.sub(r"keys\[(\d+)\]", lambda m: f"key {int(m.group(1)) + 1}", message)
+
+
+def panel_error(exc: PresetError) -> str:
+    """What the panel says about keys the validator refuses, for the bake and the guides alike:
+    ``"key 3.time: times must strictly increase ..."`` (keys counted from 1, as the list shows them)."""
+    return key_words(f"{exc.path}: {exc.reason}")
+
+
+class Reason(NamedTuple):
+    """Why a field does not apply where it is: ``refused`` (the loader refuses it there: drawn disabled, not written;
+    the text is the loader's own) or not (it has no effect there: drawn inactive, written as given)."""
+
+    text: str
+    refused: bool
+
+
+#: Rules whose refused field the panel keeps (for when the family, the segment or the loop changes back) and leaves
+#: out of the preset, drawn disabled with the loader's reason. A refusal by any other rule is an error the panel
+#: reports under the field while it is edited (the bake refuses it too).
+KEPT_UNWRITTEN = frozenset(
+    {
+        "last_key_segment",
+        "tcb_needs_kochanek_bartels",
+        "natural_tangents",
+        "monotone_tangents",
+        "velocity_replaces_tangent",
+        "open_end",
+        "repeat_needs_loop",
+        "path_frame_needs_follow_path",
+    }
+)
+#: Rules whose refusal of a field the key does not give is said as *no effect* (inactive): set there, the bake
+#: would refuse it. Other rules' refusals are said only once the field is given (:func:`key_problems`).
+SAID_UNGIVEN = frozenset({"straight_segment_chord"})
+#: The fields :func:`key_field_reasons` speaks of (``velocity`` is the toggle and both-sides vector; ``tcb`` all three).
+KEY_FIELDS = ("interpolation", "easing", "tangent", "velocity", "in_velocity", "out_velocity", "scale_velocity", "tcb")
+#: What each field is asked about the loader with: the value set on the key (the others of its kind taken away).
+_PROBES = {
+    "interpolation": {"interpolation": "linear"},
+    "tangent": {"tangent": "clamped"},
+    "velocity": {"velocity": [0.0, 0.0, 0.0]},
+    "in_velocity": {"in_velocity": [0.0, 0.0, 0.0]},
+    "out_velocity": {"out_velocity": [0.0, 0.0, 0.0]},
+    "tcb": {"tension": 0.0},
+}
+_PROBE_REPLACES = {
+    "velocity": core_animation.VELOCITY_FIELDS,
+    "in_velocity": ("velocity",),
+    "out_velocity": ("velocity",),
+}
+
+
+def panel_field(json_field: str) -> str:
+    """The panel's name of a key's JSON field (its three TCB fields are one group, ``tcb``)."""
+    return "tcb" if json_field in TCB_NAMES else json_field
+
+
+@functools.lru_cache(maxsize=64)
+def _rule_refusals(text: str) -> tuple[PresetError, ...]:
+    """The loader's refusals by a rule between fields of the preset JSON ``text`` (cached: the panel asks on each
+    redraw, and the text changes only with an edit)."""
+    return tuple(e for e in core_animation.problems(json.loads(text), source="panel") if e.rule)
+
+
+def rule_refusals(data: dict) -> dict[str, list[PresetError]]:
+    """``{JSON path: [PresetError, ...]}`` of :func:`_rule_refusals` for a preset dict (a field may break two rules)."""
+    found: dict[str, list[PresetError]] = {}
+    for error in _rule_refusals(json.dumps(data, sort_keys=True)):
+        found.setdefault(error.path, []).append(error)
+    return found
+
+
+def kept_refusal(errors) -> PresetError | None:
+    """The first of ``errors`` by a :data:`KEPT_UNWRITTEN` rule (the field is then left out), else None."""
+    return next((e for e in errors or () if e.rule in KEPT_UNWRITTEN), None)
+
+
+def given_preset(settings: CANIM_PG_settings) -> dict:
+    """Every field the panel holds, none left out: what the loader's rules are asked about."""
+    return settings_to_dict(settings, version=core_animation.VERSION, every_given=True)
+
+
+def _left_out(settings: CANIM_PG_settings) -> dict[int, set[str]]:
+    """Per key index, the JSON fields the preset leaves out: those refused by a :data:`KEPT_UNWRITTEN` rule (a TCB
+    refusal leaves all three out)."""
+    left: dict[int, set[str]] = {}
+    for path, errors in rule_refusals(given_preset(settings)).items():
+        match, error = re.fullmatch(r"keys\[(\d+)\]\.(\w+)", path), kept_refusal(errors)
+        if match and error is not None:
+            left.setdefault(int(match[1]), set()).update(_refused_together(match[2], error.rule))
+    return left
+
+
+def _refused_together(json_field: str, rule: str) -> tuple[str, ...]:
+    """The fields a refusal at ``json_field`` leaves out: TCB's three together; a family that takes no velocity,
+    both sides."""
+    if json_field in TCB_NAMES:
+        return TCB_NAMES
+    if rule == "natural_tangents" and json_field in core_animation.VELOCITY_FIELDS:
+        return core_animation.VELOCITY_FIELDS
+    return (json_field,)
+
+
+def _probe(base: dict, index: int, field: str) -> PresetError | None:
+    """The loader's refusal of ``field`` if key ``index`` gave it (one by a :data:`KEPT_UNWRITTEN` rule first), else
+    None."""
+    data = copy.deepcopy(base)
+    key = data["keys"][index]
+    for name in _PROBE_REPLACES.get(field, ()):
+        key.pop(name, None)
+    key.update(_PROBES[field])
+    json_field = next(iter(_PROBES[field]))
+    errors = rule_refusals(data).get(f"keys[{index}].{json_field}") or []
+    return kept_refusal(errors) or next((e for e in errors if e.rule in SAID_UNGIVEN), None)
+
+
+def key_field_reasons(settings: CANIM_PG_settings, index: int, *, keys=None) -> dict[str, Reason]:
+    """For key ``index``: the :data:`KEY_FIELDS` that do not apply there, each with its :class:`Reason`. The refused
+    ones are the loader's: each field is asked about as if the key gave it (the loader's own text); the others say
+    where the curve does not use a field (so nothing is ignored silently). ``keys``: ``list(settings.keys)``."""
+    keys = list(settings.keys) if keys is None else keys
+    base = given_preset(settings)
+    reasons: dict[str, Reason] = {}
+    for field in _PROBES:
+        error = _probe(base, index, field)
+        if error is not None:  # by a kept rule: disabled, left out; by another: inactive (given, the bake refuses it)
+            reasons[field] = Reason(key_words(error.reason), error.rule in KEPT_UNWRITTEN)
+    for field, text in _no_effect_notes(settings, keys, index).items():
+        reasons.setdefault(field, Reason(text, False))
+    return reasons
+
+
+def _no_effect_notes(settings: CANIM_PG_settings, keys: list, index: int) -> dict[str, str]:
+    """The fields the loader accepts at key ``index`` and the curve does not use, with why (not a loader rule)."""
+    n, key = len(keys), keys[index]
+    loop, last = settings.loop == "cycle", index == n - 1  # only a cycle closes the path
+    notes: dict[str, str] = {}
+    if last:
+        notes["easing"] = "the last key starts no segment"
+    elif key.interpolation == "step":
+        notes["easing"] = "a step holds the pose until the next key: no easing"
+    shaping = ("tangent", "velocity", "in_velocity", "out_velocity", "scale_velocity", "tcb")
+    if loop and last:
+        for name in shaping:
+            notes.setdefault(
+                name, "in a loop the last key is the seam: key 1's tangent, velocities and TCB apply there"
+            )
+        return notes
+    before = keys[index - 1].interpolation if index > 0 else (keys[n - 2].interpolation if loop and n > 1 else None)
+    after = key.interpolation if not last else None
+    if "curve" not in (before, after) and (before or after):
+        for name in shaping:
+            notes.setdefault(name, "the segments at this key are straight (linear / step): they take their chords")
+    if key.use_velocity:
+        notes.setdefault("tcb", "the velocity replaces the TCB tangent here")
+    elif key.tangent != "auto":
+        notes.setdefault("tcb", f"the {key.tangent} tangent replaces TCB here")
+    return notes
+
+
+def easing_json(holder, kind: str) -> str | dict:
+    """An easing's preset JSON from ``holder``'s ``easing_*`` parameter fields: its name while every parameter of its
+    family has the default (as :meth:`core.easing.Easing.to_json` writes it), else ``{"kind": ..., parameters}``."""
+    family = easings.Easing(kind).family
+    params = {name: _f(getattr(holder, f"easing_{name}")) for name in easings.PARAMETERS.get(family, {})}
+    if all(value == EASING_PARAMETERS[name][0] for name, value in params.items()):
+        return kind
+    return {"kind": kind, **params}
+
+
+def easing_parameters(kind: str) -> tuple[str, ...]:
+    """The parameter names of an easing kind (back: overshoot; elastic: amplitude, period; else none)."""
+    if kind not in easings.KINDS:
+        return ()
+    return tuple(easings.PARAMETERS.get(easings.Easing(kind).family, ()))
+
+
+def _set_easing(holder, easing: easings.Easing | None, *, default: str) -> None:
+    holder.easing = default if easing is None else easing.kind
+    params = {} if easing is None else easing.params
+    for name, (value, _lo, _hi) in EASING_PARAMETERS.items():
+        setattr(holder, f"easing_{name}", params.get(name, value))
+
+
+def key_controls_to_dict(
+    settings: CANIM_PG_settings, index: int, *, keys=None, left_out: frozenset | set = frozenset()
+) -> dict:
+    """The version-2 fields of key ``index`` as the preset writes them, but the JSON fields ``left_out`` (those the
+    loader refuses by a :data:`KEPT_UNWRITTEN` rule, as the options a family does not read are left out)."""
+    keys = list(settings.keys) if keys is None else keys
+    key = keys[index]
+    entry: dict = {}
+    if key.interpolation_given and "interpolation" not in left_out:
+        entry["interpolation"] = key.interpolation
+    if key.use_velocity:
+        if not key.velocity_broken and "velocity" not in left_out:
+            entry["velocity"] = _vec(key.velocity)
+        elif key.velocity_broken:
+            for side in ("in", "out"):
+                if getattr(key, f"use_{side}_velocity") and f"{side}_velocity" not in left_out:
+                    entry[f"{side}_velocity"] = _vec(getattr(key, f"{side}_velocity"))
+    has_velocity = any(name in entry for name in core_animation.VELOCITY_FIELDS)
+    # An explicit "auto" is every family's own tangent (the loader takes it with natural and monotone too).
+    if key.tangent_given and ("tangent" not in left_out or (key.tangent == "auto" and not has_velocity)):
+        entry["tangent"] = key.tangent
+    if key.use_scale_velocity:
+        entry["scale_velocity"] = _vec(key.scale_velocity)
+    entry.update({n: _f(getattr(key, n)) for n in TCB_NAMES if getattr(key, f"{n}_given") and n not in left_out})
+    return entry
+
+
+def unused_key_fields(settings: CANIM_PG_settings) -> list[tuple[str, list[int]]]:
+    """``[(reason, [key numbers from 1]), ...]``: keys whose given tangent, velocity or TCB the loader refuses by a
+    :data:`KEPT_UNWRITTEN` rule (so the bake and a saved preset leave them out; the panel keeps them for when the
+    family changes back)."""
+    found: dict[str, list[int]] = {}
+    for path, errors in rule_refusals(given_preset(settings)).items():
+        match, error = re.fullmatch(r"keys\[(\d+)\]\.(\w+)", path), kept_refusal(errors)
+        shaping = match is not None and panel_field(match[2]) in ("tangent", "velocity", "in_velocity", "tcb")
+        if shaping and error is not None and error.rule != "open_end":
+            numbers = found.setdefault(key_words(error.reason), [])
+            numbers.append(int(match[1]) + 1)
+    return [(reason, sorted(set(numbers))) for reason, numbers in found.items()]
+
+
+def key_problems(settings: CANIM_PG_settings, index: int) -> list[str]:
+    """What the loader will refuse about key ``index`` of the preset the panel writes, in the words the bake reports
+    (:func:`panel_error`), so the key's box says it while the key is edited."""
+    prefix = f"keys[{index}]."
+    refusals = rule_refusals(settings_to_dict(settings, version=core_animation.VERSION))
+    return [panel_error(e) for path, errors in refusals.items() if path.startswith(prefix) for e in errors]
+
+
+#: The animation-wide fields :func:`curve_field_reasons` speaks of: the repeat and Follow Path's options.
+CURVE_FIELDS = ("repeat", *core_animation.PATH_FRAME_FIELDS)
+NO_BANK = "no bank: nothing to cap"
+NO_OFFSETS = "no key turns the avatar in the path's frame: no offsets to interpolate"
+#: Under Up when the frame is Minimal: the up vector is not ignored there, it sets the start.
+MINIMAL_UP_NOTE = (
+    "Minimal frame: the up vector sets only the start (the first frame's up is the nearest to it); from there "
+    "the frame turns as little as the path allows"
+)
+#: What each loop mode asks of the keys, said under the Loop field.
+LOOP_NOTES = {
+    "cycle": "The last key must repeat the first",
+    "ping_pong": "The first and the last key on whole frames; each there-and-back is one repeat",
+    "offset": "The first and the last key on whole frames; each cycle goes on from where the last one ended",
+}
+#: How the animation-wide fields are asked about: (JSON path, the data with the field given).
+_CURVE_PROBES = {
+    "repeat": ("repeat", lambda data: data.update(repeat=2)),
+    "path_frame": ("rotation.bank", lambda data: data["rotation"].update(bank=0.0)),
+}
+
+
+def _turns(key: CANIM_PG_key) -> bool:
+    """The key gives an orientation other than the identity (an offset in the path's frame under Follow Path)."""
+    if key.rotation_input == "HOLD":
+        return False
+    return abs(abs(float(key.quaternion[0])) - 1.0) > 1e-7 or any(abs(float(c)) > 1e-7 for c in key.quaternion[1:])
+
+
+def _curve_refusal(base: dict, probe: str) -> str | None:
+    path, give = _CURVE_PROBES[probe]
+    data = copy.deepcopy(base)
+    give(data)
+    error = kept_refusal(rule_refusals(data).get(path))
+    return None if error is None else error.reason
+
+
+def curve_field_reasons(settings: CANIM_PG_settings) -> dict[str, Reason]:
+    """The :data:`CURVE_FIELDS` that do not apply, each with its :class:`Reason` (as :func:`key_field_reasons` does
+    for a key's): refused, in the loader's words, the repeat without a loop and the path-frame options without
+    Follow Path; of no effect (drawn inactive, written as given) the bank's cap without a bank and the offsets'
+    interpolation when no key turns the avatar."""
+    base = given_preset(settings)
+    reasons: dict[str, Reason] = {}
+    repeat = _curve_refusal(base, "repeat")
+    if repeat is not None:
+        reasons["repeat"] = Reason(repeat, True)
+    path_frame = _curve_refusal(base, "path_frame")
+    if path_frame is not None:
+        return reasons | {name: Reason(path_frame, True) for name in core_animation.PATH_FRAME_FIELDS}
+    if _f(settings.bank) == 0.0:
+        reasons["max_bank"] = Reason(NO_BANK, False)
+    if not any(_turns(key) for key in settings.keys):
+        reasons["offset_interpolation"] = Reason(NO_OFFSETS, False)
+    return reasons
+
+
+def curve_problems(settings: CANIM_PG_settings) -> list[str]:
+    """What the loader will refuse of the Curves panel's fields together (Follow Path with Ping-pong), in the words
+    the bake reports (:func:`panel_error`), so the panel says it while they are chosen."""
+    refusals = rule_refusals(settings_to_dict(settings, version=core_animation.VERSION))
+    return [panel_error(e) for path, errors in refusals.items() if not path.startswith("keys[") for e in errors]
+
+
+def path_frame_to_dict(settings: CANIM_PG_settings) -> dict:
+    """Follow Path's options as the preset's ``rotation`` writes them (every one, as ``core.animation.to_dict``
+    does); nothing under another rotation mode (the loader refuses them there)."""
+    if settings.rotation_mode != "follow_path":
+        return {}
+    return core_animation.path_frame_dict(
+        settings.forward_axis,
+        up=_vec(settings.up),
+        frame=settings.frame,
+        bank=_f(settings.bank),
+        max_bank=_f(settings.max_bank),
+        offset_interpolation=settings.offset_interpolation,
+    )
+
+
+def settings_to_dict(
+    settings: CANIM_PG_settings, *, name: str | None = None, version: int | None = None, every_given: bool = False
+) -> dict:
+    """The preset JSON object described by the panel (not validated: :func:`animation_from_settings` does that);
+    ``version``: as :func:`core.animation.preset_dict` (default: chosen by the fields used). The fields the loader
+    refuses by a :data:`KEPT_UNWRITTEN` rule are left out, unless ``every_given`` (what those rules are asked about)."""
+    interpolating, approximating = settings.interpolating, settings.approximating
+    applicable = set(splines.FAMILY_OPTIONS.get(interpolating, ())) | set(splines.FAMILY_OPTIONS.get(approximating, ()))
+    options = {
+        option: _f(getattr(settings, option))
+        for option in OPTION_NAMES
+        if option in applicable and getattr(settings, f"{option}_given")
+    }
+    items = list(settings.keys)
+    left_out = {} if every_given else _left_out(settings)
+    keys = [
+        core_animation.key_dict(
+            _f(key.time),
+            _vec(key.location),
+            euler=_vec(key.euler) if key.rotation_input == "EULER" else None,
+            order=key.euler_order,
+            quaternion=_vec(key.quaternion) if key.rotation_input == "QUATERNION" else None,
+            scale=_vec(key.scale) if key.use_scale else None,
+            easing=easing_json(key, key.easing) if key.easing != "DEFAULT" else None,
+            **key_controls_to_dict(settings, index, keys=items, left_out=left_out.get(index, frozenset())),
+        )
+        for index, key in enumerate(items)
+    ]
+    return core_animation.preset_dict(
+        settings.name if name is None else name,
+        keys,
+        description=settings.description,
+        shape=settings.avatar_shape,
+        size=_f(settings.avatar_size),
+        fps=animation_fps(settings),
+        loop={"none": False, "cycle": True}.get(settings.loop, settings.loop),
+        repeat=settings.repeat if settings.loop != "none" else 1,
+        interpolating=interpolating,
+        approximating=approximating,
+        options=options,
+        constant_speed=settings.constant_speed,
+        rotation=settings.rotation_mode,
+        euler_order=settings.euler_order,
+        path_frame=path_frame_to_dict(settings) or None,
+        easing=easing_json(settings, settings.easing),
+        version=version,
+    )
+
+
+def animation_from_settings(settings: CANIM_PG_settings, *, name: str | None = None) -> core_animation.Animation:
+    """Validate the panel through the preset loader; raises :class:`~core.animation.PresetError` naming the field."""
+    data = settings_to_dict(settings, name=name, version=core_animation.VERSION)  # validated at once: no file
+    return core_animation.from_dict(data, source="panel")
+
+
+def apply_animation(settings: CANIM_PG_settings, animation: core_animation.Animation) -> None:
+    """Put ``animation`` (keys and settings) into the panel, keeping per key how its rotation and scale were given."""
+    with quiet():
+        settings.name = animation.name
+        settings.description = animation.description
+        settings.avatar_shape = animation.avatar_shape
+        settings.avatar_size = animation.avatar_size
+        settings.fps = animation.fps
+        settings.loop = animation.loop_mode
+        settings.repeat = animation.repeat
+        settings.interpolating = animation.interpolating
+        settings.approximating = animation.approximating
+        for option in OPTION_NAMES:
+            setattr(settings, option, animation.options.get(option, 0.0))
+            setattr(settings, f"{option}_given", option in animation.options)
+        settings.constant_speed = animation.constant_speed
+        settings.rotation_mode = animation.rotation_mode
+        settings.euler_order = animation.euler_order
+        frame = animation.path_frame or path_frames.PathFrame()  # the defaults, for a switch to Follow Path
+        for name in core_animation.PATH_FRAME_FIELDS:
+            setattr(settings, name, getattr(frame, name))
+        _set_easing(settings, animation.easing, default="linear")
+        settings.keys.clear()
+        for key in animation.keys:
+            item = settings.keys.add()
+            item.time = key.time
+            item.location = key.location
+            item.quaternion = key.rotation
+            item.euler_order = key.euler_order or animation.euler_order
+            # A held orientation holds the previous key's Euler angles too (the loader keeps them): still a hold.
+            if not key.rotation_given:
+                item.rotation_input = "HOLD"
+            else:
+                item.rotation_input = "EULER" if key.euler is not None else "QUATERNION"
+            if key.euler is not None:
+                item.euler = key.euler
+            else:
+                item.euler = euler_degrees(key.rotation, item.euler_order)
+            item.use_scale = key.scale_given
+            item.scale = key.scale
+            _set_easing(item, key.easing, default="DEFAULT")
+            _apply_controls(item, key)
+        settings.key_index = 0
+
+
+def _apply_controls(item: CANIM_PG_key, key: core_animation.Key) -> None:
+    """A key's version-2 fields into its panel item (inside ``quiet()``: each ``_given`` flag set explicitly)."""
+    item.interpolation = key.interpolation or "curve"
+    item.interpolation_given = key.interpolation is not None
+    item.tangent = key.tangent or "auto"
+    item.tangent_given = key.tangent is not None
+    item.use_velocity = key.in_velocity is not None or key.out_velocity is not None
+    item.velocity_broken = key.velocity_broken
+    if not key.velocity_broken and key.in_velocity is not None:
+        item.velocity = key.in_velocity
+    for side in ("in", "out"):
+        value = getattr(key, f"{side}_velocity")
+        setattr(item, f"use_{side}_velocity", key.velocity_broken and value is not None)
+        setattr(item, f"{side}_velocity", value if value is not None else (0.0, 0.0, 0.0))
+    item.use_scale_velocity = key.scale_velocity is not None
+    item.scale_velocity = key.scale_velocity if key.scale_velocity is not None else (0.0, 0.0, 0.0)
+    for name, value in zip(TCB_NAMES, key.tcb, strict=True):
+        setattr(item, name, 0.0 if value is None else value)
+        setattr(item, f"{name}_given", value is not None)
