@@ -70,8 +70,6 @@ def glb_accessors_digest(path: Path) -> str:
 
 
 def digests(job, folder: Path) -> dict:
-    from canned_animations.blender import export
-
     out = {}
     for variant in bp.VARIANTS:
         path = folder / f"{job.name}.{variant}.csv"
@@ -82,14 +80,7 @@ def digests(job, folder: Path) -> dict:
         baked = bp.bake_job(job, key_mode=key_mode, avatar=None)
         out[f"fcurves.{key_mode}"] = fcurve_digest(baked.actions.values())
         glb = folder / f"{job.name}.{key_mode}.glb"
-        export.export_glb(
-            glb,
-            [baked.object],
-            overwrite=True,
-            fps=job.animation.fps,
-            motions={baked.object.name: baked.motion},
-            exact=key_mode == "exact",
-        )
+        bp.OUTPUTS["glb"].write(baked, {".glb": glb}, True, None)  # as the bake writes it
         out[f"glb.{key_mode}"] = glb_accessors_digest(glb)
     return out
 

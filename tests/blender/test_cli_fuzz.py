@@ -24,6 +24,7 @@ bpy = pytest.importorskip("bpy", reason="needs the bpy module (real Blender)")
 
 import bake_preset  # noqa: E402
 from fixtures import readers  # noqa: E402
+from fixtures.scene_files import save_scene_file  # noqa: E402
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
@@ -43,34 +44,18 @@ _counter = itertools.count()
 # Files the examples read: made once
 
 
-def _scene_file(folder: Path, name: str, *, fps=24, fps_base=1.0, location=(0.0, 0.0, 0.0), keyed=False) -> Path:
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    scene = bpy.context.scene
-    scene.render.fps, scene.render.fps_base = fps, fps_base
-    mesh = bpy.data.meshes.new("tri")
-    mesh.from_pydata([(0, 0, 0), (1, 0, 0), (0, 1, 0)], [], [(0, 1, 2)])
-    cube = bpy.data.objects.new("Cube", mesh)
-    scene.collection.objects.link(cube)
-    cube.location = location
-    if keyed:
-        for frame, x in ((1, 0.0), (12, 2.0), (24, 1.0)):
-            cube.location.x = x
-            cube.keyframe_insert("location", frame=frame)
-    path = folder / f"{name}.blend"
-    bpy.ops.wm.save_as_mainfile(filepath=str(path))
-    return path
-
-
 @pytest.fixture(scope="module")
 def files(tmp_path_factory) -> dict[str, Path]:
     folder = tmp_path_factory.mktemp("fuzz_inputs")
-    made = {
-        "good": _scene_file(folder, "good", keyed=True),
-        "fast_fps": _scene_file(folder, "fast_fps", fps=32767, fps_base=1e-4, keyed=True),
-        "slow_fps": _scene_file(folder, "slow_fps", fps=1, fps_base=1000.0, keyed=True),
-        "nan_object": _scene_file(folder, "nan_object", location=(math.nan, 0.0, 0.0), keyed=True),
-        "far_object": _scene_file(folder, "far_object", location=(0.0, 9e5, 0.0), keyed=True),
+    odd = {
+        "good": {},
+        "fast_fps": {"fps": 32767, "fps_base": 1e-4},
+        "slow_fps": {"fps": 1, "fps_base": 1000.0},
+        "nan_object": {"cube": {"location": (math.nan, 0.0, 0.0)}},
+        "far_object": {"cube": {"location": (0.0, 9e5, 0.0)}},
+        "nan_other": {"nan_other": True},
     }
+    made = {name: save_scene_file(folder / f"{name}.blend", keyed=True, **scene) for name, scene in odd.items()}
     (folder / "not_a_blend.blend").write_bytes(b"BLENDER but not really")
     made["broken"] = folder / "not_a_blend.blend"
     return made

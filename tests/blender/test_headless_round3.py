@@ -9,7 +9,6 @@ import hashlib
 import json
 import os
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -17,21 +16,14 @@ import pytest
 bpy = pytest.importorskip("bpy", reason="needs the bpy module (real Blender)")
 
 from fixtures import script_output  # noqa: E402
-
-from canned_animations.blender import compat  # noqa: E402
+from fixtures.scene_files import save_scene_file  # noqa: E402
 
 pytestmark = [pytest.mark.blender, pytest.mark.slow]
 
 REPO = Path(__file__).resolve().parents[2]
-BAKE_PRESET = REPO / "blender_scripts" / "bake_preset.py"
 PRESET = REPO / "presets" / "pendulum.json"
-RUN_TIMEOUT = 300
+run = script_output.run_bake_preset
 EXIT_BAD_INPUT = 2
-
-
-def run(*args) -> subprocess.CompletedProcess:
-    cmd = [sys.executable, str(BAKE_PRESET), *map(str, args)]
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=RUN_TIMEOUT, cwd=REPO)
 
 
 def refusal(proc: subprocess.CompletedProcess) -> str:
@@ -48,30 +40,6 @@ def listing(folder: Path) -> dict[str, str]:
         p.name: hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() else p.stat().st_mode
         for p in folder.iterdir()
     }
-
-
-def save_scene(path: Path, *, fps: int = 24, fps_base: float = 1.0, nan_other: bool = False, cube=None) -> Path:
-    """A user's file: a mesh "Cube" (``cube``: attributes to set on it), and with ``nan_other`` another animated
-    mesh "Broken" whose own action has a NaN key."""
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    scene = bpy.context.scene
-    scene.render.fps, scene.render.fps_base = fps, fps_base
-    mesh = bpy.data.meshes.new("tri")
-    mesh.from_pydata([(0, 0, 0), (1, 0, 0), (0, 1, 0)], [], [(0, 1, 2)])
-    cube_obj = bpy.data.objects.new("Cube", mesh)
-    scene.collection.objects.link(cube_obj)
-    for name, value in (cube or {}).items():
-        setattr(cube_obj, name, value)
-    if nan_other:
-        broken = bpy.data.objects.new("Broken", mesh)
-        scene.collection.objects.link(broken)
-        broken.keyframe_insert("location", frame=1)
-        broken.keyframe_insert("location", frame=10)
-        broken.animation_data.action.name = "broken_own"
-        for fcurve in compat.action_fcurves(broken.animation_data.action):
-            fcurve.keyframe_points[1].co[1] = float("nan")
-    bpy.ops.wm.save_as_mainfile(filepath=str(path))
-    return path
 
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -112,7 +80,7 @@ def test_a_special_file_is_never_replaced_even_with_force(tmp_path, kind):
 
 
 def test_write_preset_on_an_input_is_refused(tmp_path):
-    scene = save_scene(tmp_path / "scene.blend")
+    scene = save_scene_file(tmp_path / "scene.blend")
     before = listing(tmp_path)
     proc = run("--generate", "hover", "--apply-to", scene, "--objects", "Cube", "--out-dir", tmp_path / "out",
                "--write-preset", scene, "--force")  # fmt: skip
@@ -132,7 +100,7 @@ def test_write_preset_on_an_input_is_refused(tmp_path):
     ],
 )
 def test_an_absurd_frame_rate_is_refused_naming_file_scene_and_field(tmp_path, settings, field):
-    scene = save_scene(tmp_path / "scene.blend", **settings)
+    scene = save_scene_file(tmp_path / "scene.blend", **settings)
     out = tmp_path / "out"
     proc = run(PRESET, "--apply-to", scene, "--objects", "Cube", "--out-dir", out)
     line = refusal(proc)
@@ -150,7 +118,7 @@ def test_an_absurd_frame_rate_is_refused_naming_file_scene_and_field(tmp_path, s
     ],
 )
 def test_a_bad_object_transform_is_refused_naming_file_object_and_field(tmp_path, cube, field):
-    scene = save_scene(tmp_path / "scene.blend", cube=cube)
+    scene = save_scene_file(tmp_path / "scene.blend", cube=cube)
     out = tmp_path / "out"
     proc = run(PRESET, "--apply-to", scene, "--objects", "Cube", "--out-dir", out, "--relative")
     assert f"{scene}: {field}" in refusal(proc)
@@ -159,7 +127,7 @@ def test_a_bad_object_transform_is_refused_naming_file_object_and_field(tmp_path
 
 def test_only_the_named_objects_are_touched(tmp_path):
     """Another animated object of the file with a NaN key neither fails the run nor becomes an asset."""
-    scene = save_scene(tmp_path / "scene.blend", nan_other=True)
+    scene = save_scene_file(tmp_path / "scene.blend", nan_other=True)
     out = tmp_path / "out"
     proc = run(PRESET, "--apply-to", scene, "--objects", "Cube", "--out-dir", out, "--formats", "blend")
     assert proc.returncode == 0, proc.stderr[-3000:]
@@ -171,7 +139,7 @@ def test_only_the_named_objects_are_touched(tmp_path):
 
 
 def test_a_stagger_past_the_last_frame_names_the_option_in_the_users_number(tmp_path):
-    scene = save_scene(tmp_path / "scene.blend")
+    scene = save_scene_file(tmp_path / "scene.blend")
     bpy.context.scene.collection.objects.link(bpy.data.objects["Cube"].copy())  # "Cube.001"
     bpy.ops.wm.save_as_mainfile(filepath=str(scene))
     proc = run(PRESET, "--apply-to", scene, "--objects", "Cube", "Cube.001", "--out-dir", tmp_path / "out",
@@ -183,7 +151,7 @@ def test_a_stagger_past_the_last_frame_names_the_option_in_the_users_number(tmp_
 
 
 def test_a_long_list_of_unknown_objects_is_capped(tmp_path):
-    scene = save_scene(tmp_path / "scene.blend")
+    scene = save_scene_file(tmp_path / "scene.blend")
     names = [f"Missing.{i:05d}" for i in range(10_000)]
     proc = run(PRESET, "--apply-to", scene, "--objects", *names, "--out-dir", tmp_path / "out")
     line = refusal(proc)
