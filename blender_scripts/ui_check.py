@@ -395,7 +395,7 @@ def baked_at_key(index: int) -> dict:
     """The avatar's action at the key's (nearest whole) frame against the core's sample of the panel's keys there:
     ``{"action": (x, y, z), "core": (x, y, z)}``."""
     canim = bpy.context.scene.canim
-    animation = submodule("ui.properties").animation_from_settings(canim)
+    animation = submodule("ui.preset_conversion").animation_from_settings(canim)
     frame = round(canim.keys[index].time * animation.fps)
     core = submodule("core.motion").compile(animation).sample([frame / animation.fps])["interpolating"].location[0]
     compat = submodule("blender.compat")
