@@ -218,12 +218,12 @@ def _apply_blend(run: AppliedRun, paths: dict) -> str:
 
 def _apply_glb(run: AppliedRun, paths: dict) -> str:
     """One glTF clip per variant with every mesh in it, named as a single bake's (NAME.interpolating): an engine
-    plays the staggered group as one clip. Blender's exporter samples each object's own action (its own key times)."""
-    from canned_animations.blender import export
+    plays the staggered group as one clip, written from the poses the apply keyed (each mesh on its own frames)."""
+    from canned_animations.blender import apply, export
 
-    actions = run.applied.actions
-    clips = {a.name: run.job.animation.action_name(v) for o in run.meshes for v, a in actions[o.name].items()}
-    return export.export_glb(paths[".glb"], run.meshes, overwrite=run.force, clip_names=clips).name
+    fps = apply.scene_fps(run.meshes[0].users_scene[0])
+    clips = export.applied_clips(run.applied, run.meshes, fps=fps)
+    return export.export_glb(paths[".glb"], run.meshes, overwrite=run.force, clips=clips).name
 
 
 def _apply_fbx(run: AppliedRun, paths: dict) -> str:

@@ -77,6 +77,9 @@ class ApplyResult:
     replaced: int = 0  # actions rewritten in place (an earlier apply's)
     kept: list = field(default_factory=list)  # names of previous actions given a fake user
     skipped: list = field(default_factory=list)  # names of the objects given that are our guides (left alone)
+    #: object name -> {variant: (frames (N,), location (N, 3), rotation (N, 4) wxyz, scale (N, 3))}: what its
+    #: channels were keyed with, one row per keyed frame (the exports write their clips from these)
+    poses: dict = field(default_factory=dict)
 
     def summary(self) -> str:
         mode = "relative" if self.relative else "absolute"
@@ -513,6 +516,7 @@ def apply_motion(
         result.objects.append(obj)
         result.actions[obj.name] = actions
         result.offsets[obj.name] = float(offsets[j])
+        result.poses[obj.name] = {v: (grid[j], *(channel[j] for channel in poses[v])) for v in variants}
     # The objects show the animation at the next depsgraph update (the window's redraw, a frame change): evaluating
     # it here would cost a third of the whole apply for a thousand objects.
     scene.frame_end = max(scene.frame_end, result.frame_range[1])

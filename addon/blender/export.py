@@ -21,6 +21,7 @@ from pathlib import Path
 import bpy
 import numpy as np
 
+from ..core import placement, rotations
 from ..core.animation import VARIANTS
 from ..core.fileio import atomic_output
 from ..formats import integrity
@@ -635,6 +636,79 @@ def glb_clips(
     return clips
 
 
+def applied_clips(applied, objects: Iterable[bpy.types.Object], *, fps: float) -> dict:
+    """``{clip name: {(node name, glTF path): NativeSampler}}`` of an apply (``blender.apply.ApplyResult``): one clip
+    per variant, named as a single bake's (``NAME.interpolating``), with every one of ``objects`` in it on its own
+    keyed frames (its stagger kept; times ``frame / fps``), written from the poses the apply keyed. Each node's
+    transform is what Blender shows: the keyed channels with the object's delta transforms, under its (static) parent
+    relation to the nearest exported ancestor."""
+    objects = list(objects)
+    bpy.context.view_layer.update()  # world matrices of objects just keyed or moved are stale until then
+    clips: dict = {}
+    for obj in objects:
+        to_node = _node_from_basis(obj, objects)
+        for variant, (frames, location, rotation, scale) in applied.poses[obj.name].items():
+            clip = clips.setdefault(applied.animation.action_name(variant), {})
+            values = _node_values(obj, to_node, location, rotation, scale)
+            times = np.asarray(frames, dtype=float) / float(fps)
+            for field, _, path, to_y_up in _BAKED_CHANNELS:
+                clip[(obj.name, path)] = gltf_clips.NativeSampler("LINEAR", times, values[field] @ to_y_up.T)
+    return clips
+
+
+def _node_from_basis(obj: bpy.types.Object, exported: list) -> np.ndarray | None:
+    """The 4x4 matrix from ``obj``'s basis to its glTF node's local transform (the nearest exported ancestor's
+    space), or None when it is the identity (no parent: the node is the basis)."""
+    if obj.parent is None:
+        return None
+    ancestor = obj.parent
+    while ancestor is not None and ancestor not in exported:
+        ancestor = ancestor.parent
+    above = np.eye(4) if ancestor is None else np.linalg.inv(np.array(ancestor.matrix_world))
+    return above @ np.array(obj.matrix_world) @ np.linalg.inv(np.array(obj.matrix_basis))
+
+
+def _node_values(obj, to_node, location, rotation, scale) -> dict[str, np.ndarray]:
+    """The node's translation, rotation (wxyz, sign-continuous, the first with w >= 0) and scale per frame: Blender's
+    basis T(location + delta) R(delta ⊗ rotation) S(scale * delta), then ``to_node``."""
+    delta = placement.quaternions_of(_delta_rotation(obj), _delta_mode(obj))
+    location = np.asarray(location) + np.array(obj.delta_location)
+    rotation = rotations.multiply(delta, np.asarray(rotation))
+    scale = np.asarray(scale) * np.array(obj.delta_scale)
+    if to_node is not None:
+        location, rotation, scale = _compose(to_node, location, rotation, scale)
+    rotation = rotations.make_sign_continuous(rotation)
+    return {"location": location, "rotation": rotation * np.where(rotation[:1, :1] >= 0, 1.0, -1.0), "scale": scale}
+
+
+def _delta_mode(obj) -> str:
+    return obj.rotation_mode if obj.rotation_mode != "AXIS_ANGLE" else "QUATERNION"
+
+
+def _delta_rotation(obj) -> list[float]:
+    """The object's delta rotation in :func:`_delta_mode` (axis-angle objects have none)."""
+    if obj.rotation_mode == "QUATERNION":
+        return list(obj.delta_rotation_quaternion)
+    if obj.rotation_mode == "AXIS_ANGLE":
+        return [1.0, 0.0, 0.0, 0.0]
+    return list(obj.delta_rotation_euler)
+
+
+def _compose(matrix: np.ndarray, location, rotation, scale) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """TRS of ``matrix @ T(location) R(rotation) S(scale)`` per row (no shear: a parent relation that scales unevenly
+    under a rotation is refused, as no TRS holds it)."""
+    linear = rotations.to_matrix(rotation) * np.asarray(scale)[:, None, :]
+    linear = matrix[:3, :3] @ linear
+    translation = location @ matrix[:3, :3].T + matrix[:3, 3]
+    lengths = np.linalg.norm(linear, axis=1)  # column lengths
+    signs = np.where(np.linalg.det(linear) < 0, -1.0, 1.0)
+    lengths[:, 0] *= signs
+    unit = linear / lengths[:, None, :]
+    if not np.allclose(unit.transpose(0, 2, 1) @ unit, np.eye(3), atol=1e-6):
+        raise ValueError("the object's parent relation shears it (uneven scale under a rotation): no glTF TRS holds it")
+    return translation, rotations.from_matrix(unit), lengths
+
+
 def check_baked(obj: bpy.types.Object, motion) -> None:
     """Refuse (ValueError) when ``obj``'s baked actions are not ``motion``'s: at each key of their location,
     quaternion and scale F-curves the value must be the motion's there (to :data:`BAKE_CHECK_TOLERANCE`, relative;
@@ -691,7 +765,7 @@ def export_glb(
     fps: float | None = None,
     motions: Mapping[str, object] | None = None,
     exact: bool = False,
-    clip_names: Mapping[str, str] | None = None,
+    clips: Mapping[str, Mapping] | None = None,
 ) -> Path:
     """Export ``objects`` (meshes; guides skipped) to a binary glTF: one animation per action, named by the action,
     sampled every frame with LINEAR interpolation, key times ``frame / fps``, rotations as sign-continuous
@@ -708,12 +782,11 @@ def export_glb(
     and scale come from the motion's curves (CUBICSPLINE, or LINEAR / STEP where a whole channel is so); rotations
     stay sampled LINEAR. Without ``motions`` (the default) Blender's exporter samples every channel.
 
-    ``clip_names`` (``{action name: clip name}``): the animations of the actions named become one clip per clip name,
-    with every channel of each (:func:`gltf.fixups.merge_animations`): an animation applied to several objects (one
-    action per object and variant, ``blender.apply``) as one clip per variant that plays the whole group. Each action
-    named must be one an exported object plays or holds; two of one clip must animate different objects."""
+    ``clips`` (``{clip name: {(node name, glTF path): NativeSampler}}``, e.g. :func:`applied_clips`): the clips
+    written as given, the exporter writing the rest without animation (not with ``motions``)."""
     objects = exportable(objects)
-    groups = _clip_groups(objects, clip_names or {})
+    if clips is not None and motions:
+        raise ValueError("export_glb: clips or motions, not both")
     target = Path(path)
     render = bpy.context.scene.render
     written_rates = gltf_fixups.exporter_rates(render.fps, render.fps_base)
@@ -721,8 +794,8 @@ def export_glb(
         fps = render.fps / render.fps_base
     if exact and not motions:
         raise ValueError("an exact .glb needs the motions baked on the objects")
-    clips = glb_clips(objects, motions, fps=fps, exact=exact) if motions else None
-    if clips is not None:
+    if motions:
+        clips = glb_clips(objects, motions, fps=fps, exact=exact)
         _every_animated_object_named(objects, motions)
     options = known_options(bpy.ops.export_scene.gltf, GLB_OPTIONS)
     if clips is not None:
@@ -743,23 +816,8 @@ def export_glb(
             gltf_fixups.retime_glb(tmp, fps, written_rates=written_rates)
         else:
             gltf_clips.add_animations(tmp, clips)
-        if groups:  # before fix_glb, which orders the merged clips (interpolating first)
-            gltf_fixups.merge_animations(tmp, groups)
         gltf_fixups.fix_glb(tmp)
     return target
-
-
-def _clip_groups(objects: list[bpy.types.Object], clip_names: Mapping[str, str]) -> dict[str, list[str]]:
-    """``{clip name: [action names]}`` of ``clip_names``; refuses an action no exported object plays or holds (it
-    would have no animation in the file to merge)."""
-    exported = {action.name for obj in objects for action, _ in object_actions(obj)}
-    unknown = sorted(set(clip_names) - exported)
-    if unknown:
-        raise ValueError(f"clip_names: no exported object plays or holds the actions {', '.join(unknown)}")
-    groups: dict[str, list[str]] = {}
-    for action, clip in clip_names.items():
-        groups.setdefault(clip, []).append(action)
-    return groups
 
 
 def _every_animated_object_named(objects: list[bpy.types.Object], motions: Mapping[str, object]) -> None:

@@ -478,12 +478,45 @@ def test_a_file_blender_cannot_read_is_refused(scene_file, tmp_path, kind):
     assert not out.exists() or not any(out.iterdir())
 
 
-def test_export_glb_refuses_clip_names_of_actions_it_does_not_export(applied, tmp_path):
+def test_the_glb_of_a_parented_mesh_with_delta_transforms_is_what_blender_shows(tmp_path):
+    """The apply's clips are written from its poses: a mesh under a turned, scaled parent (an empty, which the .glb
+    does not hold: the mesh is a root node there) with delta location, rotation and scale gets, at every keyed
+    frame, the TRS of Blender's own matrix_world there."""
+    from canned_animations.blender import apply, export
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    parent = bpy.data.objects.new("Parent", None)
+    scene.collection.objects.link(parent)
+    parent.location, parent.rotation_euler, parent.scale = (1.0, -2.0, 0.5), (0.3, 0.0, 1.1), (2.0, 2.0, 2.0)
+    mesh = bpy.data.meshes.new("tri")
+    mesh.from_pydata([(0, 0, 0), (1, 0, 0), (0, 1, 0)], [], [(0, 1, 2)])
+    cube = bpy.data.objects.new("Cube", mesh)
+    scene.collection.objects.link(cube)
+    cube.parent = parent
+    cube.rotation_mode = "ZXY"
+    cube.delta_location, cube.delta_rotation_euler, cube.delta_scale = (0.5, 0.0, 0.25), (0.0, 0.4, 0.0), (1, 1, 3)
+    result = apply.apply_motion(core_motion.compile(core_animation.load(PRESET)), [cube], relative=True, variant="both")
+    path = export.export_glb(tmp_path / "parented.glb", [cube], clips=export.applied_clips(result, [cube], fps=24.0))
+    doc, binary = readers.load_glb(path)
+    clip = readers.animations(doc, binary)["tumbling_cube.interpolating"]
+    times, translation, _ = clip[("Cube", "translation")]
+    _, rotation, _ = clip[("Cube", "rotation")]
+    _, scale, _ = clip[("Cube", "scale")]
+    for row in range(0, len(times), 7):
+        scene.frame_set(round(times[row] * 24.0))
+        location, quaternion, size = cube.matrix_world.decompose()
+        np.testing.assert_allclose(readers.z_up(translation[row : row + 1])[0], location, atol=GLB_TRANSLATION_TOL)
+        np.testing.assert_allclose(readers.y_up_scale(scale[row : row + 1])[0], size, atol=GLB_TRANSLATION_TOL)
+        got = readers.z_up_quat(np.roll(rotation[row : row + 1], 1, axis=1))[0]  # stored xyzw
+        assert abs(abs(float(np.dot(got, quaternion))) - 1.0) < 1e-6, (row, got, quaternion)
+
+
+def test_export_glb_takes_clips_or_motions_not_both(applied, tmp_path):
     from canned_animations.blender import export
 
     bpy.ops.wm.open_mainfile(filepath=str(applied["out"] / "tumbling_cube.blend"))
     cube = bpy.data.objects["Cube"]
-    names = {"tumbling_cube.cube.interpolating": "tumbling_cube.interpolating", "tumbling_cube.rig.approximating": "x"}
-    with pytest.raises(ValueError, match="no exported object plays or holds the actions tumbling_cube.rig.approx"):
-        export.export_glb(tmp_path / "x.glb", [cube], clip_names=names)  # the rig's action: the rig is no mesh
+    with pytest.raises(ValueError, match="clips or motions, not both"):
+        export.export_glb(tmp_path / "x.glb", [cube], clips={}, motions={"Cube": object()})
     assert not any(tmp_path.iterdir())

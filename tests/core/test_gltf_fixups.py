@@ -1,7 +1,7 @@
 """Repairs of the clips Blender's exporter samples (formats.gltf.fixups), on hand-made files read back with the test
 readers: rotations made sign-continuous (LINEAR in interleaved and offset views, CUBICSPLINE keys with their
 tangents, STEP), the interpolating clip first, the refusals that leave the file as it was; sample times re-timed to
-``frame / fps`` whatever rate wrote them; several objects' clips merged into one per variant."""
+``frame / fps`` whatever rate wrote them."""
 
 from __future__ import annotations
 
@@ -13,7 +13,6 @@ import pytest
 from fixtures import readers
 
 from canned_animations.formats.gltf import fixups
-from canned_animations.formats.gltf.clips import NativeSampler, add_animations
 from canned_animations.formats.gltf.container import GlbError
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -315,106 +314,3 @@ def test_retime_refuses_times_between_frames_and_leaves_the_file(tmp_path):
         fixups.retime_glb(path, 24.0, written_rates=fixups.exporter_rates(24, 1.0))
     assert str(path) in str(caught.value)
     assert path.read_bytes() == before
-
-
-# --------------------------------------------------------------------------------------------------------------------
-# Merging animations: one clip for several objects
-
-
-def staggered_glb(tmp_path):
-    """A file as Blender's exporter writes an animation applied to nodes ``a`` and ``b`` (one animation per object and
-    variant, named ``walk.<object>.<variant>``; ``b`` starts 0.25 s later and has fewer keys) with another animation
-    ``idle`` between them."""
-    doc = {
-        "asset": {"version": "2.0"},
-        "scene": 0,
-        "scenes": [{"nodes": [0, 1]}],
-        "nodes": [{"name": "a"}, {"name": "b"}],
-        "buffers": [{"byteLength": 4}],
-    }
-    path = readers.write_glb(tmp_path / "walk.glb", doc, b"\0\0\0\0")
-    rng = np.random.default_rng(5)
-
-    def clip(node, start, frames):
-        times = start + np.arange(frames) / 24
-        angle = np.linspace(0.0, 1.0, frames)
-        xyzw = np.column_stack([np.sin(angle / 2), 0 * angle, 0 * angle, np.cos(angle / 2)])
-        return {
-            (node, "translation"): NativeSampler("LINEAR", times, rng.normal(size=(frames, 3))),
-            (node, "rotation"): NativeSampler("LINEAR", times, xyzw),
-        }
-
-    clips = {
-        "walk.a.interpolating": clip("a", 0.0, 20),
-        "idle": {("a", "scale"): NativeSampler("STEP", [0.0, 1.0], np.ones((2, 3)))},
-        "walk.b.interpolating": clip("b", 0.25, 14),
-        "walk.a.approximating": clip("a", 0.0, 21),
-        "walk.b.approximating": clip("b", 0.25, 15),
-    }
-    add_animations(path, clips)
-    return path
-
-
-WALK_GROUPS = {
-    "walk.interpolating": ["walk.a.interpolating", "walk.b.interpolating"],
-    "walk.approximating": ["walk.a.approximating", "walk.b.approximating"],
-}
-
-
-def test_merge_animations_makes_one_clip_per_group_with_every_channel(tmp_path):
-    path = staggered_glb(tmp_path)
-    before = readers.animations(*readers.load_glb(path))
-    fixups.merge_animations(path, WALK_GROUPS)
-    doc, binary = readers.load_glb(path)
-    # each group where its first animation was; the others keep their places
-    assert [a["name"] for a in doc["animations"]] == ["walk.interpolating", "idle", "walk.approximating"]
-    after = readers.animations(doc, binary)
-    for new, olds in WALK_GROUPS.items():
-        want = {key: channel for old in olds for key, channel in before[old].items()}
-        assert sorted(after[new]) == sorted(want)  # a and b, translation and rotation
-        for key, (times, values, interpolation) in want.items():  # each channel reads its own sampler
-            got_times, got_values, got_interpolation = after[new][key]
-            assert got_interpolation == interpolation
-            np.testing.assert_array_equal(got_times, times)
-            np.testing.assert_array_equal(got_values, values)
-        assert len(doc["animations"][list(after).index(new)]["samplers"]) == 4
-    times, values, interpolation = after["idle"][("a", "scale")]
-    was_times, was_values, _ = before["idle"][("a", "scale")]
-    assert interpolation == "STEP" and np.array_equal(times, was_times) and np.array_equal(values, was_values)
-    if readers.gltf_validator_dir() is not None:
-        issues = readers.validate_gltf(path)["issues"]
-        assert (issues["numErrors"], issues["numWarnings"]) == (0, 0), issues["messages"]
-    assert fixups.fix_glb(path).animation_order == ("walk.interpolating", "walk.approximating", "idle")
-
-
-def test_merge_animations_renames_a_single_animation(tmp_path):
-    path = staggered_glb(tmp_path)
-    fixups.merge_animations(path, {"still": ["idle"]})
-    names = [a["name"] for a in readers.load_glb(path)[0]["animations"]]
-    assert names[:3] == ["walk.a.interpolating", "still", "walk.b.interpolating"] and len(names) == 5
-
-
-def test_merge_animations_refuses_and_leaves_the_file(tmp_path):
-    path = staggered_glb(tmp_path)
-    doc, binary = readers.load_glb(path)
-    doubled = doc | {"animations": doc["animations"] + doc["animations"][:1]}  # two animations of one name
-    twice = readers.write_glb(tmp_path / "twice.glb", doubled, binary)
-    cases = [
-        (path, {"walk.interpolating": ["walk.a.interpolating", "run.b"]}, GlbError,
-         "'run.b': not exactly one animation of that name"),
-        (twice, {"walk.interpolating": ["walk.a.interpolating"]}, GlbError,
-         "'walk.a.interpolating': not exactly one animation"),
-        (path, {"x": ["idle"], "y": ["idle"]}, ValueError, "animation 'idle': listed for 'x' and 'y'"),
-        (path, {"x": []}, ValueError, "merge into 'x': give a list of animation names"),
-        (path, {"x": "idle"}, ValueError, "merge into 'x': give a list of animation names"),
-        (path, {"idle": ["walk.a.interpolating"]}, GlbError,
-         "'idle': already the name of an animation not merged"),
-        (path, {"walk.a": ["walk.a.interpolating", "walk.a.approximating"]}, GlbError,
-         "'walk.a.approximating' and 'walk.a.interpolating' both animate node 'a' translation"),
-    ]  # fmt: skip
-    for target, groups, error, words in cases:
-        before = target.read_bytes()
-        with pytest.raises(error) as caught:
-            fixups.merge_animations(target, groups)
-        assert words in str(caught.value) and str(target) in str(caught.value), caught.value
-        assert target.read_bytes() == before

@@ -14,12 +14,8 @@
   wrong speed. Each sampler's input accessor is rewritten in place as ``frame / true fps``: the integer frames are
   recovered from the written times at the rate the exporter used (the slowest of the candidate rates at which every
   time is a whole frame, so a file already right is only re-rounded), and the accessors' min/max set to match.
-- **One clip for several objects** (:func:`merge_animations`). Blender's exporter writes one animation per action;
-  an animation applied to several objects (``blender.apply``: one action per object and variant) is merged into one
-  clip per variant, named like a single bake's (``NAME.interpolating``), so that an engine plays the group as one
-  clip. Channels and samplers are concatenated; the key times may differ between objects (a stagger).
 
-Each works on a :class:`container.Glb` in memory (``fix_clips``, ``retime_clips``, ``merge_clips``) or rewrites a
+Each works on a :class:`container.Glb` in memory (``fix_clips``, ``retime_clips``) or rewrites a
 file. Anything it does not understand (sparse or quantised rotations or times, a CUBICSPLINE output without three
 elements a key, external buffers, compressed views, times that are not whole frames at any candidate rate) is
 refused with a :class:`.container.GlbError` naming the file and the accessor, never half-fixed.
@@ -27,16 +23,15 @@ refused with a :class:`.container.GlbError` naming the file and the accessor, ne
 
 from __future__ import annotations
 
-import json
 import os
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
 
 from ...core.rotations import sign_continuity_flips
 from .clips import INTERPOLATIONS
-from .container import Glb, check_not_aliased, float_view, problem, refusal, rewrite_glb
+from .container import Glb, check_not_aliased, float_view, refusal, rewrite_glb
 
 #: The variants' order in the file: the through-the-keys clip first.
 VARIANT_ORDER = ("interpolating", "approximating")
@@ -226,64 +221,6 @@ def order_animations(animations: list[dict]) -> list[dict]:
 # Merging animations: several objects' clips as one
 
 
-def _group_members(animations: list[dict], groups: Mapping[str, Sequence[str]], *, source: str) -> dict[str, int]:
-    """``{old name: animation index}`` of every name ``groups`` lists; refuses a group without names, a name listed
-    twice, a name no animation or two animations have, and a new name an animation left alone already has."""
-    positions: dict[str, list[int]] = {}
-    for index, anim in enumerate(animations):
-        positions.setdefault(anim.get("name", ""), []).append(index)
-    listed: dict[str, str] = {}
-    for new, olds in groups.items():
-        if isinstance(olds, str) or not olds:
-            raise problem(source, f"merge into {new!r}", f"give a list of animation names, got {olds!r}")
-        for old in olds:
-            if old in listed:
-                raise problem(source, f"animation {old!r}", f"listed for {listed[old]!r} and {new!r}")
-            listed[old] = new
-    bad = [f"{old!r}" for old in listed if len(positions.get(old, ())) != 1]
-    if bad:
-        raise refusal(source, "animations", f"{', '.join(bad)}: not exactly one animation of that name")
-    clashes = [new for new in groups if new in positions and new not in listed]
-    if clashes:
-        reason = f"{', '.join(map(repr, clashes))}: already the name of an animation not merged"
-        raise refusal(source, "animations", reason)
-    return {old: positions[old][0] for old in listed}
-
-
-def _target_key(target: dict) -> tuple:
-    """What a channel animates: its node and path (and any extension's pointer, as text)."""
-    return target.get("node"), target.get("path"), json.dumps(target.get("extensions"), sort_keys=True)
-
-
-def _node_label(nodes: list[dict], index) -> str:
-    known = isinstance(index, int) and 0 <= index < len(nodes) and "name" in nodes[index]
-    return f"node {nodes[index]['name']!r}" if known else f"node {index}"
-
-
-def _merged(name: str, members: list[dict], nodes: list[dict], *, source: str) -> dict:
-    """One animation ``name`` with the channels and samplers of ``members`` (the first one's other fields), each
-    channel's sampler index moved past the samplers before its own; refuses two channels with one target."""
-    merged = {key: value for key, value in members[0].items() if key not in ("channels", "samplers")}
-    merged.update(name=name, channels=[], samplers=[])
-    seen: dict[tuple, str] = {}
-    for anim in members:
-        offset = len(merged["samplers"])
-        for channel in anim.get("channels", []):
-            key = _target_key(channel.get("target", {}))
-            if key in seen:
-                what = f"{_node_label(nodes, key[0])} {key[1]}"
-                reason = f"{anim.get('name')!r} and {seen[key]!r} both animate {what}"
-                raise refusal(source, f"merge into {name!r}", reason)
-            seen[key] = anim.get("name", "")
-            merged["channels"].append(channel | {"sampler": channel["sampler"] + offset})
-        merged["samplers"].extend(anim.get("samplers", []))
-    return merged
-
-
-# --------------------------------------------------------------------------------------------------------------------
-# The passes, on a GLB in memory and on a file
-
-
 def fix_clips(glb: Glb, *, source: str = "") -> FixupReport:
     """Rotations sign-continuous, each preset's interpolating clip first; what changed."""
     count, flipped, min_dot = _fix_rotations(glb, source=source)
@@ -308,26 +245,3 @@ def retime_glb(path: str | os.PathLike, fps: float, *, written_rates: Iterable[f
     """Rewrite the GLB at ``path`` (a temporary file of :func:`export.export_glb`) so that its clips play at ``fps``
     (see :func:`retime_clips`)."""
     return rewrite_glb(path, lambda glb, source: retime_clips(glb, fps, written_rates=written_rates, source=source))
-
-
-def merge_clips(glb: Glb, groups: Mapping[str, Sequence[str]], *, source: str = "") -> None:
-    """Each group's animations (``{new name: [old names]}``) made one animation named ``new name``: their channels
-    and samplers, in the order named (sampler indices renumbered; accessors and binary data untouched, so channels
-    with different key times are fine), where the group's first animation was; the other animations keep their
-    places. A single name renames. Refuses (:class:`.container.GlbError`, a ``ValueError``) before changing anything: a
-    name no animation or two animations have, a name in two groups, an empty group, a new name an animation outside
-    the groups has, two channels of a group with one target (node and path)."""
-    animations = glb.doc.get("animations", [])
-    members = _group_members(animations, groups, source=source)
-    nodes = glb.doc.get("nodes", [])
-    placed = {}  # the position of each group's first animation -> the group's merged animation
-    for new, olds in groups.items():
-        placed[members[olds[0]]] = _merged(new, [animations[members[old]] for old in olds], nodes, source=source)
-    merged_away = set(members.values()) - set(placed)
-    glb.doc["animations"] = [placed.get(i, anim) for i, anim in enumerate(animations) if i not in merged_away]
-
-
-def merge_animations(path: str | os.PathLike, groups: Mapping[str, Sequence[str]]) -> None:
-    """Rewrite the GLB at ``path`` (a temporary file of :func:`export.export_glb`) with each group's animations merged
-    into one (see :func:`merge_clips`)."""
-    rewrite_glb(path, lambda glb, source: merge_clips(glb, groups, source=source))
