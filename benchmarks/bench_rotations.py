@@ -1,4 +1,5 @@
-"""Benchmark: core.rotations.slerp at 10^6 samples against scipy's Slerp and a mathutils.Quaternion.slerp loop.
+"""Benchmark: core.rotations.slerp at 10^6 samples against scipy's Slerp and a mathutils.Quaternion.slerp loop; a
+RotationCurve through 100 keys (built once, then evaluated) against scipy's Slerp / RotationSpline through the same.
 
 Plain script, one run each (best of a few repeats), ratios against the peers measured in the same run:
 
@@ -14,7 +15,7 @@ import argparse
 import time
 
 import numpy as np
-from scipy.spatial.transform import Rotation, Slerp
+from scipy.spatial.transform import Rotation, RotationSpline, Slerp
 
 from canned_animations.core import rotations
 
@@ -71,6 +72,23 @@ def main() -> None:
     print(f"max |ours - scipy| (up to sign) on 1000 samples: {agree:.2e}")
     if mathutils is None:
         print("mathutils unavailable (no bpy): loop peer skipped")
+    key_series(gen, t, args.repeats)
+
+
+def key_series(gen, t: np.ndarray, repeats: int) -> None:
+    """100 keys at uneven times, ``len(t)`` samples over their span: evaluation of a curve built once, each mode
+    against its scipy peer (piecewise slerp: ``Slerp``; the C1 squad: the C2 ``RotationSpline``)."""
+    times = np.cumsum(gen.uniform(0.1, 1.0, 100))
+    keys = rotations.normalize(gen.normal(size=(100, 4)))
+    t = times[0] + t * (times[-1] - times[0])
+    scipy_keys = Rotation.from_quat(np.roll(keys, -1, axis=1))
+    peers = {"slerp": Slerp(times, scipy_keys), "squad": RotationSpline(times, scipy_keys)}
+    print(f"{'100 keys, evaluate':<24} {'samples':>9} {'seconds':>10} {'scipy s':>10} {'speed-up':>9}")
+    for mode, peer in peers.items():
+        curve = rotations.RotationCurve(times, keys, mode=mode)
+        ours = best_of(lambda c=curve: c.evaluate(t), repeats)
+        theirs = best_of(lambda p=peer: p(t), max(1, repeats // 2))
+        print(f"{'RotationCurve ' + mode:<24} {len(t):>9} {ours:>10.4f} {theirs:>10.4f} {theirs / ours:>8.2f}x")
 
 
 if __name__ == "__main__":

@@ -1,13 +1,14 @@
 """One compiled motion per animation: its curves built once, sampled by every consumer.
 
-``compile(animation)`` builds the location and scale curves of both variants and the rotation interpolator once (the
-curve constructors check the keys there); the bake, the exact keys, the CSV, the guides, the plots and the preview
+``compile(animation)`` builds the location and scale curves of both variants and the rotation curve once (the curve
+constructors check the keys there); the bake, the exact keys, the CSV, the guides, the plots and the preview
 all take the :class:`Motion` and sample it::
 
     motion = compile(animation)
     motion.sample_frames()            # {"interpolating": Samples, "approximating": Samples}, once per frame
     motion.sample(times)              # the same at any times (seconds)
     motion.curves["approximating"]    # the location curve (CubicBezierChain or BezierCurve)
+    motion.rotation_curve             # the keys' rotations (core.rotations.RotationCurve)
     motion.key_distances(), motion.control_polygons(), motion.exact_location_chains()
 
 Timing: easing re-times each segment (position, rotation and scale alike). Constant speed re-times each variant by its
@@ -106,7 +107,7 @@ class Motion:
         self._constant_scale = scales[0] if constant else None
         self._scale_signs = np.where(scales[0] < 0, -1.0, 1.0)
         self.scale_curves = {v: None if constant else self._family_curve(v, scales, scale_controls) for v in VARIANTS}
-        self._rotation = _rotation_interpolator(animation)
+        self.rotation_curve = _rotation_curve(animation)
         self._quats = rotations.make_sign_continuous(np.array([k.rotation for k in animation.keys]))
 
     def _family_curve(self, variant: str, points: np.ndarray, controls: tangents.KeyControls):
@@ -179,7 +180,8 @@ class Motion:
             for variant in VARIANTS:
                 warped = timing.constant_speed_times(self.curves[variant], held)
                 timeline = _Timeline.plain(warped)
-                rotation = self._oriented(variant, timeline, None if self._no_offsets else self._rotation(warped))
+                key_rotation = None if self._no_offsets else self.rotation_curve.evaluate(warped)
+                rotation = self._oriented(variant, timeline, key_rotation)
                 poses[variant] = (self.curves[variant].position(warped), rotation, self._scale(variant, timeline))
             return poses
         timeline = self._timeline(held)
@@ -325,10 +327,10 @@ class Motion:
         if self.animation.rotation_mode == "slerp":
             own |= overshoot
         t = np.clip(timeline.retimed, self.key_times[0], self.key_times[-1])
-        out = np.array(self._rotation(t))
+        out = np.array(self.rotation_curve.evaluate(t))
         if own.any():
             q0, q1 = self._quats[timeline.segment[own]], self._quats[timeline.segment[own] + 1]
-            out[own] = _slerp_rows(q0, q1, timeline.u[own])
+            out[own] = rotations.slerp_rows(q0, q1, timeline.u[own])
         return rotations.make_sign_continuous(out) if own.any() else out
 
     def exact_location_chains(self) -> dict[str, Any]:
@@ -391,14 +393,6 @@ class _Timeline:
     def plain(cls, t: np.ndarray) -> _Timeline:
         zeros = np.zeros(len(t), dtype=int)
         return cls(zeros, np.full(len(t), 0.5), t, t)
-
-
-def _slerp_rows(q0: np.ndarray, q1: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """Row-wise ``q0 (q0⁻¹ q1)^u`` the short way round; any real ``u`` (beyond [0, 1] it keeps turning)."""
-    q1 = np.where((np.sum(q0 * q1, axis=1) < 0)[:, None], -q1, q1)
-    return rotations.normalize(
-        rotations.multiply(q0, rotations.power(rotations.multiply(rotations.conjugate(q0), q1), u))
-    )
 
 
 def _corners(chain: splines.CubicBezierChain) -> tuple[bool, ...]:
@@ -507,17 +501,16 @@ def _carried_by(motion: Motion, time: float, quantity: str) -> tuple[str, str]:
     return f"keys[{nearest}].{quantity}", f" (the curve between keys[{segment}] and keys[{segment + 1}])"
 
 
-def _rotation_interpolator(animation: Animation):
-    """``f(t) -> (m, 4)``: the keys' orientations at (re-timed) times ``t`` in the animation's rotation mode (with
-    follow_path: the offsets in the path's frame, in ``offset_interpolation``)."""
+def _rotation_curve(animation: Animation) -> rotations.RotationCurve:
+    """The keys' orientations in the animation's rotation mode (with follow_path: the offsets in the path's frame,
+    in ``offset_interpolation``), evaluated at the (re-timed) times."""
     mode = animation.rotation_mode
     if animation.path_frame is not None:
         mode = animation.path_frame.offset_interpolation
     euler_keys = None
     if mode in ("euler", "euler_shortest"):
         euler_keys = np.array([_euler_key(k, animation.euler_order) for k in animation.keys])
-    return functools.partial(
-        rotations.interpolate_keys,
+    return rotations.RotationCurve(
         animation.times,
         np.array([k.rotation for k in animation.keys]),
         mode=mode,

@@ -23,6 +23,7 @@ from ._checks import SampleMessages, as_real_array, as_samples
 __all__ = [
     "EULER_ORDERS",
     "ROTATION_MODES",
+    "RotationCurve",
     "angle_between",
     "angular_velocity",
     "conjugate",
@@ -47,6 +48,7 @@ __all__ = [
     "rotate_vectors",
     "slerp",
     "slerp_keys",
+    "slerp_rows",
     "squad_keys",
     "to_axis_angle",
     "to_euler",
@@ -603,9 +605,18 @@ def _blend(q0: np.ndarray, q1: np.ndarray, phi, inv_sin, small, u: np.ndarray) -
     return out
 
 
-def _slerp_rows(q0: np.ndarray, q1: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """Row-wise slerp of unit ``q0, q1 (m, 4)`` at ``u (m,)``, no hemisphere flip (callers choose the arc)."""
-    return _blend(q0, q1, *_arc(q0, q1), u)
+def slerp_rows(q0, q1, u) -> np.ndarray:
+    """Row-wise slerp ``q0 (q0^-1 q1)^u`` of quaternions ``(m, 4)`` at ``u (m,)``, the short way round (``q1`` taken
+    as ``-q1`` where ``q0·q1 < 0``), for any real ``u``: beyond [0, 1] it keeps turning (an overshooting easing).
+    Returns ``(m, 4)`` unit quaternions; the rows need not be unit (the power form is scale-free)."""
+    q0, q1, u = _as_quat(q0, "q0"), _as_quat(q1, "q1"), _as_float(u, "u")
+    if q0.ndim != 2 or q1.shape != q0.shape or u.shape != q0.shape[:1]:
+        raise ValueError(f"q0, q1, u: expected shapes (m, 4), (m, 4), (m,); got {q0.shape}, {q1.shape}, {u.shape}")
+    for name, rows in (("q0", q0), ("q1", q1)):
+        if not np.all(np.any(rows, axis=1)):
+            raise ValueError(_zero_message(name))
+    q1 = np.where((np.sum(q0 * q1, axis=1) < 0)[:, None], -q1, q1)
+    return normalize(multiply(q0, power(multiply(conjugate(q0), q1), u)))
 
 
 # ----------------------------------------------------------------------------------------------------------------------
@@ -686,19 +697,109 @@ def _segments(times: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     return seg, np.clip(u, 0.0, 1.0)
 
 
+class RotationCurve:
+    """Rotation keys interpolated in ``mode`` (:data:`ROTATION_MODES`), built once and evaluated at any times, like
+    scipy's ``Slerp(times, rotations)(t)``.
+
+    The constructor checks the keys (ValueError naming the argument) and makes what the mode needs, once: the slerp
+    arcs, squad's control points (:func:`squad_keys` gives the scheme), the Euler keys; :meth:`evaluate` only finds
+    each sample's segment and blends. ``slerp`` / ``squad`` interpolate ``quats (n, 4)``, normalised and made
+    sign-continuous (the shortest arc per segment: :attr:`quats`). ``euler`` / ``euler_shortest`` interpolate per
+    angle (:func:`euler_keys_lerp`, ``shortest`` for the latter) the ``euler_keys (n, 3)`` radians if given (then
+    ``quats`` may be None and is otherwise ignored, so multi-turn Euler keys survive), else ``to_euler(quats,
+    order)``, and convert back with ``from_euler(order)`` (:attr:`eulers`, unwrapped for ``euler_shortest``).
+    ``closed=True``: the last key is the seam (equal to the first as a rotation), ``t`` is wrapped into
+    ``[times[0], times[-1])``.
+    """
+
+    def __init__(self, times, quats, *, mode: str, closed: bool = False, euler_keys=None, order: str = "XYZ"):
+        _check_curve_options(mode, quats, euler_keys, order)
+        self.times = _frozen(_check_times(times))
+        self.mode, self.closed, self.order = mode, bool(closed), order
+        self.quats = self.eulers = None
+        if mode == "slerp":
+            self._build_slerp(quats)
+        elif mode == "squad":
+            self._build_squad(quats)
+        else:
+            self._build_euler(quats, euler_keys)
+
+    def evaluate(self, t) -> np.ndarray:
+        """``(m, 4)`` unit quaternions at the times ``t (m,)`` (seconds), sign-continuous along ``t``. An open curve
+        takes ``t`` in ``[times[0], times[-1]]`` (TIME_TOL slack, then clamped); a closed one any ``t``."""
+        seg, u = _segments(self.times, _key_times(self.times, t, closed=self.closed))
+        return make_sign_continuous(self._blend_segments(seg, u))
+
+    def _build_slerp(self, quats) -> None:
+        self.quats = _frozen(_check_key_quats(self.times, quats, closed=self.closed))
+        self._arcs = _arc(self.quats[:-1], self.quats[1:])  # per segment, not per sample
+        self._blend_segments = self._slerp
+
+    def _slerp(self, seg: np.ndarray, u: np.ndarray) -> np.ndarray:
+        phi, inv_sin, small = self._arcs
+        return _blend(self.quats[seg], self.quats[seg + 1], phi[seg], inv_sin[seg], small[seg], u)
+
+    def _build_squad(self, quats) -> None:
+        self.quats = _frozen(_check_key_quats(self.times, quats, closed=self.closed))
+        self._controls = _squad_controls(self.times, self.quats, closed=self.closed)
+        self._blend_segments = self._squad
+
+    def _squad(self, seg: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """de Casteljau with slerp on the control points ``q_i, a_i, b_{i+1}, q_{i+1}``, each step along the arc
+        its two points give (they are near each other; no hemisphere flip)."""
+        a, b = self._controls
+
+        def step(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+            return _blend(p, q, *_arc(p, q), u)
+
+        p01, p12, p23 = step(self.quats[seg], a[seg]), step(a[seg], b[seg]), step(b[seg], self.quats[seg + 1])
+        out = step(step(p01, p12), step(p12, p23))
+        return out / np.linalg.norm(out, axis=1, keepdims=True)
+
+    def _build_euler(self, quats, euler_keys) -> None:
+        eulers = _euler_key_angles(self.times, quats, euler_keys, order=self.order, closed=self.closed)
+        self.eulers = _frozen(_finite(_EULER_OVERFLOW, _unwrapped, eulers) if self.mode == "euler_shortest" else eulers)
+        self._blend_segments = self._euler
+
+    def _euler(self, seg: np.ndarray, u: np.ndarray) -> np.ndarray:
+        return from_euler(_finite(_EULER_OVERFLOW, _lerp_angles, self.eulers, seg, u), self.order)
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    """A read-only copy: the curve keeps its keys whatever the caller does with the arrays it passed."""
+    a = a.copy()
+    a.flags.writeable = False
+    return a
+
+
+def _check_curve_options(mode, quats, euler_keys, order) -> None:
+    if mode not in ROTATION_MODES:
+        raise ValueError(f"mode: unknown rotation mode {mode!r}; valid modes are {', '.join(ROTATION_MODES)}")
+    _check_order(order)
+    if quats is None and (mode in ("slerp", "squad") or euler_keys is None):
+        raise ValueError(f"quats: required for mode {mode!r} (only the Euler modes can use euler_keys instead)")
+
+
+def _euler_key_angles(times: np.ndarray, quats, euler_keys, *, order: str, closed: bool) -> np.ndarray:
+    """The Euler keys ``(n, 3)`` radians of an Euler-mode curve: ``euler_keys`` checked, else ``quats``' angles."""
+    if euler_keys is None:
+        return to_euler(_check_key_quats(times, quats, closed=closed), order)
+    eulers = _as_vec3(euler_keys, "euler_keys")
+    if eulers.shape != (times.size, 3):
+        raise ValueError(f"euler_keys: expected shape ({times.size}, 3) (one per key time), got {eulers.shape}")
+    if closed and angle_between(from_euler(eulers[0], order), from_euler(eulers[-1], order)) > SEAM_TOL:
+        raise ValueError("euler_keys: closed=True needs the last key to equal the first as a rotation (the seam)")
+    return eulers
+
+
 def slerp_keys(times, quats, t, *, closed: bool = False) -> np.ndarray:
     """Piecewise slerp through keys (C0 at the keys): segment i maps ``u = (t - t_i)/(t_{i+1} - t_i)``.
 
     Keys are normalised and made sign-continuous first (shortest arc per segment). ``closed=True``: the last key is
     the seam (equal to the first as a rotation) and ``t`` is wrapped into ``[times[0], times[-1])``. Returns
-    ``(m, 4)`` unit quaternions, sign-continuous along ``t``.
+    ``(m, 4)`` unit quaternions, sign-continuous along ``t``. Once: ``RotationCurve(times, quats, mode="slerp")``.
     """
-    times = _check_times(times)
-    quats = _check_key_quats(times, quats, closed=closed)
-    t = _key_times(times, t, closed=closed)
-    seg, u = _segments(times, t)
-    phi, inv_sin, small = _arc(quats[:-1], quats[1:])  # per segment, not per sample
-    return make_sign_continuous(_blend(quats[seg], quats[seg + 1], phi[seg], inv_sin[seg], small[seg], u))
+    return RotationCurve(times, quats, mode="slerp", closed=closed).evaluate(t)
 
 
 def _rel_log(qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
@@ -723,14 +824,25 @@ def squad_keys(times, quats, t, *, closed: bool = False) -> np.ndarray:
     ``v_i = (h_i s_{i-1} + h_{i-1} s_i) / (h_{i-1} + h_i)`` with segment slopes ``s_i = ln(q_i^-1 q_{i+1}) / h_i``
     (exact for constant angular velocity about a fixed axis). Open ends use the one-sided slope (two keys give
     exactly slerp); ``closed=True`` takes the neighbours across the seam, so the curve is C1 there too.
-    Returns ``(m, 4)`` unit quaternions, sign-continuous along ``t``.
+    Returns ``(m, 4)`` unit quaternions, sign-continuous along ``t``. Once: ``RotationCurve(times, quats,
+    mode="squad")``.
     """
-    times = _check_times(times)
-    quats = _check_key_quats(times, quats, closed=closed)
-    t = _key_times(times, t, closed=closed)
+    return RotationCurve(times, quats, mode="squad", closed=closed).evaluate(t)
+
+
+def _squad_controls(times: np.ndarray, quats: np.ndarray, *, closed: bool) -> tuple[np.ndarray, np.ndarray]:
+    """``(a, b)``, each ``(n-1, 4)``: the inner control points of every segment (see :func:`squad_keys`)."""
     h = np.diff(times)
     slopes = _rel_log(quats[:-1], quats[1:]) / h[:, None]  # (n-1, 3)
-    v = np.empty((times.size, 3))
+    v = _bessel_tangents(h, slopes, closed=closed)
+    a = _mul(quats[:-1], _pure_exp(v[:-1] * h[:, None] / 3.0))
+    b = _mul(quats[1:], _pure_exp(-v[1:] * h[:, None] / 3.0))
+    return a, b
+
+
+def _bessel_tangents(h: np.ndarray, slopes: np.ndarray, *, closed: bool) -> np.ndarray:
+    """Body-frame tangents ``(n, 3)`` at the keys from the segment spans and slopes (see :func:`squad_keys`)."""
+    v = np.empty((h.size + 1, 3))
     hl, hr = h[:-1, None], h[1:, None]
     v[1:-1] = (hr * slopes[:-1] + hl * slopes[1:]) / (hl + hr)
     if closed:
@@ -738,13 +850,10 @@ def squad_keys(times, quats, t, *, closed: bool = False) -> np.ndarray:
         v[0] = v[-1] = (hr * slopes[-1] + hl * slopes[0]) / (hl + hr)
     else:
         v[0], v[-1] = slopes[0], slopes[-1]
-    a = _mul(quats[:-1], _pure_exp(v[:-1] * h[:, None] / 3.0))
-    b = _mul(quats[1:], _pure_exp(-v[1:] * h[:, None] / 3.0))
-    seg, u = _segments(times, t)
-    p0, p1, p2, p3 = quats[seg], a[seg], b[seg], quats[seg + 1]
-    p01, p12, p23 = _slerp_rows(p0, p1, u), _slerp_rows(p1, p2, u), _slerp_rows(p2, p3, u)
-    out = _slerp_rows(_slerp_rows(p01, p12, u), _slerp_rows(p12, p23, u), u)
-    return make_sign_continuous(out / np.linalg.norm(out, axis=1, keepdims=True))
+    return v
+
+
+_EULER_OVERFLOW = "eulers: angles too large, their differences overflow float64"
 
 
 def euler_keys_lerp(times, eulers, t, *, shortest: bool = False) -> np.ndarray:
@@ -758,52 +867,30 @@ def euler_keys_lerp(times, eulers, t, *, shortest: bool = False) -> np.ndarray:
     eulers = _as_vec3(eulers, "eulers")
     if eulers.shape != (times.size, 3):
         raise ValueError(f"eulers: expected shape ({times.size}, 3) (one per key time), got {eulers.shape}")
-    t = _key_times(times, t, closed=False)
-    seg, u = _segments(times, t)
-    return _finite(
-        "eulers: angles too large, their differences overflow float64", _lerp_angles, eulers, seg, u, shortest
-    )
-
-
-def _lerp_angles(eulers: np.ndarray, seg: np.ndarray, u: np.ndarray, shortest: bool) -> np.ndarray:
+    seg, u = _segments(times, _key_times(times, t, closed=False))
     if shortest:
-        steps = _wrap_pi(np.diff(eulers, axis=0))
-        eulers = np.concatenate((eulers[:1], eulers[0] + np.cumsum(steps, axis=0)))
+        eulers = _finite(_EULER_OVERFLOW, _unwrapped, eulers)
+    return _finite(_EULER_OVERFLOW, _lerp_angles, eulers, seg, u)
+
+
+def _unwrapped(eulers: np.ndarray) -> np.ndarray:
+    """The keys with each key-to-key difference wrapped into (-π, π] (the short way from key to key)."""
+    steps = _wrap_pi(np.diff(eulers, axis=0))
+    return np.concatenate((eulers[:1], eulers[0] + np.cumsum(steps, axis=0)))
+
+
+def _lerp_angles(eulers: np.ndarray, seg: np.ndarray, u: np.ndarray) -> np.ndarray:
     return eulers[seg] + u[:, None] * (eulers[seg + 1] - eulers[seg])
 
 
 def interpolate_keys(
     times, quats, t, *, mode: str, closed: bool = False, euler_keys=None, order: str = "XYZ"
 ) -> np.ndarray:
-    """Interpolate rotation keys at ``t`` with ``mode`` in :data:`ROTATION_MODES` -> ``(m, 4)`` unit, sign-continuous.
-
-    ``slerp`` / ``squad``: :func:`slerp_keys` / :func:`squad_keys` on ``quats (n, 4)``. ``euler`` /
-    ``euler_shortest``: :func:`euler_keys_lerp` (``shortest`` for the latter) on ``euler_keys (n, 3)`` radians if
-    given (then ``quats`` may be None and is otherwise ignored, so multi-turn Euler keys survive), else on
-    ``to_euler(quats, order)``; the result is converted back with ``from_euler(order)``. ``closed=True`` wraps ``t``
-    into ``[times[0], times[-1])`` (the last key is the seam).
-    """
-    if mode not in ROTATION_MODES:
-        raise ValueError(f"mode: unknown rotation mode {mode!r}; valid modes are {', '.join(ROTATION_MODES)}")
-    _check_order(order)
-    if quats is None and (mode in ("slerp", "squad") or euler_keys is None):
-        raise ValueError(f"quats: required for mode {mode!r} (only the Euler modes can use euler_keys instead)")
-    if mode == "slerp":
-        return slerp_keys(times, quats, t, closed=closed)
-    if mode == "squad":
-        return squad_keys(times, quats, t, closed=closed)
-    times = _check_times(times)
-    if euler_keys is None:
-        eulers = to_euler(_check_key_quats(times, quats, closed=closed), order)
-    else:
-        eulers = _as_vec3(euler_keys, "euler_keys")
-        if eulers.shape != (times.size, 3):
-            raise ValueError(f"euler_keys: expected shape ({times.size}, 3) (one per key time), got {eulers.shape}")
-        if closed and angle_between(from_euler(eulers[0], order), from_euler(eulers[-1], order)) > SEAM_TOL:
-            raise ValueError("euler_keys: closed=True needs the last key to equal the first as a rotation (the seam)")
-    t = _key_times(times, t, closed=closed)
-    angles = euler_keys_lerp(times, eulers, t, shortest=(mode == "euler_shortest"))
-    return make_sign_continuous(from_euler(angles, order))
+    """Rotation keys interpolated at ``t`` in ``mode`` -> ``(m, 4)`` unit, sign-continuous: the one-off form of
+    ``RotationCurve(times, quats, mode=mode, closed=closed, euler_keys=euler_keys, order=order).evaluate(t)``
+    (see :class:`RotationCurve`; build the curve once to evaluate it many times)."""
+    curve = RotationCurve(times, quats, mode=mode, closed=closed, euler_keys=euler_keys, order=order)
+    return curve.evaluate(t)
 
 
 # ----------------------------------------------------------------------------------------------------------------------

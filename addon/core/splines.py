@@ -35,15 +35,19 @@ __all__ = [
     "BezierCurve",
     "CubicBezierChain",
     "Junction",
+    "NeighbourSlopes",
     "bezier_curve",
     "bspline",
     "cardinal",
     "catmull_rom",
+    "control_polygon",
+    "hermite",
     "key_distances",
     "kochanek_bartels",
     "linear",
     "make_curve",
     "natural",
+    "neighbour_slopes",
 ]
 
 TIME_TOLERANCE = 1e-9  # open curves accept t this far outside their span (rounding of frame / fps), then clamp
@@ -403,6 +407,31 @@ def _option(value, name: str) -> float:
     return x
 
 
+def hermite(
+    times, points, *, in_tangents, out_tangents, closed: bool = False, family: str = "hermite"
+) -> CubicBezierChain:
+    """The cubic Bezier chain of Hermite pieces through ``points (n, d)`` at ``times (n,)`` with the given tangents
+    (units per second, ``(n, d)`` each): piece i is ``P_i, P_i + m_out_i h/3, P_{i+1} - m_in_{i+1} h/3, P_{i+1}``.
+
+    ``in_tangents[i]`` arrives at key i, ``out_tangents[i]`` leaves it; nothing arrives at the first key or leaves
+    the last, so ``in_tangents[0]`` and ``out_tangents[-1]`` are not used (closed: the seam leaves with
+    ``out_tangents[0]`` and arrives with ``in_tangents[-1]``). ``family`` names the chain (``CubicBezierChain.family``).
+    """
+    times, points = _keys(times, points, closed)
+    m_in = _tangents(in_tangents, "in_tangents", points.shape)
+    m_out = _tangents(out_tangents, "out_tangents", points.shape)
+    return _hermite_chain(times, points, m_out, m_in, closed=closed, family=family)
+
+
+def _tangents(values, name: str, shape: tuple[int, ...]) -> np.ndarray:
+    values = as_real_array(values, name)
+    if values.shape != shape:
+        raise ValueError(f"{name} must have the shape of points {shape} (one tangent per key), got {values.shape}")
+    if not np.all(np.isfinite(values)):
+        raise ValueError(f"{name} contain NaN or inf")
+    return values
+
+
 def _hermite_chain(times, points, m_out, m_in, *, closed: bool, family: str) -> CubicBezierChain:
     """Pieces ``P_i, P_i + m_out_i h/3, P_{i+1} - m_in_{i+1} h/3, P_{i+1}``; ``m_out``/``m_in`` are ``(n, d)``."""
     h = np.diff(times)[:, None]
@@ -412,6 +441,24 @@ def _hermite_chain(times, points, m_out, m_in, *, closed: bool, family: str) -> 
     if closed:
         cp[-1, 3] = cp[0, 0]  # the seam key is the first key, exactly
     return CubicBezierChain(times, cp, closed=closed, family=family, passes_through_keys=True)
+
+
+class NeighbourSlopes(NamedTuple):
+    """The chords around each key: slopes ``(n, d)`` (units per second) and spans ``(n, 1)`` (seconds) of the chord
+    arriving at the key (``prev``) and of the one leaving it (``next``)."""
+
+    v_prev: np.ndarray
+    v_next: np.ndarray
+    h_prev: np.ndarray
+    h_next: np.ndarray
+
+
+def neighbour_slopes(times, points, *, closed: bool = False) -> NeighbourSlopes:
+    """The chords around each key of ``points (n, d)`` at ``times (n,)``: ``v_prev_i = (P_i - P_{i-1}) / h_{i-1}``,
+    ``v_next_i = (P_{i+1} - P_i) / h_i`` and the spans. An open end has one chord, given on both sides; closed: the
+    seam's neighbours (key n-2 before key 0, key 1 after key n-1)."""
+    times, points = _keys(times, points, closed)
+    return NeighbourSlopes(*_neighbour_slopes(times, points, closed))
 
 
 def _neighbour_slopes(times, points, closed: bool):

@@ -52,18 +52,11 @@ class KeyControls:
         return not plain or any(np.isfinite(a).any() for a in given)
 
 
-def chord_slopes(times: np.ndarray, points: np.ndarray, *, closed: bool) -> tuple[np.ndarray, np.ndarray]:
-    """``(v_prev, v_next)`` per key, ``(n, d)``: the slope of the chord arriving at and leaving each key (the one chord
-    there at an open end; the seam's neighbours in a closed curve)."""
-    v_prev, v_next, _, _ = splines._neighbour_slopes(times, points, closed)
-    return v_prev, v_next
-
-
 def pchip_tangents(times, points, *, closed: bool = False) -> np.ndarray:
     """scipy ``PchipInterpolator``'s key derivatives per component, ``(n, d)`` (closed: periodic neighbours)."""
     times = np.asarray(times, dtype=float)
     points = np.asarray(points, dtype=float)
-    v_prev, v_next, h_prev, h_next = splines._neighbour_slopes(times, points, closed)
+    v_prev, v_next, h_prev, h_next = splines.neighbour_slopes(times, points, closed=closed)
     w1, w2 = 2.0 * h_next + h_prev, h_next + 2.0 * h_prev
     flat = (np.sign(v_prev) != np.sign(v_next)) | (v_prev == 0) | (v_next == 0)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # flat or tiny chords: the mean goes to 0
@@ -98,8 +91,8 @@ def family_tangents(
         m = pchip_tangents(times, points, closed=closed)
         return m, m
     if family == "linear":
-        v_prev, v_next = chord_slopes(times, points, closed=closed)
-        return v_prev, v_next
+        slopes = splines.neighbour_slopes(times, points, closed=closed)
+        return slopes.v_prev, slopes.v_next
     defaults = [options.get(name, 0.0) for name in ("tension", "continuity", "bias")]
     if family == "catmull_rom":
         defaults = [0.0, 0.0, 0.0]
@@ -112,7 +105,7 @@ def family_tangents(
 def _kochanek_bartels(times, points, *, closed: bool, tcb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """splines.kochanek_bartels' tangents with a tension, continuity and bias per key (``tcb (n, 3)``); T = C = B = 0
     is Catmull-Rom, C = B = 0 cardinal."""
-    v_prev, v_next, h_prev, h_next = splines._neighbour_slopes(times, points, closed)
+    v_prev, v_next, h_prev, h_next = splines.neighbour_slopes(times, points, closed=closed)
     a, b, span = h_prev * v_prev, h_next * v_next, h_prev + h_next
     tt, cc, bb = (1.0 - tcb[:, 0:1]), tcb[:, 1:2], tcb[:, 2:3]
     m_out = tt * (((1 + bb) * (1 + cc) * a + (1 - bb) * (1 - cc) * b) / span)
@@ -153,7 +146,7 @@ def shaped_chain(
     m_in, m_out = _per_segment(times, points, controls.segments, m_in, m_out)
     if closed:  # the seam key leaves as the first key does and the first key arrives as the seam does
         m_out[-1], m_in[0] = m_out[0], m_in[-1]
-    return splines._hermite_chain(times, points, m_out, m_in, closed=closed, family=family)
+    return splines.hermite(times, points, in_tangents=m_in, out_tangents=m_out, closed=closed, family=family)
 
 
 def _per_key(times, points, closed, controls: KeyControls, m_in, m_out):
@@ -164,9 +157,9 @@ def _per_key(times, points, closed, controls: KeyControls, m_in, m_out):
         m_in[kinds == "clamped"] = pchip[kinds == "clamped"]
         m_out[kinds == "clamped"] = pchip[kinds == "clamped"]
     if (kinds == "corner").any():
-        v_prev, v_next = chord_slopes(times, points, closed=closed)
-        m_in[kinds == "corner"] = v_prev[kinds == "corner"]
-        m_out[kinds == "corner"] = v_next[kinds == "corner"]
+        slopes = splines.neighbour_slopes(times, points, closed=closed)
+        m_in[kinds == "corner"] = slopes.v_prev[kinds == "corner"]
+        m_out[kinds == "corner"] = slopes.v_next[kinds == "corner"]
     m_in = np.where(np.isnan(controls.in_velocity), m_in, controls.in_velocity)
     m_out = np.where(np.isnan(controls.out_velocity), m_out, controls.out_velocity)
     return m_in, m_out

@@ -646,6 +646,90 @@ def test_euler_keys_validation():
         R.interpolate_keys([0.0, 1.0], None, [0.5], mode="euler", euler_keys=np.zeros((2, 2)))
 
 
+def test_a_rotation_curve_is_scipys_slerp_built_once():
+    """``RotationCurve(times, quats, mode="slerp").evaluate(t)`` is scipy's ``Slerp(times, rotations)(t)``, and
+    evaluating it again (other times, then the first ones) gives the same rotations bit for bit."""
+    gen = np.random.default_rng(25)
+    keys = random_keys(TIMES.size, gen)
+    curve = R.RotationCurve(TIMES, keys, mode="slerp")
+    t = gen.uniform(TIMES[0], TIMES[-1], 200)
+    first = curve.evaluate(t)
+    assert rot_dist(first, from_scipy(Slerp(TIMES, to_scipy(keys))(t))) < EXACT
+    curve.evaluate(np.linspace(TIMES[0], TIMES[-1], 7))
+    np.testing.assert_array_equal(curve.evaluate(t), first)
+    assert np.all(np.sum(curve.quats[1:] * curve.quats[:-1], axis=1) >= 0.0)  # the keys it holds: sign-continuous
+
+
+@pytest.mark.parametrize("mode", R.ROTATION_MODES)
+def test_a_rotation_curve_keeps_its_keys_whatever_happens_to_the_arrays_given(mode):
+    gen = np.random.default_rng(26)
+    times, keys = TIMES.copy(), random_keys(TIMES.size, gen)
+    eulers = R.to_euler(keys, "YXZ") if mode.startswith("euler") else None
+    curve = R.RotationCurve(times, keys, mode=mode, euler_keys=eulers, order="YXZ")
+    t = np.linspace(TIMES[0], TIMES[-1], 50)
+    before = curve.evaluate(t)
+    times[1:] *= 2.0
+    keys[:] = IDENTITY
+    if eulers is not None:
+        eulers[:] = 0.0
+    np.testing.assert_array_equal(curve.evaluate(t), before)
+    with pytest.raises(ValueError, match="read-only"):
+        curve.times[0] = 1.0
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"times": [0.0, 1.0, 1.0], "quats": [IDENTITY] * 3}, "times: key times must be strictly increasing"),
+        ({"times": [0.0, 1.0], "quats": [IDENTITY, np.zeros(4)]}, "quats: zero quaternion at key 1"),
+        ({"times": [0.0, 1.0], "quats": [IDENTITY, [0, 1.0, 0, 0]], "closed": True}, "quats: closed=True"),
+        ({"times": [0.0, 1.0], "quats": None, "mode": "euler", "euler_keys": np.zeros((3, 3))}, "euler_keys: "),
+        ({"times": [0.0, 1.0], "quats": [IDENTITY] * 2, "order": "xyz"}, "order: unknown Euler mode"),
+    ],
+)
+def test_a_rotation_curve_refuses_bad_keys_when_it_is_built(kwargs, match):
+    args = {"mode": "squad", **kwargs}
+    with pytest.raises(ValueError, match=match):
+        R.RotationCurve(args.pop("times"), args.pop("quats"), **args)
+
+
+def test_a_rotation_curve_checks_the_times_it_is_evaluated_at():
+    curve = R.RotationCurve([0.0, 1.0], [IDENTITY, [0.0, 1.0, 0.0, 0.0]], mode="slerp")
+    with pytest.raises(ValueError, match=r"t: sample times must lie in \[0.0, 1.0\]"):
+        curve.evaluate([1.5])
+    with pytest.raises(ValueError, match="t: contains NaN"):
+        curve.evaluate([np.nan])
+
+
+def test_slerp_rows_is_slerp_per_row_the_short_way_and_keeps_turning_past_the_ends():
+    gen = np.random.default_rng(27)
+    q0, q1 = random_unit(40, gen), random_unit(40, gen)
+    u = gen.uniform(0.0, 1.0, 40)
+    rows = R.slerp_rows(q0, q1, u)
+    expected = np.array([R.slerp(a, b, [x])[0] for a, b, x in zip(q0, q1, u, strict=True)])
+    assert rot_dist(rows, expected) < ROUND and np.abs(np.linalg.norm(rows, axis=1) - 1.0).max() < EXACT
+    assert rot_dist(R.slerp_rows(q0, -q1, u), rows) < ROUND  # q and -q: the same short arc
+    assert rot_dist(R.slerp_rows(3.0 * q0, 0.5 * q1, u), rows) < ROUND  # rows need not be unit
+    # past the end it keeps turning at the same rate: u = 2 is q1 turned on by the step from q0 to q1
+    step = R.multiply(R.make_sign_continuous(np.stack((q0[0], q1[0])))[1], R.conjugate(q0[0]))
+    beyond = R.slerp_rows(q0[:1], q1[:1], np.array([2.0]))[0]
+    assert rot_dist(beyond, R.multiply(step, R.multiply(step, q0[0]))) < ROUND
+
+
+@pytest.mark.parametrize(
+    ("q0", "q1", "u", "match"),
+    [
+        (np.ones((2, 4)), np.ones((3, 4)), np.ones(2), r"q0, q1, u: expected shapes"),
+        (np.ones((2, 4)), np.ones((2, 4)), np.ones(3), r"q0, q1, u: expected shapes"),
+        (np.zeros((1, 4)), np.ones((1, 4)), np.ones(1), "q0: zero quaternion"),
+        (np.ones((1, 4)), [[np.nan, 0, 0, 0]], np.ones(1), "q1: contains NaN"),
+    ],
+)
+def test_slerp_rows_refuses_bad_rows(q0, q1, u, match):
+    with pytest.raises(ValueError, match=match):
+        R.slerp_rows(q0, q1, u)
+
+
 # ----------------------------------------------------------------------------------------------------------------------
 # angular velocity
 

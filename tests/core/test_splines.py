@@ -92,6 +92,61 @@ def test_catmull_rom_matches_scipy_hermite(closed):
         np.testing.assert_allclose(curve.evaluate(t, derivative=k), oracle(t, k), rtol=0, atol=MATH * 10**k)
 
 
+def test_hermite_with_one_tangent_per_key_matches_scipy():
+    times, points = _keys()
+    tangents = np.random.default_rng(SEED).normal(size=points.shape)
+    chain = splines.hermite(times, points, in_tangents=tangents, out_tangents=tangents, family="mine")
+    oracle = CubicHermiteSpline(times, points, tangents)
+    t = _dense(times)
+    for k in range(2):
+        np.testing.assert_allclose(chain.evaluate(t, derivative=k), oracle(t, k), rtol=0, atol=MATH * 10**k)
+    assert chain.family == "mine" and chain.passes_through_keys
+
+
+@pytest.mark.parametrize("closed", [False, True])
+def test_hermite_arrives_and_leaves_each_key_with_its_own_tangent(closed):
+    times, points = _keys(closed=closed)
+    gen = np.random.default_rng(SEED + 1)
+    arrive, leave = gen.normal(size=points.shape), gen.normal(size=points.shape)
+    chain = splines.hermite(times, points, in_tangents=arrive, out_tangents=leave, closed=closed)
+    h = np.diff(times)[:, None]
+    cp = chain.control_points
+    np.testing.assert_allclose(3.0 * (cp[:, 1] - cp[:, 0]) / h, leave[:-1], rtol=0, atol=MATH)
+    np.testing.assert_allclose(3.0 * (cp[:, 3] - cp[:, 2]) / h, arrive[1:], rtol=0, atol=MATH)
+    assert len(chain.continuity()) == len(times) - 2 + closed
+    assert min(j.velocity_jump for j in chain.continuity()) > JUMP_MIN  # broken tangents: a jump at every key
+
+
+@pytest.mark.parametrize(
+    ("tangents", "match"),
+    [
+        ({"in_tangents": np.zeros((6, 3))}, r"in_tangents must have the shape of points \(7, 3\)"),
+        ({"out_tangents": np.zeros((7, 2))}, r"out_tangents must have the shape of points \(7, 3\)"),
+        ({"out_tangents": np.full((7, 3), np.nan)}, "out_tangents contain NaN or inf"),
+        ({"in_tangents": [["a"] * 3] * 7}, "in_tangents must hold real numbers"),
+    ],
+)
+def test_hermite_refuses_bad_tangents(tangents, match):
+    times, points = _keys()
+    given = {"in_tangents": np.zeros((7, 3)), "out_tangents": np.zeros((7, 3)), **tangents}
+    with pytest.raises((ValueError, TypeError), match=match):
+        splines.hermite(times, points, **given)
+
+
+@pytest.mark.parametrize("closed", [False, True])
+def test_neighbour_slopes_are_the_chords_around_each_key(closed):
+    times, points = _keys(closed=closed)
+    slopes = splines.neighbour_slopes(times, points, closed=closed)
+    chords, spans = np.diff(points, axis=0) / np.diff(times)[:, None], np.diff(times)[:, None]
+    before, after = (chords[-1], chords[0]) if closed else (chords[0], chords[-1])  # at the first key / the last
+    np.testing.assert_array_equal(slopes.v_prev, np.vstack([before, chords]))
+    np.testing.assert_array_equal(slopes.v_next, np.vstack([chords, after]))
+    np.testing.assert_array_equal(slopes.h_prev[1:], spans)
+    np.testing.assert_array_equal(slopes.h_next[:-1], spans)
+    with pytest.raises(ValueError, match="strictly increasing"):
+        splines.neighbour_slopes(times[::-1], points, closed=closed)
+
+
 @pytest.mark.parametrize("tension", [-0.5, 0.0, 0.4, 1.0])
 def test_cardinal_scales_catmull_rom_tangents(tension):
     times, points = _keys()
