@@ -78,7 +78,7 @@ T0 = time.perf_counter()
 REPO = Path(__file__).resolve().parents[1]
 PROG = "bake_preset.py"
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
-VARIANTS = ("interpolating", "approximating")
+VARIANTS = core_animation.VARIANTS
 
 
 class BadInput(Exception):
@@ -187,7 +187,13 @@ def _write_preview(baked, targets, overwrite, args):
         scene, baked.object, targets[".preview.png"], frames=args.preview_frames, overwrite=overwrite, **sheet
     )
     preview.render_gif(
-        scene, baked.object, targets[".gif"], step=args.gif_step, loop=baked.animation.loop, overwrite=overwrite, **gif
+        scene,
+        baked.object,
+        targets[".gif"],
+        step=args.gif_step,
+        loop=baked.animation.closed,
+        overwrite=overwrite,
+        **gif,
     )
     return ", ".join(p.name for p in targets.values())
 

@@ -56,7 +56,7 @@ def report(out_dir: Path) -> Path:
         c1 = sum(1 for j in continuity if j.velocity_jump < 1e-6)
         frames = len(motion.frames_of(a)[0])
         lines.append(
-            f"| {a.name} | {len(a.keys)} | {a.duration:.3f} | {frames} | {'yes' if a.loop else 'no'} | "
+            f"| {a.name} | {len(a.keys)} | {a.duration:.3f} | {frames} | {'yes' if a.closed else 'no'} | "
             f"{a.interpolating} | {a.approximating} | {distances['interpolating'].max():.2e} / "
             f"{distances['approximating'].max():.3f} | {c1}/{len(continuity)} |"
         )

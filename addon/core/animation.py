@@ -132,7 +132,7 @@ class Animation:
     avatar_shape: str = "sphere"
     avatar_size: float = 1.0
     fps: float = 24
-    loop: bool = False
+    closed: bool = False
     interpolating: str = "catmull_rom"
     approximating: str = "bspline"
     options: dict = field(default_factory=dict)
@@ -140,7 +140,7 @@ class Animation:
     rotation_mode: str = "slerp"
     euler_order: str = "XYZ"
     easing: easings.Easing = easings.LINEAR
-    loop_mode: str = "none"  # none, cycle (the closed path: loop is True), ping_pong, offset
+    loop_mode: str = "none"  # none, cycle (the closed path: closed is True), ping_pong, offset
     repeat: int = 1  # cycles baked (ping_pong: each forward and back)
     path_frame: path_frames.PathFrame | None = None  # with rotation_mode follow_path
     source: str = "<memory>"
@@ -424,7 +424,7 @@ def _parse(v: _Validator, data: Any) -> Animation:
         avatar_shape=shape,
         avatar_size=size,
         fps=fps,
-        loop=loop,
+        closed=loop,
         interpolating=interpolating,
         approximating=approximating,
         options=options,

@@ -118,9 +118,9 @@ class Motion:
         options = {k: v for k, v in animation.options.items() if k in splines.FAMILY_OPTIONS.get(family, ())}
         if variant == "interpolating" and (family == "monotone" or controls.shaped):
             return tangents.shaped_chain(
-                family, self.key_times, points, closed=animation.loop, options=options, controls=controls
+                family, self.key_times, points, closed=animation.closed, options=options, controls=controls
             )
-        return splines.make_curve(family, self.key_times, points, closed=animation.loop, **options)
+        return splines.make_curve(family, self.key_times, points, closed=animation.closed, **options)
 
     @property
     def retimed(self) -> bool:
@@ -239,7 +239,7 @@ class Motion:
             self.key_times,
             up=frame.up,
             fps=self.animation.fps,
-            closed=self.animation.loop,
+            closed=self.animation.closed,
             scale=self._scale_of_path,
         )
 
@@ -346,7 +346,9 @@ class Motion:
         native = {name: self._native(curve, variant) for name, curve in curves.items()}
         if self._constant_scale is not None:  # two keys hold it (not one per frame)
             span = self.key_times[[0, -1]]
-            held = splines.CubicBezierChain(span, np.tile(self._constant_scale, (1, 4, 1)), closed=self.animation.loop)
+            held = splines.CubicBezierChain(
+                span, np.tile(self._constant_scale, (1, 4, 1)), closed=self.animation.closed
+            )
             native["scale"] = NativeChannel(held, ("linear",), (None,), (False, False))
         return native
 
@@ -422,7 +424,7 @@ def _controls(animation: Animation, channel: str) -> tangents.KeyControls:
         v_in = np.array([k.scale_velocity if k.scale_velocity is not None else blank for k in keys], dtype=float)
         v_out = v_in.copy()
     tcb = np.array([[np.nan if x is None else x for x in k.tcb] for k in keys], dtype=float)
-    if animation.loop:
+    if animation.closed:
         tangent = (*tangent[:-1], tangent[0])
         for array in (v_in, v_out, tcb):
             array[-1] = array[0]
@@ -514,7 +516,7 @@ def _rotation_curve(animation: Animation) -> rotations.RotationCurve:
         animation.times,
         np.array([k.rotation for k in animation.keys]),
         mode=mode,
-        closed=animation.loop,
+        closed=animation.closed,
         euler_keys=euler_keys,
         order=animation.euler_order,
     )

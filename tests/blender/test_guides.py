@@ -72,7 +72,7 @@ def test_guides_are_drawn_from_the_samples_and_curves(baked):
     assert g.markers[0].name == "key 1 @ 0.000 s"
     assert [m.name for m in g.markers] == [f"key {i + 1} @ {k.time:.3f} s" for i, k in enumerate(keys)]
     # A loop's last key is its seam, at the first key's place: one label there, the first key's.
-    assert baked.animation.loop and len(keys) <= guides.MAX_LABELS
+    assert baked.animation.closed and len(keys) <= guides.MAX_LABELS
     assert [m.show_name for m in g.markers] == [True] * (len(keys) - 1) + [False]
     assert not any(o.show_name for o in g.objects if o not in g.markers)
     for marker, key in zip(g.markers, keys, strict=True):
@@ -467,7 +467,7 @@ def test_a_loops_seam_is_a_corner_of_a_linear_path(scene):
     data["position"]["options"] = {}
     animation = core_animation.from_dict(data, source=PRESET)
     kinds = guides.key_kinds(animation)
-    assert animation.loop and kinds[0] == kinds[-1] == "corner"
+    assert animation.closed and kinds[0] == kinds[-1] == "corner"
     assert set(kinds) == {"corner"}  # a linear path turns at every key
 
 

@@ -164,7 +164,7 @@ def test_bake_preset_flags_write_plots_and_previews_with_the_usual_rules(tmp_pat
 def test_gif_of_a_loop_leaves_out_the_seam_frame(scene, tmp_path):
     """A loop's last frame repeats its first pose: the GIF, which starts over there, shows the pose only once."""
     result = _bake(scene, "figure_eight")
-    assert result.animation.loop
+    assert result.animation.closed
     obj = result.object
     assert preview.repeats_first_pose(scene, obj)
     span = scene.frame_end - scene.frame_start  # the period in frames; frame_end is the seam
@@ -184,6 +184,6 @@ def test_gif_of_a_loop_leaves_out_the_seam_frame(scene, tmp_path):
 
 def test_a_non_loop_keeps_its_last_frame(scene):
     result = _bake(scene, "tumbling_cube")
-    assert not result.animation.loop
+    assert not result.animation.closed
     assert not preview.repeats_first_pose(scene, result.object)
     assert list(preview.gif_frames(0, 10, 4)) == [0, 4, 8]

@@ -125,7 +125,7 @@ def test_loop_needs_a_seam():
     refuse(data, "keys[3].location", "seam")
     data["keys"][3] = dict(data["keys"][0], time=2.0)
     a = anim.from_dict(data, source="loop.json")
-    assert a.loop
+    assert a.closed
 
 
 def test_a_loop_needs_three_keys():
@@ -170,7 +170,7 @@ def test_a_loop_lasts_a_whole_number_of_frames():
     error = refuse(data, "keys[3].time", "whole frames")
     assert "2.01 s is frame 48.24 at 24 fps (use 2 s or 2.04166667 s)" in error.reason
     data["keys"][3]["time"] = 2.0
-    assert anim.from_dict(data, source="loop.json").loop
+    assert anim.from_dict(data, source="loop.json").closed
 
 
 def test_constant_speed_and_easing_do_not_mix():

@@ -267,7 +267,7 @@ def test_the_random_stream_is_splitmix64_on_every_numpy():
     assert u.min() >= 0 and u.max() < 1 and abs(u.mean() - 0.5) < 0.01  # uniform on [0, 1)
 
 
-LOOPS = [n for n in NAMES if library.get(n).animation().loop]
+LOOPS = [n for n in NAMES if library.get(n).animation().closed]
 
 
 def test_the_loops_are_the_ones_that_should_loop():

@@ -234,7 +234,7 @@ def test_figure_eight_banks_as_the_formula_says(variant, rate):
 
 def test_figure_eight_bank_is_continuous_because_its_curvature_is():
     animation = load("figure_eight")
-    assert animation.interpolating == "natural" and animation.loop
+    assert animation.interpolating == "natural" and animation.closed
     inner = animation.times[1:-1]
     compiled = motion.compile(animation)
     for variant in anim.VARIANTS:

@@ -278,7 +278,7 @@ def test_bug_heading_follows_its_velocity_at_every_frame(variant):
     """The shipped bug follows its path (rotation follow_path): its ground heading is the velocity's to
     FOLLOW_HEADING_TOL_DEG (tests/core/test_path_presets.py measures the full 3-D direction and the rest)."""
     animation = load("crawling_bug")
-    assert animation.loop and animation.rotation_mode == "follow_path"
+    assert animation.closed and animation.rotation_mode == "follow_path"
     assert heading_errors_deg(animation, variant).max() <= FOLLOW_HEADING_TOL_DEG
     assert heading_errors_deg(animation, variant, fps=10 * animation.fps).max() <= FOLLOW_HEADING_TOL_DEG
 
@@ -288,7 +288,7 @@ def test_bug_with_yaw_keys_follows_its_velocity_within_a_couple_of_degrees(varia
     """The previous release's construction (yaw keys from the curve's velocity, slerp between them), kept as
     ``crawl_preset(heading="keys")`` to measure against: within HEADING_TOL_DEG (0.65° measured), not exactly."""
     animation = crawl(heading="keys")
-    assert animation.loop and animation.rotation_mode == "slerp"
+    assert animation.closed and animation.rotation_mode == "slerp"
     errors = [heading_errors_deg(animation, variant, fps=f * animation.fps).max() for f in (1, 10)]
     assert max(errors) <= HEADING_TOL_DEG
     assert max(errors) > 10 * FOLLOW_HEADING_TOL_DEG  # what follow_path removes
@@ -322,7 +322,7 @@ def seam_velocity_jump(curve, start: float, end: float) -> tuple[float, float]:
 @pytest.mark.parametrize("name", ["crawling_bug", "figure_eight", "pendulum"])
 def test_loops_repeat_their_first_key_and_are_c1_at_the_seam(name):
     animation = load(name)
-    assert animation.loop
+    assert animation.closed
     first, last = animation.keys[0], animation.keys[-1]
     assert first.location == last.location and first.scale == last.scale
     assert rotations.angle_between(np.array(first.rotation), np.array(last.rotation)) <= KEY_TOL
@@ -451,7 +451,7 @@ def turning_ratios(animation) -> tuple[float, float]:
 
 def test_pendulum_slows_to_rest_at_its_turning_points():
     animation = load("pendulum")
-    assert animation.loop and animation.rotation_mode == "squad"
+    assert animation.closed and animation.rotation_mode == "squad"
     assert all(k.easing is None for k in animation.keys)  # the keys' velocities give the time law, not an easing
     speed, turn = turning_ratios(animation)
     assert speed <= TURNING_SPEED_RATIO and turn <= TURNING_SPEED_RATIO, (speed, turn)
@@ -461,7 +461,7 @@ def test_pendulum_slows_to_rest_at_its_turning_points():
 
 def test_figure_eight_is_a_closed_c2_flight_that_does_not_hit_itself():
     animation = load("figure_eight")
-    assert animation.loop and animation.interpolating == "natural" and not animation.options  # periodic: C2
+    assert animation.closed and animation.interpolating == "natural" and not animation.options  # periodic: C2
     assert animation.rotation_mode == "follow_path" and animation.path_frame.bank == 1.0
     loc = key_array(animation, "location")
     crossing = np.flatnonzero(np.linalg.norm(loc[:-1, :2], axis=1) <= KEY_TOL)
@@ -499,7 +499,7 @@ def one_sided(chain, i: int) -> tuple[np.ndarray, np.ndarray]:
 def test_key_tour_uses_every_per_key_field_once():
     data = json.loads((PRESETS / "key_tour.json").read_text(encoding="utf-8"))
     animation = load("key_tour")
-    assert data["version"] == 2 and animation.interpolating == "kochanek_bartels" and not animation.loop
+    assert data["version"] == 2 and animation.interpolating == "kochanek_bartels" and not animation.closed
     assert animation.avatar_shape == "cube" and animation.fps == 24
     keys = data["keys"]
     values = [(name, key[name]) for key in keys for name in ("interpolation", "tangent") if name in key]
