@@ -59,7 +59,7 @@ from canned_animations.formats.gltf import container as gltf_container
 REPO = Path(__file__).resolve().parents[1]
 GD = REPO / "blender_scripts" / "godot_check.gd"
 REAL_BLENDER = Path(os.environ.get("REAL_BLENDER", REPO.parent / "shared" / "tools" / "real-blender"))
-VARIANTS = ("interpolating", "approximating")
+VARIANTS = core_animation.VARIANTS
 TOL_POS, TOL_ROT_DEG, TOL_SCALE = 1e-4, 0.01, 1e-4
 TOL_TIME = 1e-6
 TOL_BETWEEN = 1e-5  # m (and scale) between frames for a channel the .glb holds as the core's curves

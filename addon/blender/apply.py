@@ -53,7 +53,7 @@ from ..core import limits, placement, rotations
 from ..core import motion as core_motion
 from . import bake, compat, guides, keys
 
-VARIANT_CHOICES = ("interpolating", "approximating", "both")
+VARIANT_CHOICES = (*core_animation.VARIANTS, "both")
 #: On our actions: the name of the object the action was applied to (its animation and variant: bake's properties).
 APPLIED_PROPERTY = "canim_applied_to"
 ANIMATION_PROPERTY = "canim_animation"

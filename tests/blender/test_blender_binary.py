@@ -18,6 +18,8 @@ from pathlib import Path
 
 import pytest
 
+from canned_animations.core.animation import VARIANTS
+
 pytestmark = [pytest.mark.blender, pytest.mark.slow]
 
 REPO = Path(__file__).resolve().parents[2]
@@ -104,7 +106,7 @@ def test_a_bake_under_the_binary_equals_the_python_one(blender, tmp_path):
     assert any(line.startswith("[1/1] hop csv") for line in our_lines(proc.stdout)), "progress goes to stdout"
     command = [sys.executable, str(SCRIPTS / "bake_preset.py"), str(preset), "--out-dir", str(by_python)]
     subprocess.run(command + ["--formats", "csv"], check=True, capture_output=True, timeout=RUN_TIMEOUT)
-    for variant in ("interpolating", "approximating"):
+    for variant in VARIANTS:
         name = f"hop.{variant}.csv"
         assert (by_binary / name).read_bytes() == (by_python / name).read_bytes()
     assert (by_binary / "hop.glb").read_bytes()[:4] == b"glTF"
@@ -153,7 +155,7 @@ def test_bake_all_under_the_binary(blender, tmp_path):
     proc = under_blender(blender, SCRIPTS / "bake_all.py", "--presets-dir", presets, "--out-dir", out, "--library")
     assert proc.returncode == 0, proc.stderr[-3000:]
     expected = {"canned_animations.blend", "hop.blend", "hop.fbx", "hop.glb"}
-    expected |= {f"hop.{v}.csv" for v in ("interpolating", "approximating")}
+    expected |= {f"hop.{v}.csv" for v in VARIANTS}
     assert {p.name for p in out.iterdir()} == expected
 
 

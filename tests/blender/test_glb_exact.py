@@ -34,7 +34,7 @@ SAMPLED = {("key_tour", "approximating", "translation"), ("key_tour", "approxima
     # repeated cycles (offset, ping_pong) have no exact curves: the core samples them (a constant scale is 2 keys)
     (name, variant, "translation")
     for name in ("crawling_bug_offset", "ping_pong_platform")
-    for variant in ("interpolating", "approximating")
+    for variant in anim.VARIANTS
 }
 DENSE = {("key_tour", "interpolating", "translation")}
 #: name -> {"sampled bytes", "exact bytes", (variant, path) -> (exact error, sampled error, interpolation, keys)}

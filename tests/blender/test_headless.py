@@ -21,13 +21,14 @@ bpy = pytest.importorskip("bpy", reason="needs the bpy module (real Blender)")
 from fixtures import readers, script_hooks, script_output  # noqa: E402
 
 from canned_animations.blender import compat  # noqa: E402
+from canned_animations.core import animation as core_animation  # noqa: E402
 
 pytestmark = [pytest.mark.blender, pytest.mark.slow]
 
 REPO = Path(__file__).resolve().parents[2]
 BAKE_PRESET = REPO / "blender_scripts" / "bake_preset.py"
 BAKE_ALL = REPO / "blender_scripts" / "bake_all.py"
-VARIANTS = ("interpolating", "approximating")
+VARIANTS = core_animation.VARIANTS
 SUFFIXES = (".blend", ".fbx", ".glb", ".interpolating.csv", ".approximating.csv")
 #: Blender's evaluation of the saved actions vs the CSV (F-curve keys are float32).
 BLEND_TOL = 1e-5

@@ -41,7 +41,7 @@ GLB_TRANSLATION_TOL = 1e-5
 FBX_POSE_TOL = 1e-4
 #: A take's key times on the scene's frames: seconds (FBX time is integer ticks, 1/46186158000 s).
 FBX_TIME_TOL = 1e-6
-VARIANTS = ("interpolating", "approximating")
+VARIANTS = core_animation.VARIANTS
 
 
 def run(*args) -> subprocess.CompletedProcess:

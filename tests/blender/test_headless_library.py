@@ -28,7 +28,7 @@ RUN_TIMEOUT = 300
 EXIT_BAD_INPUT = 2
 CSV_TOL = 1e-6  # the CSV's values vs the core's samples (written with enough digits for float64 round trips)
 TALL = {"height": 3, "restitution": 0.6}
-VARIANTS = ("interpolating", "approximating")
+VARIANTS = core_animation.VARIANTS
 
 
 def run(*args) -> subprocess.CompletedProcess:

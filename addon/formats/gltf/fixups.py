@@ -29,12 +29,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...core.animation import VARIANTS
 from ...core.rotations import sign_continuity_flips
 from .clips import INTERPOLATIONS
 from .container import Glb, check_not_aliased, float_view, refusal, rewrite_glb
 
 #: The variants' order in the file: the through-the-keys clip first.
-VARIANT_ORDER = ("interpolating", "approximating")
+VARIANT_ORDER = VARIANTS
 
 
 @dataclass(frozen=True)
