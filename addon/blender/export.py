@@ -29,7 +29,7 @@ from ..formats.gltf import clips as gltf_clips
 from ..formats.gltf import exact as gltf_exact
 from ..formats.gltf import fixups as gltf_fixups
 from . import compat
-from .guides import GUIDES_PREFIX
+from .guides import is_guide
 
 #: Side of the square preview drawn for each action asset, pixels.
 PREVIEW_SIZE = 128
@@ -127,13 +127,6 @@ def _read_back(captured, saved: int) -> str:
 
 # --------------------------------------------------------------------------------------------------------------------
 # What is exported
-
-
-def is_guide(obj: bpy.types.Object) -> bool:
-    """True for the guides (motion paths, key markers): named or collected under ``CANIM_guides*``."""
-    if obj.name.startswith(GUIDES_PREFIX):
-        return True
-    return any(c.name.startswith(GUIDES_PREFIX) for c in obj.users_collection)
 
 
 def exportable(objects: Iterable[bpy.types.Object], *, kinds=("MESH",)) -> list[bpy.types.Object]:

@@ -148,11 +148,12 @@ class Guides:
 
 
 def is_guide(obj: bpy.types.Object) -> bool:
-    """Whether ``obj`` is one of our guides (a line, a dot, a key marker): marked by us, named so, or in a guides
-    collection. Guides are drawings of an animation, never objects to animate or export."""
+    """Whether ``obj`` is one of our guides (a line, a dot, a key marker): marked by us, named so, or in a collection
+    named so (a renamed marker, the user's own object moved in among them). Guides are drawings of an animation,
+    never objects to animate (apply) or export: the one rule for both."""
     if GUIDE_PROPERTY in obj or MARKER_PROPERTY in obj or obj.name.startswith(GUIDES_PREFIX):
         return True
-    return any(c.name.startswith(GUIDES_PREFIX) and GUIDE_PROPERTY in c for c in obj.users_collection)
+    return any(c.name.startswith(GUIDES_PREFIX) for c in obj.users_collection)
 
 
 def guides_collection(scene: bpy.types.Scene) -> bpy.types.Collection | None:

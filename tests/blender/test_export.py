@@ -20,7 +20,7 @@ bpy = pytest.importorskip("bpy", reason="needs the bpy module (real Blender)")
 
 from fixtures import baked_scene, readers  # noqa: E402
 
-from canned_animations.blender import compat, export  # noqa: E402
+from canned_animations.blender import compat, export, guides  # noqa: E402
 from canned_animations.formats.gltf import fixups  # noqa: E402
 from canned_animations.formats.gltf.container import GlbError  # noqa: E402
 
@@ -320,6 +320,17 @@ def test_guides_alone_are_refused_and_nothing_is_written(scene, tmp_path):
         with pytest.raises(ValueError, match="nothing to export"):
             fn(tmp_path / "g.out", guides)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_guide_is_left_out_by_its_mark_its_name_or_its_collection(scene):
+    """guides.is_guide, the one rule of export and apply: a mesh in a collection named as the guides' (ours or not),
+    one named so, a renamed key marker (its property) are guides; the avatar is not."""
+    in_collection, named = baked_scene.add_guides()
+    marker = bpy.data.objects.new("Moved", bpy.data.meshes.new("Moved"))
+    marker[guides.MARKER_PROPERTY] = 0
+    bpy.context.scene.collection.objects.link(marker)
+    assert [guides.is_guide(o) for o in (in_collection, named, marker, scene)] == [True, True, True, False]
+    assert export.exportable([in_collection, named, marker, scene]) == [scene]
 
 
 def test_an_unanimated_mesh_gives_no_fbx(scene, tmp_path):
