@@ -40,7 +40,7 @@ import canned_animations
 from canned_animations.blender import bake, guides
 from canned_animations.core import animation as core_animation
 from canned_animations.core import motion as core_motion
-from canned_animations.ui import live, live_queue, preset_conversion, properties
+from canned_animations.ui import live, live_queue, preset_conversion, values
 
 GOAL_MS = 50.0
 FRAMES_APART = 3
@@ -157,7 +157,7 @@ def run_rebuild(settings, repeat: int) -> dict:
         timings["guides"] = time.perf_counter() - start
         timings["depsgraph"] = _evaluate()
     finally:
-        with properties.quiet():
+        with values.quiet():
             settings.live = True
     return timings
 

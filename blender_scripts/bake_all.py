@@ -28,7 +28,7 @@ LIBRARY_NAME = "canned_animations.blend"
 
 
 def build_parser():
-    parser = bp._Parser(prog=PROG, description="Bake every shipped preset; optionally one asset library .blend.")
+    parser = bp.Parser(prog=PROG, description="Bake every shipped preset; optionally one asset library .blend.")
     parser.add_argument(
         "--presets-dir", type=Path, default=bp.REPO / "presets", help="folder of presets (default: presets/)"
     )

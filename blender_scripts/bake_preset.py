@@ -339,7 +339,7 @@ class _SetFormats(argparse.Action):
 # Arguments
 
 
-class _Parser(argparse.ArgumentParser):
+class Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, exit 2 (argparse's default prints the whole usage first)
         raise BadInput(f"{message} (see --help)")
 
@@ -405,7 +405,7 @@ def add_arguments(parser: argparse.ArgumentParser, *, out_dir_required: bool = T
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog=PROG, description="Bake canned-animation presets and save them (.blend, .fbx, .glb, CSV).")
+    parser = Parser(prog=PROG, description="Bake canned-animation presets and save them (.blend, .fbx, .glb, CSV).")
     parser.add_argument("presets", nargs="*", type=Path, metavar="PRESET.json")
     add_arguments(parser, out_dir_required=False)  # --write-preset alone writes no outputs
     add_from_blend_arguments(parser)

@@ -267,12 +267,12 @@ class _JsonObject(dict):
         return obj
 
 
-class _HugeInt(str):
+class HugeInt(str):
     """The digits of a JSON integer too long to be a number we store (refused at its field)."""
 
 
 def _parse_int(digits: str):
-    return _HugeInt(digits) if len(digits.lstrip("-")) > limits.MAX_INT_DIGITS else int(digits)
+    return HugeInt(digits) if len(digits.lstrip("-")) > limits.MAX_INT_DIGITS else int(digits)
 
 
 def from_dict(data: Any, *, source: str = "<memory>") -> Animation:
@@ -282,13 +282,13 @@ def from_dict(data: Any, *, source: str = "<memory>") -> Animation:
         if _generator_expander is None:
             raise PresetError(source, "generator", "generator presets need canned_animations.core.library")
         data = _generator_expander(data, source=source)
-    return _parse(_Validator(source), data)
+    return _parse(Validator(source), data)
 
 
 def format_version(data: dict) -> int:
     """The format version ``data`` needs: 1 unless it uses a field of version 2, as the loader itself decides (it
     reads ``data`` noting the version-2 fields instead of refusing them); 2 for data it cannot read through."""
-    v = _Validator("<format_version>", recording=True)
+    v = Validator("<format_version>", recording=True)
     try:
         _parse(v, {**data, "version": VERSION})
     except PresetError:
@@ -301,7 +301,7 @@ def problems(data: Any, *, source: str = "<memory>") -> list[PresetError]:
     nothing arrives, a tangent a family refuses, a repeat without a loop ...) at its field, and then the first
     problem that stops reading (a missing field, a value of the wrong kind), if any. ``[]``: :func:`from_dict`
     accepts it. The panel derives which fields are refused, and why, from this."""
-    v = _Validator(source, collecting=True)
+    v = Validator(source, collecting=True)
     try:
         _parse(v, data)
     except PresetError as exc:
@@ -309,7 +309,7 @@ def problems(data: Any, *, source: str = "<memory>") -> list[PresetError]:
     return v.refusals
 
 
-def _parse(v: _Validator, data: Any) -> Animation:
+def _parse(v: Validator, data: Any) -> Animation:
     source = v.source
     top = v.mapping(data, "")
     v.allowed(
@@ -439,7 +439,7 @@ def _parse(v: _Validator, data: Any) -> Animation:
     )
 
 
-def _loop_mode(v: _Validator, top: dict) -> tuple[str, int]:
+def _loop_mode(v: Validator, top: dict) -> tuple[str, int]:
     """``loop``: false, true (= cycle) or one of LOOP_MODES; ``repeat``: cycles baked (version 2)."""
     raw = top.get("loop", False)
     if isinstance(raw, bool):
@@ -455,7 +455,7 @@ def _loop_mode(v: _Validator, top: dict) -> tuple[str, int]:
     if "repeat" in top:
         v.needs_version_2("repeat")
         value = top["repeat"]
-        if isinstance(value, bool) or not isinstance(value, int) or isinstance(value, _HugeInt):
+        if isinstance(value, bool) or not isinstance(value, int) or isinstance(value, HugeInt):
             v.fail("repeat", f"must be a whole number of cycles, got {_kind(value)}")
         if value < 1:
             v.fail("repeat", f"must be at least 1 cycle, got {value}")
@@ -465,7 +465,7 @@ def _loop_mode(v: _Validator, top: dict) -> tuple[str, int]:
     return mode, repeat
 
 
-def _path_frame(v: _Validator, rotation: dict, mode: str) -> path_frames.PathFrame | None:
+def _path_frame(v: Validator, rotation: dict, mode: str) -> path_frames.PathFrame | None:
     """The follow_path options (refused with any other mode: they would be ignored)."""
     given = [name for name in PATH_FRAME_FIELDS if name in rotation]
     if mode != "follow_path":
@@ -499,7 +499,7 @@ def _path_frame(v: _Validator, rotation: dict, mode: str) -> path_frames.PathFra
     return path_frames.PathFrame(**options)
 
 
-def _check_clip_frames(v: _Validator, keys: list[Key], fps: float, *, cycles: int) -> None:
+def _check_clip_frames(v: Validator, keys: list[Key], fps: float, *, cycles: int) -> None:
     end = keys[0].time + cycles * (keys[-1].time - keys[0].time)
     first, last = frame_span(keys[0].time, end, fps)
     if last > limits.MAX_FRAME or last - first + 1 > limits.MAX_FRAMES:
@@ -510,7 +510,7 @@ def _check_clip_frames(v: _Validator, keys: list[Key], fps: float, *, cycles: in
         )
 
 
-def _check_up_segments(v: _Validator, keys: list[Key], frame: path_frames.PathFrame, interpolating: str) -> None:
+def _check_up_segments(v: Validator, keys: list[Key], frame: path_frames.PathFrame, interpolating: str) -> None:
     """A straight segment along the up vector gives no heading on its whole length (the frame has no sideways)."""
     up = np.asarray(frame.up, dtype=float)
     up /= np.linalg.norm(up)
@@ -526,7 +526,7 @@ def _check_up_segments(v: _Validator, keys: list[Key], frame: path_frames.PathFr
             )
 
 
-def _key(v: _Validator, raw: Any, path: str, previous: Key | None, default_order: str) -> Key:
+def _key(v: Validator, raw: Any, path: str, previous: Key | None, default_order: str) -> Key:
     key = v.mapping(raw, path)
     v.allowed(key, path, required={"time", "location"}, optional={"rotation", "scale", "easing", *CONTROL_FIELDS})
     time = v.number(key["time"], f"{path}.time")
@@ -605,7 +605,7 @@ def _with_euler_rotations(keys: list[Key]) -> list[Key]:
 CONTROL_FIELDS = ("interpolation", "tangent", *VELOCITY_FIELDS, "scale_velocity", *TCB)
 
 
-def _controls(v: _Validator, key: dict, path: str) -> dict:
+def _controls(v: Validator, key: dict, path: str) -> dict:
     """The version-2 per-key fields of ``key`` as :class:`Key` arguments (each one marks the file as version 2)."""
     for name in CONTROL_FIELDS:
         if name in key:
@@ -641,7 +641,7 @@ def _controls(v: _Validator, key: dict, path: str) -> dict:
     }
 
 
-def _check_controls(v: _Validator, keys: list[Key], *, interpolating: str, easing, constant_speed: bool) -> None:
+def _check_controls(v: Validator, keys: list[Key], *, interpolating: str, easing, constant_speed: bool) -> None:
     """What per-key fields mean together (the family, the easings, constant speed)."""
     last = len(keys) - 1
     if keys[last].interpolation is not None:
@@ -692,7 +692,7 @@ def _check_controls(v: _Validator, keys: list[Key], *, interpolating: str, easin
         )
 
 
-def _check_open_ends(v: _Validator, keys: list[Key], *, closed: bool) -> None:
+def _check_open_ends(v: Validator, keys: list[Key], *, closed: bool) -> None:
     """On an open path nothing arrives at the first key and nothing leaves the last: a velocity for that side would
     be ignored, so it is refused, as interpolation on the last key is (a closed loop's seam has both sides)."""
     if closed:
@@ -720,7 +720,7 @@ def _velocity_field(key: Key) -> str | None:
     return "in_velocity" if key.in_velocity is not None else "out_velocity"
 
 
-def _check_velocity_sides(v: _Validator, path: str, key: Key, keys: list[Key], index: int) -> None:
+def _check_velocity_sides(v: Validator, path: str, key: Key, keys: list[Key], index: int) -> None:
     """A straight (linear or step) segment keeps its own chord: a velocity on that side of a key would be lost."""
     sides = {"in": (index - 1, key.in_velocity), "out": (index, key.out_velocity)}
     for side, (segment, given) in sides.items():
@@ -738,7 +738,7 @@ def _check_velocity_sides(v: _Validator, path: str, key: Key, keys: list[Key], i
         )
 
 
-def _check_velocity_easing(v: _Validator, path: str, field_name: str, segment_easings, index: int) -> None:
+def _check_velocity_easing(v: Validator, path: str, field_name: str, segment_easings, index: int) -> None:
     """An explicit velocity is the velocity of the final motion: an easing on a segment at that key would change it."""
     for segment in (index - 1, index):
         if 0 <= segment < len(segment_easings) and not segment_easings[segment].is_linear:
@@ -750,7 +750,7 @@ def _check_velocity_easing(v: _Validator, path: str, field_name: str, segment_ea
             )
 
 
-def _check_time(v: _Validator, keys: list[Key], fps: float) -> None:
+def _check_time(v: Validator, keys: list[Key], fps: float) -> None:
     """The newest key's time: on Blender's timeline (frames 0 to MAXFRAME) and far enough after the previous key."""
     i, time = len(keys) - 1, keys[-1].time
     path = f"keys[{i}].time"
@@ -773,7 +773,7 @@ def _check_time(v: _Validator, keys: list[Key], fps: float) -> None:
         )
 
 
-def _check_frame_count(v: _Validator, keys: list[Key], fps: float) -> None:
+def _check_frame_count(v: Validator, keys: list[Key], fps: float) -> None:
     first, last = frame_span(keys[0].time, keys[-1].time, fps)
     count = last - first + 1
     if count > limits.MAX_FRAMES:
@@ -790,7 +790,7 @@ def frame_span(first_time: float, last_time: float, fps: float) -> tuple[int, in
     return math.floor(first_time * fps + 1e-9), math.ceil(last_time * fps - 1e-9)
 
 
-def _check_seam(v: _Validator, keys: list[Key]) -> None:
+def _check_seam(v: Validator, keys: list[Key]) -> None:
     first, last = keys[0], keys[-1]
     path = f"keys[{len(keys) - 1}]"
     gap = float(np.max(np.abs(np.subtract(first.location, last.location))))
@@ -828,7 +828,7 @@ def _seam_key(first: Key, last: Key) -> Key:
     )
 
 
-def _check_whole_frames(v: _Validator, keys: list[Key], fps: float) -> None:
+def _check_whole_frames(v: Validator, keys: list[Key], fps: float) -> None:
     """A frame-based player (Blender, Unity, Godot) repeats a loop after a whole number of frames: a seam between two
     frames would be skipped and the loop would stutter."""
     for index in (0, len(keys) - 1):
@@ -848,8 +848,9 @@ def _kind(value: Any) -> str:
     )
 
 
-class _Validator:
-    """Small typed readers that raise :class:`PresetError` with the file and JSON path."""
+class Validator:
+    """Small typed readers that raise :class:`PresetError` with the file and JSON path: the loader's, and the
+    library's for a preset that names a generator (``core.library.expand``)."""
 
     def __init__(self, source: str, *, recording: bool = False, collecting: bool = False):
         self.source = source
@@ -922,7 +923,7 @@ class _Validator:
 
     def number(self, value: Any, path: str, *, positive: bool = False, limit: float | None = None) -> float:
         """A finite number; ``limit``: its magnitude at most that."""
-        if isinstance(value, _HugeInt):
+        if isinstance(value, HugeInt):
             self.fail(path, f"an integer of {len(value.lstrip('-'))} digits is far too large")
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             self.fail(path, f"must be a number, got {_kind(value)}")

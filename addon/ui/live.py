@@ -33,6 +33,7 @@ from ..blender import guides, rebake
 from ..core import motion as core_motion
 from ..core.animation import PresetError
 from . import live_queue, preset_conversion, properties
+from .values import euler_degrees
 
 _syncing = [False]  # inside the handler's own writes
 
@@ -207,7 +208,7 @@ def _set_rotation(key, rotation: tuple[str, tuple[float, ...]]) -> None:
     if mode == key.euler_order:  # the angles as the marker holds them (a turn past 180 degrees stays one)
         key.euler = [math.degrees(a) for a in values]
     else:
-        key.euler = properties.euler_degrees(np.asarray(guides.edit_quaternion(rotation)), key.euler_order)
+        key.euler = euler_degrees(np.asarray(guides.edit_quaternion(rotation)), key.euler_order)
 
 
 @persistent

@@ -22,7 +22,8 @@ from ..core import rotations
 from ..core.animation import PresetError
 from . import live
 from .preset_conversion import animation_from_settings, apply_animation, panel_error
-from .properties import animation_fps, euler_degrees, frame_label, quiet, sort_keys
+from .properties import frame_label, sort_keys
+from .values import animation_fps, euler_degrees, quiet
 
 #: Two key times closer than this (seconds) are the same time.
 TIME_EPSILON = 1e-6

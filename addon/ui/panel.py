@@ -21,7 +21,8 @@ from .preset_conversion import (
     key_problems,
     unused_key_fields,
 )
-from .properties import animation_fps, frame_label, scene_fps
+from .properties import frame_label, scene_fps
+from .values import animation_fps
 
 _ROTATION_ICONS = {"EULER": "ORIENTATION_GIMBAL", "QUATERNION": "CON_ROTLIKE", "HOLD": "DOT"}
 _SEGMENT_ICONS = {"linear": "IPO_LINEAR", "step": "IPO_CONSTANT"}

@@ -1,4 +1,6 @@
-"""The panel and the preset format, both ways, and which of the panel's fields apply where.
+"""The panel and the preset format, both ways, and which of the panel's fields apply where. ``settings`` is
+``scene.canim`` (``properties.CANIM_PG_settings``) throughout, a ``key`` one of its keys (this module does not
+import the property groups, which call it).
 
 :func:`settings_to_dict` writes the panel as a preset with the core's one writer (``core.animation.preset_dict``);
 :func:`apply_animation` puts a loaded preset into the panel; a preset loaded and saved again gives the same JSON.
@@ -24,7 +26,7 @@ from ..core import easing as easings
 from ..core import path_frames, splines
 from ..core.animation import PresetError
 from .items import EASING_PARAMETERS, OPTION_NAMES, TCB_NAMES
-from .properties import CANIM_PG_key, CANIM_PG_settings, _f, _vec, animation_fps, euler_degrees, quiet
+from .values import animation_fps, euler_degrees, float_value, float_values, quiet
 
 
 def key_words(message: str) -> str:
@@ -107,12 +109,12 @@ def kept_refusal(errors) -> PresetError | None:
     return next((e for e in errors or () if e.rule in KEPT_UNWRITTEN), None)
 
 
-def given_preset(settings: CANIM_PG_settings) -> dict:
+def given_preset(settings) -> dict:
     """Every field the panel holds, none left out: what the loader's rules are asked about."""
     return settings_to_dict(settings, version=core_animation.VERSION, every_given=True)
 
 
-def _left_out(settings: CANIM_PG_settings) -> dict[int, set[str]]:
+def _left_out(settings) -> dict[int, set[str]]:
     """Per key index, the JSON fields the preset leaves out: those refused by a :data:`KEPT_UNWRITTEN` rule (a TCB
     refusal leaves all three out)."""
     left: dict[int, set[str]] = {}
@@ -146,7 +148,7 @@ def _probe(base: dict, index: int, field: str) -> PresetError | None:
     return kept_refusal(errors) or next((e for e in errors if e.rule in SAID_UNGIVEN), None)
 
 
-def key_field_reasons(settings: CANIM_PG_settings, index: int, *, keys=None) -> dict[str, Reason]:
+def key_field_reasons(settings, index: int, *, keys=None) -> dict[str, Reason]:
     """For key ``index``: the :data:`KEY_FIELDS` that do not apply there, each with its :class:`Reason`. The refused
     ones are the loader's: each field is asked about as if the key gave it (the loader's own text); the others say
     where the curve does not use a field (so nothing is ignored silently). ``keys``: ``list(settings.keys)``."""
@@ -162,7 +164,7 @@ def key_field_reasons(settings: CANIM_PG_settings, index: int, *, keys=None) -> 
     return reasons
 
 
-def _no_effect_notes(settings: CANIM_PG_settings, keys: list, index: int) -> dict[str, str]:
+def _no_effect_notes(settings, keys: list, index: int) -> dict[str, str]:
     """The fields the loader accepts at key ``index`` and the curve does not use, with why (not a loader rule)."""
     n, key = len(keys), keys[index]
     loop, last = settings.loop == "cycle", index == n - 1  # only a cycle closes the path
@@ -194,7 +196,7 @@ def easing_json(holder, kind: str) -> str | dict:
     """An easing's preset JSON from ``holder``'s ``easing_*`` parameter fields: its name while every parameter of its
     family has the default (as :meth:`core.easing.Easing.to_json` writes it), else ``{"kind": ..., parameters}``."""
     family = easings.Easing(kind).family
-    params = {name: _f(getattr(holder, f"easing_{name}")) for name in easings.PARAMETERS.get(family, {})}
+    params = {name: float_value(getattr(holder, f"easing_{name}")) for name in easings.PARAMETERS.get(family, {})}
     if all(value == EASING_PARAMETERS[name][0] for name, value in params.items()):
         return kind
     return {"kind": kind, **params}
@@ -214,9 +216,7 @@ def _set_easing(holder, easing: easings.Easing | None, *, default: str) -> None:
         setattr(holder, f"easing_{name}", params.get(name, value))
 
 
-def key_controls_to_dict(
-    settings: CANIM_PG_settings, index: int, *, keys=None, left_out: frozenset | set = frozenset()
-) -> dict:
+def key_controls_to_dict(settings, index: int, *, keys=None, left_out: frozenset | set = frozenset()) -> dict:
     """The version-2 fields of key ``index`` as the preset writes them, but the JSON fields ``left_out`` (those the
     loader refuses by a :data:`KEPT_UNWRITTEN` rule, as the options a family does not read are left out)."""
     keys = list(settings.keys) if keys is None else keys
@@ -226,22 +226,24 @@ def key_controls_to_dict(
         entry["interpolation"] = key.interpolation
     if key.use_velocity:
         if not key.velocity_broken and "velocity" not in left_out:
-            entry["velocity"] = _vec(key.velocity)
+            entry["velocity"] = float_values(key.velocity)
         elif key.velocity_broken:
             for side in ("in", "out"):
                 if getattr(key, f"use_{side}_velocity") and f"{side}_velocity" not in left_out:
-                    entry[f"{side}_velocity"] = _vec(getattr(key, f"{side}_velocity"))
+                    entry[f"{side}_velocity"] = float_values(getattr(key, f"{side}_velocity"))
     has_velocity = any(name in entry for name in core_animation.VELOCITY_FIELDS)
     # An explicit "auto" is every family's own tangent (the loader takes it with natural and monotone too).
     if key.tangent_given and ("tangent" not in left_out or (key.tangent == "auto" and not has_velocity)):
         entry["tangent"] = key.tangent
     if key.use_scale_velocity:
-        entry["scale_velocity"] = _vec(key.scale_velocity)
-    entry.update({n: _f(getattr(key, n)) for n in TCB_NAMES if getattr(key, f"{n}_given") and n not in left_out})
+        entry["scale_velocity"] = float_values(key.scale_velocity)
+    entry.update(
+        {n: float_value(getattr(key, n)) for n in TCB_NAMES if getattr(key, f"{n}_given") and n not in left_out}
+    )
     return entry
 
 
-def unused_key_fields(settings: CANIM_PG_settings) -> list[tuple[str, list[int]]]:
+def unused_key_fields(settings) -> list[tuple[str, list[int]]]:
     """``[(reason, [key numbers from 1]), ...]``: keys whose given tangent, velocity or TCB the loader refuses by a
     :data:`KEPT_UNWRITTEN` rule (so the bake and a saved preset leave them out; the panel keeps them for when the
     family changes back)."""
@@ -255,7 +257,7 @@ def unused_key_fields(settings: CANIM_PG_settings) -> list[tuple[str, list[int]]
     return [(reason, sorted(set(numbers))) for reason, numbers in found.items()]
 
 
-def key_problems(settings: CANIM_PG_settings, index: int) -> list[str]:
+def key_problems(settings, index: int) -> list[str]:
     """What the loader will refuse about key ``index`` of the preset the panel writes, in the words the bake reports
     (:func:`panel_error`), so the key's box says it while the key is edited."""
     prefix = f"keys[{index}]."
@@ -285,7 +287,7 @@ _CURVE_PROBES = {
 }
 
 
-def _turns(key: CANIM_PG_key) -> bool:
+def _turns(key) -> bool:
     """The key gives an orientation other than the identity (an offset in the path's frame under Follow Path)."""
     if key.rotation_input == "HOLD":
         return False
@@ -300,7 +302,7 @@ def _curve_refusal(base: dict, probe: str) -> str | None:
     return None if error is None else error.reason
 
 
-def curve_field_reasons(settings: CANIM_PG_settings) -> dict[str, Reason]:
+def curve_field_reasons(settings) -> dict[str, Reason]:
     """The :data:`CURVE_FIELDS` that do not apply, each with its :class:`Reason` (as :func:`key_field_reasons` does
     for a key's): refused, in the loader's words, the repeat without a loop and the path-frame options without
     Follow Path; of no effect (drawn inactive, written as given) the bank's cap without a bank and the offsets'
@@ -313,37 +315,37 @@ def curve_field_reasons(settings: CANIM_PG_settings) -> dict[str, Reason]:
     path_frame = _curve_refusal(base, "path_frame")
     if path_frame is not None:
         return reasons | {name: Reason(path_frame, True) for name in core_animation.PATH_FRAME_FIELDS}
-    if _f(settings.bank) == 0.0:
+    if float_value(settings.bank) == 0.0:
         reasons["max_bank"] = Reason(NO_BANK, False)
     if not any(_turns(key) for key in settings.keys):
         reasons["offset_interpolation"] = Reason(NO_OFFSETS, False)
     return reasons
 
 
-def curve_problems(settings: CANIM_PG_settings) -> list[str]:
+def curve_problems(settings) -> list[str]:
     """What the loader will refuse of the Curves panel's fields together (Follow Path with Ping-pong), in the words
     the bake reports (:func:`panel_error`), so the panel says it while they are chosen."""
     refusals = rule_refusals(settings_to_dict(settings, version=core_animation.VERSION))
     return [panel_error(e) for path, errors in refusals.items() if not path.startswith("keys[") for e in errors]
 
 
-def path_frame_to_dict(settings: CANIM_PG_settings) -> dict:
+def path_frame_to_dict(settings) -> dict:
     """Follow Path's options as the preset's ``rotation`` writes them (every one, as ``core.animation.to_dict``
     does); nothing under another rotation mode (the loader refuses them there)."""
     if settings.rotation_mode != "follow_path":
         return {}
     return core_animation.path_frame_dict(
         settings.forward_axis,
-        up=_vec(settings.up),
+        up=float_values(settings.up),
         frame=settings.frame,
-        bank=_f(settings.bank),
-        max_bank=_f(settings.max_bank),
+        bank=float_value(settings.bank),
+        max_bank=float_value(settings.max_bank),
         offset_interpolation=settings.offset_interpolation,
     )
 
 
 def settings_to_dict(
-    settings: CANIM_PG_settings, *, name: str | None = None, version: int | None = None, every_given: bool = False
+    settings, *, name: str | None = None, version: int | None = None, every_given: bool = False
 ) -> dict:
     """The preset JSON object described by the panel (not validated: :func:`animation_from_settings` does that);
     ``version``: as :func:`core.animation.preset_dict` (default: chosen by the fields used). The fields the loader
@@ -351,7 +353,7 @@ def settings_to_dict(
     interpolating, approximating = settings.interpolating, settings.approximating
     applicable = set(splines.FAMILY_OPTIONS.get(interpolating, ())) | set(splines.FAMILY_OPTIONS.get(approximating, ()))
     options = {
-        option: _f(getattr(settings, option))
+        option: float_value(getattr(settings, option))
         for option in OPTION_NAMES
         if option in applicable and getattr(settings, f"{option}_given")
     }
@@ -359,12 +361,12 @@ def settings_to_dict(
     left_out = {} if every_given else _left_out(settings)
     keys = [
         core_animation.key_dict(
-            _f(key.time),
-            _vec(key.location),
-            euler=_vec(key.euler) if key.rotation_input == "EULER" else None,
+            float_value(key.time),
+            float_values(key.location),
+            euler=float_values(key.euler) if key.rotation_input == "EULER" else None,
             order=key.euler_order,
-            quaternion=_vec(key.quaternion) if key.rotation_input == "QUATERNION" else None,
-            scale=_vec(key.scale) if key.use_scale else None,
+            quaternion=float_values(key.quaternion) if key.rotation_input == "QUATERNION" else None,
+            scale=float_values(key.scale) if key.use_scale else None,
             easing=easing_json(key, key.easing) if key.easing != "DEFAULT" else None,
             **key_controls_to_dict(settings, index, keys=items, left_out=left_out.get(index, frozenset())),
         )
@@ -375,7 +377,7 @@ def settings_to_dict(
         keys,
         description=settings.description,
         shape=settings.avatar_shape,
-        size=_f(settings.avatar_size),
+        size=float_value(settings.avatar_size),
         fps=animation_fps(settings),
         loop={"none": False, "cycle": True}.get(settings.loop, settings.loop),
         repeat=settings.repeat if settings.loop != "none" else 1,
@@ -391,13 +393,13 @@ def settings_to_dict(
     )
 
 
-def animation_from_settings(settings: CANIM_PG_settings, *, name: str | None = None) -> core_animation.Animation:
+def animation_from_settings(settings, *, name: str | None = None) -> core_animation.Animation:
     """Validate the panel through the preset loader; raises :class:`~core.animation.PresetError` naming the field."""
     data = settings_to_dict(settings, name=name, version=core_animation.VERSION)  # validated at once: no file
     return core_animation.from_dict(data, source="panel")
 
 
-def apply_animation(settings: CANIM_PG_settings, animation: core_animation.Animation) -> None:
+def apply_animation(settings, animation: core_animation.Animation) -> None:
     """Put ``animation`` (keys and settings) into the panel, keeping per key how its rotation and scale were given."""
     with quiet():
         settings.name = animation.name
@@ -442,7 +444,7 @@ def apply_animation(settings: CANIM_PG_settings, animation: core_animation.Anima
         settings.key_index = 0
 
 
-def _apply_controls(item: CANIM_PG_key, key: core_animation.Key) -> None:
+def _apply_controls(item, key: core_animation.Key) -> None:
     """A key's version-2 fields into its panel item (inside ``quiet()``: each ``_given`` flag set explicitly)."""
     item.interpolation = key.interpolation or "curve"
     item.interpolation_given = key.interpolation is not None

@@ -10,8 +10,6 @@ is computed here beyond the Euler <-> quaternion display sync, and that goes thr
 
 from __future__ import annotations
 
-import contextlib
-
 import bpy
 import numpy as np
 from bpy.props import (
@@ -28,7 +26,7 @@ from bpy.props import (
 from ..blender import guides
 from ..core import limits, rotations
 from ..core.animation import PresetError
-from . import live_queue
+from . import live_queue, values
 from .items import (
     APPROXIMATING_ITEMS,
     EASING_ITEMS,
@@ -48,26 +46,15 @@ from .items import (
     SHAPE_ITEMS,
     TANGENT_ITEMS,
 )
+from .preset_conversion import animation_from_settings, panel_error
+from .values import euler_degrees, quiet
 
 # --------------------------------------------------------------------------------------------------------------------
 # Update callbacks. Python assignments fire them too, so bulk changes (loading a preset) run inside ``quiet()``.
 
-_quiet = 0
-
-
-@contextlib.contextmanager
-def quiet():
-    """Suspend the update callbacks (sorting, Euler/quaternion sync) while properties are set in bulk."""
-    global _quiet
-    _quiet += 1
-    try:
-        yield
-    finally:
-        _quiet -= 1
-
 
 def _euler_changed(self, _context):
-    if _quiet:
+    if values.quieted():
         return
     with quiet():
         self.quaternion = rotations.from_euler(np.radians(tuple(self.euler)), order=self.euler_order).tolist()
@@ -75,21 +62,21 @@ def _euler_changed(self, _context):
 
 def _order_changed(self, _context):
     # As Blender does when an object's rotation mode changes: keep the orientation, re-express the angles.
-    if _quiet:
+    if values.quieted():
         return
     with quiet():
         self.euler = euler_degrees(self.quaternion, self.euler_order)
 
 
 def _quaternion_changed(self, _context):
-    if _quiet:
+    if values.quieted():
         return
     with quiet():
         self.euler = euler_degrees(self.quaternion, self.euler_order)
 
 
 def _time_changed(self, context):
-    if _quiet:
+    if values.quieted():
         return
     settings = self.id_data.canim
     sort_keys(settings, follow=key_index(self))
@@ -107,7 +94,7 @@ def _live(update=None):
     def changed(self, context):
         if update is not None:
             update(self, context)
-        if not _quiet:
+        if not values.quieted():
             _request_live(self.id_data)
 
     return changed
@@ -125,7 +112,7 @@ def _on_live_changed(self, _context):
 
 def _option_given(name):
     def update(self, _context):
-        if not _quiet:
+        if not values.quieted():
             setattr(self, f"{name}_given", True)
 
     return update
@@ -136,7 +123,7 @@ def _choice_given(name, default):
     default (a preset's explicit default stays given: apply_animation sets the flag)."""
 
     def update(self, _context):
-        if not _quiet:
+        if not values.quieted():
             setattr(self, f"{name}_given", getattr(self, name) != default)
 
     return update
@@ -187,9 +174,6 @@ def on_show_guides_changed(self, _context):
     if not self.show_guides:
         guides.remove_guides(scene)
         return
-    # at call time: the preset conversion reads these property groups (imports this module)
-    from .preset_conversion import animation_from_settings, panel_error
-
     try:
         animation = animation_from_settings(self)
     except PresetError as exc:
@@ -197,14 +181,6 @@ def on_show_guides_changed(self, _context):
         self.guides_error = panel_error(exc)
         return
     guides.show_guides(scene, animation, handles=self.show_handles, frames=self.show_frames)
-
-
-def euler_degrees(quaternion, order: str) -> list[float]:
-    """Euler angles (degrees, Blender's convention) of a quaternion, for display; the identity for a zero one."""
-    q = np.array(tuple(quaternion), dtype=float)
-    if not np.linalg.norm(q) > 1e-12:
-        return [0.0, 0.0, 0.0]
-    return np.degrees(rotations.to_euler(rotations.normalize(q), order=order)).tolist()
 
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -492,12 +468,6 @@ def scene_fps(scene: bpy.types.Scene) -> float:
     return scene.render.fps / scene.render.fps_base
 
 
-def animation_fps(settings: CANIM_PG_settings) -> float:
-    """The animation's frame rate as the bake reads it (``settings.fps``, float32 shortened: 29.97 stays 29.97). Key
-    times and frames convert with this, never with the scene's rate, which only follows it at the bake."""
-    return _f(settings.fps)
-
-
 def frame_label(time: float, fps: float, *, prefix: str = "frame") -> str:
     """The frame ``time`` (s) falls on at ``fps`` (the animation's, ``settings.fps``): ``"frame 12"`` on a whole frame,
     ``"frame 18.75"`` between frames. The panel's key list uses ``prefix="f"``."""
@@ -528,12 +498,3 @@ def sort_keys(settings: CANIM_PG_settings, *, follow: int | None = None) -> None
                 current.insert(target, current.pop(at))
         if 0 <= follow < len(keys):
             settings.key_index = order.index(follow)
-
-
-def _f(value) -> float:
-    """A float32 property value as the shortest decimal that reads back the same (0.1 stays 0.1, not 0.10000000149)."""
-    return float(str(np.float32(value)))
-
-
-def _vec(values) -> list[float]:
-    return [_f(v) for v in values]

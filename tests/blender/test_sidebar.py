@@ -21,7 +21,7 @@ blf = pytest.importorskip("blf")
 from fixtures.panel import load  # noqa: E402
 
 from canned_animations.core import library  # noqa: E402
-from canned_animations.ui import panel, properties  # noqa: E402
+from canned_animations.ui import panel, values  # noqa: E402
 
 pytestmark = pytest.mark.blender
 
@@ -220,7 +220,7 @@ def _warning_states(canim):
     for index in range(len(canim.keys)):
         canim.key_index = index
         yield f"every warning, key {index + 1}"
-    with properties.quiet():
+    with values.quiet():
         canim.live = True  # its report shows under the toggle
     yield "live with a refusal"
 

@@ -77,7 +77,7 @@ def expand(data: dict, *, source: str) -> dict:
     """The full preset dict of a preset that names a generator: its ``params`` checked and merged with the
     defaults, its ``name`` (else the generator's) and ``description`` (else the generator's) kept. Raises
     ``core.animation.PresetError`` (``SOURCE: params.NAME: reason``) for anything else."""
-    v = animation._Validator(source)
+    v = animation.Validator(source)
     top = v.mapping(data, "")
     for field in top:
         if field not in GENERATOR_FIELDS:
@@ -99,7 +99,7 @@ def expand(data: dict, *, source: str) -> dict:
         v.fail("generator", f"unknown generator {name!r} (valid: {', '.join(GENERATORS)})")
     params = v.mapping(top.get("params", {}), "params")
     for key, value in params.items():
-        if isinstance(value, animation._HugeInt):
+        if isinstance(value, animation.HugeInt):
             v.fail(f"params.{key}", f"an integer of {len(value.lstrip('-'))} digits is far too large")
     preset_name = v.string(top["name"], "name") if "name" in top else None
     result: dict[str, Any] = GENERATORS[name].preset(params, name=preset_name, source=source)
