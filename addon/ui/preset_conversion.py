@@ -118,11 +118,19 @@ def _left_out(settings) -> dict[int, set[str]]:
     """Per key index, the JSON fields the preset leaves out: those refused by a :data:`KEPT_UNWRITTEN` rule (a TCB
     refusal leaves all three out)."""
     left: dict[int, set[str]] = {}
+    if not any(_gives_controls(key) for key in settings.keys):  # no per-key field a kept rule could refuse: no read
+        return left
     for path, errors in rule_refusals(given_preset(settings)).items():
         match, error = re.fullmatch(r"keys\[(\d+)\]\.(\w+)", path), kept_refusal(errors)
         if match and error is not None:
             left.setdefault(int(match[1]), set()).update(_refused_together(match[2], error.rule))
     return left
+
+
+def _gives_controls(key) -> bool:
+    """The key gives a per-key field of version 2 that shapes its curve (a segment kind, tangent, velocity, TCB)."""
+    tcb = any(getattr(key, f"{name}_given") for name in TCB_NAMES)
+    return key.interpolation_given or key.tangent_given or key.use_velocity or tcb
 
 
 def _refused_together(json_field: str, rule: str) -> tuple[str, ...]:
