@@ -16,6 +16,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from canned_animations.core.animation import VARIANTS
@@ -35,6 +36,8 @@ COMMAND_LINE_SCRIPTS = [
     "make_figures",
     "godot_check",
 ]
+#: The binary's CSV against the venv's: another numpy may round a last digit differently.
+CSV_TOL = 1e-9
 #: Seconds one run of the binary may take (about 1.5 s here; CI machines are slower).
 RUN_TIMEOUT = 300
 HOP = {
@@ -106,9 +109,10 @@ def test_a_bake_under_the_binary_equals_the_python_one(blender, tmp_path):
     assert any(line.startswith("[1/1] hop csv") for line in our_lines(proc.stdout)), "progress goes to stdout"
     command = [sys.executable, str(SCRIPTS / "bake_preset.py"), str(preset), "--out-dir", str(by_python)]
     subprocess.run(command + ["--formats", "csv"], check=True, capture_output=True, timeout=RUN_TIMEOUT)
-    for variant in VARIANTS:
+    for variant in VARIANTS:  # the binary's Python and numpy are Debian's, not the venv's
         name = f"hop.{variant}.csv"
-        assert (by_binary / name).read_bytes() == (by_python / name).read_bytes()
+        binary_rows, python_rows = (np.loadtxt(d / name, delimiter=",", skiprows=1) for d in (by_binary, by_python))
+        np.testing.assert_allclose(binary_rows, python_rows, rtol=0, atol=CSV_TOL)
     assert (by_binary / "hop.glb").read_bytes()[:4] == b"glTF"
 
 
