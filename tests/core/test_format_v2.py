@@ -198,7 +198,7 @@ REFUSALS = [
         "keys[0].tension",
         "out of range",
     ),
-    ([key(0, (0, 0, 0), bias=0.5), *THREE[1:]], {}, "keys[0].bias", "needs position.interpolating kochanek_bartels"),
+    ([key(0, (0, 0, 0), bias=0.5), *THREE[1:]], {}, "keys[0].bias", "per-key TCB needs kochanek_bartels"),
     ([key(0, (0, 0, 0), tangent="corner", velocity=[1, 0, 0]), *THREE[1:]], {}, "keys[0].tangent", "replaces"),
     ([key(0, (0, 0, 0), velocity=[1, 0, 0], in_velocity=[1, 0, 0]), *THREE[1:]], {}, "keys[0].in_velocity", "not both"),
     ([key(0, (0, 0, 0), velocity=[1, 0, 0], easing="quad_in"), *THREE[1:]], {}, "keys[0].velocity", "easing quad_in"),
