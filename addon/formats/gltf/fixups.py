@@ -72,6 +72,14 @@ class RetimeReport:
 # Rotations
 
 
+def _checked_views(glb: Glb, indices: list[int], kind: str, *, what: str, source: str) -> dict:
+    """``{accessor index: writable float view}`` of ``indices`` (each ``kind``), refused when two share bytes (a
+    rewrite of one would change the other)."""
+    views = {index: float_view(glb, index, kind, what=f"{what} accessors[{index}]", source=source) for index in indices}
+    check_not_aliased(glb, indices, role=f"a {what} accessor", source=source)
+    return views
+
+
 def _fix_rotations(glb: Glb, *, source: str) -> tuple[int, int, float]:
     doc = glb.doc
     rotations: list[int] = []
@@ -102,11 +110,7 @@ def _fix_rotations(glb: Glb, *, source: str) -> tuple[int, int, float]:
                     )
             if sampler["output"] not in rotations:
                 rotations.append(sampler["output"])
-    views = {
-        index: float_view(glb, index, "VEC4", what=f"rotation output accessors[{index}]", source=source)
-        for index in rotations
-    }
-    check_not_aliased(glb, rotations, role="a rotation output accessor", source=source)
+    views = _checked_views(glb, rotations, "VEC4", what="rotation output", source=source)
     flipped, min_dot = 0, 1.0
     for index, values in views.items():
         keys = values[1::3] if cubic[index] else values  # the key values; a CUBICSPLINE key's tangents follow it
@@ -161,11 +165,7 @@ def _fix_times(glb: Glb, fps: float, written_rates: Iterable[float], *, source: 
         for sampler in anim.get("samplers", []):
             if sampler["input"] not in inputs:
                 inputs.append(sampler["input"])
-    views = {
-        index: float_view(glb, index, "SCALAR", what=f"sampler input accessors[{index}]", source=source)
-        for index in inputs
-    }
-    check_not_aliased(glb, inputs, role="a sampler input accessor", source=source)
+    views = _checked_views(glb, inputs, "SCALAR", what="sampler input", source=source)
     times = {index: view[:, 0].copy() for index, view in views.items()}
     if not any(len(t) for t in times.values()):
         return RetimeReport(len(inputs), None, fps, 0.0, 0.0)
