@@ -268,9 +268,9 @@ def check_transforms(objects: Iterable[bpy.types.Object], *, relative: bool) -> 
         for name in fields:
             values = np.array(getattr(obj, name), dtype=float)
             limit, least = _TRANSFORM_LIMITS[name]
-            past = ~(np.abs(values) <= limit)
-            if past.any():
-                i = int(np.argmax(past))
+            found = limits.first_past(values, limit)
+            if found is not None:
+                (i,) = found
                 what = f"is past ±{limit:g}" if np.isfinite(values[i]) else "is not finite"
                 raise ValueError(f"{obj.name}: {name}[{i}]: {values[i]:g} {what}")
             if relative and least is not None and (np.abs(values) < least).any():
@@ -284,9 +284,9 @@ def _check_poses(objects, poses: dict, grid: np.ndarray) -> None:
     """A relative apply adds each object's own transform: the result over the whole motion keeps the limits."""
     for variant, (location, _, scale) in poses.items():
         for name, values, limit in (("location", location, limits.MAX_COORDINATE), ("scale", scale, limits.MAX_SCALE)):
-            past = ~(np.abs(values) <= limit)
-            if past.any():
-                j, frame, axis = (int(i) for i in np.argwhere(past)[0])
+            found = limits.first_past(values, limit)
+            if found is not None:
+                j, frame, axis = found
                 raise ValueError(
                     f"{objects[j].name}: {name}[{axis}]: with the {variant} motion on top of it, it reaches "
                     f"{values[j, frame, axis]:.6g} at frame {grid[j, frame]}; the limit is ±{limit:g}"

@@ -7,6 +7,8 @@ checks that it shows these numbers.
 
 from __future__ import annotations
 
+import numpy as np
+
 #: A preset file larger than this is refused before it is parsed (10,000 keys with every field take about 2 MiB).
 MAX_FILE_BYTES = 8 * 1024 * 1024
 #: JSON nesting deeper than this is refused before parsing (a preset needs 5 levels; Python's parser recurses).
@@ -49,3 +51,10 @@ MAX_DESCRIPTION = 10_000
 WINDOWS_RESERVED = frozenset(
     ["con", "prn", "aux", "nul"] + [f"com{i}" for i in range(1, 10)] + [f"lpt{i}" for i in range(1, 10)]
 )
+
+
+def first_past(values, limit: float, *, slack: float = 0.0) -> tuple[int, ...] | None:
+    """The index of the first entry of ``values`` whose magnitude passes ``limit`` (NaN always does; ``slack``: a
+    relative rounding allowance), or None when every entry keeps it: the one check of a limit over many values."""
+    past = ~(np.abs(np.asarray(values, dtype=float)) <= limit * (1.0 + slack))
+    return tuple(int(i) for i in np.argwhere(past)[0]) if past.any() else None

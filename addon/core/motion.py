@@ -470,9 +470,9 @@ def check_limits(motion: Motion, samples: dict[str, Samples] | None = None) -> N
     for variant, sampled in samples.items():
         for quantity, (limit, unit) in MOTION_LIMITS.items():
             values = getattr(sampled, quantity)
-            past = ~(np.abs(values) <= limit * (1 + 1e-12))  # NaN is past too; a limit hit exactly is not
-            if past.any():
-                row, axis = (int(i) for i in np.argwhere(past)[0])
+            found = limits.first_past(values, limit, slack=1e-12)  # a limit hit exactly, to rounding, is kept
+            if found is not None:
+                row, axis = found
                 time, value = float(sampled.time[row]), float(values[row, axis])
                 field, cause = _carried_by(motion, time, quantity)
                 reason = (
