@@ -29,8 +29,10 @@ from .fileio import write_text_atomic
 
 FORMAT = "canned-animation"
 #: The newest version this reader knows; ``dump`` writes 1 when an animation uses no version-2 field.
-VERSION = 2
-VERSIONS = (1, 2)
+VERSION = 3
+VERSIONS = (1, 2, 3)
+#: The top-level fields of version 3: the artist's own F-curves (issue 22) and timelines of clips (issue 23).
+V3_FIELDS = ("curves", "timeline")
 #: Families through the keys: the spline families plus ``monotone`` (every key's tangent clamped, see .tangents).
 INTERPOLATING_FAMILIES = (*splines.INTERPOLATING, "monotone")
 #: Per-key control (version 2): how the segment that starts at a key is drawn, and the tangent at a key.
@@ -144,6 +146,10 @@ class Animation:
     repeat: int = 1  # cycles baked (ping_pong: each forward and back)
     path_frame: path_frames.PathFrame | None = None  # with rotation_mode follow_path
     source: str = "<memory>"
+    # Version 3: the artist's own F-curves of the interpolating motion (core.channels.ArtistCurves), and a timeline of
+    # clips (core.timeline.Timeline; then ``keys`` are the composed poses at the clips' keys, for markers and guides).
+    curves: Any = None
+    timeline: Any = None
 
     @property
     def times(self) -> np.ndarray:
@@ -182,6 +188,17 @@ class Animation:
 #: generator library builds its presets with this module, so it installs its expander here when it is imported
 #: (``core/__init__`` imports it) instead of this module importing it: no import cycle.
 _generator_expander = None
+
+
+#: Reads a preset that gives a ``timeline`` of clips (format 3): ``f(validator, top) -> Animation`` with its
+#: ``timeline`` set; :mod:`core.timeline` installs it when imported (it builds clips with this module: no cycle).
+_timeline_reader = None
+
+
+def set_timeline_reader(reader) -> None:
+    """Install ``reader(validator, top) -> Animation`` (:func:`core.timeline.read`) for presets with a timeline."""
+    global _timeline_reader
+    _timeline_reader = reader
 
 
 def set_generator_expander(expander) -> None:
@@ -286,13 +303,16 @@ def from_dict(data: Any, *, source: str = "<memory>") -> Animation:
 
 
 def format_version(data: dict) -> int:
-    """The format version ``data`` needs: 1 unless it uses a field of version 2, as the loader itself decides (it
-    reads ``data`` noting the version-2 fields instead of refusing them); 2 for data it cannot read through."""
+    """The format version ``data`` needs: 3 when it has a version-3 field (:data:`V3_FIELDS`), else 1 unless it uses a
+    field of version 2, as the loader itself decides (it reads ``data`` noting the version-2 fields instead of
+    refusing them); 2 for data it cannot read through."""
+    if any(name in data for name in V3_FIELDS):
+        return 3
     v = Validator("<format_version>", recording=True)
     try:
         _parse(v, {**data, "version": VERSION})
     except PresetError:
-        return VERSION
+        return 2
     return 2 if v.version_2_fields else 1
 
 
@@ -309,20 +329,25 @@ def problems(data: Any, *, source: str = "<memory>") -> list[PresetError]:
     return v.refusals
 
 
-def _parse(v: Validator, data: Any) -> Animation:
-    source = v.source
-    top = v.mapping(data, "")
-    v.allowed(
-        top,
-        "",
-        required={"format", "version", "name", "keys"},
-        optional={"description", "avatar", "fps", "loop", "repeat", "position", "rotation", "timing"},
-    )
+@dataclass(frozen=True)
+class Header:
+    """What every preset (keys or a timeline) says about itself: its name, description, avatar and frame rate."""
+
+    name: str
+    description: str
+    avatar_shape: str
+    avatar_size: float
+    fps: float
+
+
+def read_header(v: Validator, top: dict) -> Header:
+    """The checked ``format``, ``version``, ``name``, ``description``, ``avatar`` and ``fps`` of a preset object
+    (``top`` already checked to be a mapping with its allowed fields)."""
     if top["format"] != FORMAT:
         v.fail("format", f"must be {FORMAT!r}, got {top['format']!r}")
     version = top["version"]
     if not isinstance(version, int) or isinstance(version, bool) or version not in VERSIONS:
-        v.fail("version", f"unsupported version {version!r}; this reader knows versions 1 and 2")
+        v.fail("version", f"unsupported version {version!r}; this reader knows versions 1, 2 and 3")
     if not v.recording:
         v.version = version
     name = v.string(top["name"], "name")
@@ -335,13 +360,30 @@ def _parse(v: Validator, data: Any) -> Animation:
     description = v.string(top.get("description", ""), "description")
     if len(description) > limits.MAX_DESCRIPTION:
         v.fail("description", f"{len(description)} characters is too long: at most {limits.MAX_DESCRIPTION}")
-
     avatar = v.mapping(top.get("avatar", DEFAULTS["avatar"]), "avatar")
     v.allowed(avatar, "avatar", optional={"shape", "size"})
     shape = v.choice(avatar.get("shape", "sphere"), "avatar.shape", AVATAR_SHAPES)
     size = v.within(avatar.get("size", 1.0), "avatar.size", limits.MIN_AVATAR_SIZE, limits.MAX_AVATAR_SIZE, " m")
-
     fps = v.within(top.get("fps", DEFAULTS["fps"]), "fps", limits.MIN_FPS, limits.MAX_FPS, " fps")
+    return Header(name, description, shape, size, fps)
+
+
+def _parse(v: Validator, data: Any) -> Animation:
+    source = v.source
+    top = v.mapping(data, "")
+    if "timeline" in top:  # a timeline of clips (format 3): its own reader (core.timeline), installed by core
+        if _timeline_reader is None:
+            v.fail("timeline", "timeline presets need canned_animations.core.timeline")
+        return _timeline_reader(v, top)
+    v.allowed(
+        top,
+        "",
+        required={"format", "version", "name", "keys"},
+        optional={"description", "avatar", "fps", "loop", "repeat", "position", "rotation", "timing", "curves"},
+    )
+    header = read_header(v, top)
+    name, description, fps = header.name, header.description, header.fps
+    shape, size = header.avatar_shape, header.avatar_size
     loop_mode, repeat = _loop_mode(v, top)
     loop = loop_mode == "cycle"
 
@@ -876,6 +918,10 @@ class Validator:
             self.version_2_fields.append(path)
         elif self.version < 2:
             self.fail(path, 'needs format version 2 (this file says "version": 1)')
+
+    def needs_version_3(self, path: str) -> None:
+        if not self.recording and self.version < 3:
+            self.fail(path, f'needs format version 3 (this file says "version": {self.version})')
 
     def easing(self, value: Any, path: str) -> easings.Easing:
         """A string kind or an object ``{"kind": ..., parameters}``."""

@@ -432,7 +432,10 @@ def _controls(animation: Animation, channel: str) -> tangents.KeyControls:
 
 
 def compile(animation: Animation) -> Motion:
-    """The :class:`Motion` of ``animation``: every curve built (and the keys checked by them) once."""
+    """The :class:`Motion` of ``animation``: every curve built (and the keys checked by them) once; a timeline's is
+    its composed motion (``animation.timeline.compile``, the same interface)."""
+    if animation.timeline is not None:
+        return animation.timeline.compile(animation)
     return Motion(animation)
 
 

@@ -96,7 +96,7 @@ def test_base_preset_loads_and_normalises():
         (preset(colour="red"), "colour", "unknown field"),
         (preset(fps=0), "fps", "out of range: must be from 0.1 fps"),
         (preset(fps=-24), "fps", "out of range: must be from 0.1 fps"),
-        (preset(version=3), "version", "unsupported version 3"),
+        (preset(version=4), "version", "unsupported version 4"),
         (preset(format="something"), "format", "must be 'canned-animation'"),
         (preset(name="../evil"), "name", r"\[a-z0-9_\]\+"),
         (preset(name="Ball"), "name", r"\[a-z0-9_\]\+"),
