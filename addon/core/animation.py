@@ -1124,6 +1124,8 @@ def path_frame_dict(
 
 def to_dict(animation: Animation) -> dict:
     """The preset JSON object of ``animation`` (only what the preset said; defaults are written out explicitly)."""
+    if animation.timeline is not None:
+        return animation.timeline.to_dict()
     keys = [_key_to_dict(key) for key in animation.keys]
     frame = animation.path_frame
     return preset_dict(

@@ -13,6 +13,8 @@ import numpy as np
 MAX_FILE_BYTES = 8 * 1024 * 1024
 #: JSON nesting deeper than this is refused before parsing (a preset needs 5 levels; Python's parser recurses).
 MAX_NESTING = 32
+#: Timelines (format 3) inside timelines: a clip that is itself a timeline, at most this many levels deep.
+MAX_TIMELINE_NESTING = 4
 #: Integers with more digits than this are refused at their field (an int that big is no float32 either).
 MAX_INT_DIGITS = 40
 
