@@ -217,7 +217,8 @@ class _ClipSampler:
 
 def nla_power(q: np.ndarray, w: np.ndarray) -> np.ndarray:
     """``q^w`` of unit quaternions as Blender's ``pow_qt_fl_normalized``: the angle ``w acos(q_w)`` about q's axis
-    (the long way when ``q_w < 0``; no axis: the identity's)."""
+    (the long way when ``q_w < 0``). A q with no axis (``±1, 0, 0, 0``) gives ``(cos(w acos(q_w)), 0, 0, 0)``, as
+    Blender's does: for a whole turn (-1) a rotation by nothing, once normalised."""
     angle = w * np.arccos(np.clip(q[:, 0], -1.0, 1.0))
     vector = q[:, 1:]
     length = np.sqrt(np.einsum("ij,ij->i", vector, vector))
