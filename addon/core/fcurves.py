@@ -44,6 +44,7 @@ __all__ = [
     "EXTRAPOLATIONS",
     "HANDLE_TYPES",
     "INTERPOLATIONS",
+    "HANDLE_GAP",
     "KEY_SNAP",
     "Cycles",
     "FCurve",
@@ -73,6 +74,10 @@ AUTO_SMOOTHING = ("none", "continuous_acceleration")
 #: Blender's key search snaps a time within this many frames of a key to the key's value (the threshold of
 #: ``BKE_fcurve_bezt_binarysearch_index_ex`` in ``fcurve_eval_keyframes_interpolate``). In seconds: ``KEY_SNAP / fps``.
 KEY_SNAP = 1e-4
+#: Blender 4.5+ keeps every handle at least this far (in x) from its key before computing the handles
+#: (``BKE_fcurve_handles_recalc_ex``, #141029: a zero-length handle cannot stay aligned); 4.2 keeps only the side
+#: (pass ``handle_gap=0``). Frames, like ``KEY_SNAP``.
+HANDLE_GAP = 1e-3
 #: Keyframe defaults of ``keyframe_insert`` (``initialize_bezt``): back, amplitude, period.
 DEFAULT_BACK, DEFAULT_AMPLITUDE, DEFAULT_PERIOD = 1.70158, 0.8, 4.1
 
@@ -843,6 +848,7 @@ class FCurve:
         cycles=None,
         auto_smoothing="none",
         key_snap=KEY_SNAP,
+        handle_gap=HANDLE_GAP,
     ):
         x, y = _keys(x, y)
         n = x.size
@@ -853,7 +859,7 @@ class FCurve:
         self._back = _numbers(back, n, "back", default=DEFAULT_BACK)
         self._amplitude = _numbers(amplitude, n, "amplitude", default=DEFAULT_AMPLITUDE, minimum=0.0)
         self._period = _numbers(period, n, "period", default=DEFAULT_PERIOD)
-        self._options(extrapolation, cycles, auto_smoothing, key_snap)
+        self._options(extrapolation, cycles, auto_smoothing, key_snap, handle_gap)
         left = _given_handles(handle_left, "handle_left", x, y, self._h1, side=-1)
         right = _given_handles(handle_right, "handle_right", x, y, self._h2, side=1)
         self._x, self._y = x, y
@@ -862,23 +868,26 @@ class FCurve:
         for array in (self._x, self._y, self._left, self._right):
             array.flags.writeable = False
 
-    def _options(self, extrapolation, cycles, auto_smoothing, key_snap) -> None:
+    def _options(self, extrapolation, cycles, auto_smoothing, key_snap, handle_gap) -> None:
         if extrapolation not in EXTRAPOLATIONS:
             raise ValueError(f"extrapolation: unknown {extrapolation!r} (valid: {', '.join(EXTRAPOLATIONS)})")
         if cycles is not None and not isinstance(cycles, Cycles):
             raise ValueError(f"cycles: expected a Cycles or None, got {cycles!r}")
         if auto_smoothing not in AUTO_SMOOTHING:
             raise ValueError(f"auto_smoothing: unknown {auto_smoothing!r} (valid: {', '.join(AUTO_SMOOTHING)})")
-        if not (isinstance(key_snap, (int, float)) and math.isfinite(key_snap) and key_snap >= 0.0):
-            raise ValueError(f"key_snap: must be a finite number >= 0, got {key_snap!r}")
+        for name, value in (("key_snap", key_snap), ("handle_gap", handle_gap)):
+            if isinstance(value, bool) or not (isinstance(value, (int, float)) and 0.0 <= value < math.inf):
+                raise ValueError(f"{name}: must be a finite number >= 0, got {value!r}")
         self._extrapolation, self._cycles = extrapolation, cycles
-        self._auto_smoothing, self._key_snap = auto_smoothing, float(key_snap)
+        self._auto_smoothing, self._key_snap, self._handle_gap = auto_smoothing, float(key_snap), float(handle_gap)
 
     def _recalc(self, left, right):
         """``BKE_fcurve_handles_recalc``: nothing below two keys (the handles stay as given / inserted)."""
         x, y, h1, h2 = self._x, self._y, self._h1, self._h2
         if x.size < 2:
             return left, right
+        left[:, 0] = np.minimum(left[:, 0], x - self._handle_gap)
+        right[:, 0] = np.maximum(right[:, 0], x + self._handle_gap)
         autoh = (h1 >= _AUTO) & (h2 >= _AUTO)
         cycle = bool(self._cycles is not None and self._cycles.makes_cyclic and autoh[0] and autoh[-1])
         smoothing = self._auto_smoothing != "none"
@@ -920,6 +929,7 @@ class FCurve:
     cycles = property(lambda self: self._cycles)
     auto_smoothing = property(lambda self: self._auto_smoothing)
     key_snap = property(lambda self: self._key_snap)
+    handle_gap = property(lambda self: self._handle_gap)
 
     # -- exporters -----------------------------------------------------------------------------------------------------
 

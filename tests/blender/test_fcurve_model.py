@@ -1,0 +1,186 @@
+"""core.fcurves against Blender itself: random F-curves (hypothesis) built both ways; after ``fcurve.update()`` our
+handles are Blender's ``keyframe.handle_left / handle_right`` and ``FCurve.evaluate(t)`` is ``fcurve.evaluate(t)`` at
+~200 frames across and beyond the keys (extrapolation, Cycles)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+bpy = pytest.importorskip("bpy")
+
+from canned_animations.blender import compat  # noqa: E402
+from canned_animations.core.fcurves import (  # noqa: E402
+    AUTO_SMOOTHING,
+    CYCLE_MODES,
+    EASINGS,
+    HANDLE_GAP,
+    HANDLE_TYPES,
+    INTERPOLATIONS,
+    Cycles,
+    FCurve,
+)
+
+#: Max error of values and handles, relative to the channel's scale (see _scale).
+TOL = 1e-6
+#: Blender evaluates in float32: a frame is only known to about an ulp of its magnitude, after the Cycles modifier's
+#: float arithmetic (t - ofs, fmod, + first key) a few ulps. Where the curve is steep that moves the value by
+#: |f'(t)| times that, which no tolerance on the value alone can cover; so each sample is allowed that much more.
+TIME_ULPS = 8
+#: Continuous acceleration: Blender's tridiagonal system has float32 coefficients (l^2, 1/l of float32 gaps), whose
+#: ~1e-7 relative rounding the solve magnifies by the system's condition; seen up to 2e-6 relative, so 10x TOL.
+SMOOTH_GAIN = 10.0
+SAMPLES = 200
+MIN_HANDLE = 0.5
+RNA_CYCLE = {"none": "NONE", "repeat": "REPEAT", "repeat_offset": "REPEAT_OFFSET", "mirror": "MIRROR"}
+RNA_SMOOTHING = {"none": "NONE", "continuous_acceleration": "CONT_ACCEL"}
+
+
+def f32(value):
+    """Values as Blender stores them (float32), so both sides start from the same numbers."""
+    return np.asarray(value, dtype=np.float32).astype(np.float64)
+
+
+@st.composite
+def curves(draw):
+    n = draw(st.integers(2, 12))
+    gaps = draw(st.lists(st.floats(0.05, 30.0), min_size=n - 1, max_size=n - 1))
+    x = f32(draw(st.floats(-100.0, 0.0)) + np.r_[0.0, np.cumsum(gaps)])
+    y = f32(draw(st.lists(st.floats(-100.0, 100.0) | st.sampled_from([0.0, 1.0]), min_size=n, max_size=n)))
+    per_key = {
+        "interpolation": st.sampled_from(INTERPOLATIONS),
+        "easing": st.sampled_from(EASINGS),
+        "handle_left_type": st.sampled_from(HANDLE_TYPES),
+        "handle_right_type": st.sampled_from(HANDLE_TYPES),
+        "back": st.floats(0.0, 4.0),
+        "amplitude": st.floats(0.0, 150.0),
+        "period": st.just(0.0) | st.floats(0.5, 20.0),
+    }
+    spec = {name: [draw(s) for _ in range(n)] for name, s in per_key.items()}
+    for name in ("back", "amplitude", "period"):
+        spec[name] = list(f32(spec[name]))
+    room = np.r_[gaps[0], gaps] if n > 1 else np.ones(1)
+    # handle x offsets up to 1.5 gaps: weighted handles, and ones past the next key (BKE_fcurve_correct_bezpart)
+    spec["handle_left"] = _handles(draw, x, y, np.r_[room[:1], room[:-1]] if n > 2 else room[:n], side=-1)
+    spec["handle_right"] = _handles(draw, x, y, np.r_[room[1:], room[-1:]] if n > 2 else room[:n], side=1)
+    spec["extrapolation"] = draw(st.sampled_from(["constant", "linear"]))
+    spec["auto_smoothing"] = draw(st.sampled_from(AUTO_SMOOTHING))
+    spec["cycles"] = draw(st.none() | st.builds(Cycles, *[st.sampled_from(CYCLE_MODES)] * 2, *[st.integers(0, 3)] * 2))
+    return x, y, spec
+
+
+def _handles(draw, x, y, room, *, side):
+    dx = np.array([draw(st.floats(0.0, 1.5)) * r for r in room])
+    dy = np.array([draw(st.floats(-50.0, 50.0)) for _ in room])
+    # at least MIN_HANDLE long: Blender turns an ALIGNED handle along its float32 partner, whose direction a very
+    # short handle only knows to ulp / length (1e-3 long at frame 300: 3 %), which no model could reproduce
+    short = np.hypot(dx, dy) < MIN_HANDLE
+    dy[short] = np.where(dy[short] < 0.0, -MIN_HANDLE, MIN_HANDLE)
+    return f32(np.column_stack([x + side * dx, y + dy]))
+
+
+@pytest.fixture
+def channel(new_object):
+    """An empty action's location[0] F-curve for the test to fill (slotted on 4.4+, through compat)."""
+    obj = new_object()
+    return lambda: compat.ensure_fcurve(compat.new_action("model"), obj, "location", 0)
+
+
+def _build(curve, x, y, spec):
+    """Curve settings and key properties first (their RNA updates may recompute handles), then the key and handle
+    positions with foreach_set (no RNA update) and one ``update()``: the handles Blender computes from exactly ours."""
+    curve.extrapolation = spec["extrapolation"].upper()
+    curve.auto_smoothing = RNA_SMOOTHING[spec["auto_smoothing"]]
+    cycles = spec["cycles"]
+    if cycles is not None:
+        modifier = curve.modifiers.new("CYCLES")
+        modifier.mode_before, modifier.mode_after = RNA_CYCLE[cycles.before], RNA_CYCLE[cycles.after]
+        modifier.cycles_before, modifier.cycles_after = cycles.before_count, cycles.after_count
+    points = curve.keyframe_points
+    points.add(len(x))
+    for i, key in enumerate(points):
+        key.interpolation = spec["interpolation"][i].upper()
+        key.easing = spec["easing"][i].upper()
+        key.handle_left_type = spec["handle_left_type"][i].upper()
+        key.handle_right_type = spec["handle_right_type"][i].upper()
+        key.back, key.amplitude, key.period = spec["back"][i], spec["amplitude"][i], spec["period"][i]
+        key.select_control_point = key.select_left_handle = key.select_right_handle = False
+    points.foreach_set("co", np.column_stack([x, y]).astype(np.float32).ravel())
+    points.foreach_set("handle_left", spec["handle_left"].astype(np.float32).ravel())
+    points.foreach_set("handle_right", spec["handle_right"].astype(np.float32).ravel())
+    curve.update()
+    return curve
+
+
+def _ours(x, y, spec):
+    # Blender 4.5 started keeping handles HANDLE_GAP frames from their key (#141029); 4.2 lets them touch it
+    return FCurve(x, y, **spec, handle_gap=HANDLE_GAP if bpy.app.version >= (4, 5, 0) else 0.0)
+
+
+def _times(x):
+    span = x[-1] - x[0]
+    inside = np.linspace(x[0], x[-1], SAMPLES // 2)
+    outside = np.linspace(x[0] - 1.5 * span, x[-1] + 1.5 * span, SAMPLES - SAMPLES // 2)
+    return f32(np.sort(np.r_[inside, outside]))
+
+
+def _scale(values) -> float:
+    # float32 rounds relative to a value's magnitude, so the largest |value| counts as well as the range
+    values = np.asarray(values)
+    return max(float(np.ptp(values)), float(np.abs(values).max()), 1.0)
+
+
+def _aligned_gain(x, y, left, right, spec):
+    """Per key: how much an ALIGNED turn magnifies float32 rounding, the longer handle over the shorter (Blender
+    sets the turned handle to co + (co - other) * its length / the other's, both lengths in float32)."""
+    co = np.column_stack([x, y])
+    a, b = np.linalg.norm(co - left, axis=1), np.linalg.norm(co - right, axis=1)
+    aligned = np.isin(spec["handle_left_type"], ["aligned"]) | np.isin(spec["handle_right_type"], ["aligned"])
+    with np.errstate(divide="ignore"):
+        gain = np.maximum(a / b, b / a)
+    return np.where(aligned & np.isfinite(gain), np.maximum(gain, 1.0), 1.0)
+
+
+def _extrapolation_slack(ours, t, ulp):
+    """Past the keys Blender extends along a slope dy / dx of float32 coordinates, known to ulp / dx relative: over
+    a distance d that is d |slope| ulp / dx more (a steep, short end handle extrapolated far)."""
+    base, _, _ = ours.cycle_time(t)
+    x = ours.x
+    slack = np.zeros_like(t)
+    for mask, end, handle in ((base < x[0], 0, ours.handle_left[0]), (base > x[-1], -1, ours.handle_right[-1])):
+        neighbour = x[1] if end == 0 else x[-2]
+        dx = min(abs(x[end] - handle[0]) or np.inf, abs(x[end] - neighbour))
+        slope = abs(
+            ours.evaluate(np.array([x[end] + (base[mask].mean() - x[end] if mask.any() else 0.0)]), derivative=1)[0]
+        )
+        slack[mask] = TIME_ULPS * np.abs(base[mask] - x[end]) * slope * ulp / dx
+    return slack
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(case=curves())
+def test_handles_and_values_are_blenders(channel, case):
+    x, y, spec = case
+    curve = _build(channel(), x, y, spec)
+    ours = _ours(x, y, spec)
+    blender_left = np.array([tuple(k.handle_left) for k in curve.keyframe_points])
+    blender_right = np.array([tuple(k.handle_right) for k in curve.keyframe_points])
+    coords = np.r_[blender_left.ravel(), blender_right.ravel(), x, y]
+    error = np.maximum(np.abs(ours.handle_left - blender_left), np.abs(ours.handle_right - blender_right)).max(axis=1)
+    gain = SMOOTH_GAIN if spec["auto_smoothing"] != "none" else 1.0
+    limit = gain * TOL * _scale(coords) * _aligned_gain(x, y, blender_left, blender_right, spec)
+    worst = int(np.argmax(error - limit))
+    assert error[worst] <= limit[worst], f"key {worst}: handles off by {error[worst]:.3g}"
+    t = _times(x)
+    theirs = np.array([curve.evaluate(f) for f in t])
+    error = np.abs(ours.evaluate(t) - theirs)
+    ulp = np.spacing(np.float32(max(np.abs(t).max(), np.abs(x).max()))).astype(np.float64)
+    with np.errstate(invalid="ignore"):
+        slack = np.nan_to_num(TIME_ULPS * ulp * np.abs(ours.evaluate(t, derivative=1)), nan=np.inf)
+    limit = gain * TOL * _scale(np.r_[theirs, y]) + slack + _extrapolation_slack(ours, t, ulp)
+    worst = int(np.argmax(error - limit))
+    assert error[worst] <= limit[worst], (
+        f"at t={t[worst]!r}: ours {ours.evaluate(t)[worst]!r}, Blender {theirs[worst]!r}"
+    )
