@@ -266,39 +266,50 @@ class _Composer:
         inside = np.flatnonzero(~held)
         ends = np.array([tau[held].min(), tau[held].max()])
         sampled = sampler.poses(np.concatenate([tau[inside], ends]))
-        at_end = tau[held] == ends[1]
-        out = {}
-        for variant, arrays in sampled.items():
-            full = []
-            for values in arrays:
-                result = np.empty((len(tau), values.shape[1]))
-                result[inside] = values[: len(inside)]
-                result[held] = np.where(at_end[:, None], values[-1], values[-2])
-                full.append(result)
-            out[variant] = tuple(full)
-        return out
+        order = np.empty(len(tau), dtype=np.intp)
+        order[inside] = np.arange(len(inside))
+        order[held] = np.where(tau[held] == ends[1], len(inside) + 1, len(inside))
+        return {
+            variant: tuple(np.take(values, order, axis=0) for values in arrays) for variant, arrays in sampled.items()
+        }
 
     def compose(self, time: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
         """``(location, rotation, scale)`` per variant at ``time``; the rotation as the NLA leaves it (not unit)."""
         n = len(time)
         state = {v: [np.zeros((n, 3)), np.tile(REST_POSE[1], (n, 1)), np.ones((n, 3))] for v in VARIANTS}
+        owned = dict.fromkeys(VARIANTS, True)  # False: the state holds a clip's own arrays (copied before writing)
         for sampler, rows, w, poses in self.layers(time):
-            sel = slice(None) if rows is None else rows
+            whole = bool((w == 1.0).all())  # the mix at full weight, without its arithmetic
             wc = w[:, None]
             for variant in VARIANTS:
-                location, rotation, scale = state[variant]
-                lc, qc, sc = poses[variant]
-                if sampler.clip.blend == "replace":
-                    location[sel] = location[sel] * (1.0 - wc) + lc * wc
-                    rotation[sel] = rotation[sel] * (1.0 - wc) + qc * wc
-                    scale[sel] = scale[sel] * (1.0 - wc) + sc * wc
+                below = state[variant] if rows is None else [values[rows] for values in state[variant]]
+                mixed = self._mix(sampler, variant, below, poses[variant], w, wc, whole)
+                if rows is None:
+                    state[variant] = mixed
+                    owned[variant] = not (whole and sampler.clip.blend == "replace")
                 else:
-                    l0, q0, s0 = sampler.first[variant]
-                    change = _unit(rotations.multiply(rotations.conjugate(q0), qc))
-                    location[sel] = location[sel] + wc * (lc - l0)
-                    rotation[sel] = rotations.multiply(_unit(rotation[sel]), nla_power(change, w))
-                    scale[sel] = scale[sel] * (sc / s0) ** wc
+                    if not owned[variant]:
+                        state[variant] = [values.copy() for values in state[variant]]
+                        owned[variant] = True
+                    for values, part in zip(state[variant], mixed, strict=True):
+                        values[rows] = part
         return {v: tuple(state[v]) for v in VARIANTS}
+
+    @staticmethod
+    def _mix(sampler, variant, below, pose, w, wc, whole) -> list[np.ndarray]:
+        """One clip's pose mixed over ``below`` (new arrays: nothing is changed in place)."""
+        location, rotation, scale = below
+        lc, qc, sc = pose
+        if sampler.clip.blend == "replace":
+            if whole:
+                return [lc, qc, sc]
+            return [location + (lc - location) * wc, rotation + (qc - rotation) * wc, scale + (sc - scale) * wc]
+        l0, q0, s0 = sampler.first[variant]
+        change = _unit(rotations.multiply(rotations.conjugate(q0), qc))
+        ratio = sc / s0
+        if not whole:
+            change, ratio = nla_power(change, w), ratio**wc
+        return [location + (lc - l0) * wc, rotations.multiply(_unit(rotation), change), scale * ratio]
 
 
 class TimelineMotion(core_motion.Motion):
