@@ -725,11 +725,12 @@ def _power_basis(q):
 
 
 def _horner(c, s, order: int):
+    """The cubic with coefficient columns ``c`` (c[k] one entry per sample) or its s-derivative at s."""
     if order == 0:
-        return ((c[:, 3] * s + c[:, 2]) * s + c[:, 1]) * s + c[:, 0]
+        return ((c[3] * s + c[2]) * s + c[1]) * s + c[0]
     if order == 1:
-        return (3.0 * c[:, 3] * s + 2.0 * c[:, 2]) * s + c[:, 1]
-    return 6.0 * c[:, 3] * s + 2.0 * c[:, 2]
+        return (3.0 * c[3] * s + 2.0 * c[2]) * s + c[1]
+    return 6.0 * c[3] * s + 2.0 * c[2]
 
 
 def _in_range(root):
@@ -746,15 +747,14 @@ def _first_root(candidates):
 
 def _cardano(c):
     """solve_cubic's cubic branch (c3 != 0): Cardano for one real root, the trigonometric form for three."""
-    a = c[:, 2] / c[:, 3] / 3.0
-    b, cc = c[:, 1] / c[:, 3], c[:, 0] / c[:, 3]
+    a = c[2] / c[3] / 3.0
+    b = c[1] / c[3]
     p = b / 3.0 - a * a
-    q = (2.0 * a * a * a - a * b + cc) / 2.0
+    q = (2.0 * a * a * a - a * b + c[0] / c[3]) / 2.0
     d = q * q + p * p * p
-    root = np.full_like(a, np.nan)
     one = d >= 0.0  # d == 0 (a double root) is the one-root formula's limit; both give the in-range root
-    t = np.sqrt(d[one])
-    root[one] = np.cbrt(-q[one] + t) + np.cbrt(-q[one] - t) - a[one]
+    t = np.sqrt(np.maximum(d, 0.0))
+    root = np.cbrt(t - q) + np.cbrt(-q - t) - a
     three = ~one
     if three.any():
         pa, qa, aa = p[three], q[three], a[three]
@@ -766,34 +766,33 @@ def _cardano(c):
 
 
 def _solve_s(cx, t, span):
-    """The s in [0, 1] with x(s) = t: Blender's findzero (a cubic, a quadratic or a linear x(s)), then Newton steps in
-    float64. x(s) is monotone on a corrected segment, so the root in [0, 1] is the one findzero returns; the polish
-    repairs Cardano's cancellation where x(s) is nearly linear (c3 tiny) and it costs two steps elsewhere."""
-    c = cx.copy()
-    c[:, 0] -= t
-    guess = np.clip(-c[:, 0] / (c[:, 1] + c[:, 2] + c[:, 3]), 0.0, 1.0)  # the chord's s
+    """The s in [0, 1] with x(s) = t (``cx``: the four coefficient columns per sample): Blender's findzero (a cubic,
+    a quadratic or a linear x(s)), then a Newton step in float64. x(s) is monotone on a corrected segment, so the
+    root in [0, 1] is the one findzero returns; the step repairs Cardano's cancellation where x(s) is nearly linear."""
+    c = [cx[0] - t, cx[1], cx[2], cx[3]]
+    guess = np.clip(-c[0] / (c[1] + c[2] + c[3]), 0.0, 1.0)  # the chord's s
     tiny = _LINEAR_X * span
-    cubic = np.abs(c[:, 3]) > tiny
-    s = guess.copy()
-    if cubic.any():
-        s[cubic] = _cardano(c[cubic])
-    quad = ~cubic & (np.abs(c[:, 2]) > tiny)
-    if quad.any():
-        s[quad] = _quadratic_root(c[quad])
+    cubic = np.abs(c[3]) > tiny
+    quad = ~cubic & (np.abs(c[2]) > tiny)
+    if cubic.all():
+        s = _cardano(c)
+    else:
+        s = guess.copy()
+        if cubic.any():
+            s[cubic] = _cardano([column[cubic] for column in c])
+        if quad.any():
+            s[quad] = _quadratic_root([column[quad] for column in c])
     s = np.where(np.isnan(s), guess, s)
-    curved = cubic | quad
-    if curved.any():
-        s[curved] = _newton(c[curved], s[curved])
-    return s
+    return np.where(cubic | quad, _newton(c, s), s)
 
 
 def _quadratic_root(c):
-    disc = c[:, 1] * c[:, 1] - 4.0 * c[:, 2] * c[:, 0]
+    disc = c[1] * c[1] - 4.0 * c[2] * c[0]
     root = np.sqrt(np.maximum(disc, 0.0))
-    return _first_root([(-c[:, 1] - root) / (2.0 * c[:, 2]), (-c[:, 1] + root) / (2.0 * c[:, 2])])
+    return _first_root([(-c[1] - root) / (2.0 * c[2]), (-c[1] + root) / (2.0 * c[2])])
 
 
-def _newton(c, s, steps: int = 2):
+def _newton(c, s, steps: int = 1):
     for _ in range(steps):
         slope = _horner(c, s, 1)
         ok = slope != 0.0
@@ -904,6 +903,7 @@ class FCurve:
         p = np.stack([np.column_stack([x, y])[:-1], self._right[:-1], self._left[1:], np.column_stack([x, y])[1:]], 1)
         self._bezier = _correct_bezpart(p)
         self._cx, self._cy = _power_basis(self._bezier[:, :, 0]), _power_basis(self._bezier[:, :, 1])
+        self._span = np.diff(x)
         py = p[:, :, 1]
         flat = (np.abs(py[:, 0] - py[:, 3]) < _FLT_EPSILON) & (np.abs(py[:, 1] - py[:, 2]) < _FLT_EPSILON)
         flat &= np.abs(py[:, 2] - py[:, 3]) < _FLT_EPSILON  # fcurve.cc's shortcut: all four at one value
@@ -1040,7 +1040,8 @@ class FCurve:
 
     def _segments_of(self, kind: int, seg, t, order: int):
         if kind == _BEZIER:
-            return _bezier_values(self._cx[seg], self._cy[seg], t, self._x[seg + 1] - self._x[seg], order)
+            cx, cy = [column.take(seg) for column in self._cx.T], [column.take(seg) for column in self._cy.T]
+            return _bezier_values(cx, cy, t, self._span.take(seg), order)
         out = np.empty_like(t)
         directions = np.array(self._directions)[seg]
         for direction in np.unique(directions):
