@@ -1,7 +1,7 @@
 """Bake canned-animation presets headless and save them for later use: .blend assets, Unity .fbx, .glb, CSV, USD.
 
     python blender_scripts/bake_preset.py PRESET.json [PRESET.json ...] --out-dir DIR
-        [--formats blend,fbx,glb,csv,usd] [--avatar cube|sphere] [--key-mode sampled|exact] [--force]
+        [--formats blend,fbx,glb,csv,usd] [--avatar cube|sphere] [--key-mode sampled|exact] [--nla] [--force]
     blender --background --python blender_scripts/bake_preset.py -- \
         PRESET.json ... --out-dir DIR
     python blender_scripts/bake_preset.py --from-blend FILE.blend --objects NAME [--write-preset PATH] [--out-dir DIR]
@@ -408,6 +408,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser = Parser(prog=PROG, description="Bake canned-animation presets and save them (.blend, .fbx, .glb, CSV).")
     parser.add_argument("presets", nargs="*", type=Path, metavar="PRESET.json")
     add_arguments(parser, out_dir_required=False)  # --write-preset alone writes no outputs
+    parser.add_argument(
+        "--nla", action="store_true", help="a timeline preset's clips as NLA strips in the .blend (one track each)"
+    )
     add_from_blend_arguments(parser)
     add_generate_arguments(parser)
     add_apply_arguments(parser)
@@ -836,6 +839,29 @@ def fresh_file() -> None:
     bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
 
 
+def check_nla(args, jobs: list[Job]) -> None:
+    """--nla: every preset a timeline, its strips written into the .blend, on the baked avatar (not --apply-to)."""
+    if not getattr(args, "nla", False):
+        return
+    if apply_requested(args):
+        raise BadInput("--nla: the NLA strips go on the baked avatar; not with --apply-to")
+    for job in jobs:
+        if job.animation.timeline is None:
+            raise BadInput(f'{job.source}: --nla: not a timeline (its clips become the strips: give a "timeline")')
+    if args.out_dir is not None and "blend" not in args.formats:
+        raise BadInput("--nla: the NLA strips are written into the .blend; add blend to --formats")
+
+
+def add_nla(baked) -> str:
+    """--nla: the timeline's clips as NLA tracks on the avatar (the interpolating animation), which then plays them:
+    its baked action (the same poses) stays in the file, unassigned (a fake user keeps it)."""
+    from canned_animations.blender import compat, nla
+
+    result = nla.build_tracks(baked.motion, baked.object, variant="interpolating")
+    compat.assign_action(baked.object, None)
+    return f"{len(result.tracks)} NLA track(s), one per clip"
+
+
 def run_job(job: Job, index: int, progress: Progress, args) -> int:
     """Bake and write every output of one job; returns the number of files written."""
     t = time.perf_counter()
@@ -845,7 +871,12 @@ def run_job(job: Job, index: int, progress: Progress, args) -> int:
     baked = bake_job(job, key_mode=args.key_mode, avatar=args.avatar)
     progress.stage(index, job.name, "bake", time.perf_counter() - t, baked.summary())
     written = 0
-    for name, targets in job.targets.items():
+    nla = getattr(args, "nla", False)
+    for name in sorted(job.targets, key=lambda output: nla and output == "blend"):  # --nla: the .blend last
+        targets = job.targets[name]
+        if nla and name == "blend":
+            t = time.perf_counter()
+            progress.stage(index, job.name, "nla", time.perf_counter() - t, add_nla(baked))
         t = time.perf_counter()
         detail = OUTPUTS[name].write(baked, targets, args.force, args)
         progress.stage(index, job.name, name, time.perf_counter() - t, detail)
@@ -1134,6 +1165,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(generator_listing(), flush=True)
             return None
         jobs = load_jobs(args)
+        check_nla(args, jobs)
         if apply_requested(args):  # --apply-to: onto a file's objects instead of an avatar
             return run_apply(jobs, args)
         plan(jobs, args.out_dir, args.formats, force=args.force, extra=planned_extra(args), inputs=read_inputs(args))

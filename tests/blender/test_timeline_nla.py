@@ -7,6 +7,8 @@ own transform before the first evaluation is not the rest pose (the NLA mixes ov
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -127,3 +129,50 @@ def test_refuses_a_preset_motion_and_an_euler_object(scene, new_object):
     composed = motion.compile(animation.from_dict({**BASE, "timeline": CASES["single_replace"]}))
     with pytest.raises(ValueError, match="rotation_quaternion"):
         nla.build_tracks(composed, obj)
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# bake_preset.py --nla
+
+
+def test_bake_preset_nla_writes_the_strips_into_the_blend(tmp_path, scene):
+    from fixtures.script_output import message, run_bake_preset
+
+    preset = tmp_path / "layered.json"
+    preset.write_text(json.dumps({**BASE, "timeline": CASES["replace_influence_speed_reverse_blends"]}))
+    out = tmp_path / "out"
+    proc = run_bake_preset(preset, "--out-dir", out, "--formats", "blend,csv", "--nla")
+    assert proc.returncode == 0, message(proc)
+    assert "NLA track(s)" in proc.stdout
+    bpy.ops.wm.open_mainfile(filepath=str(out / "layered.blend"))
+    scene = bpy.context.scene
+    obj = next(o for o in scene.objects if o.animation_data and len(o.animation_data.nla_tracks) >= 2)
+    assert obj.animation_data.action is None  # the strips play; the baked action stays in the file
+    assert bpy.data.actions.get("layered.interpolating").use_fake_user
+    composed = motion.compile(animation.load(preset))
+    samples = composed.sample_frames()["interpolating"]
+    location, rotation, scale = _evaluated(scene, obj, samples.frame)
+    assert np.abs(location - samples.location).max() <= LOCATION_TOL
+    worst = np.degrees(rotations.angle_between(rotations.normalize(rotation), samples.rotation)).max()
+    assert worst <= ROTATION_TOL_DEG
+    assert np.abs(scale - samples.scale).max() <= SCALE_TOL
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["PRESET", "--formats", "csv", "--nla"], "--nla: the NLA strips are written into the .blend"),
+        (["BALL", "--formats", "blend", "--nla"], "bouncing_ball.json: --nla: not a timeline"),
+    ],
+)
+def test_bake_preset_nla_refusals(tmp_path, args, words):
+    from fixtures.script_output import message, run_bake_preset
+
+    preset = tmp_path / "layered.json"
+    preset.write_text(json.dumps({**BASE, "timeline": CASES["single_replace"]}))
+    ball = animation.shipped_presets_dir() / "bouncing_ball.json"
+    args = [{"PRESET": preset, "BALL": ball}.get(a, a) for a in args]
+    proc = run_bake_preset(*args, "--out-dir", tmp_path / "out")
+    assert proc.returncode == 2
+    assert words in message(proc)
+    assert not (tmp_path / "out").exists()
