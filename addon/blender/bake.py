@@ -82,6 +82,8 @@ def bake_animation(
             size=animation.avatar_size,
             name=f"{animation.name}_avatar",
         )
+        if animation.curves is not None and animation.curves.given("rotation"):
+            obj.rotation_mode = animation.curves.rotation_mode  # the artist's channels can then be written as they are
     obj[AVATAR_PROPERTY] = animation.name
     mode = obj.rotation_mode  # kept: an avatar we create is QUATERNION, an artist's object keeps its own
     first = float(samples["interpolating"].frame[0])
@@ -98,9 +100,12 @@ def bake_animation(
         compat.assign_action(obj, action)
         fps = samples[variant].fps
         native = _native_channels(motion, variant, fps) if key_mode == "exact" else {}
-        fallback[variant] = [f"{variant}.{channel}" for channel, value in native.items() if value is None]
+        artist = motion.artist_channels(variant) if key_mode == "exact" else {}
+        fallback[variant] = [
+            f"{variant}.{name}" for name, value in native.items() if value is None and name not in artist
+        ]
         total += keys.write_samples(
-            action, obj, samples[variant], key_mode=key_mode, native=native, fps=fps, **rotation
+            action, obj, samples[variant], key_mode=key_mode, native=native, fps=fps, artist=artist, **rotation
         )
         if animation.loop_mode == "cycle":
             cycle_endlessly(action, obj)

@@ -309,6 +309,77 @@ def native_problem(channel: Any, fps: float, data_path: str = "channel") -> str 
     return None
 
 
+# ---------------------------------------------------------------------------------------------------------------------
+# the artist's own F-curves (core.channels.Channel), written back as they are
+
+#: The Cycles modifier's modes in Blender's identifiers, and the F-curve's auto smoothing.
+_CYCLE_MODES = {"none": "NONE", "repeat": "REPEAT", "repeat_offset": "REPEAT_OFFSET", "mirror": "MIRROR"}
+_SMOOTHING = {"none": "NONE", "continuous_acceleration": "CONT_ACCEL"}
+
+
+def _channel_units(data_path: str, index: int) -> float:
+    """What a preset channel's values are multiplied by for Blender: degrees to radians for angles, else 1."""
+    angle = data_path == "rotation_euler" or (data_path == "rotation_axis_angle" and index == 0)
+    return np.pi / 180.0 if angle else 1.0
+
+
+def _fcurve_buffers(channel: Any, fps: float, data_path: str, index: int) -> tuple[np.ndarray, dict]:
+    """``co (n, 2)`` and the per-key properties of one artist channel in Blender's frames and units."""
+    model, spec = channel.fcurve, channel.spec["keys"]
+    k = _channel_units(data_path, index)
+    frames = _check_frames(np.asarray(model.x, dtype=np.float64) * fps)
+    values = np.asarray(model.y, dtype=np.float64) * k
+    scale = np.array([fps, k])
+
+    def column(name: str, table: dict, default: str) -> np.ndarray:
+        return np.array([table[key.get(name, default).upper()] for key in spec], dtype=np.uint8)
+
+    def parameter(name: str, default: float, factor: float) -> np.ndarray:
+        return np.array([key.get(name, default) * factor for key in spec], dtype=np.float32)
+
+    props = {
+        "interpolation": column("interpolation", _INTERPOLATION, "bezier"),
+        "easing": column("easing", _EASING, "auto"),
+        "handle_left_type": column("handle_left_type", _HANDLE_TYPE, "auto_clamped"),
+        "handle_right_type": column("handle_right_type", _HANDLE_TYPE, "auto_clamped"),
+        "handle_left": (np.asarray(model.handle_left, dtype=np.float64) * scale).astype(np.float32),
+        "handle_right": (np.asarray(model.handle_right, dtype=np.float64) * scale).astype(np.float32),
+        "back": parameter("back", _EASING_DEFAULTS["back"], 1.0),
+        "amplitude": parameter("amplitude", _EASING_DEFAULTS["amplitude"], k),
+        "period": parameter("period", 0.0, fps),
+    }
+    return np.stack([frames, values], axis=1), props
+
+
+def write_fcurves(action, obj, data_path: str, channels, fps: float, *, group: str | None = GROUP) -> int:
+    """The artist's channels of ``data_path`` (``core.channels.Channel``, one per component) as Blender's own keys:
+    every key with its interpolation, easing and its parameters, handles (the model's, which are Blender's own
+    computation for the computed types) and handle types; the F-curve's extrapolation, auto smoothing and Cycles
+    modifier. Validated for every component before anything is written. Returns the keys written."""
+    fps = _check_fps(fps)
+    buffers = [_fcurve_buffers(channel, fps, data_path, j) for j, channel in enumerate(channels)]
+    written = 0
+    for j, (channel, (co, props)) in enumerate(zip(channels, buffers, strict=True)):
+        fcurve = compat.ensure_fcurve(action, obj, data_path, j, group=group)
+        written += _fill(fcurve, co, props)
+        _set_curve_options(fcurve, channel.spec)
+    return written
+
+
+def _set_curve_options(fcurve, spec: dict) -> None:
+    fcurve.extrapolation = spec.get("extrapolation", "constant").upper()
+    fcurve.auto_smoothing = _SMOOTHING[spec.get("auto_smoothing", "none")]
+    for modifier in list(fcurve.modifiers):
+        fcurve.modifiers.remove(modifier)
+    cycles = spec.get("cycles")
+    if cycles is not None:
+        modifier = fcurve.modifiers.new("CYCLES")
+        modifier.mode_before = _CYCLE_MODES[cycles["before"]]
+        modifier.mode_after = _CYCLE_MODES[cycles["after"]]
+        modifier.cycles_before = cycles["before_count"]
+        modifier.cycles_after = cycles["after_count"]
+
+
 def rotation_path(mode: str) -> str:
     """The data path that turns an object in rotation ``mode`` (one of :data:`ROTATION_MODES`)."""
     _check_rotation_mode(mode)
@@ -386,6 +457,7 @@ def write_samples(
     fps: float,
     rotation_mode: str = "QUATERNION",
     rotation_reference=None,
+    artist: dict | None = None,
 ) -> int:
     """Write ``location``, the rotation and ``scale`` of ``samples`` into ``action`` for ``obj``.
 
@@ -395,7 +467,9 @@ def write_samples(
     ``location_chain`` (a CubicBezierChain) is short for ``native={"location": curve_channel(location_chain)}``.
     The rotation is keyed in ``rotation_mode`` (the object's: ``rotation_quaternion``, ``rotation_euler`` or
     ``rotation_axis_angle``, continuous and next to ``rotation_reference`` at the first frame, see
-    :func:`rotation_values`), always sampled: Blender interpolates the components independently. ``obj``'s
+    :func:`rotation_values`), sampled (Blender interpolates the components independently). ``artist``
+    (``Motion.artist_channels``: data path -> the artist's channels) are written as they are in exact mode
+    (:func:`write_fcurves`), a rotation only where its path is ``rotation_mode``'s. ``obj``'s
     previous channels in ``action`` (the other rotation paths too) are removed first, so a re-bake replaces.
     Returns the number of keys written.
     """
@@ -415,10 +489,16 @@ def write_samples(
         raise ValueError(f"native keys for {unknown[0]!r}: only {', '.join(NATIVE_PATHS)} can be native")
     # Validated before clearing, so bad input leaves the action as it was.
     prepared = {name: _native_keys(channel, fps, name) for name, channel in native.items() if channel is not None}
+    own = {path: given for path, given in (artist or {}).items() if path in channels} if key_mode == "exact" else {}
+    for path, given in own.items():
+        for j, channel in enumerate(given):
+            _fcurve_buffers(channel, fps, path, j)
     compat.clear_action(action, obj)
     written = 0
     for name, array in channels.items():
-        if name in prepared:
+        if name in own:
+            written += write_fcurves(action, obj, name, own[name], fps)
+        elif name in prepared:
             written += _write_keys(action, obj, name, prepared[name], GROUP)
         else:
             written += write_sampled(action, obj, name, frames, array, group=GROUP)

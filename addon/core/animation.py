@@ -23,8 +23,8 @@ from typing import Any
 
 import numpy as np
 
+from . import channels, limits, path_frames, rotations, splines
 from . import easing as easings
-from . import limits, path_frames, rotations, splines
 from .fileio import write_text_atomic
 
 FORMAT = "canned-animation"
@@ -83,6 +83,8 @@ RULES = (
     "open_end",
     "straight_segment_chord",
     "velocity_easing",
+    "curves_own_interpolation",
+    "curves_follow_path",
 )
 
 
@@ -379,7 +381,7 @@ def _parse(v: Validator, data: Any) -> Animation:
         top,
         "",
         required={"format", "version", "name", "keys"},
-        optional={"description", "avatar", "fps", "loop", "repeat", "position", "rotation", "timing", "curves"},
+        optional={"description", "avatar", "fps", "loop", "repeat", "position", "rotation", "timing", *V3_FIELDS},
     )
     header = read_header(v, top)
     name, description, fps = header.name, header.description, header.fps
@@ -459,6 +461,7 @@ def _parse(v: Validator, data: Any) -> Animation:
         _check_clip_frames(v, keys, fps, cycles={"cycle": repeat, "offset": repeat, "ping_pong": 2 * repeat}[loop_mode])
     if path_frame is not None and path_frame.frame == "up":
         _check_up_segments(v, keys, path_frame, interpolating)
+    curves = _curves(v, top, keys, fps=fps, easing=easing, follow_path=path_frame is not None)
     return Animation(
         name=name,
         keys=tuple(keys),
@@ -478,7 +481,51 @@ def _parse(v: Validator, data: Any) -> Animation:
         repeat=repeat,
         path_frame=path_frame,
         source=source,
+        curves=curves,
     )
+
+
+#: Per-key fields that shape the keys' own curves, with the property whose curve each shapes (None: every one).
+_SHAPING_FIELDS = {
+    "interpolation": None,
+    "easing": None,
+    "tangent": "location",
+    "velocity": "location",
+    "in_velocity": "location",
+    "out_velocity": "location",
+    "tension": "location",
+    "continuity": "location",
+    "bias": "location",
+    "scale_velocity": "scale",
+}
+
+
+def _curves(
+    v: Validator, top: dict, keys: list[Key], *, fps: float, easing, follow_path: bool
+) -> channels.ArtistCurves | None:
+    """The preset's ``curves`` (format 3), checked against what would re-shape or re-time them."""
+    if "curves" not in top:
+        return None
+    v.needs_version_3("curves")
+    curves = channels.read(v, top["curves"], fps=fps)
+    reason = "the curves give the interpolating motion its own interpolation; per-key control shapes the keys' curves"
+    if not easing.is_linear:
+        v.refuse(
+            "timing.easing",
+            f"{reason}, and an easing would re-time the artist's curves",
+            rule="curves_own_interpolation",
+        )
+    for i, key in enumerate(top["keys"]):
+        for name, prop in _SHAPING_FIELDS.items():
+            if isinstance(key, dict) and name in key and (prop is None or curves.given(prop)):
+                v.refuse(f"keys[{i}].{name}", reason, rule="curves_own_interpolation")
+    if follow_path and curves.given("rotation"):
+        v.refuse(
+            "curves.rotation",
+            "follow_path turns the avatar along its path; give the curves' rotation or follow_path, not both",
+            rule="curves_follow_path",
+        )
+    return curves
 
 
 def _loop_mode(v: Validator, top: dict) -> tuple[str, int]:
@@ -584,8 +631,7 @@ def _key(v: Validator, raw: Any, path: str, previous: Key | None, default_order:
             biggest = float(np.abs(q).max())
             if biggest == 0:
                 v.fail(f"{path}.rotation.quaternion", "a zero quaternion is not a rotation")
-            q = q / biggest  # scaled first: components of 1e200 or 1e-200 normalise without overflow
-            quat = tuple(float(c) for c in q / math.sqrt(q @ q))
+            quat = _unit_quaternion(q)
         elif "euler" in spec:
             v.allowed(spec, f"{path}.rotation", required={"euler"}, optional={"order"})
             euler = v.vector(spec["euler"], f"{path}.rotation.euler", 3, limit=limits.MAX_EULER_DEGREES)
@@ -629,6 +675,18 @@ def _key(v: Validator, raw: Any, path: str, previous: Key | None, default_order:
         rotation_given=rotation_given,
         scale_given=scale_given,
     )
+
+
+def _unit_quaternion(q: np.ndarray) -> tuple[float, ...]:
+    """``q`` normalised to where normalising it again changes no bit (or, where the last bit flips back and forth,
+    the smaller of the two), so a dumped preset loads to the same quaternion and dumps to the same bytes."""
+    seen: list[tuple[float, ...]] = []
+    current = tuple(float(c) for c in q)
+    while current not in seen:  # a few steps: the normalisation settles or flips between two last bits
+        seen.append(current)
+        scaled = np.array(current) / max(abs(c) for c in current)  # scaled first: 1e200 or 1e-200 without overflow
+        current = tuple(float(c) for c in scaled / math.sqrt(scaled @ scaled))
+    return min(seen[seen.index(current) :])
 
 
 def _with_euler_rotations(keys: list[Key]) -> list[Key]:
@@ -1038,12 +1096,14 @@ def preset_dict(
     euler_order: str = "XYZ",
     path_frame: dict | None = None,
     easing: str | dict = "linear",
+    curves: dict | None = None,
     version: int | None = None,
 ) -> dict:
     """The one writer of the preset format: the full preset JSON object, every field written out in its canonical
     layout (so ``to_dict(from_dict(p)) == p``) and the version chosen by the fields used (:func:`format_version`).
     ``keys`` as :func:`key_dict` writes them; ``loop`` False, True (a cycle) or a loop mode; ``path_frame`` the
-    options of ``rotation="follow_path"`` (:func:`path_frame_dict`). The library, the panel, keys from an action and
+    options of ``rotation="follow_path"`` (:func:`path_frame_dict`); ``curves`` the artist's F-curves
+    (format 3, :func:`core.channels.curves_dict`). The library, the panel, keys from an action and
     :func:`to_dict` all call it; nothing is validated here (:func:`from_dict` does that). ``version``: given by a
     caller that validates the dict at once and keeps no file (the panel's Live: one parse instead of two)."""
     data = {
@@ -1064,6 +1124,7 @@ def preset_dict(
         "rotation": {"interpolation": rotation, "euler_order": euler_order, **(path_frame or {})},
         "timing": {"easing": easing},
         "keys": keys,
+        **({"curves": curves} if curves is not None else {}),
     }
     data["version"] = format_version(data) if version is None else version
     return data
@@ -1145,6 +1206,7 @@ def to_dict(animation: Animation) -> dict:
         euler_order=animation.euler_order,
         path_frame=None if frame is None else _path_frame_to_dict(frame),
         easing=animation.easing.to_json(),
+        curves=None if animation.curves is None else channels.curves_dict(animation.curves),
     )
 
 

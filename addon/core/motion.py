@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from . import limits, path_frames, rotations, splines, tangents, timing
+from . import channels, limits, path_frames, rotations, splines, tangents, timing
 from .animation import VARIANTS, Animation, Key, PresetError, frame_span
 
 __all__ = [
@@ -100,6 +100,8 @@ class Motion:
         self.easings = animation.segment_easings()
         self.segments = tuple(k.segment for k in animation.keys[:-1])
         self.controls = _controls(animation, "location")
+        #: The artist's own F-curves (format 3): the interpolating motion of the properties they give.
+        self.artist = animation.curves
         self.curves = {v: self._family_curve(v, self.key_locations, self.controls) for v in VARIANTS}
         scales = np.array([k.scale for k in animation.keys])
         scale_controls = _controls(animation, "scale")
@@ -107,6 +109,10 @@ class Motion:
         self._constant_scale = scales[0] if constant else None
         self._scale_signs = np.where(scales[0] < 0, -1.0, 1.0)
         self.scale_curves = {v: None if constant else self._family_curve(v, scales, scale_controls) for v in VARIANTS}
+        for prop, table in (("location", self.curves), ("scale", self.scale_curves)):
+            if self.artist is not None and self.artist.given(prop):
+                span = {"start": self.key_times[0], "end": self.key_times[-1]}
+                table["interpolating"] = channels.ChannelPath(self.artist, prop, **span)
         self.rotation_curve = _rotation_curve(animation)
         self._quats = rotations.make_sign_continuous(np.array([k.rotation for k in animation.keys]))
 
@@ -180,7 +186,7 @@ class Motion:
             for variant in VARIANTS:
                 warped = timing.constant_speed_times(self.curves[variant], held)
                 timeline = _Timeline.plain(warped)
-                key_rotation = None if self._no_offsets else self.rotation_curve.evaluate(warped)
+                key_rotation = None if self._no_offsets else self._key_rotation(variant, warped)
                 rotation = self._oriented(variant, timeline, key_rotation)
                 poses[variant] = (self.curves[variant].position(warped), rotation, self._scale(variant, timeline))
             return poses
@@ -189,11 +195,27 @@ class Motion:
         return {
             variant: (
                 self._along(self.curves[variant], variant, timeline),
-                self._oriented(variant, timeline, shared),
+                self._oriented(variant, timeline, self._artist_rotation(variant, timeline.retimed, shared)),
                 self._scale(variant, timeline),
             )
             for variant in VARIANTS
         }
+
+    def _artists(self, variant: str, prop: str) -> bool:
+        """True where the artist's curves give ``prop`` of ``variant`` (only ever the interpolating one)."""
+        return variant == "interpolating" and self.artist is not None and self.artist.given(prop)
+
+    def _artist_rotation(self, variant: str, t: np.ndarray, shared: np.ndarray | None) -> np.ndarray | None:
+        """The artist's rotation channels at ``t`` where they give it, else the keys' ``shared`` rotation."""
+        if not self._artists(variant, "rotation"):
+            return shared
+        return rotations.make_sign_continuous(self.artist.rotation_at(t))
+
+    def _key_rotation(self, variant: str, t: np.ndarray) -> np.ndarray:
+        """The rotation at (re-timed) ``t``: the artist's channels, or the keys' rotation curve."""
+        if self._artists(variant, "rotation"):
+            return self._artist_rotation(variant, t, None)
+        return self.rotation_curve.evaluate(t)
 
     def _oriented(self, variant: str, timeline: _Timeline, key_rotation: np.ndarray) -> np.ndarray:
         """The rotation: the keys' own, or with follow_path the path's frame with the keys' as offsets in it."""
@@ -310,7 +332,7 @@ class Motion:
         return out
 
     def _scale(self, variant: str, timeline: _Timeline) -> np.ndarray:
-        if self._constant_scale is not None:
+        if self.scale_curves[variant] is None:
             return np.broadcast_to(self._constant_scale, (len(timeline.retimed), 3)).copy()
         scale = self._along(self.scale_curves[variant], variant, timeline)
         # Every key of a component has one sign (the loader says so); a curve that overshoots towards 0 between
@@ -344,7 +366,7 @@ class Motion:
         of the approximating curve (its pieces do not start at the keys)."""
         curves = {"location": self.curves[variant], "scale": self.scale_curves[variant]}
         native = {name: self._native(curve, variant) for name, curve in curves.items()}
-        if self._constant_scale is not None:  # two keys hold it (not one per frame)
+        if self.scale_curves[variant] is None:  # two keys hold it (not one per frame)
             span = self.key_times[[0, -1]]
             held = splines.CubicBezierChain(
                 span, np.tile(self._constant_scale, (1, 4, 1)), closed=self.animation.closed
@@ -352,9 +374,22 @@ class Motion:
             native["scale"] = NativeChannel(held, ("linear",), (None,), (False, False))
         return native
 
+    def artist_channels(self, variant: str) -> dict[str, tuple]:
+        """``{data path: channels}`` of ``variant`` that are the artist's own F-curves (core.channels.Channel), to be
+        written back as Blender's keys as they are: location, scale and the rotation in ``curves.rotation_mode``'s
+        data path. Empty for the approximating variant, and where the motion re-times or repeats them."""
+        if variant != "interpolating" or self.artist is None or self.animation.constant_speed or self._repeated:
+            return {}
+        paths = {"location": "location", "rotation": _ROTATION_PATHS.get(self.artist.rotation_mode, "rotation_euler")}
+        paths["scale"] = "scale"
+        return {path: getattr(self.artist, prop) for prop, path in paths.items() if self.artist.given(prop)}
+
+    @property
+    def _repeated(self) -> bool:
+        return self.animation.loop_mode not in ("none", "cycle") or self.animation.repeat != 1
+
     def _native(self, curve, variant: str) -> NativeChannel | None:
-        repeated = self.animation.loop_mode not in ("none", "cycle") or self.animation.repeat != 1
-        if not isinstance(curve, splines.CubicBezierChain) or self.animation.constant_speed or repeated:
+        if not isinstance(curve, splines.CubicBezierChain) or self.animation.constant_speed or self._repeated:
             return None
         if variant == "approximating":
             if self.retimed or "step" in self.segments:
@@ -379,6 +414,10 @@ class Motion:
     def control_polygons(self) -> dict[str, np.ndarray]:
         """Each variant's Bezier control points, for drawing (guides, plots)."""
         return {variant: splines.control_polygon(curve) for variant, curve in self.curves.items()}
+
+
+#: The data path of a rotation mode's channels (an Euler order's: rotation_euler).
+_ROTATION_PATHS = {"QUATERNION": "rotation_quaternion", "AXIS_ANGLE": "rotation_axis_angle"}
 
 
 @dataclass(frozen=True)

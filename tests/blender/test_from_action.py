@@ -233,68 +233,66 @@ def one_channel_object(scene, frames: dict, kinds: dict[int, tuple]):
     return obj
 
 
+def artist_channel(data: dict, prop: str, index: int) -> dict:
+    return data["curves"][prop][index]
+
+
 def test_constant_linear_and_easing_keys_move_as_the_artists(scene):
+    """Every key's interpolation, easing and parameters are the artist's own, and the bake moves as the action at
+    every quarter frame (between the keys too)."""
     frames = {1: 0.0, 5: 1.0, 9: 3.0, 15: 2.0, 21: 4.0, 27: 1.0, 35: 3.0, 40: 2.5}
     kinds = {
         1: ("CONSTANT", "AUTO", {}),
         5: ("LINEAR", "AUTO", {}),
-        9: ("SINE", "AUTO", {}),  # AUTO: ease in for Sine
+        9: ("SINE", "AUTO", {}),
         15: ("BACK", "EASE_OUT", {"back": 2.5}),
-        21: ("BOUNCE", "AUTO", {}),  # AUTO: ease out for Bounce
+        21: ("BOUNCE", "AUTO", {}),
         27: ("ELASTIC", "EASE_IN_OUT", {"amplitude": 3.0, "period": 2.0}),
         35: ("EXPO", "EASE_IN_OUT", {}),
     }
     obj = one_channel_object(scene, frames, kinds)
-    keys = from_action.keys_from_action(obj)["keys"]
-    assert [k.get("interpolation", "curve") for k in keys[:-1]] == ["step"] + ["linear"] * 6
-    assert [k.get("easing") for k in keys[:-1]] == [
-        None,
-        None,
-        "sine_in",
-        {"kind": "back_out", "overshoot": 2.5},
-        "bounce_out",
-        {"kind": "elastic_in_out", "amplitude": 1.5, "period": 0.25},  # 3 / |3 - 1|, 2 frames of 8
-        "expo_in_out",
+    data = from_action.keys_from_action(obj)
+    keys = artist_channel(data, "location", 0)["keys"]
+    assert [k["interpolation"] for k in keys] == [
+        "constant",
+        "linear",
+        "sine",
+        "back",
+        "bounce",
+        "elastic",
+        "expo",
+        "bezier",
     ]
-    every_frame = np.arange(1, 41)
-    expected = poses(scene, obj, every_frame)
-    bake_keys(obj)
-    np.testing.assert_allclose(poses(scene, obj, every_frame), expected, rtol=0, atol=POSE_TOL)
+    assert [k["easing"] for k in keys[:7]] == ["auto", "auto", "auto", "ease_out", "auto", "ease_in_out", "ease_in_out"]
+    assert keys[3]["back"] == 2.5 and keys[5]["amplitude"] == 3.0 and keys[5]["period"] == pytest.approx(2.0 / FPS)
+    assert all("interpolation" not in k and "easing" not in k for k in data["keys"])  # the curves carry them
+    quarter_frames = np.arange(1, 40.01, 0.25)
+    expected = poses(scene, obj, quarter_frames)
+    animation, _ = bake_keys(obj)  # sampled: one key a frame, the artist's pose at each
+    np.testing.assert_allclose(poses(scene, obj, quarter_frames[::4]), expected[::4], rtol=0, atol=POSE_TOL)
+    bake.bake_animation(animation, obj=obj, key_mode="exact")  # the artist's own keys: every quarter frame too
+    np.testing.assert_allclose(poses(scene, obj, quarter_frames), expected, rtol=0, atol=POSE_TOL)
 
 
-def test_the_channels_that_move_decide_together(scene):
-    obj = bpy.data.objects.new("Artist", None)
-    scene.collection.objects.link(obj)
-    key(obj, "location", {1: 0.0, 10: 1.0, 20: 2.0, 30: 2.0}, index=0, interpolation="LINEAR")
-    key(obj, "location", {1: 0.0, 10: 0.0, 20: 1.0, 30: 0.0}, index=1, interpolation="CONSTANT")
-    key(obj, "location", {20: 0.0, 30: 1.0}, index=2)  # Bezier, from frame 20 on
-    key(obj, "scale", {1: (1.0, 1.0, 1.0), 5: (1.0, 1.0, 1.0)})  # holds still: no say
-    kinds = [k.get("interpolation", "curve") for k in from_action.keys_from_action(obj)["keys"][:-1]]
-    # 1-5 and 5-10: x linear, y flat; 10-20: x linear, y constant; 20-30: y constant, z Bezier
-    assert kinds == ["linear", "linear", "linear", "curve"]
-
-
-def test_an_easing_split_by_another_channels_key_is_no_easing(scene):
+def test_an_easing_split_by_another_channels_key_stays_the_artists(scene):
     obj = one_channel_object(scene, {1: 0.0, 21: 2.0}, {1: ("SINE", "EASE_OUT", {})})
     key(obj, "location", {1: 0.0, 11: 1.0, 21: 0.0}, index=1, interpolation="LINEAR")
-    keys = from_action.keys_from_action(obj)["keys"]
-    assert "interpolation" not in keys[0] and "easing" not in keys[0]
-    expected = poses(scene, obj, [1, 11, 21])
-    bake_keys(obj)
-    np.testing.assert_allclose(poses(scene, obj, [1, 11, 21]), expected, rtol=0, atol=POSE_TOL)
+    data = from_action.keys_from_action(obj)
+    assert len(artist_channel(data, "location", 0)["keys"]) == 2 and len(data["keys"]) == 3
+    frames = np.arange(1, 21.01, 0.25)
+    expected = poses(scene, obj, frames)
+    bake_keys(obj, key_mode="exact")
+    np.testing.assert_allclose(poses(scene, obj, frames), expected, rtol=0, atol=POSE_TOL)
 
 
 def test_euler_turns_of_half_a_turn_or_more_keep_the_angles(scene):
-    """A linear spin of a whole turn: slerp would not move; the angles' own interpolation spins as Blender does."""
+    """A linear spin of a whole turn: the artist's angles, lerped as Blender does, not slerp (which would not move)."""
     obj = bpy.data.objects.new("Spinner", None)
     scene.collection.objects.link(obj)
     key(obj, "rotation_euler", {1: 0.0, 25: 2 * math.pi, 31: 2 * math.pi + 1.0}, index=2, interpolation="LINEAR")
-    data = from_action.keys_from_action(obj)
-    # the whole turn keeps the curve (the angles lerped), the single-angle turn of 1 rad is linear (slerp: the same)
-    assert [k.get("interpolation", "curve") for k in data["keys"][:-1]] == ["curve", "linear"]
-    every_frame = np.arange(1, 32)
+    every_frame = np.arange(1, 31.01, 0.25)
     expected = poses(scene, obj, every_frame)
-    bake_keys(obj)
+    bake_keys(obj, key_mode="exact")
     np.testing.assert_allclose(poses(scene, obj, every_frame), expected, rtol=0, atol=POSE_TOL)
 
 
@@ -302,14 +300,14 @@ def test_two_angles_turning_in_one_linear_segment_keep_the_angles(scene):
     obj = bpy.data.objects.new("Tumbler", None)
     scene.collection.objects.link(obj)
     key(obj, "rotation_euler", {1: (0.0, 0.0, 0.0), 13: (1.0, 0.0, 2.0)}, interpolation="LINEAR")
-    assert "interpolation" not in from_action.keys_from_action(obj)["keys"][0]
-    every_frame = np.arange(1, 14)
+    every_frame = np.arange(1, 13.01, 0.25)
     expected = poses(scene, obj, every_frame)
-    bake_keys(obj)
+    bake_keys(obj, key_mode="exact")
     np.testing.assert_allclose(poses(scene, obj, every_frame), expected, rtol=0, atol=POSE_TOL)
 
 
 def test_quaternion_objects_turn_by_squad_with_bezier_keys_else_slerp(scene):
+    """The keys' own rotation (the approximating motion's) turns by squad where the artist's keys are Bezier."""
     obj = keyed_object(scene, "QUATERNION")
     assert from_action.keys_from_action(obj)["rotation"]["interpolation"] == "squad"
     for fcurve in artist_fcurves(obj):
@@ -317,7 +315,7 @@ def test_quaternion_objects_turn_by_squad_with_bezier_keys_else_slerp(scene):
             point.interpolation = "LINEAR"
     data = from_action.keys_from_action(obj)
     assert data["rotation"]["interpolation"] == "slerp"
-    assert all(k["interpolation"] == "linear" for k in data["keys"][:-1])
+    assert all(k["interpolation"] == "linear" for k in artist_channel(data, "rotation", 0)["keys"])
 
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -355,10 +353,38 @@ def test_refusals_name_the_object_the_action_and_the_reason(scene):
     assert "location[0] has a key at frame -2; a preset starts at frame 0" in refusal(obj)
 
     obj = plain_object(scene)
-    key(obj, "location", {1: 0.0, 10: 1.0}, index=0)
+    key(obj, "location", {1: 0.0, 10: 1.0, 20: 0.5}, index=0)
+    fcurve = artist_fcurves(obj)[0]
+    fcurve.modifiers.new("NOISE")
+    assert "Action: location[0]: has a Noise modifier, which the preset cannot follow" in refusal(obj)
+    fcurve.modifiers.remove(fcurve.modifiers[0])
+    cycles = fcurve.modifiers.new("CYCLES")
+    cycles.use_restricted_range = True
+    assert "location[0]: has a Cycles modifier with a restricted frame range or influence" in refusal(obj)
+    cycles.mute = True  # a muted modifier does nothing
+    from_action.keys_from_action(obj)
+    fcurve.modifiers.remove(cycles)
+    fcurve.keyframe_points[1].co = (10.0, math.nan)
+    assert "Action: location[0]: key 1 (frame 10): co is not finite" in refusal(obj)
+    fcurve.keyframe_points[1].co = (10.0, 1.0)
+    driver = obj.driver_add("scale", 2)
+    driver.driver.expression = "1.0"
+    assert ": scale[2] is driven (a driver), which keys cannot hold; remove it first" in refusal(obj)
+
+
+def test_keys_close_together_on_different_channels_are_all_kept_in_the_curves(scene):
+    """location[0] at frame 10 and scale[1] at 10.05: one key of the preset there (the approximating motion's), and
+    both channels' own keys in the curves, so the bake moves as the action between them too."""
+    obj = plain_object(scene)
+    key(obj, "location", {1: 0.0, 10: 1.0, 19: -1.0}, index=0)
     key(obj, "scale", {10.05: 1.0, 20: 2.0}, index=1)
-    message = refusal(obj)
-    assert "location[0] has a key at frame 10 and scale[1] at frame 10.05" in message, message
+    data = from_action.keys_from_action(obj)
+    np.testing.assert_allclose([k["time"] * FPS for k in data["keys"]], [1, 10, 19, 20], atol=1e-5)
+    assert artist_channel(data, "scale", 1)["keys"][0]["time"] * FPS == pytest.approx(10.05, abs=1e-5)
+    frames = np.arange(1, 20.01, 0.25)
+    expected = poses(scene, obj, frames)
+    bake_keys(obj, key_mode="exact")
+    np.testing.assert_allclose(poses(scene, obj, frames), expected, rtol=0, atol=POSE_TOL)
 
 
 def test_a_muted_channel_is_not_read_and_keys_a_frame_apart_merge(scene):

@@ -1,0 +1,348 @@
+"""The artist's own curves (preset format 3, ``"curves"``): Blender's F-curves of location, rotation and scale, each
+channel with its keys at its own times, read from a preset, written back, and evaluated as the object's pose.
+
+A preset's ``curves`` object gives, for any of ``location``, ``rotation`` and ``scale``, one channel per component
+(``rotation`` in ``rotation_mode``: an Euler order's 3 angles in degrees, a ``QUATERNION``'s 4 wxyz components, or
+``AXIS_ANGLE``'s angle in degrees and axis x, y, z). A channel is an F-curve in seconds::
+
+    {"keys": [{"time": 0.5, "value": 1.0, "interpolation": "bezier", "easing": "auto",
+               "handle_left": [0.4, 1.0], "handle_right": [0.6, 1.0],
+               "handle_left_type": "free", "handle_right_type": "aligned"}, ...],
+     "extrapolation": "constant", "auto_smoothing": "none",
+     "cycles": {"before": "repeat", "after": "repeat_offset", "before_count": 0, "after_count": 0}}
+
+Each channel is a :class:`core.fcurves.FCurve`, evaluated as Blender evaluates it; the pose is built from the
+channels as Blender builds an object's rotation from its mode (Euler angles in their order; a quaternion normalised;
+an axis-angle's axis normalised, a zero axis the identity). A property the curves do not give is interpolated
+from the preset's keys as in format 2; the keys also give the approximating motion and the clip's span.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from . import fcurves, limits, placement, rotations
+
+__all__ = ["PROPERTIES", "ROTATION_MODES", "ArtistCurves", "Channel", "channel_dict", "curves_dict", "read"]
+
+PROPERTIES = ("location", "rotation", "scale")
+EULER_ORDERS = rotations.EULER_ORDERS
+ROTATION_MODES = (*EULER_ORDERS, "QUATERNION", "AXIS_ANGLE")
+CHANNEL_FIELDS = ("keys", "extrapolation", "auto_smoothing", "cycles")
+KEY_FIELDS = (
+    "time",
+    "value",
+    "interpolation",
+    "easing",
+    "handle_left",
+    "handle_right",
+    "handle_left_type",
+    "handle_right_type",
+    "back",
+    "amplitude",
+    "period",
+)
+CYCLE_FIELDS = ("before", "after", "before_count", "after_count")
+#: Per-key parameters and the interpolations that read them (written only there).
+PARAMETER_USERS = {"back": ("back",), "amplitude": ("elastic",), "period": ("elastic",)}
+#: Largest magnitude of a channel value: metres, degrees, quaternion / axis components, scale factors.
+MAX_VALUE = {"location": limits.MAX_COORDINATE, "rotation": limits.MAX_EULER_DEGREES, "scale": limits.MAX_SCALE}
+MAX_CYCLE_COUNT = 10_000
+#: A key's easing parameters where it gives none: Blender's new-keyframe back and amplitude; a period of 0, which
+#: Blender's elastic reads as 0.3 of the segment (its 4.1 default is in frames, which a preset in seconds has not).
+KEY_DEFAULTS = {"back": 1.70158, "amplitude": 0.8, "period": 0.0}
+
+
+def width(prop: str, rotation_mode: str) -> int:
+    """How many channels ``prop`` has in ``rotation_mode``: 3, or 4 for a quaternion or an axis-angle rotation."""
+    return 4 if prop == "rotation" and rotation_mode in ("QUATERNION", "AXIS_ANGLE") else 3
+
+
+def degree_components(prop: str, rotation_mode: str) -> tuple[int, ...]:
+    """The components of ``prop`` given in degrees (radians in Blender): Euler angles, an axis-angle's angle."""
+    if prop != "rotation":
+        return ()
+    return (0, 1, 2) if rotation_mode in EULER_ORDERS else (0,) if rotation_mode == "AXIS_ANGLE" else ()
+
+
+@dataclass(frozen=True)
+class Channel:
+    """One F-curve of a preset: ``spec`` its canonical JSON object (what :func:`channel_dict` writes) and ``fcurve``
+    the model built from it (times in seconds, values in the file's units)."""
+
+    spec: dict
+    fcurve: fcurves.FCurve
+
+    @property
+    def times(self) -> np.ndarray:
+        return self.fcurve.x
+
+
+@dataclass(frozen=True)
+class ArtistCurves:
+    """The ``curves`` of a preset: ``rotation_mode`` and, per property, its channels (None: from the keys)."""
+
+    rotation_mode: str
+    location: tuple[Channel, ...] | None = None
+    rotation: tuple[Channel, ...] | None = None
+    scale: tuple[Channel, ...] | None = None
+
+    def given(self, prop: str) -> bool:
+        return getattr(self, prop) is not None
+
+    def key_times(self) -> np.ndarray:
+        """Every channel's key times, sorted and unique."""
+        found = [c.times for prop in PROPERTIES if self.given(prop) for c in getattr(self, prop)]
+        return np.unique(np.concatenate(found)) if found else np.zeros(0)
+
+    def values(self, prop: str, t, *, derivative: int = 0) -> np.ndarray:
+        """``(m, d)``: the channels of ``prop`` at ``t`` (seconds), in Blender's units (radians for angles)."""
+        t = np.asarray(t, dtype=float).reshape(-1)
+        columns = [c.fcurve.evaluate(t, derivative=derivative) for c in getattr(self, prop)]
+        out = np.stack(columns, axis=1)
+        degrees = list(degree_components(prop, self.rotation_mode))
+        if degrees:
+            out[:, degrees] = np.radians(out[:, degrees])
+        return out
+
+    def rotation_at(self, t) -> np.ndarray:
+        """``(m, 4)`` unit wxyz: the rotation the channels give, as Blender builds it from the object's mode."""
+        return quaternions_of(self.values("rotation", t), self.rotation_mode)
+
+
+def quaternions_of(values: np.ndarray, rotation_mode: str) -> np.ndarray:
+    """``(m, 4)`` unit wxyz of rotation channel values ``(m, 3|4)`` (radians) as Blender turns an object in
+    ``rotation_mode``: Euler angles in the order's own convention; a quaternion normalised (a zero one becomes
+    (0, 1, 0, 0), as ``normalize_qt`` leaves it); an axis-angle with its axis normalised (a zero axis: identity)."""
+    if rotation_mode in EULER_ORDERS:
+        return rotations.from_euler(values, order=rotation_mode)
+    if rotation_mode == "AXIS_ANGLE":
+        return placement.axis_angle_quaternions(values)
+    norm = np.linalg.norm(values, axis=1, keepdims=True)
+    zero = norm[:, 0] == 0.0
+    out = values / np.where(zero[:, None], 1.0, norm)
+    out[zero] = (0.0, 1.0, 0.0, 0.0)
+    return out
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Reading (``v`` is core.animation's Validator: its typed readers raise PresetError naming the file and the field)
+
+
+def read(v: Any, raw: Any, path: str = "curves", *, fps: float) -> ArtistCurves:
+    """The checked :class:`ArtistCurves` of a preset's ``curves`` object (``fps``: the preset's rate, for Blender's
+    key snap, which is in frames)."""
+    top = v.mapping(raw, path)
+    v.allowed(top, path, required={"rotation_mode"}, optional=set(PROPERTIES))
+    mode = v.choice(top["rotation_mode"], f"{path}.rotation_mode", ROTATION_MODES)
+    if not any(prop in top for prop in PROPERTIES):
+        v.fail(path, "gives no channels: give location, rotation or scale (or leave curves out)")
+    props = {}
+    for prop in PROPERTIES:
+        if prop in top:
+            props[prop] = _property(v, top[prop], f"{path}.{prop}", prop, mode, fps)
+    return ArtistCurves(rotation_mode=mode, **props)
+
+
+def _property(v: Any, raw: Any, path: str, prop: str, mode: str, fps: float) -> tuple[Channel, ...]:
+    count = width(prop, mode)
+    if not isinstance(raw, list) or len(raw) != count:
+        shown = f"{len(raw)} entries" if isinstance(raw, list) else "not a list"
+        v.fail(path, f"needs {count} channels for {prop} in rotation mode {mode}, got {shown}")
+    limit = MAX_VALUE[prop] if prop != "rotation" or mode in EULER_ORDERS else MAX_VALUE["scale"]
+    return tuple(_channel(v, item, f"{path}[{i}]", limit, fps) for i, item in enumerate(raw))
+
+
+def _channel(v: Any, raw: Any, path: str, limit: float, fps: float) -> Channel:
+    spec = v.mapping(raw, path)
+    v.allowed(spec, path, required={"keys"}, optional=set(CHANNEL_FIELDS))
+    keys = spec["keys"]
+    if not isinstance(keys, list) or not keys:
+        v.fail(f"{path}.keys", "must be a list of at least one key object")
+    if len(keys) > limits.MAX_KEYS:
+        v.fail(f"{path}.keys", f"{len(keys)} keys is more than the cap of {limits.MAX_KEYS:,}")
+    extrapolation = v.choice(spec.get("extrapolation", "constant"), f"{path}.extrapolation", fcurves.EXTRAPOLATIONS)
+    smoothing = v.choice(spec.get("auto_smoothing", "none"), f"{path}.auto_smoothing", fcurves.AUTO_SMOOTHING)
+    cycles = _cycles(v, spec["cycles"], f"{path}.cycles") if "cycles" in spec else None
+    parsed = [_key(v, key, f"{path}.keys[{i}]", limit) for i, key in enumerate(keys)]
+    _check_order(v, parsed, path)
+    canonical = channel_dict(parsed, extrapolation=extrapolation, auto_smoothing=smoothing, cycles=cycles)
+    return Channel(canonical, _fcurve(v, parsed, path, extrapolation, smoothing, cycles, fps))
+
+
+def _key(v: Any, raw: Any, path: str, limit: float) -> dict:
+    key = v.mapping(raw, path)
+    v.allowed(key, path, required={"time", "value"}, optional=set(KEY_FIELDS))
+    out = {
+        "time": v.number(key["time"], f"{path}.time", limit=limits.MAX_FRAME),
+        "value": v.number(key["value"], f"{path}.value", limit=limit),
+        "interpolation": v.choice(key.get("interpolation", "bezier"), f"{path}.interpolation", fcurves.INTERPOLATIONS),
+        "easing": v.choice(key.get("easing", "auto"), f"{path}.easing", fcurves.EASINGS),
+    }
+    for side in ("left", "right"):
+        kind = v.choice(
+            key.get(f"handle_{side}_type", "auto_clamped"), f"{path}.handle_{side}_type", fcurves.HANDLE_TYPES
+        )
+        out[f"handle_{side}_type"] = kind
+        handle = key.get(f"handle_{side}")
+        if handle is None and kind in ("free", "aligned"):
+            v.fail(f"{path}.handle_{side}", f"a {kind} handle needs its [time, value]")
+        out[f"handle_{side}"] = None if handle is None else v.vector(handle, f"{path}.handle_{side}", 2, limit=limit)
+    for name in PARAMETER_USERS:
+        if name in key:
+            out[name] = v.number(key[name], f"{path}.{name}", limit=limits.MAX_FRAME)
+    return out
+
+
+def _check_order(v: Any, keys: list[dict], path: str) -> None:
+    times = np.array([k["time"] for k in keys])
+    bad = np.flatnonzero(np.diff(times) <= 0)
+    if bad.size:
+        i = int(bad[0]) + 1
+        v.fail(f"{path}.keys[{i}].time", f"{times[i]:g} s is not after the previous key's {times[i - 1]:g} s")
+
+
+def _cycles(v: Any, raw: Any, path: str) -> fcurves.Cycles:
+    spec = v.mapping(raw, path)
+    v.allowed(spec, path, optional=set(CYCLE_FIELDS))
+    modes = {
+        side: v.choice(spec.get(side, "repeat"), f"{path}.{side}", fcurves.CYCLE_MODES) for side in ("before", "after")
+    }
+    counts = {}
+    for name in ("before_count", "after_count"):
+        count = v.within(spec.get(name, 0), f"{path}.{name}", 0, MAX_CYCLE_COUNT)
+        if not float(count).is_integer():
+            v.fail(f"{path}.{name}", f"must be a whole number of cycles (0: endless), got {count:g}")
+        counts[name] = int(count)
+    return fcurves.Cycles(**modes, **counts)
+
+
+def _fcurve(v: Any, keys: list[dict], path: str, extrapolation: str, smoothing: str, cycles, fps) -> fcurves.FCurve:
+    """The model of the channel; its own checks (a handle on the wrong side of its key ...) as a PresetError."""
+    columns = {name: [k.get(name) for k in keys] for name in KEY_FIELDS}
+    handles = {
+        side: None if any(h is None for h in columns[side]) else np.array(columns[side], dtype=float)
+        for side in ("handle_left", "handle_right")
+    }
+    x, y = np.array(columns["time"], dtype=float), np.array(columns["value"], dtype=float)
+    try:
+        return fcurves.FCurve(
+            x,
+            y,
+            interpolation=columns["interpolation"],
+            easing=columns["easing"],
+            handle_left=_partial_handles(columns["handle_left"], handles["handle_left"], x, y, "handle_left"),
+            handle_right=_partial_handles(columns["handle_right"], handles["handle_right"], x, y, "handle_right"),
+            handle_left_type=columns["handle_left_type"],
+            handle_right_type=columns["handle_right_type"],
+            back=_parameter(columns["back"], "back"),
+            amplitude=_parameter(columns["amplitude"], "amplitude"),
+            period=_parameter(columns["period"], "period"),
+            extrapolation=extrapolation,
+            cycles=cycles,
+            auto_smoothing=smoothing,
+            key_snap=fcurves.KEY_SNAP / fps,
+        )
+    except ValueError as error:
+        v.fail(path, str(error))
+
+
+def _partial_handles(given: list, full, x: np.ndarray, y: np.ndarray, side: str):
+    """Handles for the model: all given, or None (every one computed); where only some are given (the computed
+    types may leave theirs out) a missing one is placed a third of the way to the neighbour, flat (the model
+    computes it: only computed types may leave it out)."""
+    if full is not None:
+        return full
+    if all(h is None for h in given):
+        return None
+    gaps = np.diff(x) if len(x) > 1 else np.ones(1)
+    reach = np.concatenate([gaps[:1], gaps]) if side == "handle_left" else np.concatenate([gaps, gaps[-1:]])
+    offset = -reach / 3.0 if side == "handle_left" else reach / 3.0
+    return np.array([h if h is not None else (xi + d, yi) for h, xi, yi, d in zip(given, x, y, offset, strict=True)])
+
+
+def _parameter(values: list, name: str):
+    """A per-key parameter, Blender's Keyframe default where the key does not give it."""
+    default = KEY_DEFAULTS[name]
+    return np.array([default if x is None else x for x in values], dtype=float)
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Writing
+
+
+def channel_dict(
+    keys: list[dict], *, extrapolation: str = "constant", auto_smoothing: str = "none", cycles=None
+) -> dict:
+    """A channel's canonical JSON object from its keys (dicts with :data:`KEY_FIELDS`; handles may be None)."""
+    out: dict[str, Any] = {"keys": [_key_dict(key) for key in keys], "extrapolation": extrapolation}
+    out["auto_smoothing"] = auto_smoothing
+    if cycles is not None:
+        out["cycles"] = {name: getattr(cycles, name) for name in CYCLE_FIELDS}
+    return out
+
+
+def _key_dict(key: dict) -> dict:
+    out = {name: key[name] for name in ("time", "value", "interpolation", "easing")}
+    for side in ("left", "right"):
+        if key.get(f"handle_{side}") is not None:
+            out[f"handle_{side}"] = [float(x) for x in key[f"handle_{side}"]]
+        out[f"handle_{side}_type"] = key[f"handle_{side}_type"]
+    for name, users in PARAMETER_USERS.items():
+        if key.get(name) is not None and key["interpolation"] in users:
+            out[name] = key[name]
+    return out
+
+
+def curves_dict(curves: ArtistCurves) -> dict:
+    """The ``curves`` object of a preset (what :func:`read` reads back identically)."""
+    out: dict[str, Any] = {"rotation_mode": curves.rotation_mode}
+    for prop in PROPERTIES:
+        if curves.given(prop):
+            out[prop] = [channel.spec for channel in getattr(curves, prop)]
+    return out
+
+
+class ChannelPath:
+    """A property's channels as one curve over ``[start, end]`` with the interface of the core's curves
+    (``position`` / ``velocity`` / ``acceleration`` / ``evaluate``, ``times``, ``control_points``), so that
+    constant speed, follow path, key distances and the guides take the artist's location as they take a spline.
+
+    ``times`` are the channels' key times inside the span (with its ends): the pieces. ``control_points`` are each
+    piece's cubic Hermite form from the values and one-sided velocities at its ends — the channels' own cubic where
+    a segment is one in time (handles at thirds, linear), a drawing of it elsewhere (weighted handles, easings)."""
+
+    family = "fcurves"
+    passes_through_keys = True
+    closed = False
+
+    def __init__(self, curves: ArtistCurves, prop: str, *, start: float, end: float):
+        self.artist, self.prop = curves, prop
+        self.start, self.end = float(start), float(end)
+        inside = [t for c in getattr(curves, prop) for t in c.times if self.start < t < self.end]
+        self.times = np.unique(np.array([self.start, *inside, self.end]))
+
+    def evaluate(self, t, *, derivative: int = 0) -> np.ndarray:
+        return self.artist.values(self.prop, t, derivative=derivative)
+
+    def position(self, t) -> np.ndarray:
+        return self.evaluate(t)
+
+    def velocity(self, t) -> np.ndarray:
+        return self.evaluate(t, derivative=1)
+
+    def acceleration(self, t) -> np.ndarray:
+        return self.evaluate(t, derivative=2)
+
+    @property
+    def control_points(self) -> np.ndarray:
+        """``(K, 4, d)``: each piece's Hermite control points (see the class)."""
+        a, b = self.times[:-1], self.times[1:]
+        h = (b - a)[:, None]
+        inset = 1e-9 * h[:, 0]
+        p0, p3 = self.position(a), self.position(b)
+        v0, v1 = self.velocity(a + inset), self.velocity(b - inset)
+        return np.stack([p0, p0 + h * v0 / 3.0, p3 - h * v1 / 3.0, p3], axis=1)
