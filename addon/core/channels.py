@@ -245,6 +245,7 @@ def _fcurve(v: Any, keys: list[dict], path: str, extrapolation: str, smoothing: 
             cycles=cycles,
             auto_smoothing=smoothing,
             key_snap=fcurves.KEY_SNAP / fps,
+            handle_gap=fcurves.HANDLE_GAP / fps,
         )
     except ValueError as error:
         v.fail(path, str(error))
