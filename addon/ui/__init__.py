@@ -9,18 +9,19 @@ from __future__ import annotations
 
 import bpy
 
-from . import apply_ui, library, live, operators, panel, presets_ui, properties
+from . import apply_ui, library, live, operators, panel, presets_ui, properties, timeline_ui
 
 # Property groups first (the settings hold a collection of keys), the panels last (they draw the rest).
 classes = properties.CLASSES + presets_ui.CLASSES + operators.CLASSES + panel.CLASSES
 # Sub-panels of their own modules, with their own settings on Scene.
-classes += library.CLASSES + apply_ui.CLASSES
+classes += library.CLASSES + apply_ui.CLASSES + timeline_ui.CLASSES
 #: Scene.NAME -> its property group. Attached after the classes register and removed before they unregister, from
 #: here: deleting a pointer inside its own group's unregister() crashes the 4.2 bpy module at exit.
 SCENE_SETTINGS = {
     "canim": properties.CANIM_PG_settings,
     "canim_library": library.CANIM_PG_library,
     "canim_apply": apply_ui.CANIM_PG_apply,
+    "canim_timeline": timeline_ui.CANIM_PG_timeline,
 }
 
 _register_classes, _unregister_classes = bpy.utils.register_classes_factory(classes)
@@ -32,9 +33,11 @@ def register():
     for name, group in SCENE_SETTINGS.items():
         setattr(bpy.types.Scene, name, bpy.props.PointerProperty(type=group))
     live.register()
+    timeline_ui.register()
 
 
 def unregister():
+    timeline_ui.unregister()
     live.unregister()
     for name in SCENE_SETTINGS:
         delattr(bpy.types.Scene, name)
