@@ -21,7 +21,7 @@ from ..core import motion as core_motion
 from ..core import rotations
 from ..core.animation import PresetError
 from . import live
-from .preset_conversion import animation_from_settings, apply_animation, panel_error
+from .preset_conversion import animation_from_settings, apply_animation, curves_summary, hold_curves, panel_error
 from .properties import frame_label, sort_keys
 from .values import animation_fps, euler_degrees, quiet
 
@@ -273,11 +273,39 @@ class CANIM_OT_keys_from_action(bpy.types.Operator):
             avatar = f"; {obj.name} is the avatar"
         live.keys_changed(context.scene)
         first, last = animation.times[[0, -1]] * animation.fps
+        curves = ""
+        if settings.artist_curves:
+            curves = f"; the interpolating motion is its curves ({curves_summary(settings)})"
         self.report(
             {"INFO"},
-            f"{len(animation.keys)} keys from {action.name} (frames {first:g} to {last:g} at {animation.fps:g} fps), "
-            f"the action left as it is{avatar}",
+            f"{len(animation.keys)} keys from {action.name} (frames {first:g} to {last:g} at {animation.fps:g} fps)"
+            f"{curves}, the action left as it is{avatar}",
         )
+        return {"FINISHED"}
+
+
+class CANIM_OT_curves_drop(bpy.types.Operator):
+    """Drop the artist's curves: the keys' own curves (the Curves panel's) interpolate them again. Undo brings the
+    artist's curves back"""
+
+    bl_idname = "canim.curves_drop"
+    bl_label = "Drop Curves"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        if not context.scene.canim.artist_curves:
+            cls.poll_message_set("the panel holds no artist's curves")
+            return False
+        return True
+
+    def execute(self, context):
+        settings = context.scene.canim
+        source = settings.artist_source
+        hold_curves(settings, None)
+        live.keys_changed(context.scene)
+        family = settings.interpolating.replace("_", " ")
+        self.report({"INFO"}, f"dropped the artist's curves from {source}: {family} through the keys interpolates")
         return {"FINISHED"}
 
 
@@ -375,6 +403,7 @@ CLASSES = (
     CANIM_OT_key_remove,
     CANIM_OT_key_move,
     CANIM_OT_keys_from_action,
+    CANIM_OT_curves_drop,
     CANIM_OT_bake,
     CANIM_OT_set_playing,
     CANIM_OT_remove_guides,

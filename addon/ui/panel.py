@@ -16,6 +16,8 @@ from .preset_conversion import (
     MINIMAL_UP_NOTE,
     curve_field_reasons,
     curve_problems,
+    curves_mismatch,
+    curves_summary,
     easing_parameters,
     key_field_reasons,
     key_problems,
@@ -331,6 +333,8 @@ class VIEW3D_PT_canim_keys(_SubPanel, bpy.types.Panel):
         col.operator("canim.key_move", icon="TRIA_UP", text="").direction = "UP"
         col.operator("canim.key_move", icon="TRIA_DOWN", text="").direction = "DOWN"
         layout.operator("canim.keys_from_action", icon="ACTION")
+        if settings.artist_curves:
+            draw_artist_curves(layout, context, settings)
 
         fps = animation_fps(settings)
         if len(settings.keys) < 2:
@@ -354,6 +358,21 @@ class VIEW3D_PT_canim_keys(_SubPanel, bpy.types.Panel):
             _draw_key_curve(body, context, settings, settings.key_index, key)
         for problem in key_problems(settings, settings.key_index):  # said with the section closed too
             wrapped_labels(layout, context, f"Cannot bake: {problem}", "ERROR")
+
+
+def draw_artist_curves(layout, context, settings) -> None:
+    """The artist's curves the panel holds: that they are the interpolating motion, from where, how many channels,
+    whether the keys still go with them, and the button that drops them."""
+    box = layout.box()
+    wrapped_labels(box, context, "Interpolating motion: the artist's curves", "FCURVE")
+    wrapped_labels(box, context, f"From {settings.artist_source}, {curves_summary(settings)}")
+    mismatch = curves_mismatch(settings)
+    if mismatch is not None:
+        wrapped_labels(box, context, f"Cannot bake: {mismatch}", "ERROR")
+    else:
+        text = "Editing a key's time or pose (or adding, removing, moving keys) stops the bake until undone or dropped"
+        wrapped_labels(box, context, text, "INFO")
+    box.operator("canim.curves_drop", icon="X")
 
 
 def _draw_key_pose(layout, context, key, fps: float) -> None:

@@ -18,10 +18,12 @@ from __future__ import annotations
 import copy
 import functools
 import json
+import os
 import re
 from typing import NamedTuple
 
 from ..core import animation as core_animation
+from ..core import channels as core_channels
 from ..core import easing as easings
 from ..core import path_frames, splines
 from ..core.animation import PresetError
@@ -397,12 +399,87 @@ def settings_to_dict(
         euler_order=settings.euler_order,
         path_frame=path_frame_to_dict(settings) or None,
         easing=easing_json(settings, settings.easing),
+        curves=held_curves(settings),
         version=version,
     )
 
 
+# --------------------------------------------------------------------------------------------------------------------
+# The artist's own curves (format 3): held in the panel as JSON (``settings.artist_curves``) with the key poses they
+# were taken with (``settings.artist_keys``). The curves are the interpolating motion; the keys' poses were read from
+# them (Keys from Action) or came with them (a preset file). An edit of a key's time or pose (in the list, by its
+# marker, adding, removing or moving a key) leaves the curves and the keys disagreeing: the panel then refuses to bake
+# with the curves (:func:`curves_mismatch`, said in the panel) until the edit is undone or the curves are dropped
+# (``canim.curves_drop``: the keys' own curves interpolate again). Per-key shaping fields (segment, tangent,
+# velocities, TCB, easing) next to the curves are the loader's to refuse (``curves_own_interpolation``).
+
+
+def held_curves(settings) -> dict | None:
+    """The artist's curves the panel holds (the preset's ``curves`` object), or None."""
+    return json.loads(settings.artist_curves) if settings.artist_curves else None
+
+
+def key_poses(settings) -> list[list]:
+    """Each key's time and pose as the panel holds it: what the artist's curves were taken with."""
+    return [
+        [
+            float_value(key.time),
+            float_values(key.location),
+            key.rotation_input == "HOLD",
+            float_values(key.quaternion),
+            key.use_scale,
+            float_values(key.scale) if key.use_scale else None,
+        ]
+        for key in settings.keys
+    ]
+
+
+_POSE_PARTS = ("time", "location", "orientation", "orientation", "scale", "scale")
+
+
+def curves_mismatch(settings) -> str | None:
+    """Why the held curves no longer go with the keys (a key's time or pose edited, a key added or removed since
+    they were taken), in the panel's words; None when they do (or there are none)."""
+    if not settings.artist_curves:
+        return None
+    taken, now = json.loads(settings.artist_keys or "[]"), key_poses(settings)
+    fix = "undo the edit, or Drop Curves to interpolate the keys with the panel's curves"
+    if len(taken) != len(now):
+        return f"the artist's curves were taken with {len(taken)} keys, the list has {len(now)}: {fix}"
+    for number, (was, key) in enumerate(zip(taken, now, strict=True), start=1):
+        for part, a, b in zip(_POSE_PARTS, was, key, strict=True):
+            if a != b:
+                return f"key {number}'s {part} was edited after the artist's curves were taken: {fix}"
+    return None
+
+
+def curves_summary(settings) -> str:
+    """What the held curves animate: ``"9 channels: location, rotation (XYZ), scale"``."""
+    curves = held_curves(settings) or {}
+    props = [p for p in ("location", "rotation", "scale") if p in curves]
+    count = sum(len(curves[p]) for p in props)
+    shown = [f"rotation ({curves['rotation_mode']})" if p == "rotation" else p for p in props]
+    return f"{count} channel{'s' if count != 1 else ''}: {', '.join(shown)}"
+
+
+def hold_curves(settings, curves: dict | None, source: str = "") -> None:
+    """Hold ``curves`` (a preset's ``curves`` object, or None to drop them) with the keys' poses as they are now."""
+    settings.artist_curves = "" if curves is None else json.dumps(curves, sort_keys=True)
+    settings.artist_source = "" if curves is None else source
+    settings.artist_keys = "" if curves is None else json.dumps(key_poses(settings))
+
+
+def curves_source(animation: core_animation.Animation) -> str:
+    """Where an animation's curves came from, shortly: ``"Hopper (action HopperAction)"`` or a preset's file name."""
+    source = str(animation.source)
+    return os.path.basename(source) if source.endswith(".json") else source
+
+
 def animation_from_settings(settings, *, name: str | None = None) -> core_animation.Animation:
     """Validate the panel through the preset loader; raises :class:`~core.animation.PresetError` naming the field."""
+    mismatch = curves_mismatch(settings)
+    if mismatch is not None:
+        raise PresetError("panel", "curves", mismatch)
     data = settings_to_dict(settings, name=name, version=core_animation.VERSION)  # validated at once: no file
     return core_animation.from_dict(data, source="panel")
 
@@ -450,6 +527,8 @@ def apply_animation(settings, animation: core_animation.Animation) -> None:
             _set_easing(item, key.easing, default="DEFAULT")
             _apply_controls(item, key)
         settings.key_index = 0
+        curves = None if animation.curves is None else core_channels.curves_dict(animation.curves)
+        hold_curves(settings, curves, curves_source(animation))
 
 
 def _apply_controls(item, key: core_animation.Key) -> None:

@@ -451,6 +451,24 @@ class CANIM_PG_settings(bpy.types.PropertyGroup):
         update=_on_live_changed,
     )
     live_report: StringProperty(name="Live Report", description="What the last live re-bake did", default="")
+    # The artist's own curves (preset format 3 "curves", from Keys from Action or a preset file): their JSON, where
+    # they came from, and the keys' poses when they were taken (preset_conversion.curves_mismatch compares them).
+    # Saved in the .blend and restored by undo with the rest of the panel.
+    artist_curves: StringProperty(
+        name="Artist's Curves",
+        description="The artist's own F-curves (preset JSON) that give the interpolating motion",
+        default="",
+        options={"HIDDEN"},
+    )
+    artist_source: StringProperty(
+        name="Curves From", description="Where the artist's curves came from", default="", options={"HIDDEN"}
+    )
+    artist_keys: StringProperty(
+        name="Keys of the Curves",
+        description="The key poses the artist's curves were taken with (JSON)",
+        default="",
+        options={"HIDDEN"},
+    )
 
 
 CLASSES = (CANIM_PG_key, CANIM_PG_settings)
