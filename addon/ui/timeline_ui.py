@@ -679,24 +679,26 @@ class CANIM_OT_apply_as_layer(bpy.types.Operator):
     def execute(self, context):
         scene = context.scene
         holder = scene.canim_timeline
-        apply_layer = getattr(nla, "apply_as_layer", None)
-        if apply_layer is None:
-            return _fail(self, "Apply as Layer is not available in this version (blender.nla.apply_as_layer)")
+        if not hasattr(nla, "plan_layer"):
+            return _fail(self, "Apply as Layer is not available in this version (blender.nla.plan_layer)")
         try:
             motion = layer_motion(scene)
         except PresetError as exc:
             return _fail(self, f"cannot apply as layer: {_words(scene, exc)}")
         objects = sorted(context.selected_objects, key=lambda o: o.name)
-        done = []
-        for obj in objects:
-            try:
-                apply_layer(obj, motion, blend=holder.layer_blend.lower(), start=scene.frame_start, scene=scene)
-            except ValueError as exc:
-                return _fail(self, f"cannot apply as layer on {obj.name}: {exc}")
-            except Exception as exc:  # a bug
-                traceback.print_exc()
-                return _fail(self, f"apply as layer failed ({type(exc).__name__}: {exc}); see the console")
-            done.append(obj.name)
+        blend = holder.layer_blend.lower()
+        # Every object checked before any is changed: a refusal leaves them all as they were.
+        try:
+            plans = [nla.plan_layer(obj, motion, blend=blend, scene=scene) for obj in objects]
+        except ValueError as exc:
+            return _fail(self, f"cannot apply as layer: {exc}")
+        try:
+            for plan in plans:
+                nla.write_layer(plan, scene=scene)
+        except Exception as exc:  # a bug: the checks passed
+            traceback.print_exc()
+            return _fail(self, f"apply as layer failed ({type(exc).__name__}: {exc}); see the console")
+        done = [obj.name for obj in objects]
         what = "timeline" if holder.layer_source == "TIMELINE" else "keys"
         holder.layer_report = (
             f"{motion.animation.name} ({what}) as a {holder.layer_blend.lower()} NLA layer on {len(done)} objects: "

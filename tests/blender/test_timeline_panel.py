@@ -299,13 +299,63 @@ def test_guides_of_the_composed_path(timeline):
     assert guides.guides_collection(bpy.context.scene) is None or not guides.key_markers_in(bpy.context.scene)
 
 
-def test_apply_as_layer_needs_a_selection_and_valid_keys(timeline):
-    assert not bpy.ops.canim.apply_as_layer.poll()
-    obj = bpy.data.objects.new("target", None)
+def keyed_object(name: str):
+    obj = bpy.data.objects.new(name, None)
     bpy.context.scene.collection.objects.link(obj)
+    obj.rotation_mode = "QUATERNION"
+    for frame, x in ((1, 0.0), (40, 2.0)):
+        obj.location = (x, 0.0, 0.0)
+        obj.keyframe_insert("location", frame=frame)
+    return obj
+
+
+def own_keys(obj) -> list:
+    action = nla.layered_base(obj)
+    return sorted((f.data_path, f.array_index, tuple(tuple(k.co) for k in f.keyframe_points))
+                  for f in compat.action_fcurves(action, obj))  # fmt: skip
+
+
+def test_apply_as_layer_keys_and_timeline(timeline):
+    scene = bpy.context.scene
+    assert not bpy.ops.canim.apply_as_layer.poll()
+    obj = keyed_object("target")
+    own = own_keys(obj)
     obj.select_set(True)
     assert bpy.ops.canim.apply_as_layer.poll()
     timeline.layer_source = "TIMELINE"
+    assert "cannot apply as layer: timeline: no clips" in refusal(lambda: bpy.ops.canim.apply_as_layer())
+    # The key list's animation (the Library's hover), combined over the object's own motion.
+    scene.canim_library.generator = "hover"
+    assert bpy.ops.canim.library_generate() == {"FINISHED"}
+    timeline.layer_source, timeline.layer_blend = "KEYS", "COMBINE"
+    assert bpy.ops.canim.apply_as_layer() == {"FINISHED"}
+    tracks = {t.name: t for t in obj.animation_data.nla_tracks}
+    layer = tracks[f"{nla.LAYER_PREFIX}hover.interpolating"]
+    assert layer.strips[0].blend_type == "COMBINE" and own_keys(obj) == own
+    assert "hover (keys) as a combine NLA layer on 1 objects: target" in timeline.layer_report
+    hover = core_motion.compile(core_animation.from_dict(library_ui.library.get("hover").preset(), source="test"))
+    frame = scene.frame_start + 10  # the layer starts at the scene's first frame
+    first = hover.animation.keys[0].time
+    sampled = hover.sample([first, first + 10 / 24])["interpolating"].location
+    scene.frame_set(frame)
+    own_x = next(f for f in compat.action_fcurves(nla.layered_base(obj), obj) if f.array_index == 0).evaluate(frame)
+    expected = np.array([own_x, 0.0, 0.0]) + sampled[1] - sampled[0]
+    assert np.allclose(obj.matrix_world.translation, expected, atol=BAKE_TOL)
+    # The timeline's animation, replacing, on two objects; one without an action refuses before any is changed.
+    add_generator("spin")
+    scene.canim.name = "layered"  # the timeline's name is the panel's (the Library's Generate set it to hover)
+    timeline.layer_source, timeline.layer_blend = "TIMELINE", "REPLACE"
+    other = keyed_object("target2")
+    bare = bpy.data.objects.new("bare", None)
+    scene.collection.objects.link(bare)
+    for o in (other, bare):
+        o.select_set(True)
     message = refusal(lambda: bpy.ops.canim.apply_as_layer())
-    if hasattr(nla, "apply_as_layer"):
-        assert "cannot apply as layer: timeline: no clips" in message
+    assert "cannot apply as layer: bare: has no action of its own" in message
+    assert not any(t.name.startswith(f"{nla.LAYER_PREFIX}layered") for t in other.animation_data.nla_tracks)
+    bare.select_set(False)
+    assert bpy.ops.canim.apply_as_layer() == {"FINISHED"}
+    for o in (obj, other):
+        strip = o.animation_data.nla_tracks[f"{nla.LAYER_PREFIX}layered.interpolating"].strips[0]
+        assert strip.blend_type == "REPLACE"
+    assert "layered (timeline) as a replace NLA layer on 2 objects: target, target2" in timeline.layer_report
