@@ -613,10 +613,11 @@ def add_generate_arguments(parser: argparse.ArgumentParser) -> None:
 OPTION_NEEDS = (
     (("--param", "--name"), "--generate", "only with --generate GENERATOR (see --list-generators)"),
     (
-        ("--relative", "--stagger", "--random-offset", "--seed", "--stagger-order"),
+        ("--relative", "--stagger", "--random-offset", "--seed", "--stagger-order", "--layer"),
         "--apply-to",
         "only with --apply-to FILE.blend",
     ),
+    (("--start",), "--layer", "only with --layer combine|replace (where the layer's strip starts)"),
 )
 
 
@@ -626,6 +627,8 @@ def _given(args, option: str) -> bool:
     value = getattr(args, dest, None)
     if dest == "stagger_order":
         return value not in (None, core_placement.ORDERS[0])
+    if dest == "start":
+        return value is not None
     return bool(value)
 
 
@@ -1025,6 +1028,12 @@ def add_apply_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument(
         "--seed", type=_seed, default=0, help="the random offsets' seed (the same seed, the same offsets)"
     )
+    group.add_argument(
+        "--layer",
+        choices=LAYER_BLENDS,
+        help="layer the animation over each object's own action as an NLA strip (combine or replace)",
+    )
+    group.add_argument("--start", type=_seconds, help="the layer's start in seconds (default: the scene's first frame)")
 
 
 def apply_requested(args) -> bool:
@@ -1125,6 +1134,7 @@ def _write_applied(run: AppliedRun, formats, progress: Progress) -> int:
 
 def run_apply(jobs: list[Job], args) -> str:
     """Apply the one preset to ``--objects`` of ``--apply-to`` and write the formats; returns the summary."""
+    check_layer(args)
     job, formats = plan_apply(jobs, args)
     progress = Progress(1)
     bpy = start_blender()
@@ -1135,6 +1145,8 @@ def run_apply(jobs: list[Job], args) -> str:
     if any(f in formats for f in ("fbx", "glb")) and not any(o.type == "MESH" for o in objects):
         raise BadInput("--formats fbx,glb export meshes and none of --objects is one; use --formats blend")
     progress.stage(1, job.name, "open", time.perf_counter() - t, f"{args.apply_to} ({len(objects)} objects)")
+    if args.layer is not None:
+        return run_layer(job, formats, objects, args, progress)
     from canned_animations.blender import apply
 
     t = time.perf_counter()
@@ -1156,6 +1168,176 @@ def run_apply(jobs: list[Job], args) -> str:
     write_preset(jobs, args)  # --generate's preset, now that every input is known good
     files = _write_applied(AppliedRun(applied, job, objects, args.force), formats, progress)
     return f"{job.name} applied to {len(objects)} object(s), {files} file(s) in {args.out_dir}"
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# --apply-to ... --layer: the animation as an NLA strip over each object's own action (blender.nla.apply_as_layer)
+
+#: The blends of --layer (blender.nla.LAYER_BLENDS; here too, so the parser needs no bpy).
+LAYER_BLENDS = ("combine", "replace")
+
+
+def check_layer(args) -> None:
+    """--layer's refusals that need no file: a layer is relative to the object's animation already."""
+    if getattr(args, "layer", None) is not None and args.relative:
+        raise BadInput(
+            f"--layer {args.layer} and --relative: a layer goes over the object's own animation already (Combine "
+            "adds the clip's change from its first pose); give one of them"
+        )
+
+
+def _layer_starts(objects, args, scene) -> list[float]:
+    """Each object's layer start in seconds: --start (default the scene's first frame) plus its stagger offset."""
+    from canned_animations.blender import apply
+
+    fps = apply.scene_fps(scene)
+    distances = None
+    if args.stagger_order == "distance":
+        bpy_view = objects[0].users_scene[0].view_layers[0]
+        bpy_view.update()
+        origin = np.array(objects[0].matrix_world.translation)
+        distances = np.array([np.linalg.norm(np.array(o.matrix_world.translation) - origin) for o in objects])
+    offsets = core_placement.time_offsets(
+        [o.name for o in objects],
+        stagger=args.stagger,
+        order=args.stagger_order,
+        distances=distances,
+        random_offset=args.random_offset,
+        seed=args.seed,
+    )
+    first = float(args.start) if args.start is not None else scene.frame_start / fps
+    return [first + float(offset) for offset in offsets]
+
+
+def run_layer(job: Job, formats, objects: list, args, progress: Progress) -> str:
+    """Layer the one preset over every object's own action, both variants (the interpolating one playing, the
+    approximating one on its muted track), then write the formats: the .blend with the NLA as it is, the .glb and
+    .fbx with what Blender evaluates (base action + layer) at every frame."""
+    import bpy
+
+    from canned_animations.blender import nla
+
+    scene = bpy.context.scene
+    t = time.perf_counter()
+    starts = _layer_starts(objects, args, scene)
+    try:  # every object's layer checked before the first changes
+        plans = [
+            nla.plan_layer(o, job.motion, blend=args.layer, start=s, scene=scene)
+            for o, s in zip(objects, starts, strict=True)
+        ]
+    except ValueError as exc:
+        raise BadInput(f"{args.apply_to}: {exc}") from None
+    for plan, obj, start in zip(plans, objects, starts, strict=True):
+        nla.write_layer(plan, scene=scene)
+        nla.apply_as_layer(
+            obj, job.motion, blend=args.layer, start=start, scene=scene, variant="approximating", mute=True
+        )
+    detail = f"{args.layer} layer over the own action of {len(objects)} object(s), from {min(starts):.6g} s"
+    progress.stage(1, job.name, "layer", time.perf_counter() - t, detail)
+    write_preset([job], args)
+    run = LayeredRun(job, objects, args.force, scene)
+    files = 0
+    for name in formats:
+        t = time.perf_counter()
+        detail = LAYER_WRITERS[name](run, job.targets[name])
+        progress.stage(1, job.name, name, time.perf_counter() - t, detail)
+        files += len(job.targets[name])
+    return f"{job.name} layered ({args.layer}) over {len(objects)} object(s), {files} file(s) in {args.out_dir}"
+
+
+@dataclass
+class LayeredRun:
+    """What the layer's writers share; ``evaluated(variant)``: Blender's evaluation of the meshes with that
+    variant's layer playing, once per variant."""
+
+    job: Job
+    objects: list
+    force: bool
+    scene: object
+    _evaluated: dict = field(default_factory=dict)
+
+    @property
+    def meshes(self) -> list:
+        return [o for o in self.objects if o.type == "MESH"]
+
+    @property
+    def frames(self) -> np.ndarray:
+        return np.arange(self.scene.frame_start, self.scene.frame_end + 1)
+
+    def evaluated(self, variant: str) -> dict:
+        from canned_animations.blender import nla
+
+        if variant not in self._evaluated:
+            name = self.job.animation.name
+            try:
+                for obj in self.meshes:
+                    nla.play_layer(obj, name, variant)
+                self._evaluated[variant] = nla.evaluated_channels(self.scene, self.meshes, self.frames)
+            finally:
+                for obj in self.meshes:
+                    nla.play_layer(obj, name, VARIANTS[0])
+        return self._evaluated[variant]
+
+
+def _layer_blend(run: LayeredRun, paths: dict) -> str:
+    from canned_animations.blender import export, nla
+
+    actions = [t.strips[0].action for o in run.objects for t in nla.layer_tracks(o, run.job.animation.name).values()]
+    path = export.save_blend(paths[".blend"], overwrite=run.force, actions=actions, objects=run.objects)
+    return f"{path.name} (each object's own action on {nla.BASE_TRACK}, the layers above it)"
+
+
+def _layer_glb(run: LayeredRun, paths: dict) -> str:
+    """One clip per variant (NAME.interpolating, NAME.approximating) with every mesh in it: what Blender evaluates,
+    base action and layer, at every frame of the scene."""
+    import types
+
+    from canned_animations.blender import apply, export
+
+    fps = apply.scene_fps(run.scene)
+    poses = {o.name: {} for o in run.meshes}
+    for variant in VARIANTS:
+        for name, (location, _, quaternion, scale) in run.evaluated(variant).items():
+            poses[name][variant] = (run.frames, location, quaternion, scale)
+    applied = types.SimpleNamespace(poses=poses, animation=run.job.animation)
+    clips = export.applied_clips(applied, run.meshes, fps=fps)
+    return export.export_glb(paths[".glb"], run.meshes, overwrite=run.force, clips=clips).name
+
+
+def _layer_fbx(run: LayeredRun, paths: dict) -> str:
+    """NAME.<variant>.fbx, one take each: every mesh plays what Blender evaluates (base action and that variant's
+    layer), keyed every frame into a temporary action the exporter plays alone (removed afterwards)."""
+    import bpy
+
+    from canned_animations.blender import compat, export, keys
+
+    for variant in VARIANTS:
+        temporary = {}
+        try:
+            for obj in run.meshes:
+                location, raw, _, scale = run.evaluated(variant)[obj.name]
+                action = compat.new_action(f"canim.flattened.{variant}")
+                temporary[obj.name] = action
+                keys.write_sampled(action, obj, "location", run.frames, location, group=keys.GROUP)
+                keys.write_sampled(action, obj, keys.rotation_path(obj.rotation_mode), run.frames, raw)
+                keys.write_sampled(action, obj, "scale", run.frames, scale, group=keys.GROUP)
+                action.use_frame_range = True
+                action.frame_range = (float(run.frames[0]), float(max(run.frames[-1], run.frames[0] + 1)))
+                compat.assign_action(obj, action)
+            take = run.job.animation.action_name(variant)
+            export.export_fbx_take(
+                paths[f".{variant}.fbx"], run.meshes, actions=temporary, take=take, overwrite=run.force
+            )
+        finally:
+            for obj in run.meshes:
+                if obj.animation_data is not None and obj.animation_data.action in temporary.values():
+                    compat.assign_action(obj, None)
+            for action in temporary.values():
+                bpy.data.actions.remove(action)
+    return ", ".join(p.name for p in paths.values())
+
+
+LAYER_WRITERS = {"blend": _layer_blend, "glb": _layer_glb, "fbx": _layer_fbx}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

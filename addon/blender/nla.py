@@ -412,3 +412,49 @@ def write_layer(plan: LayerPlan, *, scene: bpy.types.Scene, mute: bool = False) 
     track.mute = mute
     scene.frame_end = max(scene.frame_end, math.ceil(plan.start_frame + plan.length))
     return strip
+
+
+def layer_tracks(obj: bpy.types.Object, animation_name: str) -> dict:
+    """``{variant: track}`` of the layers of ``animation_name`` on ``obj``."""
+    adt = obj.animation_data
+    if adt is None:
+        return {}
+    found = {v: adt.nla_tracks.get(f"{LAYER_PREFIX}{animation_name}.{v}") for v in core_animation.VARIANTS}
+    return {v: track for v, track in found.items() if track is not None}
+
+
+def play_layer(obj: bpy.types.Object, animation_name: str, variant: str) -> None:
+    """Unmute the layer of ``variant`` and mute the animation's other layer (one variant plays at a time)."""
+    for name, track in layer_tracks(obj, animation_name).items():
+        track.mute = name != variant
+
+
+def evaluated_channels(scene: bpy.types.Scene, objects, frames) -> dict:
+    """``{object name: (location (N, 3), rotation (N, k) in the object's mode, quaternion (N, 4) wxyz, scale (N,
+    3))}``: what Blender evaluates for each object's own channels at each of ``frames`` (``scene.frame_set``: the
+    NLA, its layers, as the viewport shows it). The scene's current frame is put back."""
+    objects = list(objects)
+    frames = [int(f) for f in frames]
+    saved = scene.frame_current
+    location = np.empty((len(objects), len(frames), 3))
+    scale = np.empty_like(location)
+    raw = [np.empty((len(frames), keys.rotation_width(o.rotation_mode))) for o in objects]
+    try:
+        for i, frame in enumerate(frames):  # one depsgraph evaluation per frame, for every object at once
+            scene.frame_set(frame)
+            for j, obj in enumerate(objects):
+                location[j, i] = obj.location
+                scale[j, i] = obj.scale
+                raw[j][i] = getattr(obj, keys.rotation_path(obj.rotation_mode))
+    finally:
+        scene.frame_set(saved)
+    result = {}
+    for j, obj in enumerate(objects):
+        quaternion = rotations_of(raw[j], obj.rotation_mode)
+        result[obj.name] = (location[j], raw[j], quaternion, scale[j])
+    return result
+
+
+def rotations_of(values: np.ndarray, mode: str) -> np.ndarray:
+    """Unit wxyz quaternions of raw rotation values in ``mode``, sign-continuous."""
+    return core_rotations.make_sign_continuous(placement.quaternions_of(values, mode))

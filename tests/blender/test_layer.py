@@ -12,8 +12,10 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
-from canned_animations.blender import compat, nla  # noqa: E402
-from canned_animations.core import animation, motion, placement, rotations  # noqa: E402
+from fixtures.layering import FPS, errors, euler_of, evaluated, expected, key_snapshot, keyed_object  # noqa: E402
+
+from canned_animations.blender import nla  # noqa: E402
+from canned_animations.core import animation, motion  # noqa: E402
 
 LOCATION_TOL = 1e-5  # metres: float32 keys of a few metres
 ROTATION_TOL_DEG = 0.01
@@ -21,7 +23,6 @@ ROTATION_TOL_DEG = 0.01
 #: (pow_qt_fl_normalized: acos of w in float32), so a change's angle is resolved to 2 acos(1 - 2^-24) = 0.0396 deg.
 COMBINE_ROTATION_TOL_DEG = 0.045
 SCALE_TOL = 1e-5
-FPS = 24
 
 TIMELINE = {
     "format": "canned-animation",
@@ -30,89 +31,6 @@ TIMELINE = {
     "fps": FPS,
     "timeline": [{"generator": "hover"}, {"generator": "spin", "blend": "combine", "at": "<+0.5"}],
 }
-
-
-def evaluated(scene, obj, frames):
-    location, rotation, scale = [], [], []
-    for frame in frames:
-        scene.frame_set(int(frame))
-        l, q, s = obj.matrix_world.decompose()
-        location.append(tuple(l))
-        rotation.append(tuple(q))
-        scale.append(tuple(s))
-    return np.array(location), rotations.normalize(np.array(rotation)), np.array(scale)
-
-
-def keyed_object(new_object, mode: str):
-    """An object whose own action keys location (3 keys) and rotation (2 keys), not its scale (1.5 everywhere)."""
-    obj = new_object("Keyed")
-    obj.rotation_mode = mode
-    obj.scale = (1.5, 1.5, 1.5)
-    for frame, x, angle in ((1, 0.0, 0.0), (20, 2.0, 0.6), (40, 1.0, 1.2)):
-        obj.location = (x, 0.5 * x, 0.2)
-        if mode == "QUATERNION":
-            obj.rotation_quaternion = rotations.from_axis_angle([0.3, 0.2, 1.0], angle)
-            obj.keyframe_insert("rotation_quaternion", frame=frame)
-        else:
-            obj.rotation_euler = (0.1 * angle, -0.3, angle)
-            obj.keyframe_insert("rotation_euler", frame=frame)
-        obj.keyframe_insert("location", frame=frame)
-    obj.animation_data.action.name = "keyed_own"
-    return obj
-
-
-def key_snapshot(action) -> list:
-    return [
-        (f.data_path, f.array_index, tuple(k.co), tuple(k.handle_left), tuple(k.handle_right), k.interpolation)
-        for f in compat.action_fcurves(action)
-        for k in f.keyframe_points
-    ]
-
-
-def expected(compiled, obj, base, frames, *, blend, start_frame, euler_base=None):
-    """The NLA's mix of the clip (its interpolating motion from its first key, the strip from ``start_frame``,
-    Hold Forward) over the base poses at ``frames``, at full influence."""
-    anim = compiled.animation
-    first, duration = anim.keys[0].time, anim.clip_end - anim.keys[0].time
-    tau = np.clip((frames - start_frame) / FPS, 0.0, duration)
-    clip = compiled.sample(first + tau, fps=FPS)["interpolating"]
-    plays = frames >= start_frame
-    lb, qb, sb = base
-    if blend == "replace":
-        location, rotation, scale = clip.location, clip.rotation, clip.scale
-        if obj.rotation_mode != "QUATERNION":  # the strip's Euler keys are the clip's angles
-            rotation = rotations.normalize(rotation)
-    else:
-        location = lb + clip.location - clip.location[0]
-        scale = sb * clip.scale / clip.scale[0]
-        change = rotations.multiply(rotations.conjugate(clip.rotation[0]), clip.rotation)
-        if obj.rotation_mode == "QUATERNION":  # Blender's nla_combine_quaternion at influence 1
-            rotation = rotations.multiply(qb, change)
-        else:  # Combine adds Euler angles: the base's angles plus the clip's change in angles
-            delta = placement.continuous_euler(change[None], obj.rotation_mode, np.zeros((1, 3)))[0]
-            rotation = rotations.from_euler(euler_base + delta - delta[0], order=obj.rotation_mode)
-    pick = plays[:, None]
-    return (
-        np.where(pick, location, lb),
-        np.where(pick, rotations.normalize(rotation), qb),
-        np.where(pick, scale, sb),
-    )
-
-
-def errors(got, want) -> dict:
-    return {
-        "location": float(np.abs(got[0] - want[0]).max()),
-        "rotation": float(np.degrees(rotations.angle_between(got[1], want[1])).max()),
-        "scale": float(np.abs(got[2] - want[2]).max()),
-    }
-
-
-def euler_of(scene, obj, frames) -> np.ndarray:
-    values = []
-    for frame in frames:
-        scene.frame_set(int(frame))
-        values.append(tuple(obj.rotation_euler))
-    return np.array(values)
 
 
 @pytest.mark.parametrize("start", [None, 0.3])
