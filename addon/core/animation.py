@@ -37,7 +37,9 @@ V3_FIELDS = ("curves", "timeline")
 INTERPOLATING_FAMILIES = (*splines.INTERPOLATING, "monotone")
 #: Per-key control (version 2): how the segment that starts at a key is drawn, and the tangent at a key.
 SEGMENT_KINDS = ("curve", "linear", "step")
-TANGENTS = ("auto", "clamped", "corner")
+TANGENTS = ("auto", "clamped", "corner", "auto_clamped", "vector")
+#: Tangents new in version 3: Blender's own handle types, computed as Blender does (core.tangents.blender_curves).
+V3_TANGENTS = ("auto_clamped", "vector")
 TCB = ("tension", "continuity", "bias")
 VELOCITY_FIELDS = ("velocity", "in_velocity", "out_velocity")
 #: How the clip repeats (version 2 adds all but none / cycle): cycle is the closed path (``"loop": true``).
@@ -315,6 +317,8 @@ def format_version(data: dict) -> int:
         _parse(v, {**data, "version": VERSION})
     except PresetError:
         return 2
+    if v.version_3_fields:
+        return 3
     return 2 if v.version_2_fields else 1
 
 
@@ -732,13 +736,20 @@ def _controls(v: Validator, key: dict, path: str) -> dict:
         "interpolation": v.choice(key["interpolation"], f"{path}.interpolation", SEGMENT_KINDS)
         if "interpolation" in key
         else None,
-        "tangent": v.choice(key["tangent"], f"{path}.tangent", TANGENTS) if "tangent" in key else None,
+        "tangent": _tangent(v, key["tangent"], f"{path}.tangent") if "tangent" in key else None,
         "in_velocity": both or vectors.get("in_velocity"),
         "out_velocity": both or vectors.get("out_velocity"),
         "velocity_broken": both is None and ("in_velocity" in vectors or "out_velocity" in vectors),
         "scale_velocity": vectors.get("scale_velocity"),
         "tcb": tuple(v.number(key[n], f"{path}.{n}", limit=limits.MAX_OPTION) if n in key else None for n in TCB),
     }
+
+
+def _tangent(v: Validator, value: Any, path: str) -> str:
+    tangent = v.choice(value, path, TANGENTS)
+    if tangent in V3_TANGENTS:
+        v.needs_version_3(path)
+    return tangent
 
 
 def _check_controls(v: Validator, keys: list[Key], *, interpolating: str, easing, constant_speed: bool) -> None:
@@ -958,6 +969,7 @@ class Validator:
         #: recording: the fields that need version 2 are noted, not refused (:func:`format_version`)
         self.recording = recording
         self.version_2_fields: list[str] = []
+        self.version_3_fields: list[str] = []
         #: collecting: a rule's refusal (:meth:`refuse`) is noted and reading goes on (:func:`problems`)
         self.collecting = collecting
         self.refusals: list[PresetError] = []
@@ -978,7 +990,9 @@ class Validator:
             self.fail(path, 'needs format version 2 (this file says "version": 1)')
 
     def needs_version_3(self, path: str) -> None:
-        if not self.recording and self.version < 3:
+        if self.recording:
+            self.version_3_fields.append(path)
+        elif self.version < 3:
             self.fail(path, f'needs format version 3 (this file says "version": {self.version})')
 
     def easing(self, value: Any, path: str) -> easings.Easing:

@@ -109,12 +109,31 @@ class Motion:
         self._constant_scale = scales[0] if constant else None
         self._scale_signs = np.where(scales[0] < 0, -1.0, 1.0)
         self.scale_curves = {v: None if constant else self._family_curve(v, scales, scale_controls) for v in VARIANTS}
+        span = {"start": self.key_times[0], "end": self.key_times[-1]}
+        #: The keys' location as Blender's F-curves where a key's tangent is Blender's (auto_clamped, vector).
+        self.handle_curves = None
+        if tangents.uses_blender_handles(self.controls):  # the loader refuses tangents next to the curves' location
+            self.handle_curves = self._handle_curves()
+            self.curves["interpolating"] = channels.ChannelPath(self.handle_curves, "location", **span)
         for prop, table in (("location", self.curves), ("scale", self.scale_curves)):
             if self.artist is not None and self.artist.given(prop):
-                span = {"start": self.key_times[0], "end": self.key_times[-1]}
                 table["interpolating"] = channels.ChannelPath(self.artist, prop, **span)
         self.rotation_curve = _rotation_curve(animation)
         self._quats = rotations.make_sign_continuous(np.array([k.rotation for k in animation.keys]))
+
+    def _handle_curves(self) -> channels.ArtistCurves:
+        animation = self.animation
+        family = animation.family("interpolating")
+        options = {k: v for k, v in animation.options.items() if k in splines.FAMILY_OPTIONS.get(family, ())}
+        return tangents.blender_curves(
+            family,
+            self.key_times,
+            self.key_locations,
+            closed=animation.closed,
+            options=options,
+            controls=self.controls,
+            fps=animation.fps,
+        )
 
     def _family_curve(self, variant: str, points: np.ndarray, controls: tangents.KeyControls):
         """The variant's curve through (interpolating) or near (approximating) ``points``; per-key control shapes
@@ -377,12 +396,18 @@ class Motion:
     def artist_channels(self, variant: str) -> dict[str, tuple]:
         """``{data path: channels}`` of ``variant`` that are the artist's own F-curves (core.channels.Channel), to be
         written back as Blender's keys as they are: location, scale and the rotation in ``curves.rotation_mode``'s
-        data path. Empty for the approximating variant, and where the motion re-times or repeats them."""
-        if variant != "interpolating" or self.artist is None or self.animation.constant_speed or self._repeated:
+        data path. Empty for the approximating variant, and where the motion re-times or repeats them. The keys'
+        location with Blender's tangents (``handle_curves``) is written the same way where nothing re-times it."""
+        if variant != "interpolating" or self._repeated:
             return {}
+        out = {}
+        if self.handle_curves is not None and not self.retimed:
+            out["location"] = self.handle_curves.location
+        if self.artist is None or self.animation.constant_speed:
+            return out
         paths = {"location": "location", "rotation": _ROTATION_PATHS.get(self.artist.rotation_mode, "rotation_euler")}
         paths["scale"] = "scale"
-        return {path: getattr(self.artist, prop) for prop, path in paths.items() if self.artist.given(prop)}
+        return out | {path: getattr(self.artist, prop) for prop, path in paths.items() if self.artist.given(prop)}
 
     @property
     def _repeated(self) -> bool:

@@ -8,6 +8,9 @@ units per second). A family gives every key its ``(m_in, m_out)``; per-key contr
   the Fritsch–Butland harmonic mean; 0 at a local extremum or next to a flat chord; scipy's one-sided three-point
   formula at the open ends; in a closed curve the seam's neighbours are the keys before and after it).
 - ``tangent="corner"``: arrives along the chord from the previous key, leaves along the chord to the next.
+- ``tangent="auto_clamped"`` / ``"vector"`` (format 3): Blender's own handles of that type, computed as Blender
+  computes them (:func:`blender_curves`): the curve is then Blender's F-curves, one per component, so that keys typed
+  in the panel and the same keys keyframe_insert-ed in Blender (BEZIER, AUTO_CLAMPED) give the same curve.
 - ``in_velocity`` / ``out_velocity``: exactly those (m/s): a velocity in the final motion.
 - ``tension`` / ``continuity`` / ``bias`` on a key: Kochanek–Bartels at that key (3ds Max's TCB controller).
 - A ``linear`` segment is the chord at constant speed (both its end tangents the chord's slope); a ``step`` segment
@@ -23,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import splines
+from . import channels, fcurves, splines
 
 #: Families whose tangents come from a key's neighbours (per-key control applies); natural's come from the whole curve.
 LOCAL_FAMILIES = ("linear", "catmull_rom", "cardinal", "kochanek_bartels", "monotone")
@@ -33,7 +36,7 @@ LOCAL_FAMILIES = ("linear", "catmull_rom", "cardinal", "kochanek_bartels", "mono
 class KeyControls:
     """Per-key control of one curve, arrays over the n keys; ``nan`` rows where a key gives nothing."""
 
-    tangent: tuple[str | None, ...]  # auto / clamped / corner / None
+    tangent: tuple[str | None, ...]  # auto / clamped / corner / auto_clamped / vector / None
     in_velocity: np.ndarray  # (n, d), nan where not given
     out_velocity: np.ndarray  # (n, d)
     tcb: np.ndarray  # (n, 3) tension, continuity, bias; nan where not given
@@ -141,12 +144,102 @@ def shaped_chain(
     points = np.asarray(points, dtype=float)
     n, d = points.shape
     controls = controls or KeyControls.none(n, d)
+    m_in, m_out = shaped_tangents(family, times, points, closed=closed, options=options, controls=controls)
+    return splines.hermite(times, points, in_tangents=m_in, out_tangents=m_out, closed=closed, family=family)
+
+
+def shaped_tangents(
+    family: str, times, points, *, closed: bool = False, options: dict | None = None, controls: KeyControls
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(m_in, m_out)`` per key of :func:`shaped_chain`: the family's tangents with the per-key controls applied."""
     m_in, m_out = family_tangents(family, times, points, closed=closed, options=options or {}, tcb=controls.tcb)
     m_in, m_out = _per_key(times, points, closed, controls, m_in, m_out)
     m_in, m_out = _per_segment(times, points, controls.segments, m_in, m_out)
     if closed:  # the seam key leaves as the first key does and the first key arrives as the seam does
         m_out[-1], m_in[0] = m_out[0], m_in[-1]
-    return splines.hermite(times, points, in_tangents=m_in, out_tangents=m_out, closed=closed, family=family)
+    return m_in, m_out
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Blender's own handles (format 3): a key list typed in the panel and the same keys keyframe_insert-ed in Blender
+# (BEZIER, AUTO_CLAMPED) give the same curve.
+
+#: Per-key tangents computed as Blender computes a keyframe's handles: ``auto_clamped`` (Blender's default for a new
+#: key) and ``vector`` (each handle a third of the way towards the neighbouring key).
+BLENDER_TANGENTS = ("auto_clamped", "vector")
+#: The auto smoothing of a Blender F-curve made by keyframe_insert (Preferences > Animation > F-Curves > Auto
+#: Smoothing: Continuous Acceleration, the default since 4.2).
+BLENDER_SMOOTHING = "continuous_acceleration"
+
+
+def uses_blender_handles(controls: KeyControls) -> bool:
+    """True when a key's tangent is one of :data:`BLENDER_TANGENTS` (the curve is then Blender's F-curves)."""
+    return any(t in BLENDER_TANGENTS for t in controls.tangent)
+
+
+def blender_curves(
+    family: str,
+    times,
+    points,
+    *,
+    closed: bool = False,
+    options: dict | None = None,
+    controls: KeyControls,
+    fps: float,
+):
+    """The curve through ``points`` as Blender's F-curves, one per component (a ``core.channels.ArtistCurves`` giving
+    ``location``; times in seconds, ``fps`` for Blender's key snap and handle gap, which are in frames).
+
+    A key whose tangent is ``auto_clamped`` or ``vector`` has Blender's handles of that type, computed by
+    :class:`core.fcurves.FCurve` as Blender computes them (per component, with the keys at their times, under the
+    F-curve's :data:`BLENDER_SMOOTHING`); every other key has FREE handles at a third of its neighbouring segments
+    along the tangents :func:`shaped_tangents` gives it, so that a segment between two such keys is the Hermite piece
+    of :func:`shaped_chain`. Linear and step segments are LINEAR and CONSTANT keys. A closed curve repeats (a Cycles
+    modifier: Blender then computes the seam's handles from the keys across it)."""
+    times = np.asarray(times, dtype=float)
+    points = np.asarray(points, dtype=float)
+    n, d = points.shape
+    m_in, m_out = shaped_tangents(family, times, points, closed=closed, options=options, controls=controls)
+    gaps = np.diff(times)
+    h_prev = np.concatenate([gaps[-1:] if closed else gaps[:1], gaps])
+    h_next = np.concatenate([gaps, gaps[:1] if closed else gaps[-1:]])
+    segments = (*controls.segments, "curve")
+    interpolation = [{"curve": "bezier", "linear": "linear", "step": "constant"}[s] for s in segments]
+    kinds = [t if t in BLENDER_TANGENTS else "free" for t in controls.tangent]
+    cycles = fcurves.Cycles("repeat", "repeat", 0, 0) if closed else None
+    out = []
+    for j in range(d):
+        left = np.stack([times - h_prev / 3.0, points[:, j] - m_in[:, j] * h_prev / 3.0], axis=1)
+        right = np.stack([times + h_next / 3.0, points[:, j] + m_out[:, j] * h_next / 3.0], axis=1)
+        model = fcurves.FCurve(
+            times,
+            points[:, j],
+            interpolation=interpolation,
+            handle_left=left,
+            handle_right=right,
+            handle_left_type=kinds,
+            handle_right_type=kinds,
+            cycles=cycles,
+            auto_smoothing=BLENDER_SMOOTHING,
+            key_snap=fcurves.KEY_SNAP / fps,
+            handle_gap=fcurves.HANDLE_GAP / fps,
+        )
+        keys = [
+            {
+                "time": float(times[i]),
+                "value": float(points[i, j]),
+                "interpolation": interpolation[i],
+                "easing": "auto",
+                "handle_left": model.handle_left[i].tolist() if kinds[i] == "free" else None,
+                "handle_right": model.handle_right[i].tolist() if kinds[i] == "free" else None,
+                "handle_left_type": kinds[i],
+                "handle_right_type": kinds[i],
+            }
+            for i in range(n)
+        ]
+        spec = channels.channel_dict(keys, auto_smoothing=BLENDER_SMOOTHING, cycles=cycles)
+        out.append(channels.Channel(spec, model))
+    return channels.ArtistCurves(rotation_mode="XYZ", location=tuple(out))
 
 
 def _per_key(times, points, closed, controls: KeyControls, m_in, m_out):

@@ -102,6 +102,17 @@ _TANGENT_ITEMS = {
         "Arrives along the chord from the previous key, leaves along the chord to the next",
         "HANDLE_VECTOR",
     ),
+    "auto_clamped": (
+        "Blender Auto Clamped",
+        "Blender's own handles for a new key (keyframe_insert's Auto Clamped, Continuous Acceleration smoothing), "
+        "computed as Blender computes them",
+        "HANDLE_AUTOCLAMPED",
+    ),
+    "vector": (
+        "Blender Vector",
+        "Blender's Vector handles: each a third of the way towards the neighbouring key",
+        "HANDLE_VECTOR",
+    ),
 }
 TANGENT_ITEMS = [(n, *_TANGENT_ITEMS[n], i) for i, n in enumerate(core_animation.TANGENTS)]
 #: Easing parameter -> (default, lo, hi), over the families that have one (each name belongs to one family).

@@ -141,3 +141,63 @@ def test_pieces_evaluate_past_their_ends():
     np.testing.assert_allclose(inside, chain.position([times[1], (times[1] + times[2]) / 2]), atol=1e-12)
     beyond = tangents.evaluate_pieces(chain, np.array([1]), np.array([1.1]))
     assert not np.allclose(beyond, chain.position([times[2] + 0.1 * (times[2] - times[1])]))  # its own cubic
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Blender's own tangents (format 3): auto_clamped and vector (tests/blender/test_blender_tangents.py checks them
+# against keyframe_insert-ed keys)
+
+
+def _blender_preset(tangent_of, *, loop=False, **fields):
+    from canned_animations.core import animation
+
+    points = [[0, 0, 0], [1, 2, 0], [2, -1, 1], [3, 0.5, 0], [0, 0, 0]] if loop else [[0, 0, 0], [1, 2, 0], [2, -1, 1]]
+    times = [0, 0.5, 1.25, 2.0, 2.5][: len(points)]
+    keys = [animation.key_dict(t, p) for t, p in zip(times, points, strict=True)]
+    for i, key in enumerate(keys):
+        if tangent_of(i):
+            key["tangent"] = tangent_of(i)
+    return animation.preset_dict("blender_tangents", keys, loop=loop, **fields)
+
+
+def test_vector_on_every_key_is_the_straight_chords_at_constant_speed():
+    from canned_animations.core import animation, motion
+
+    t = np.linspace(0.0, 1.25, 61)
+    vector = motion.compile(animation.from_dict(_blender_preset(lambda i: "vector")))
+    linear = motion.compile(animation.from_dict(_blender_preset(lambda i: None, interpolating="linear")))
+    np.testing.assert_allclose(
+        vector.sample(t)["interpolating"].location, linear.sample(t)["interpolating"].location, atol=1e-12
+    )
+
+
+def test_blender_tangents_need_format_3_and_dump_as_it():
+    from canned_animations.core import animation
+
+    data = _blender_preset(lambda i: "auto_clamped" if i == 1 else None)
+    assert animation.format_version(data) == 3 and data["version"] == 3
+    with pytest.raises(animation.PresetError, match=r'keys\[1\]\.tangent: needs format version 3 .*"version": 2'):
+        animation.from_dict({**data, "version": 2})
+    loaded = animation.from_dict(data)
+    assert animation.dumps(animation.loads(animation.dumps(loaded))) == animation.dumps(loaded)
+    assert animation.format_version(_blender_preset(lambda i: "clamped")) == 2
+
+
+def test_a_closed_curve_of_auto_clamped_keys_is_smooth_across_its_seam():
+    from canned_animations.core import animation, motion
+
+    m = motion.compile(animation.from_dict(_blender_preset(lambda i: "auto_clamped", loop=True)))
+    curve = m.curves["interpolating"]
+    np.testing.assert_allclose(curve.position([0.0]), curve.position([2.5]), atol=1e-12)
+    np.testing.assert_allclose(curve.velocity([1e-9]), curve.velocity([2.5 - 1e-9]), atol=1e-5)
+    assert m.artist_channels("interpolating")["location"][0].spec["cycles"]["after"] == "repeat"
+
+
+def test_an_auto_clamped_key_is_flat_at_an_extreme_and_leaves_the_family_keys_their_pieces():
+    from canned_animations.core import animation, motion
+
+    m = motion.compile(animation.from_dict(_blender_preset(lambda i: "auto_clamped" if i == 1 else None)))
+    velocity = m.curves["interpolating"].velocity([0.5])  # key 1 is the extreme in y: Blender clamps it flat
+    assert abs(velocity[0, 1]) < 1e-9 and velocity[0, 0] > 0.1
+    handles = m.handle_curves.location[0].fcurve
+    assert handles.handle_left_type[0] == "free" and handles.handle_left_type[1] == "auto_clamped"
