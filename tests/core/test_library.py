@@ -152,7 +152,9 @@ def test_the_shipped_presets_are_the_defaults(generator, file):
 def test_the_other_shipped_presets_are_fixed_and_an_unknown_one_is_refused():
     made = {file for file, source in library.SHIPPED.items() if isinstance(source, library.Generator)}
     assert made == set(SHIPPED.values())  # the rest are fixed presets (core.library.fixed)
-    with pytest.raises(ValueError, match=r"unknown shipped preset 'pong' \(valid: bouncing_ball, .*platform\)"):
+    with pytest.raises(
+        ValueError, match=r"unknown shipped preset 'pong' \(valid: bouncing_ball, .*crawling_bug_stumble\)"
+    ):
         library.shipped_preset("pong")
 
 

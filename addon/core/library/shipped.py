@@ -1,13 +1,13 @@
 """The shipped presets (``presets/NAME.json``), one table: each file is a generator of the library at its defaults
-(its keys, the file's name) or one of the fixed presets of :mod:`.fixed`. ``blender_scripts/make_presets.py``
-writes (or ``--check``\\s) every file as ``preset_text(shipped_preset(NAME))``."""
+(its keys, the file's name), one of the fixed presets of :mod:`.fixed` or a timeline of :mod:`.timelines`.
+``blender_scripts/make_presets.py`` writes (or ``--check``\\s) every file as ``preset_text(shipped_preset(NAME))``."""
 
 from __future__ import annotations
 
 import json
 from collections.abc import Callable
 
-from . import ballistic, fixed, paths, swing
+from . import ballistic, fixed, paths, swing, timelines
 from .base import Generator
 
 #: Every shipped preset by file name (the order make_presets writes them in): the generator that makes it at its
@@ -23,6 +23,9 @@ SHIPPED: dict[str, Generator | Callable[[], dict]] = {
     "crawling_bug_offset": fixed.crawling_bug_offset,
     "loop_the_loop": fixed.loop_the_loop,
     "ping_pong_platform": fixed.ping_pong_platform,
+    "hover_spin": timelines.hover_spin,
+    "jump_punch": timelines.jump_punch,
+    "crawling_bug_stumble": timelines.crawling_bug_stumble,
 }
 
 
