@@ -5,7 +5,8 @@ OUT/library/NAME.preview.png, and a short report of what the math did.
     python blender_scripts/demo.py --out-dir out [--no-pictures]
     python blender_scripts/demo.py --library-figures docs/figures/library     # only the generators' previews
 
-The generators' previews (docs/library.md's gallery) are contact sheets of each generator at its defaults, baked as
+The generators' previews (docs/library.md's gallery) are contact sheets of each generator at its defaults (and of
+each shipped timeline, presets/NAME.json), baked as
 ``bake_preset.py --generate NAME`` bakes it and rendered as its ``--preview`` renders (Workbench, 480x270); one
 that stays in place (a spin, a pulse) as a strip of its poses side by side.
 
@@ -87,11 +88,14 @@ def usd_formats() -> list[str]:
 
 
 def render_library_figures(folder: Path) -> list[Path]:
-    """One contact sheet per generator at its defaults, NAME.preview.png in ``folder`` (replaced)."""
+    """One contact sheet per generator at its defaults and per shipped timeline, NAME.preview.png in ``folder``
+    (replaced)."""
     from canned_animations.blender import preview
     from canned_animations.core import library
+    from canned_animations.core.library import timelines
 
     jobs = [bp.load_generated(name, [], name=None) for name in library.GENERATORS]  # every check before Blender
+    jobs += bp.load_presets([bp.REPO / "presets" / f"{name}.json" for name in timelines.TIMELINES])
     folder.mkdir(parents=True, exist_ok=True)
     bp.start_blender()
     written = []

@@ -23,6 +23,7 @@ import bootstrap  # noqa: I001  (first: `import canned_animations` finds addon/,
 
 
 from canned_animations.core import library
+from canned_animations.core.library import timelines
 from canned_animations.core.fileio import write_text_atomic
 
 REPO = Path(__file__).resolve().parents[1]
@@ -48,13 +49,55 @@ def param_table(generator: library.Generator) -> list[str]:
 
 
 def gallery() -> str:
-    """The generated part of the page: a section per generator, in the registry's order."""
+    """The generated part of the page: a section per generator, in the registry's order, then the shipped
+    timelines."""
     lines = [BEGIN, ""]
     for generator in library.GENERATORS.values():
         lines += [f"## {generator.name}", "", generator.description, ""]
         lines += [f"![{generator.name}]({FIGURES}/{generator.name}.preview.png)", ""]
         lines += [*param_table(generator), ""]
+    lines += timeline_sections()
     return "\n".join([*lines, END]) + "\n"
+
+
+#: A timeline clip's fields in the table, after its source.
+CLIP_COLUMNS = ("at", "blend", "influence", "blend_in", "blend_out", "repeat", "speed", "reverse", "label")
+
+
+def clip_table(preset: dict) -> list[str]:
+    """One row per clip: its source and params, and the placement and mixing fields any clip of it gives."""
+    clips = preset["timeline"]
+    columns = [c for c in CLIP_COLUMNS if any(c in clip for clip in clips)]
+    lines = ["| clip | source | params | " + " | ".join(columns) + " |", "|---" * (3 + len(columns)) + "|"]
+    for index, clip in enumerate(clips):
+        kind = next(k for k in ("generator", "preset", "animation") if k in clip)
+        source = f"{kind} `{clip[kind]}`" if kind != "animation" else "inline preset"
+        params = ", ".join(f"{k} {_number(v)}" for k, v in clip.get("params", {}).items()) or "defaults"
+        cells = [_cell(clip.get(c)) for c in columns]
+        lines.append(f"| {index} | {source} | {params} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def _cell(value) -> str:
+    if value is None:
+        return "–"
+    return f"`{value}`" if isinstance(value, str) else _number(value)
+
+
+def timeline_sections() -> list[str]:
+    """The shipped timelines (``presets/NAME.json``, ``core.library.timelines``): description, picture, clips."""
+    lines = ["## Shipped timelines", ""]
+    lines += [
+        "Timelines of these generators (preset format 3, see the README's *Timelines*), shipped in `presets/`: each "
+        "clip an NLA strip, the first the bottom layer. Their pictures are rendered as the generators' are.",
+        "",
+    ]
+    for name in timelines.TIMELINES:
+        preset = library.shipped_preset(name)
+        lines += [f"### {name}", "", preset["description"], ""]
+        lines += [f"![{name}]({FIGURES}/{name}.preview.png)", ""]
+        lines += [*clip_table(preset), ""]
+    return lines
 
 
 def page_text(current: str) -> str:

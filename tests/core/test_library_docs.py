@@ -52,3 +52,18 @@ def test_every_generator_has_its_section_table_and_picture():
         picture = PAGE.parent / "figures" / "library" / f"{name}.preview.png"
         assert f"](figures/library/{name}.preview.png)" in block
         assert picture.read_bytes()[:8] == PNG_SIGNATURE, picture
+
+
+def test_every_shipped_timeline_has_its_section_clips_and_picture():
+    from canned_animations.core.library import timelines
+
+    text = PAGE.read_text(encoding="utf-8")
+    part = text.split("## Shipped timelines\n", 1)[1]
+    assert re.findall(r"^### (\w+)$", part, flags=re.M) == list(timelines.TIMELINES)
+    for name in timelines.TIMELINES:
+        block = part.split(f"### {name}\n", 1)[1].split("\n### ", 1)[0]
+        clips = library.shipped_preset(name)["timeline"]
+        assert re.findall(r"^\| (\d+) \|", block, flags=re.M) == [str(i) for i in range(len(clips))]
+        assert f"](figures/library/{name}.preview.png)" in block
+        picture = PAGE.parent / "figures" / "library" / f"{name}.preview.png"
+        assert picture.read_bytes()[:8] == PNG_SIGNATURE, picture

@@ -23,9 +23,7 @@ SHIPPED: dict[str, Generator | Callable[[], dict]] = {
     "crawling_bug_offset": fixed.crawling_bug_offset,
     "loop_the_loop": fixed.loop_the_loop,
     "ping_pong_platform": fixed.ping_pong_platform,
-    "hover_spin": timelines.hover_spin,
-    "jump_punch": timelines.jump_punch,
-    "crawling_bug_stumble": timelines.crawling_bug_stumble,
+    **timelines.TIMELINES,
 }
 
 

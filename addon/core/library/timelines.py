@@ -84,3 +84,7 @@ def crawling_bug_stumble() -> dict:
         ],
         size=0.2,
     )
+
+
+#: The shipped timelines by file name (``SHIPPED`` holds them after the other presets; docs/library.md shows them).
+TIMELINES = {"hover_spin": hover_spin, "jump_punch": jump_punch, "crawling_bug_stumble": crawling_bug_stumble}
