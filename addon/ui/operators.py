@@ -36,6 +36,7 @@ POSE_PROPERTIES = (
     *("use_velocity", "velocity", "velocity_broken", "use_in_velocity", "in_velocity"),
     *("use_out_velocity", "out_velocity", "use_scale_velocity", "scale_velocity"),
     *(name for tcb in core_animation.TCB for name in (tcb, f"{tcb}_given")),
+    *("use_handles", "handle_left_time", "handle_left", "handle_right_time", "handle_right"),
 )
 
 

@@ -242,6 +242,19 @@ def _draw_key_curve(layout, context, settings, index: int, key) -> None:
     wrapped_labels(col, context, APPROXIMATING_NOTE, "INFO")
 
 
+def _draw_handles(layout, context, key) -> None:
+    """The key's weighted (free-length) handles of the location: the toggle, each side's length and end."""
+    col = _split_column(layout)
+    col.prop(key, "use_handles")
+    if not key.use_handles:
+        return
+    for side in ("left", "right"):
+        col.prop(key, f"handle_{side}_time")
+        col.prop(key, f"handle_{side}")
+    text = "Free handles: the location becomes Blender F-curves (format 3); this key's tangent, velocity and TCB no "
+    wrapped_labels(col, context, text + "longer apply", "INFO")
+
+
 def _section(layout, idname: str, title: str, *, default_closed: bool):
     """A collapsible section of a panel (Blender's layout panel, so a panel fits the screen with it closed): its
     body to draw into, or None while it is closed. ``layout`` is the panel's own (a layout panel needs the panel's
@@ -353,6 +366,7 @@ class VIEW3D_PT_canim_keys(_SubPanel, bpy.types.Panel):
         body = _section(layout, "canim_key_pose", f"Key {settings.key_index + 1}", default_closed=False)
         if body is not None:
             _draw_key_pose(body, context, key, fps)
+            _draw_handles(body, context, key)
         body = _section(layout, "canim_key_curve", "Segment, Tangent, TCB", default_closed=True)
         if body is not None:
             _draw_key_curve(body, context, settings, settings.key_index, key)

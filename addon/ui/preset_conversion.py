@@ -22,10 +22,14 @@ import os
 import re
 from typing import NamedTuple
 
+import numpy as np
+
 from ..core import animation as core_animation
 from ..core import channels as core_channels
 from ..core import easing as easings
+from ..core import motion as core_motion
 from ..core import path_frames, splines
+from ..core import tangents as core_tangents
 from ..core.animation import PresetError
 from .items import EASING_PARAMETERS, OPTION_NAMES, TCB_NAMES
 from .values import animation_fps, euler_degrees, float_value, float_values, quiet
@@ -382,7 +386,7 @@ def settings_to_dict(
         )
         for index, key in enumerate(items)
     ]
-    return core_animation.preset_dict(
+    data = core_animation.preset_dict(
         settings.name if name is None else name,
         keys,
         description=settings.description,
@@ -402,6 +406,122 @@ def settings_to_dict(
         curves=held_curves(settings),
         version=version,
     )
+    return data if every_given else _with_handles(settings, data)
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Weighted handles: a key's free-length handles of the location (``use_handles``: each side's time before / after the
+# key and its end relative to the key's location). With any, the preset carries the location as F-curves
+# (``curves.location``, format 3): the keys' own curve as Blender's F-curves (core.tangents.blender_curves: every
+# key's tangent, velocity and TCB folded into its handles) with FREE handles where a key gives them. Segment kinds
+# and easings cannot go with them (:func:`handles_problem`); nor can the artist's curves of the location.
+
+#: The per-key fields the location's F-curves take over from the keys (folded into their handles).
+_FOLDED = ("tangent", *core_animation.VELOCITY_FIELDS, *TCB_NAMES)
+
+
+def _with_handles(settings, data: dict) -> dict:
+    """``data`` with the location as F-curves when a key gives weighted handles (unchanged when none does, when the
+    artist's curves give the location, or when the keys themselves are refused: the loader then says why)."""
+    items = list(settings.keys)
+    held = data.get("curves")
+    if not any(key.use_handles for key in items) or (held is not None and "location" in held):
+        return data
+    try:
+        animation = core_animation.from_dict(copy.deepcopy(data), source="panel")
+        motion = core_motion.compile(animation)
+    except (PresetError, ValueError):
+        return data
+    family = animation.family("interpolating")
+    options = {k: v for k, v in animation.options.items() if k in splines.FAMILY_OPTIONS.get(family, ())}
+    own = core_tangents.blender_curves(
+        family,
+        motion.key_times,
+        motion.key_locations,
+        closed=animation.closed,
+        options=options,
+        controls=motion.controls,
+        fps=animation.fps,
+    )
+    location = [copy.deepcopy(channel.spec) for channel in own.location]
+    last = len(items) - 1
+    for i in range(len(items)):
+        key = items[0 if animation.closed and i == last else i]  # a loop's seam has the first key's handles
+        if not key.use_handles:
+            continue
+        t, p = float(motion.key_times[i]), motion.key_locations[i]
+        left, right = float_value(key.handle_left_time), float_value(key.handle_right_time)
+        for j, channel in enumerate(location):
+            entry = channel["keys"][i]
+            entry["handle_left_type"] = entry["handle_right_type"] = "free"
+            entry["handle_left"] = [t - left, float(p[j]) + float_value(key.handle_left[j])]
+            entry["handle_right"] = [t + right, float(p[j]) + float_value(key.handle_right[j])]
+    out = copy.deepcopy(data)
+    for entry in out["keys"]:
+        for name in _FOLDED:
+            entry.pop(name, None)
+    out["curves"] = {**(held or {"rotation_mode": settings.euler_order}), "location": location}
+    out["version"] = core_animation.VERSION
+    return out
+
+
+def handles_problem(settings) -> PresetError | None:
+    """Why the keys' weighted handles cannot be baked (None: they can, or no key gives any), at the field to change."""
+    numbers = [i + 1 for i, key in enumerate(settings.keys) if key.use_handles]
+    if not numbers:
+        return None
+    which = f"key {numbers[0]}" if len(numbers) == 1 else "keys " + ", ".join(map(str, numbers))
+    held = held_curves(settings)
+    if held is not None and "location" in held:
+        return PresetError(
+            "panel", f"keys[{numbers[0] - 1}].handles", "the artist's curves give the location: Drop Curves first"
+        )
+    reason = f"the weighted handles of {which} make the location Blender's F-curves, which take no"
+    for i, key in enumerate(settings.keys):
+        if key.interpolation_given and key.interpolation != "curve":
+            return PresetError("panel", f"keys[{i}].interpolation", f"{reason} linear or step segments")
+        if key.easing != "DEFAULT":
+            return PresetError("panel", f"keys[{i}].easing", f"{reason} per-key easing")
+    if settings.easing != "linear":
+        return PresetError("panel", "timing.easing", f"{reason} easing")
+    if settings.constant_speed:
+        return PresetError("panel", "position.constant_speed", f"{reason} constant-speed re-timing")
+    return None
+
+
+def current_handles(settings, index: int) -> None:
+    """Key ``index``'s weighted handles set to the handles its curve has now (the curve through the keys: its
+    Bezier pieces or its F-curves), so that ticking Weighted Handles changes nothing until they are edited."""
+    key = settings.keys[index]
+    key.use_handles = False
+    try:
+        motion = core_motion.compile(animation_from_settings(settings))
+    except (PresetError, ValueError):
+        motion = None
+    finally:
+        key.use_handles = True
+    times = [float_value(k.time) for k in settings.keys]
+    gaps = np.diff(times) if len(times) > 1 else np.ones(1)
+    before = float(gaps[index - 1] if index > 0 else gaps[0]) / 3.0
+    after = float(gaps[index] if index < len(gaps) else gaps[-1]) / 3.0
+    left, right = np.zeros(3), np.zeros(3)
+    curve = None if motion is None else motion.curves["interpolating"]
+    if isinstance(curve, core_channels.ChannelPath):
+        for j, channel in enumerate(getattr(curve.artist, curve.prop)):
+            model = channel.fcurve
+            k = int(np.argmin(np.abs(model.x - times[index])))
+            y = model.y[k]
+            (lx, ly), (rx, ry) = model.handle_left[k], model.handle_right[k]
+            if j == 0:
+                before, after = max(model.x[k] - lx, 1e-4), max(rx - model.x[k], 1e-4)
+            left[j] = (ly - y) * before / max(model.x[k] - lx, 1e-12)
+            right[j] = (ry - y) * after / max(rx - model.x[k], 1e-12)
+    elif curve is not None:
+        velocity_in = curve.velocity([times[index] - 1e-9 if index > 0 else times[index]])[0]
+        velocity_out = curve.velocity([times[index] + 1e-9 if index < len(gaps) else times[index]])[0]
+        left, right = -velocity_in * before, velocity_out * after
+    key.handle_left_time, key.handle_right_time = before, after
+    key.handle_left, key.handle_right = left.tolist(), right.tolist()
 
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -480,6 +600,9 @@ def animation_from_settings(settings, *, name: str | None = None) -> core_animat
     mismatch = curves_mismatch(settings)
     if mismatch is not None:
         raise PresetError("panel", "curves", mismatch)
+    problem = handles_problem(settings)
+    if problem is not None:
+        raise problem
     data = settings_to_dict(settings, name=name, version=core_animation.VERSION)  # validated at once: no file
     return core_animation.from_dict(data, source="panel")
 

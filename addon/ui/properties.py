@@ -46,7 +46,7 @@ from .items import (
     SHAPE_ITEMS,
     TANGENT_ITEMS,
 )
-from .preset_conversion import animation_from_settings, panel_error
+from .preset_conversion import animation_from_settings, current_handles, panel_error
 from .values import euler_degrees, quiet
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -162,6 +162,40 @@ def _velocity(name: str, description: str) -> FloatVectorProperty:
     # With a unit the precision is significant digits, as for the location.
     return FloatVectorProperty(
         name=name, description=description, size=3, subtype="VELOCITY", unit="VELOCITY", precision=6, update=_live()
+    )
+
+
+def _handles_toggled(self, _context):
+    """Weighted Handles ticked: start from the handles the key's curve has now (the curve does not change)."""
+    if values.quieted() or not self.use_handles:
+        return
+    settings = self.id_data.canim
+    with quiet():
+        current_handles(settings, key_index(self))
+
+
+def _handle_time(side: str, where: str) -> FloatProperty:
+    return FloatProperty(
+        name=f"{side} Length (s)",
+        description=f"How far {where} the key the {side.lower()} handle reaches, in seconds (its weight)",
+        default=0.1,
+        min=1e-4,
+        soft_max=10.0,
+        precision=4,
+        step=1,
+        update=_live(),
+    )
+
+
+def _handle_offset(side: str) -> FloatVectorProperty:
+    return FloatVectorProperty(
+        name=f"{side} Handle",
+        description=f"Where the {side.lower()} handle's end is, relative to the key's location",
+        size=3,
+        subtype="TRANSLATION",
+        unit="LENGTH",
+        precision=6,
+        update=_live(),
     )
 
 
@@ -291,6 +325,18 @@ class CANIM_PG_key(bpy.types.PropertyGroup):
     tension_given: _tcb_given("tension")
     continuity_given: _tcb_given("continuity")
     bias_given: _tcb_given("bias")
+    # Weighted (free-length) handles of the location: each side's time before / after the key and where its end is
+    # relative to the key's location (the preset then carries the location as F-curves with FREE handles).
+    use_handles: BoolProperty(
+        name="Weighted Handles",
+        description="Give this key free-length Bezier handles (Blender's FREE handles): ticking it starts from the "
+        "handles the curve has now",
+        update=_live(_handles_toggled),
+    )
+    handle_left_time: _handle_time("In", "before")
+    handle_left: _handle_offset("In")
+    handle_right_time: _handle_time("Out", "after")
+    handle_right: _handle_offset("Out")
 
 
 class CANIM_PG_settings(bpy.types.PropertyGroup):

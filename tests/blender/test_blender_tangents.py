@@ -122,3 +122,65 @@ def _without_tangents(canim):
     for key in data["keys"]:
         key.pop("tangent", None)
     return data["keys"]
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Weighted (free-length) handles typed in the panel
+
+
+def test_weighted_handles_in_the_panel_are_blenders_free_handles(canim):
+    """Keys keyframe_insert-ed with key 3's handles then made FREE and dragged far (uneven lengths), against the same
+    keys typed in the panel (auto_clamped) with key 3's weighted handles: the same curve at every quarter frame."""
+    scene = canim.id_data
+    scene.render.fps = FPS
+    obj, curves = blender_keys(scene, set())
+    lengths = (4.0, 9.0)  # frames before / after key 3 (the neighbouring segments are 9 and 6 frames long)
+    offsets = ((-0.8, 0.4, -1.5), (0.3, 1.0, 2.0))  # metres from the key
+    frame, location = FRAMES[2], LOCATIONS[2]
+    for j, fcurve in enumerate(curves):
+        point = fcurve.keyframe_points[2]
+        point.handle_left_type = point.handle_right_type = "FREE"
+        point.handle_left = (frame - lengths[0], location[j] + offsets[0][j])
+        point.handle_right = (frame + lengths[1], location[j] + offsets[1][j])
+        fcurve.update()
+    quarter = np.arange(FRAMES[0], FRAMES[-1] + 1e-9, 0.25)
+    want = evaluate(curves, quarter)
+
+    panel_keys(canim, ["auto_clamped"] * len(FRAMES))
+    before = core_motion.compile(preset_conversion.animation_from_settings(canim))
+    key = canim.keys[2]
+    key.use_handles = True  # starts from the curve's own handles: nothing moves
+    after = core_motion.compile(preset_conversion.animation_from_settings(canim))
+    t = quarter / FPS
+    np.testing.assert_allclose(
+        after.sample(t)["interpolating"].location, before.sample(t)["interpolating"].location, atol=1e-6
+    )
+    key.handle_left_time, key.handle_right_time = lengths[0] / FPS, lengths[1] / FPS
+    key.handle_left, key.handle_right = offsets
+    data = preset_conversion.settings_to_dict(canim)
+    assert (
+        data["version"] == 3 and [c["keys"][2]["handle_left_type"] for c in data["curves"]["location"]] == ["free"] * 3
+    )
+    assert all("tangent" not in k for k in data["keys"])  # folded into the location's F-curves
+    motion = core_motion.compile(preset_conversion.animation_from_settings(canim))
+    assert_same_curve(motion.sample(t)["interpolating"].location, want, "the panel's weighted handles")
+    off = np.abs(before.sample(t)["interpolating"].location - want).max()
+    assert off > 0.05  # the handles matter
+
+    canim.avatar, canim.key_mode = bpy.data.objects.new("Avatar", None), "exact"
+    scene.collection.objects.link(canim.avatar)
+    assert bpy.ops.canim.bake() == {"FINISHED"}
+    baked = sorted(
+        (
+            fc
+            for fc in compat.action_fcurves(canim.avatar.animation_data.action, canim.avatar)
+            if fc.data_path == "location"
+        ),
+        key=lambda fc: fc.array_index,
+    )
+    assert_same_curve(evaluate(baked, quarter), want, "the exact bake of the weighted handles")
+    assert baked[0].keyframe_points[2].handle_right_type == "FREE"
+
+    canim.keys[1].easing = "ease_in"  # the location is F-curves: no per-key easing with them
+    with pytest.raises(RuntimeError, match=r"cannot bake: key 2\.easing: the weighted handles of key 3 make"):
+        bpy.ops.canim.bake()

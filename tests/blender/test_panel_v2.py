@@ -150,7 +150,14 @@ def test_the_key_properties_cover_the_format(canim):
     assert [i.identifier for i in rna["interpolation"].enum_items] == list(core_animation.SEGMENT_KINDS)
     assert [i.name for i in rna["interpolation"].enum_items] == ["Curve", "Linear", "Step"]
     assert [i.identifier for i in rna["tangent"].enum_items] == list(core_animation.TANGENTS)
-    assert [i.name for i in rna["tangent"].enum_items] == ["Auto", "Clamped", "Corner"]
+    assert [i.name for i in rna["tangent"].enum_items] == [
+        "Auto",
+        "Clamped",
+        "Corner",
+        "Blender Auto Clamped",
+        "Blender Vector",
+    ]
+    assert [i.value for i in rna["tangent"].enum_items] == list(range(5))  # the first three keep their numbers
     assert [i.identifier for i in rna["easing"].enum_items] == ["DEFAULT", *core_easing.KINDS]
     settings_rna = properties.CANIM_PG_settings.bl_rna.properties
     assert [i.identifier for i in settings_rna["easing"].enum_items] == list(core_easing.KINDS)
