@@ -1,13 +1,20 @@
-"""Benchmark: a timeline of 8 clips composed at 10^6 times against the sum of sampling each clip alone at 10^6 times.
+"""Benchmark: a timeline of 8 clips composed at 10^6 times against the sum of sampling each clip alone at 10^6 times;
+and baking a 4-clip timeline into Blender against baking its bottom clip alone.
 
-Plain script, one run each (best of a few repeats), the ratio measured in the same run (goal: at most 1.5):
+Plain script, one run each (best of a few repeats), the ratios measured in the same run (goals: at most 1.5; the
+bake within 2x):
 
-    .venv/bin/python benchmarks/bench_timeline.py [--samples 1000000] [--repeats 3]
+    .venv/bin/python benchmarks/bench_timeline.py [--samples 1000000] [--repeats 3] [--bake-repeats 5]
 
 The 8 clips follow and overlap each other, replace and combine, with influences, blends, speeds, a reverse and
 repeats; each holds on after it ends (Hold Forward), so most clips weigh at most times. The peer is each clip's own
 compiled motion (``core.motion.Motion.sample``, both variants) at 10^6 times over its own span; the composition
 samples each clip where it plays and its held pose once, then mixes both variants.
+
+The bake (needs bpy): :data:`BAKE_CLIPS`, a crawl (12 s, 289 frames) with a shake, a spin and a pulse layered over
+it, from its dict to both baked actions on the avatar (``core.animation.from_dict``, ``core.motion.compile``,
+``blender.bake.bake_animation``: the keys composed, the motion compiled, sampled once per frame and keyed), against
+the same for the crawl alone (the same 289 frames); a fresh file before each repeat, outside the timing.
 """
 
 from __future__ import annotations
@@ -31,6 +38,52 @@ CLIPS = [
 ]
 
 
+#: The bake's timeline: every clip over the crawl's frames (its bottom clip), so both bakes key the same frames.
+BAKE_CLIPS = [
+    {"generator": "crawl", "label": "crawl"},
+    {"generator": "shake_position", "params": {"strength": 0.05, "duration": 2}, "at": "crawl+3", "blend": "combine"},
+    {"generator": "spin", "params": {"period": 6}, "at": "crawl", "repeat": 2, "blend": "combine", "influence": 0.5},
+    {"generator": "pulse", "at": "crawl+1", "repeat": 8, "blend": "combine", "blend_in": 0.5},
+]
+
+
+def bench_bake(repeats: int) -> None:
+    """Print the bake of the 4-clip timeline, of its bottom clip alone, and their ratio."""
+    try:
+        import bpy
+
+        from canned_animations.blender import bake
+    except ImportError as exc:
+        print(f"bake: skipped ({exc})")
+        return
+    header = {"format": "canned-animation", "version": 3, "name": "bench_bake", "fps": 24}
+    timeline = {**header, "timeline": BAKE_CLIPS}
+    alone = {"format": "canned-animation", "version": 2, "name": "bench_alone", "generator": "crawl"}
+
+    def bake_dict(data):
+        def run():
+            result = bake.bake_animation(motion.compile(animation.from_dict(data)))
+            return result.keys_written
+
+        return run
+
+    def timed(data):
+        best, keys = np.inf, 0
+        for _ in range(repeats):
+            bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
+            start = time.perf_counter()
+            keys = bake_dict(data)()
+            best = min(best, time.perf_counter() - start)
+        return best, keys
+
+    timed(timeline)  # warm up: imports, the first bake's caches
+    ours, ours_keys = timed(timeline)
+    peer, peer_keys = timed(alone)
+    print(f"bake, best of {repeats}: the 4-clip timeline {ours * 1e3:7.1f} ms ({ours_keys:,} keys)")
+    print(f"bake, best of {repeats}: its bottom clip alone {peer * 1e3:7.1f} ms ({peer_keys:,} keys)")
+    print(f"ratio timeline / clip: {ours / peer:.2f} (goal: at most 2)")
+
+
 def best_of(fn, repeats: int) -> float:
     best = np.inf
     for _ in range(repeats):
@@ -44,6 +97,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=1_000_000)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--bake-repeats", type=int, default=5)
     args = parser.parse_args()
 
     preset = {"format": "canned-animation", "version": 3, "name": "bench", "fps": 24, "timeline": CLIPS}
@@ -66,6 +120,7 @@ def main() -> None:
     print(f"{'sum of the clips alone':<30} {peer:8.4f} s")
     print(f"{'the timeline composed':<30} {ours:8.4f} s")
     print(f"ratio composed / sum: {ours / peer:.2f} (goal: at most 1.5)")
+    bench_bake(args.bake_repeats)
 
 
 if __name__ == "__main__":

@@ -328,9 +328,10 @@ class TimelineMotion(core_motion.Motion):
         self.segments = ("curve",) * (len(animation.keys) - 1)
         self.scale_curves = {v: None for v in VARIANTS}
         self.rotation_curve = None
-        self.curves = self._drawn_curves()
 
-    def _drawn_curves(self) -> dict[str, splines.CubicBezierChain]:
+    @functools.cached_property
+    def curves(self) -> dict[str, splines.CubicBezierChain]:
+        """The drawn curves, made when first asked for (guides, plots, key distances): a bake never needs them."""
         times = self.key_times
         h = min(1e-4, float(np.diff(times).min()) / 4)
         sampled = self.sample(np.concatenate([times, np.clip(times - h, times[0], None), times + h]))
