@@ -551,6 +551,9 @@ def check_limits(motion: Motion, samples: dict[str, Samples] | None = None) -> N
 
 def _carried_by(motion: Motion, time: float, quantity: str) -> tuple[str, str]:
     """(field, why) of the preset that carries ``quantity`` past its limit at ``time``."""
+    own = getattr(motion, "limit_field", None)
+    if own is not None:  # a timeline names its clip (core.timeline.TimelineMotion.limit_field)
+        return own(time, quantity)
     animation = motion.animation
     base, cycle = motion._base_time(np.array([time]))
     if animation.loop_mode == "offset" and cycle[0] > 0:

@@ -367,6 +367,27 @@ class TimelineMotion(core_motion.Motion):
         """Every channel of a timeline is sampled."""
         return {"location": None, "scale": None}
 
+    def limit_field(self, time: float, quantity: str) -> tuple[str, str]:
+        """``(field, why)`` of a limit ``core.motion.check_limits`` finds passed at ``time``: the clip with the
+        largest share of ``quantity`` there (a replace clip's pose, a combine clip's change from its first pose, each
+        times its weight; a scale as its logarithm), named ``timeline[i]`` (the composed keys are no field)."""
+        t = np.array([float(time)])
+        best, found = -1.0, 0
+        for sampler, _rows, w, poses in self.composer.layers(t):
+            combine = sampler.clip.blend == "combine"
+            for variant in VARIANTS:
+                location, _, scale = poses[variant]
+                first_location, _, first_scale = sampler.first[variant]
+                if quantity == "scale":
+                    ratio = np.abs(scale[0] / first_scale if combine else scale[0])
+                    share = float(np.abs(np.log(np.maximum(ratio, 1e-300))).max() * w[0])
+                else:
+                    share = float(np.abs(location[0] - first_location if combine else location[0]).max() * w[0])
+                if share > best:
+                    best, found = share, self.composer.samplers.index(sampler)
+        clip = self.timeline.clips[found]
+        return f"timeline[{found}]", f" (the clip {clip.animation.name}, {clip.blend}, from {clip.start:g} s)"
+
 
 # --------------------------------------------------------------------------------------------------------------------
 # Reading
