@@ -814,6 +814,196 @@ def _bezier_values(cx, cy, t, span, order: int):
 
 
 # ---------------------------------------------------------------------------------------------------------------------
+# fast values: a table of per-cell polynomials in time, fitted to the exact evaluation and verified against it
+
+#: Cells per key span of the value table (uniform in time over the keys' range), within [_CELLS_MIN, _CELLS_MAX];
+#: no table below _CELLS_PER_SPAN_MIN per span (more than 1024 spans), where most cells would fail their check.
+_CELLS_PER_SPAN, _CELLS_MIN, _CELLS_MAX, _CELLS_PER_SPAN_MIN = 256, 256, 1 << 16, 64
+#: The table is used for a call of at least this many times (and a quarter of its cells): below that, building it
+#: costs more than the exact evaluation it saves.
+_TABLE_MIN_SAMPLES = 4096
+#: A cell's polynomial may differ from the exact value by this much of the channel's scale, else the cell is exact.
+_TABLE_TOL = 2.0**-44  # ~5.7e-14
+_CHUNK = 16384  # samples per pass: the temporaries stay in cache
+_DEGREE = 5
+#: Interpolation nodes (Chebyshev, in the cell's s range) and check points (the ends and the midpoints between nodes).
+_NODES = (1.0 - np.cos(np.pi * (2.0 * np.arange(_DEGREE + 1) + 1.0) / (2.0 * _DEGREE + 2.0))) / 2.0
+_CHECKS = np.r_[0.0, (_NODES[:-1] + _NODES[1:]) / 2.0, 1.0]
+
+
+def _unit_root(a, v):
+    """The s in [0, 1] with x(s) = v for x(s) = ((a3 s + a2) s + a1) s, monotone on [0, 1] (a: three arrays), for
+    building the value table: Newton's steps from s = v, then, where they have not settled, steps kept inside a
+    bracket (bisection where a step leaves it) until the step or the bracket is below 1e-15."""
+    a1, a2, a3 = (np.asarray(column, dtype=np.float64) for column in a)
+    v = np.clip(v, 0.0, 1.0)
+    s = v.copy()
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        for _ in range(6):
+            s -= (((a3 * s + a2) * s + a1) * s - v) / ((3.0 * a3 * s + 2.0 * a2) * s + a1)
+        step = (((a3 * s + a2) * s + a1) * s - v) / ((3.0 * a3 * s + 2.0 * a2) * s + a1)
+    settled = (np.abs(step) <= 1e-15) & (s >= 0.0) & (s <= 1.0)
+    s = np.where(settled, s - step, v)
+    todo = np.flatnonzero(~settled)
+    if todo.size:
+        s[todo] = _bracketed_root(a1[todo], a2[todo], a3[todo], v[todo])
+    return np.clip(s, 0.0, 1.0)
+
+
+def _bracketed_root(a1, a2, a3, v, iterations: int = 80):
+    s, lo, hi = v.copy(), np.zeros_like(v), np.ones_like(v)
+    for _ in range(iterations):
+        f = ((a3 * s + a2) * s + a1) * s - v
+        lo, hi = np.where(f <= 0.0, s, lo), np.where(f >= 0.0, s, hi)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = f / ((3.0 * a3 * s + 2.0 * a2) * s + a1)
+        new = s - step
+        s = np.where((new >= lo) & (new <= hi), new, 0.5 * (lo + hi))
+        if ((np.abs(step) <= 1e-15) | (hi - lo <= 1e-15)).all():
+            break
+    return s
+
+
+class _Table:
+    """``FCurve`` values as a uniform grid of cells over the keys' range, each a degree-5 polynomial in the cell's
+    local time, interpolating the exact value at 6 points and checked at 7 more (its ends and between the nodes).
+    A cell that misses by more than ``_TABLE_TOL`` of the channel's scale, holds a key (or a time within key_snap of
+    one) or is not bezier / linear / constant is flagged: its samples are evaluated exactly. Cell 0 holds every time
+    before the first key, cell G + 1 every time from the last key on (their constant values)."""
+
+    def __init__(self, curve: FCurve):
+        x, y = curve._x, curve._y
+        spans = x.size - 1
+        count = int(min(_CELLS_MAX, max(_CELLS_MIN, _CELLS_PER_SPAN * spans)))
+        self.x0, self.x1, self.count = x[0], x[-1], count
+        self.inv_h = count / (x[-1] - x[0])
+        self.origin = x[0] + (np.arange(count + 2) - 1.0) / self.inv_h  # cell g holds [origin[g], origin[g + 1])
+        self.origin[-1] = x[-1]
+        coef = np.zeros((_DEGREE + 1, count + 2))
+        coef[0, 0], coef[0, -1] = y[0], y[-1]
+        flagged = np.ones(count + 2, dtype=bool)
+        flagged[0] = flagged[-1] = False
+        cells = self._clear_cells(x, curve._key_snap)
+        seg = np.clip(np.searchsorted(x, self.origin[cells] + 0.5 / self.inv_h, side="right") - 1, 0, spans - 1)
+        kind = curve._kind[seg]
+        fit = (kind == _BEZIER) | (kind == _LINEAR) | (kind == _CONSTANT)
+        cells, seg = cells[fit], seg[fit]
+        if cells.size:
+            c, ok = self._fit(curve, cells, seg)
+            coef[:, cells[ok]] = c[:, ok]
+            flagged[cells[ok]] = False
+        self.coef = [np.ascontiguousarray(row) for row in coef]
+        self.flagged = flagged
+        self.any_flagged = bool(flagged.any())
+
+    def _u(self, t):
+        """The cell coordinate: cell g holds u in [g, g + 1)."""
+        return (t - self.x0) * self.inv_h + 1.0
+
+    def _clear_cells(self, x, snap):
+        """Cells 1..G that hold no key and no time within key_snap of one (with a margin for rounding)."""
+        g = self.count
+        first = np.floor(self._u(x - snap) - 1e-6).astype(np.int64)
+        last = np.floor(self._u(x + snap) + 1e-6).astype(np.int64)
+        marks = np.zeros(g + 3, dtype=np.int64)
+        np.add.at(marks, np.clip(first, 0, g + 1), 1)
+        np.add.at(marks, np.clip(last, 0, g + 1) + 1, -1)
+        covered = np.cumsum(marks)[: g + 2] > 0
+        return np.flatnonzero(~covered[1 : g + 1]) + 1
+
+    def _fit(self, curve, cells, seg):
+        """(6, m) monomial coefficients in w (-1/2 to 1/2 across the cell) of each cell's polynomial, and which
+        cells pass their check."""
+        x = curve._x
+        span, start = x[seg + 1] - x[seg], x[seg] - self.origin[cells]  # start: exact (Sterbenz), <= 0
+        bezier = curve._kind[seg] == _BEZIER
+        identity = (1.0, 0.0, 0.0)  # x(s) = s: the other kinds are functions of time
+        a = [np.where(bezier, column[seg], one) for column, one in zip(curve._ax.T, identity, strict=True)]
+        # each cell's s range: s at its edges (an edge between two clear cells is solved once; both are in one span)
+        edge_seg = np.full(self.count + 2, -1)
+        edge_seg[cells], edge_seg[cells + 1] = seg, seg
+        edges = np.flatnonzero(edge_seg >= 0)
+        position = np.cumsum(edge_seg >= 0) - 1
+        edge_seg = edge_seg[edges]
+        root = (self.origin[edges] - x[edge_seg]) / (x[edge_seg + 1] - x[edge_seg])
+        bez = np.flatnonzero(curve._kind[edge_seg] == _BEZIER)
+        root[bez] = _unit_root([column[edge_seg[bez]] for column in curve._ax.T], root[bez])
+        s_lo, s_hi = root[position[cells]], root[position[cells + 1]]
+
+        def points(fractions):
+            s = s_lo + (s_hi - s_lo) * fractions[:, None]
+            offset = start + span * (((a[2] * s + a[1]) * s + a[0]) * s)  # t - origin, without rounding t
+            w = offset * self.inv_h - 0.5
+            values = np.empty_like(s)
+            values[:, bezier] = _horner([column[seg[bezier]] for column in curve._cy.T], s[:, bezier], 0)
+            other = ~bezier
+            if other.any():
+                t = (self.origin[cells] + offset)[:, other]
+                values[:, other] = curve._interpolate(t.ravel(), 0).reshape(t.shape)
+            return w, values
+
+        w, values = points(_NODES)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # coinciding nodes: not finite, flagged
+            coef = _monomial(w, values)
+            w_check, exact = points(_CHECKS)
+            error = np.abs(_polynomial(coef, w_check) - exact).max(axis=0)
+        scale = max(np.abs(curve._y).max(), np.abs(curve._left[:, 1]).max(), np.abs(curve._right[:, 1]).max())
+        ends = (np.abs(w_check[0] + 0.5) <= 1e-6) & (np.abs(w_check[-1] - 0.5) <= 1e-6)
+        ok = (error <= _TABLE_TOL * scale) & ends & np.isfinite(coef).all(axis=0)
+        return coef, ok
+
+    def values(self, curve: FCurve, t):
+        """The values at t (any times: before / after the keys the end values, no extrapolation slope)."""
+        out = np.empty_like(t)
+        top = float(self.count + 1)
+        c5, c4, c3, c2, c1, c0 = self.coef[::-1]
+        for start in range(0, t.size, _CHUNK):
+            chunk = t[start : start + _CHUNK]
+            u = self._u(chunk)
+            np.clip(u, 0.0, top, out=u)
+            g = u.astype(np.intp)
+            w = chunk - self.origin.take(g)  # exact near the cell (Sterbenz)
+            w *= self.inv_h
+            w -= 0.5
+            np.clip(w, -1.0, 1.0, out=w)  # only the end cells (constant) see times far away
+            value = c5.take(g)
+            for c in (c4, c3, c2, c1):
+                value *= w
+                value += c.take(g)
+            value *= w
+            np.add(value, c0.take(g), out=out[start : start + _CHUNK])
+            if self.any_flagged:
+                exact = self.flagged.take(g)
+                if exact.any():
+                    where = np.flatnonzero(exact)
+                    out[start + where] = curve._interpolate(np.clip(chunk[where], self.x0, self.x1), 0)
+        return out
+
+
+def _monomial(w, values):
+    """(n, m) nodes and values -> (n, m) coefficients (constant first) of each column's interpolating polynomial:
+    Newton's divided differences, then expanded."""
+    n = w.shape[0]
+    c = values.copy()
+    for k in range(1, n):
+        c[k:] = (c[k:] - c[k - 1 : -1]) / (w[k:] - w[: n - k])
+    poly = np.zeros_like(c)
+    poly[0] = c[n - 1]
+    for k in range(n - 2, -1, -1):  # poly <- poly * (w - w_k) + c_k
+        poly[1:] = poly[:-1] - w[k] * poly[1:]
+        poly[0] = -w[k] * poly[0] + c[k]
+    return poly
+
+
+def _polynomial(coef, w):
+    """The polynomials with coefficient rows ``coef`` (constant first; one column per cell) at w (rows of points)."""
+    value = np.broadcast_to(coef[-1], w.shape).copy()
+    for c in coef[-2::-1]:
+        value = value * w + c
+    return value
+
+
+# ---------------------------------------------------------------------------------------------------------------------
 # the model
 
 _BEZIER, _CONSTANT, _LINEAR = INTERPOLATIONS.index("bezier"), INTERPOLATIONS.index("constant"), 1
@@ -904,6 +1094,13 @@ class FCurve:
         self._bezier = _correct_bezpart(p)
         self._cx, self._cy = _power_basis(self._bezier[:, :, 0]), _power_basis(self._bezier[:, :, 1])
         self._span = np.diff(x)
+        with np.errstate(divide="ignore", invalid="ignore"):  # x(s) over the span, from 0 to 1: the table's solve
+            self._ax = self._cx[:, 1:] / self._span[:, None]
+        self._table = None  # the value table, built by the first call that needs it
+        spans = x.size - 1
+        cells = min(_CELLS_MAX, max(_CELLS_MIN, _CELLS_PER_SPAN * spans))
+        dense = 0 < spans <= cells // _CELLS_PER_SPAN_MIN  # else too few cells per span to fit them: exact values
+        self._table_samples = max(_TABLE_MIN_SAMPLES, cells // 4) if dense else math.inf
         py = p[:, :, 1]
         flat = (np.abs(py[:, 0] - py[:, 3]) < _FLT_EPSILON) & (np.abs(py[:, 1] - py[:, 2]) < _FLT_EPSILON)
         flat &= np.abs(py[:, 2] - py[:, 3]) < _FLT_EPSILON  # fcurve.cc's shortcut: all four at one value
@@ -964,6 +1161,8 @@ class FCurve:
         t = np.atleast_1d(np.asarray(t, dtype=np.float64))
         if t.ndim != 1 or not np.all(np.isfinite(t)):
             raise ValueError("t must be a 1-D array of finite numbers")
+        if self._cycles is None:
+            return self._evaluate_base(t, derivative)
         base, offset, direction = self.cycle_time(t)
         value = self._evaluate_base(base, derivative)
         return value + offset if derivative == 0 else value * direction**derivative
@@ -985,6 +1184,8 @@ class FCurve:
 
     def _evaluate_base(self, t, order: int):
         x = self._x
+        if order == 0 and t.size >= self._table_samples:
+            return self._tabulated(t)
         out = np.empty_like(t)
         strict = order > 0 and x.size > 1  # a derivative at an end key is the one from inside the key span
         before = (t < x[0]) if strict else (t <= x[0])
@@ -996,6 +1197,17 @@ class FCurve:
         inner = ~(before | after)
         if inner.any():
             out[inner] = self._interpolate(t[inner], order)
+        return out
+
+    def _tabulated(self, t):
+        """Values from the table (built on first use), then the extrapolation's slope past the keys."""
+        if self._table is None:
+            self._table = _Table(self)
+        out = self._table.values(self, t)
+        for end, side in ((0, np.minimum), (-1, np.maximum)):
+            slope = self._end_slope(end)
+            if slope != 0.0:
+                out += slope * side(t - self._x[end], 0.0)
         return out
 
     def _end_slope(self, end: int) -> float:

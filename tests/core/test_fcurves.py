@@ -183,3 +183,57 @@ def test_the_curve_passes_through_its_keys(gaps, data):
     kinds = data.draw(st.lists(st.sampled_from(INTERPOLATIONS), min_size=x.size, max_size=x.size))
     curve = FCurve(x, y, interpolation=kinds)
     assert np.allclose(curve.evaluate(x), y, atol=1e-9)
+
+
+#: A call of many times reads the value table (core.fcurves._Table): its polynomials agree with the exact evaluation
+#: (the same curve at fewer times per call) to 1e-12 of the channel's scale, plus what rounding the time itself moves
+#: the value by (a few ulps of t times the slope).
+TABLE_REL = 1e-12
+TABLE_ULPS = 16
+
+
+def _exact(curve, t, per_call=1000):
+    return np.concatenate([curve.evaluate(t[i : i + per_call]) for i in range(0, t.size, per_call)])
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    gaps=st.lists(st.floats(0.05, 30.0), min_size=1, max_size=30),
+    start=st.floats(-100.0, 100.0),
+    data=st.data(),
+    extrapolation=st.sampled_from(["constant", "linear"]),
+    smoothing=st.sampled_from(["none", "continuous_acceleration"]),
+)
+def test_many_times_at_once_are_the_exact_values(gaps, start, data, extrapolation, smoothing):
+    x = start + np.r_[0.0, np.cumsum(gaps)]
+    n = x.size
+    y = np.array(data.draw(st.lists(st.floats(-50.0, 50.0), min_size=n, max_size=n)))
+    room = np.r_[gaps[0], gaps, gaps[-1]]
+    fractions = st.lists(st.floats(0.0, 1.5), min_size=2 * n, max_size=2 * n)
+    dx = np.array(data.draw(fractions)).reshape(2, n) * np.stack([room[:-1], room[1:]])
+    dy = np.array(data.draw(st.lists(st.floats(-30.0, 30.0), min_size=2 * n, max_size=2 * n))).reshape(2, n)
+    kinds = data.draw(st.lists(st.sampled_from(["bezier"] * 4 + list(INTERPOLATIONS)), min_size=n, max_size=n))
+    types = st.lists(st.sampled_from(["free", "aligned", "vector", "auto", "auto_clamped"]), min_size=n, max_size=n)
+    curve = FCurve(
+        x,
+        y,
+        interpolation=kinds,
+        handle_left=np.column_stack([x - dx[0], y + dy[0]]),
+        handle_right=np.column_stack([x + dx[1], y + dy[1]]),
+        handle_left_type=data.draw(types),
+        handle_right_type=data.draw(types),
+        extrapolation=extrapolation,
+        auto_smoothing=smoothing,
+        cycles=data.draw(st.none() | st.just(Cycles("repeat_offset", "mirror"))),
+    )
+    span = x[-1] - x[0]
+    t = np.r_[x, np.linspace(x[0] - 0.3 * span, x[-1] + 0.3 * span, 12_000)]
+    fast, exact = curve.evaluate(t), _exact(curve, t)
+    assert curve._table is not None  # the call above read the table
+    scale = max(float(np.ptp(exact)), float(np.abs(exact).max()), 1.0)
+    slope = np.nan_to_num(np.abs(curve.evaluate(t, derivative=1)), nan=0.0, posinf=0.0)
+    ulp = np.spacing(np.maximum(np.abs(t), np.abs(x).max()))
+    limit = TABLE_REL * scale + TABLE_ULPS * ulp * slope
+    worst = int(np.argmax(np.abs(fast - exact) - limit))
+    assert abs(fast[worst] - exact[worst]) <= limit[worst], f"t={t[worst]!r}: {fast[worst]!r} vs {exact[worst]!r}"
+    assert np.array_equal(fast[:n], exact[:n])  # at the keys themselves: the exact evaluation (their cells)
