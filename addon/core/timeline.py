@@ -367,6 +367,10 @@ class TimelineMotion(core_motion.Motion):
         """Every channel of a timeline is sampled."""
         return {"location": None, "scale": None}
 
+    def artist_channels(self, variant: str) -> dict:
+        """None of a timeline's channels is an artist's F-curve written back as it is (every one is sampled)."""
+        return {}
+
     def limit_field(self, time: float, quantity: str) -> tuple[str, str]:
         """``(field, why)`` of a limit ``core.motion.check_limits`` finds passed at ``time``: the clip with the
         largest share of ``quantity`` there (a replace clip's pose, a combine clip's change from its first pose, each

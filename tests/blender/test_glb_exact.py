@@ -20,6 +20,7 @@ from fixtures import readers  # noqa: E402
 from canned_animations.blender import bake, export  # noqa: E402
 from canned_animations.core import animation as anim  # noqa: E402
 from canned_animations.core import motion as core_motion  # noqa: E402
+from canned_animations.core.library import timelines  # noqa: E402
 
 pytestmark = pytest.mark.blender
 
@@ -30,12 +31,22 @@ PATHS = {"translation": ("location", readers.y_up), "scale": ("scale", readers.y
 #: Channels that stay sampled (the core samples them: key_tour's approximating curve is re-timed by its easings) and
 #: channels written as denser cubic pieces within gltf.exact.DENSE_TOLERANCE (easings that are no cubic); every
 #: other location and scale channel of the shipped presets is exact.
-SAMPLED = {("key_tour", "approximating", "translation"), ("key_tour", "approximating", "scale")} | {
-    # repeated cycles (offset, ping_pong) have no exact curves: the core samples them (a constant scale is 2 keys)
-    (name, variant, "translation")
-    for name in ("crawling_bug_offset", "ping_pong_platform")
-    for variant in anim.VARIANTS
-}
+SAMPLED = (
+    {("key_tour", "approximating", "translation"), ("key_tour", "approximating", "scale")}
+    | {
+        # repeated cycles (offset, ping_pong) have no exact curves: the core samples them (a constant scale is 2 keys)
+        (name, variant, "translation")
+        for name in ("crawling_bug_offset", "ping_pong_platform")
+        for variant in anim.VARIANTS
+    }
+    | {
+        # a timeline's channels are all sampled (core.timeline.TimelineMotion.native_channels)
+        (name, variant, path)
+        for name in timelines.TIMELINES
+        for variant in anim.VARIANTS
+        for path in ("translation", "scale")
+    }
+)
 DENSE = {("key_tour", "interpolating", "translation")}
 #: name -> {"sampled bytes", "exact bytes", (variant, path) -> (exact error, sampled error, interpolation, keys)}
 FIGURES: dict[str, dict] = {}
