@@ -3,6 +3,7 @@ undo is checked in the real window by blender_scripts/ui_check.py)."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import re
@@ -442,7 +443,10 @@ def test_shipped_presets_round_trip(canim, user_presets):
     if not shipped:
         pytest.skip("no shipped presets yet")
     for path in shipped:
-        want = core_animation.to_dict(core_animation.load(path))
+        loaded = core_animation.load(path)
+        if loaded.timeline is not None:  # the panel holds keys: a timeline loads as its composed keys
+            loaded = dataclasses.replace(loaded, timeline=None)
+        want = core_animation.to_dict(loaded)
         assert bpy.ops.canim.preset_load(filepath=str(path)) == {"FINISHED"}
         assert bpy.ops.canim.preset_save(overwrite=True) == {"FINISHED"}
         saved = json.loads((user_presets / f"{want['name']}.json").read_text(encoding="utf-8"))
