@@ -19,7 +19,8 @@ for further editing (alone it needs no ``--out-dir`` and bakes nothing).
 and scale keys, see canned_animations.blender.from_action; the file is only read): ``--write-preset`` writes it as a
 preset file, ``--out-dir`` bakes it like the others (one of the two, or both).
     python blender_scripts/bake_preset.py PRESET.json --apply-to FILE.blend --objects NAME [NAME ...] --out-dir DIR
-        [--relative] [--stagger S] [--stagger-order name|distance] [--random-offset S --seed N]
+        [--relative | --layer combine|replace [--start S]] [--stagger S] [--stagger-order name|distance]
+        [--random-offset S --seed N]
 
 ``--apply-to`` puts the preset's animation onto the named objects of FILE.blend (any kind: meshes, empties,
 curves, armatures) instead of an avatar, as ``canned_animations.blender.apply`` does: both variants, each object's
@@ -27,7 +28,10 @@ previous action kept; DIR/NAME.blend is the file with the animation applied (nev
 NAME.interpolating.fbx, NAME.approximating.fbx and NAME.glb hold the mesh objects among them (formats blend, fbx,
 glb). The .glb has one clip per variant with every mesh in it, NAME.interpolating and NAME.approximating, as a
 single bake's; each .fbx has one take, named so too, in which every mesh moves as in the saved .blend (its stagger
-kept, key times in the scene's frames; see docs/apply.md). With ``--generate``, ``--write-preset``
+kept, key times in the scene's frames; see docs/apply.md). ``--layer combine|replace`` keeps each object's own
+action (moved onto the NLA track canim.base) and layers the animation on a strip above it from the scene's first
+frame (``--start`` seconds; each object its stagger later): the .glb and .fbx hold what Blender evaluates, base and
+layer (canned_animations.blender.nla.apply_as_layer). With ``--generate``, ``--write-preset``
 also writes the generated preset (once the file's objects are found and the animation applied).
 
 Per preset NAME: NAME.blend, NAME.fbx, NAME.glb, NAME.interpolating.csv, NAME.approximating.csv; with --formats usd
