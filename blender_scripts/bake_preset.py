@@ -1266,7 +1266,9 @@ class LayeredRun:
 
     @property
     def frames(self) -> np.ndarray:
-        return np.arange(self.scene.frame_start, self.scene.frame_end + 1)
+        """The scene's frames, from frame 0 when it starts later: an .fbx take's key times count from its first
+        frame (as assimp reads them), so a take from frame 0 keeps them the scene's frames / fps, as the .glb's."""
+        return np.arange(min(self.scene.frame_start, 0), self.scene.frame_end + 1)
 
     def evaluated(self, variant: str) -> dict:
         from canned_animations.blender import nla

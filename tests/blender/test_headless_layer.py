@@ -19,6 +19,7 @@ from fixtures.layering import FPS, errors, evaluated, expected, keyed_object  # 
 from fixtures.script_output import message, run_bake_preset  # noqa: E402
 
 from canned_animations.core import animation, motion, rotations  # noqa: E402
+from canned_animations.core.animation import VARIANTS  # noqa: E402
 
 pytestmark = [pytest.mark.blender, pytest.mark.slow]
 
@@ -150,3 +151,57 @@ def test_layer_refusals_write_nothing(inputs, tmp_path, args, words):
     assert proc.returncode == 2, message(proc)
     assert re.search(words, message(proc)), message(proc)
     assert not out.exists() or not any(out.iterdir())
+
+
+@pytest.mark.skipif(readers.assimp() is None, reason="needs assimp (its own FBX reader)")
+def test_each_variants_fbx_and_glb_clip_is_base_and_that_variants_clip(inputs, tmp_path):
+    """NAME.<variant>.fbx (assimp reading its one take back) and the .glb's clip of that variant: every mesh's pose at
+    the scene's frames is its base pose combined with that variant of the clip (the approximating one too, which
+    waits on its muted layer in the .blend)."""
+    out = tmp_path / "out"
+    proc = run_bake_preset(
+        inputs["preset"], "--apply-to", inputs["blend"], "--objects", "Crate", "Crate.001",
+        "--layer", "combine", "--stagger", STAGGER, "--out-dir", out,
+    )  # fmt: skip
+    assert proc.returncode == 0, message(proc)
+    compiled = motion.compile(animation.load(inputs["preset"]))
+    frames = np.arange(1, 80)
+    base = base_poses(inputs["blend"], ["Crate", "Crate.001"], frames)
+    bpy.ops.wm.open_mainfile(filepath=str(out / "hover_spin.blend"))
+    scene = bpy.context.scene
+    glb = readers.animations(*readers.load_glb(out / "hover_spin.glb"))
+    worst = {}
+    for variant in ("interpolating", "approximating"):
+        fbx = out / f"hover_spin.{variant}.fbx"
+        takes = readers.animations(*readers.load_gltf(readers.assimp_to_gltf(fbx, tmp_path / f"{variant}.gltf")))
+        assert list(takes) == [f"hover_spin.{variant}"]
+        (take,) = takes.values()
+        for index, name in enumerate(("Crate", "Crate.001")):
+            start_frame = 1.0 + index * STAGGER * FPS
+            obj = scene.objects[name]
+            want = expected(
+                compiled, obj, base[name], frames, blend="combine", start_frame=start_frame, variant=variant
+            )
+            times = frames / FPS
+            for label, channels in (("fbx", take), ("glb", glb[f"hover_spin.{variant}"])):
+                location = readers.sample_channel(*channels[(name, "translation")], times)
+                rtimes, rotation, rinterp = channels[(name, "rotation")]
+                quaternion = readers.sample_channel(rtimes, readers.xyzw_to_wxyz(rotation), rinterp, times)
+                scale = readers.sample_channel(*channels[(name, "scale")], times)
+                found = {
+                    "location": float(np.abs(location - readers.y_up(want[0])).max()),
+                    "rotation": float(
+                        np.degrees(
+                            rotations.angle_between(rotations.normalize(quaternion), readers.y_up_quat(want[1]))
+                        ).max()
+                    ),
+                    "scale": float(np.abs(scale - readers.y_up_scale(want[2])).max()),
+                }
+                worst[f"{label} {variant} {name}"] = found
+    print(f"{bpy.app.version_string} --layer combine exports:", worst)
+    for label, found in worst.items():
+        assert found["location"] <= 1e-4 and found["scale"] <= 1e-4, (label, found)
+        assert found["rotation"] <= GLB_ROTATION_TOL_DEG, (label, found)
+    # the two variants' clips differ: the comparison tells them apart
+    a, b = (readers.sample_channel(*glb[f"hover_spin.{v}"][("Crate", "translation")], frames / FPS) for v in VARIANTS)
+    assert np.abs(a - b).max() > 1e-3
