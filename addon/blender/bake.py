@@ -99,8 +99,8 @@ def bake_animation(
         action = _ensure_action(animation.action_name(variant), variant, animation)
         compat.assign_action(obj, action)
         fps = samples[variant].fps
-        native = _native_channels(motion, variant, fps) if key_mode == "exact" else {}
         artist = motion.artist_channels(variant) if key_mode == "exact" else {}
+        native = _native_channels(motion, variant, fps, skip=artist) if key_mode == "exact" else {}
         fallback[variant] = [
             f"{variant}.{name}" for name, value in native.items() if value is None and name not in artist
         ]
@@ -140,11 +140,12 @@ def _keep_own_action(adt: bpy.types.AnimData) -> None:
         action.use_fake_user = True
 
 
-def _native_channels(motion: core_motion.Motion, variant: str, fps: float) -> dict:
+def _native_channels(motion: core_motion.Motion, variant: str, fps: float, *, skip=()) -> dict:
     """``{"location": NativeChannel | None, "scale": ...}`` of ``variant``: the channels written as exact keys; None
-    for those sampled (the core's choice, or an easing Blender does not have)."""
+    for those sampled (the core's choice, or an easing Blender does not have) and for those in ``skip`` (the
+    artist's own F-curves, written as they are)."""
     return {
-        name: None if channel is None or keys.native_problem(channel, fps, name) else channel
+        name: None if name in skip or channel is None or keys.native_problem(channel, fps, name) else channel
         for name, channel in motion.native_channels(variant).items()
     }
 

@@ -596,7 +596,8 @@ def glb_native_samplers(objects: Iterable[bpy.types.Object], motions: Mapping[st
             channels = motion.native_channels(variant)
             for channel, path in _NATIVE_GLTF_PATHS:
                 native = channels.get(channel)
-                sampler = None if native is None else gltf_exact.native_sampler(native)
+                dense = native is not None and native.dense  # keys at frames in a segment: sampled is as good
+                sampler = None if native is None or dense else gltf_exact.native_sampler(native)
                 if sampler is not None:
                     key = (motion.animation.action_name(variant), name, path)
                     samplers[key] = sampler.mapped(gltf_clips.Y_UP[path])

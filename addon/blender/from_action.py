@@ -115,14 +115,15 @@ def keys_from_action(
     channels = _transform_channels(obj, action)
     _check_readable(obj, where, channels)
     frames = _key_frames(where, channels, fps)
-    poses = {path: _evaluate(obj, channels, path, frames) for path in ("location", rotation_path(obj), "scale")}
+    curves = _curves(obj, channels, fps, first=float(frames[0]))
+    artist = _model(where, curves, fps)
+    poses = {path: artist.values(prop, frames / fps) for prop, path in zip(PROPS, _paths(obj), strict=True)}
     keys = [
         core_animation.key_dict(float(frame / fps), _floats(location), scale=_floats(scale), **rotation)
         for frame, location, rotation, scale in zip(
             frames, poses["location"], _rotations(obj, poses[rotation_path(obj)]), poses["scale"], strict=True
         )
     ]
-    curves = _curves(obj, channels, fps, first=float(frames[0]))
     return _preset(obj, action, keys, fps, name=name, rotation_mode=_rotation_mode(obj, channels), curves=curves)
 
 
@@ -254,14 +255,20 @@ def _key_frames(where: str, channels: list[_Channel], fps: float) -> np.ndarray:
     return union
 
 
-def _evaluate(obj: bpy.types.Object, channels: list[_Channel], path: str, frames: np.ndarray) -> np.ndarray:
-    """``path``'s components at ``frames`` ``(n, d)``: Blender's evaluation of each animated one, else the object's."""
-    values = np.tile(np.asarray(tuple(getattr(obj, path)), dtype=np.float64), (len(frames), 1))
-    for channel in channels:
-        if channel.data_path == path:
-            evaluate = channel.fcurve.evaluate
-            values[:, channel.index] = np.fromiter((evaluate(f) for f in frames), dtype=np.float64, count=len(frames))
-    return values
+PROPS = ("location", "rotation", "scale")
+
+
+def _paths(obj: bpy.types.Object) -> tuple[str, str, str]:
+    return ("location", rotation_path(obj), "scale")
+
+
+def _model(where: str, curves: dict, fps: float) -> core_channels.ArtistCurves:
+    """The curves as the core evaluates them (Blender's own evaluation, vectorised: the poses at the keys); what
+    they cannot be (a handle on the wrong side of its key) refused naming the channel and key."""
+    try:
+        return core_channels.read(core_animation.Validator(where), curves, fps=fps)
+    except core_animation.PresetError as error:
+        raise ActionKeysError(f"{where}: {error.path}: {error.reason}") from None
 
 
 def _rotations(obj: bpy.types.Object, values: np.ndarray) -> list[dict]:
@@ -293,7 +300,7 @@ def _curves(obj: bpy.types.Object, channels: list[_Channel], fps: float, *, firs
     component it does not animate: one key holding the object's value at the first key frame)."""
     found = {(c.data_path, c.index): c for c in channels}
     out = {"rotation_mode": obj.rotation_mode}
-    for prop, path in (("location", "location"), ("rotation", rotation_path(obj)), ("scale", "scale")):
+    for prop, path in zip(PROPS, _paths(obj), strict=True):
         own = tuple(getattr(obj, path))
         out[prop] = [
             _channel_dict(found[(path, j)], fps) if (path, j) in found else _held(own[j], path, j, first / fps)
@@ -322,13 +329,12 @@ def _channel_dict(channel: _Channel, fps: float) -> dict:
     scale = np.array([1.0 / fps, k])
     co, left, right = channel.co * scale, channel.handle_left * scale, channel.handle_right * scale
     factors = {"back": 1.0, "amplitude": k, "period": 1.0 / fps}
-    keys_out = []
-    for i in range(len(co)):  # a loop over keys building JSON objects (the output is per key anyway)
-        key = {"time": float(co[i, 0]), "value": float(co[i, 1])}
-        key.update({name: str(values[i]) for name, values in channel.enums.items()})
-        key["handle_left"], key["handle_right"] = _floats(left[i]), _floats(right[i])
-        key.update({name: float(values[i] * factors[name]) for name, values in channel.params.items()})
-        keys_out.append(key)
+    columns = {"time": co[:, 0].tolist(), "value": co[:, 1].tolist()}
+    columns.update({name: values.tolist() for name, values in channel.enums.items()})
+    columns.update(handle_left=left.tolist(), handle_right=right.tolist())
+    columns.update({name: (values * factors[name]).tolist() for name, values in channel.params.items()})
+    names = list(columns)
+    keys_out = [dict(zip(names, row, strict=True)) for row in zip(*columns.values(), strict=True)]
     fcurve = channel.fcurve
     cycles = next((m for m in fcurve.modifiers if m.type == "CYCLES" and not m.mute), None)
     return core_channels.channel_dict(

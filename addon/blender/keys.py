@@ -325,7 +325,7 @@ def _channel_units(data_path: str, index: int) -> float:
 
 def _fcurve_buffers(channel: Any, fps: float, data_path: str, index: int) -> tuple[np.ndarray, dict]:
     """``co (n, 2)`` and the per-key properties of one artist channel in Blender's frames and units."""
-    model, spec = channel.fcurve, channel.spec["keys"]
+    model, spec = channel.fcurve, channel.keys
     k = _channel_units(data_path, index)
     frames = _check_frames(np.asarray(model.x, dtype=np.float64) * fps)
     values = np.asarray(model.y, dtype=np.float64) * k
@@ -362,22 +362,23 @@ def write_fcurves(action, obj, data_path: str, channels, fps: float, *, group: s
     for j, (channel, (co, props)) in enumerate(zip(channels, buffers, strict=True)):
         fcurve = compat.ensure_fcurve(action, obj, data_path, j, group=group)
         written += _fill(fcurve, co, props)
-        _set_curve_options(fcurve, channel.spec)
+        _set_curve_options(fcurve, channel.fcurve)
     return written
 
 
-def _set_curve_options(fcurve, spec: dict) -> None:
-    fcurve.extrapolation = spec.get("extrapolation", "constant").upper()
-    fcurve.auto_smoothing = _SMOOTHING[spec.get("auto_smoothing", "none")]
+def _set_curve_options(fcurve, model) -> None:
+    """The model's extrapolation, auto smoothing and Cycles modifier on ``fcurve`` (other modifiers removed)."""
+    fcurve.extrapolation = model.extrapolation.upper()
+    fcurve.auto_smoothing = _SMOOTHING[model.auto_smoothing]
     for modifier in list(fcurve.modifiers):
         fcurve.modifiers.remove(modifier)
-    cycles = spec.get("cycles")
+    cycles = model.cycles
     if cycles is not None:
         modifier = fcurve.modifiers.new("CYCLES")
-        modifier.mode_before = _CYCLE_MODES[cycles["before"]]
-        modifier.mode_after = _CYCLE_MODES[cycles["after"]]
-        modifier.cycles_before = cycles["before_count"]
-        modifier.cycles_after = cycles["after_count"]
+        modifier.mode_before = _CYCLE_MODES[cycles.before]
+        modifier.mode_after = _CYCLE_MODES[cycles.after]
+        modifier.cycles_before = cycles.before_count
+        modifier.cycles_after = cycles.after_count
 
 
 def rotation_path(mode: str) -> str:

@@ -116,6 +116,7 @@ class Key:
     easing: easings.Easing | None = None  # of the segment that starts at this key (None: the animation's default)
     rotation_given: bool = True
     scale_given: bool = True
+    quaternion_given: tuple[float, float, float, float] | None = None  # the preset's own numbers, dumped back
     # Version 2: per-key control of the interpolating curve (None: not given, the family's own behaviour).
     interpolation: str | None = None  # of the segment that starts at this key: curve, linear, step
     tangent: str | None = None  # auto, clamped, corner
@@ -447,10 +448,12 @@ def _parse(v: Validator, data: Any) -> Animation:
             f"bezier with {len(raw_keys)} keys is one curve of order {len(raw_keys) - 1}; at most order "
             f"{limits.MAX_BEZIER_ORDER} (use bspline for long key lists)",
         )
-    keys: list[Key] = []
-    for i, raw in enumerate(raw_keys):
-        keys.append(_key(v, raw, f"keys[{i}]", keys[-1] if keys else None, euler_order))
-        _check_time(v, keys, fps)
+    keys = _pose_keys(raw_keys, fps, euler_order)  # the common long list (poses only) in bulk; else key by key
+    if keys is None:
+        keys = []
+        for i, raw in enumerate(raw_keys):
+            keys.append(_key(v, raw, f"keys[{i}]", keys[-1] if keys else None, euler_order))
+            _check_time(v, keys, fps)
     keys = _with_euler_rotations(keys)
     _check_frame_count(v, keys, fps)
     _check_controls(v, keys, interpolating=interpolating, easing=easing, constant_speed=constant_speed)
@@ -624,7 +627,7 @@ def _key(v: Validator, raw: Any, path: str, previous: Key | None, default_order:
     v.allowed(key, path, required={"time", "location"}, optional={"rotation", "scale", "easing", *CONTROL_FIELDS})
     time = v.number(key["time"], f"{path}.time")
     location = v.vector(key["location"], f"{path}.location", 3, limit=limits.MAX_COORDINATE)
-    euler = euler_order = None
+    euler = euler_order = given_quaternion = None
     if "rotation" in key:
         spec = v.mapping(key["rotation"], f"{path}.rotation")
         if "quaternion" in spec and "euler" in spec:
@@ -635,7 +638,9 @@ def _key(v: Validator, raw: Any, path: str, previous: Key | None, default_order:
             biggest = float(np.abs(q).max())
             if biggest == 0:
                 v.fail(f"{path}.rotation.quaternion", "a zero quaternion is not a rotation")
-            quat = _unit_quaternion(q)
+            given_quaternion = tuple(float(c) for c in q)  # dumped as given: normalising is not idempotent
+            q = q / biggest  # scaled first: components of 1e200 or 1e-200 normalise without overflow
+            quat = tuple(float(c) for c in q / math.sqrt(q @ q))
         elif "euler" in spec:
             v.allowed(spec, f"{path}.rotation", required={"euler"}, optional={"order"})
             euler = v.vector(spec["euler"], f"{path}.rotation.euler", 3, limit=limits.MAX_EULER_DEGREES)
@@ -678,19 +683,8 @@ def _key(v: Validator, raw: Any, path: str, previous: Key | None, default_order:
         easing=easing,
         rotation_given=rotation_given,
         scale_given=scale_given,
+        quaternion_given=given_quaternion,
     )
-
-
-def _unit_quaternion(q: np.ndarray) -> tuple[float, ...]:
-    """``q`` normalised to where normalising it again changes no bit (or, where the last bit flips back and forth,
-    the smaller of the two), so a dumped preset loads to the same quaternion and dumps to the same bytes."""
-    seen: list[tuple[float, ...]] = []
-    current = tuple(float(c) for c in q)
-    while current not in seen:  # a few steps: the normalisation settles or flips between two last bits
-        seen.append(current)
-        scaled = np.array(current) / max(abs(c) for c in current)  # scaled first: 1e200 or 1e-200 without overflow
-        current = tuple(float(c) for c in scaled / math.sqrt(scaled @ scaled))
-    return min(seen[seen.index(current) :])
 
 
 def _with_euler_rotations(keys: list[Key]) -> list[Key]:
@@ -702,8 +696,81 @@ def _with_euler_rotations(keys: list[Key]) -> list[Key]:
         which = [i for i, k in enumerate(keys) if k.euler is not None and k.euler_order == order]
         quats = rotations.from_euler(np.radians([keys[i].euler for i in which]), order=order)
         for i, q in zip(which, quats.tolist(), strict=True):
-            keys[i] = dataclasses.replace(keys[i], rotation=tuple(q))
+            keys[i] = _with_rotation(keys[i], tuple(q))
     return keys
+
+
+_POSE_FIELDS = frozenset(("time", "location", "rotation", "scale"))
+
+
+def _pose_keys(raw_keys: list, fps: float, default_order: str) -> list[Key] | None:
+    """The keys as :func:`_key` reads them when each gives exactly a time, a location, a rotation (all Euler in one
+    order, or all quaternions) and a scale, and all are plainly valid (checked in bulk: 10,000 keys from an action
+    in milliseconds), else None: :func:`_key` then reads them one by one and names the first bad field."""
+    if not all(type(k) is dict and k.keys() == _POSE_FIELDS and type(k["rotation"]) is dict for k in raw_keys):
+        return None
+    times = _plain_floats([k["time"] for k in raw_keys], limits.MAX_FRAME / fps, (len(raw_keys),))
+    locations = _plain_floats([k["location"] for k in raw_keys], limits.MAX_COORDINATE, (len(raw_keys), 3))
+    scales = _plain_floats([k["scale"] for k in raw_keys], limits.MAX_SCALE, (len(raw_keys), 3))
+    rotations_given = _plain_rotations([k["rotation"] for k in raw_keys], default_order)
+    if times is None or locations is None or scales is None or rotations_given is None or times[0] < 0:
+        return None
+    spacing = max(limits.MIN_KEY_SPACING, limits.MIN_KEY_SPACING_FRAMES / fps)
+    if np.any(np.diff(times) < spacing) or np.any(np.abs(scales) < limits.MIN_SCALE):
+        return None
+    if np.any(np.diff(np.signbit(scales), axis=0)):
+        return None
+    blank = Key(time=0.0, location=(0.0, 0.0, 0.0)).__dict__
+    out = []
+    rows = zip(times.tolist(), locations.tolist(), scales.tolist(), rotations_given, strict=True)
+    for time, location, scale, rotation in rows:
+        key = object.__new__(Key)
+        key.__dict__.update(blank, time=time, location=tuple(location), scale=tuple(scale), **rotation)
+        out.append(key)
+    return out
+
+
+def _plain_floats(values: list, bound: float, shape: tuple) -> np.ndarray | None:
+    """``values`` (numbers, or lists of them) as a float array of ``shape`` when every number is a finite int or float
+    of magnitude at most ``bound``, else None."""
+    flat = values if len(shape) == 1 else [x for row in values if type(row) is list for x in row]
+    if len(flat) != int(np.prod(shape)) or not all(type(x) is float or type(x) is int for x in flat):
+        return None
+    array = np.array(flat, dtype=float).reshape(shape)
+    return array if bool(np.all(np.abs(array) <= bound)) else None
+
+
+def _plain_rotations(specs: list, default_order: str) -> list[dict] | None:
+    """Each key's rotation fields (as :func:`_key` sets them) when all are Euler angles in one order or all
+    quaternions, plainly valid; else None."""
+    if all(spec.keys() == {"quaternion"} for spec in specs):
+        quats = _plain_floats([spec["quaternion"] for spec in specs], math.inf, (len(specs), 4))
+        if quats is None or np.any(np.abs(quats).max(axis=1) == 0):
+            return None
+        out = []
+        for q in quats:  # per key, as _key normalises it (the same bits)
+            q = q / np.abs(q).max()
+            out.append({"rotation": tuple(float(c) for c in q / math.sqrt(q @ q)), "quaternion_given": None})
+        for rotation, spec in zip(out, specs, strict=True):
+            rotation["quaternion_given"] = tuple(float(c) for c in spec["quaternion"])
+        return out
+    orders = {spec.get("order", default_order) for spec in specs}
+    if len(orders) != 1 or not orders <= set(EULER_ORDERS) or not all(s.keys() <= {"euler", "order"} for s in specs):
+        return None
+    if not all("euler" in spec for spec in specs):
+        return None
+    angles = _plain_floats([spec["euler"] for spec in specs], limits.MAX_EULER_DEGREES, (len(specs), 3))
+    if angles is None:
+        return None
+    (order,) = orders
+    return [{"euler": tuple(row), "euler_order": order} for row in angles.tolist()]
+
+
+def _with_rotation(key: Key, rotation: tuple) -> Key:
+    """``dataclasses.replace(key, rotation=rotation)`` without its per-call field checks (a third of the cost)."""
+    copy = object.__new__(Key)
+    copy.__dict__.update(key.__dict__, rotation=rotation)
+    return copy
 
 
 CONTROL_FIELDS = ("interpolation", "tangent", *VELOCITY_FIELDS, "scale_velocity", *TCB)
@@ -953,6 +1020,10 @@ def _check_whole_frames(v: Validator, keys: list[Key], fps: float) -> None:
             )
 
 
+#: Magnitudes below this are finite floats (NaN fails every comparison): the loader's fast path.
+_BIG = float("inf")
+
+
 def _kind(value: Any) -> str:
     return {dict: "an object", list: "a list", str: "a string", bool: "a boolean", type(None): "null"}.get(
         type(value), "a number" if isinstance(value, (int, float)) else type(value).__name__
@@ -1041,6 +1112,8 @@ class Validator:
 
     def number(self, value: Any, path: str, *, positive: bool = False, limit: float | None = None) -> float:
         """A finite number; ``limit``: its magnitude at most that."""
+        if type(value) is float and -_BIG < value < _BIG and not positive and (limit is None or abs(value) <= limit):
+            return value  # the common case, checked in one line (long key lists: most of loading)
         if isinstance(value, HugeInt):
             self.fail(path, f"an integer of {len(value.lstrip('-'))} digits is far too large")
         if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -1065,6 +1138,10 @@ class Validator:
         return number
 
     def vector(self, value: Any, path: str, length: int, *, limit: float | None = None) -> tuple[float, ...]:
+        if type(value) is list and len(value) == length and all(type(c) is float for c in value):
+            bound = _BIG if limit is None else limit
+            if all(-bound <= c <= bound for c in value) and all(-_BIG < c < _BIG for c in value):
+                return tuple(value)  # the common case (see number)
         if not isinstance(value, list):
             self.fail(path, f"must be a list of {length} numbers, got {_kind(value)}")
         if len(value) != length:
@@ -1231,7 +1308,7 @@ def _key_to_dict(key: Key) -> dict:
         key.location,
         euler=key.euler if given and key.euler is not None else None,
         order=key.euler_order,
-        quaternion=key.rotation if given and key.euler is None else None,
+        quaternion=(key.quaternion_given or key.rotation) if given and key.euler is None else None,
         scale=key.scale if key.scale_given else None,
         easing=None if key.easing is None else key.easing.to_json(),
         **_controls_to_dict(key),

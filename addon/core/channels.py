@@ -19,6 +19,7 @@ from the preset's keys as in format 2; the keys also give the approximating moti
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Any
 
@@ -70,15 +71,21 @@ def degree_components(prop: str, rotation_mode: str) -> tuple[int, ...]:
 
 @dataclass(frozen=True)
 class Channel:
-    """One F-curve of a preset: ``spec`` its canonical JSON object (what :func:`channel_dict` writes) and ``fcurve``
-    the model built from it (times in seconds, values in the file's units)."""
+    """One F-curve of a preset: its checked ``keys`` (dicts of :data:`KEY_FIELDS`), its ``options``
+    (extrapolation, auto_smoothing, cycles) and ``fcurve``, the model built from them (times in seconds, values in
+    the file's units); ``spec`` is its canonical JSON object (what :func:`channel_dict` writes)."""
 
-    spec: dict
+    keys: tuple
+    options: dict
     fcurve: fcurves.FCurve
 
     @property
     def times(self) -> np.ndarray:
         return self.fcurve.x
+
+    @functools.cached_property
+    def spec(self) -> dict:
+        return channel_dict(list(self.keys), **self.options)
 
 
 @dataclass(frozen=True)
@@ -167,10 +174,72 @@ def _channel(v: Any, raw: Any, path: str, limit: float, fps: float) -> Channel:
     extrapolation = v.choice(spec.get("extrapolation", "constant"), f"{path}.extrapolation", fcurves.EXTRAPOLATIONS)
     smoothing = v.choice(spec.get("auto_smoothing", "none"), f"{path}.auto_smoothing", fcurves.AUTO_SMOOTHING)
     cycles = _cycles(v, spec["cycles"], f"{path}.cycles") if "cycles" in spec else None
-    parsed = [_key(v, key, f"{path}.keys[{i}]", limit) for i, key in enumerate(keys)]
+    parsed = _plain_keys(keys, limit)  # the common case checked in bulk; anything else key by key, for the message
+    if parsed is None:
+        parsed = [_key(v, key, f"{path}.keys[{i}]", limit) for i, key in enumerate(keys)]
     _check_order(v, parsed, path)
-    canonical = channel_dict(parsed, extrapolation=extrapolation, auto_smoothing=smoothing, cycles=cycles)
-    return Channel(canonical, _fcurve(v, parsed, path, extrapolation, smoothing, cycles, fps))
+    options = {"extrapolation": extrapolation, "auto_smoothing": smoothing, "cycles": cycles}
+    return Channel(tuple(parsed), options, _fcurve(v, parsed, path, extrapolation, smoothing, cycles, fps))
+
+
+_ENUM_FIELDS = {
+    "interpolation": ("bezier", frozenset(fcurves.INTERPOLATIONS)),
+    "easing": ("auto", frozenset(fcurves.EASINGS)),
+    "handle_left_type": ("auto_clamped", frozenset(fcurves.HANDLE_TYPES)),
+    "handle_right_type": ("auto_clamped", frozenset(fcurves.HANDLE_TYPES)),
+}
+_KEY_SET = frozenset(KEY_FIELDS)
+
+
+def _plain_keys(keys: list, limit: float) -> list[dict] | None:
+    """The keys as :func:`_key` reads them when every one is plainly valid (checked column by column, in bulk), else
+    None: then :func:`_key` reads them one by one and names the first bad field."""
+    if not all(type(k) is dict and k.keys() <= _KEY_SET and "time" in k and "value" in k for k in keys):
+        return None
+    columns = {}
+    for name, bound in (("time", limits.MAX_FRAME), ("value", limit)):
+        columns[name] = _plain_numbers([k[name] for k in keys], bound)
+        if columns[name] is None:
+            return None
+    for name, (default, valid) in _ENUM_FIELDS.items():
+        columns[name] = [k.get(name, default) for k in keys]
+        if not set(columns[name]) <= valid:
+            return None
+    for side in ("handle_left", "handle_right"):
+        columns[side] = handles = [k.get(side) for k in keys]
+        given = [h for h in handles if h is not None]
+        if (
+            not all(type(h) is list and len(h) == 2 for h in given)
+            or _plain_numbers([x for h in given for x in h], limit) is None
+        ):
+            return None
+        kinds = columns[f"{side}_type"]
+        if any(h is None and kind in ("free", "aligned") for h, kind in zip(handles, kinds, strict=True)):
+            return None
+    for name in PARAMETER_USERS:
+        given = [k[name] for k in keys if name in k]
+        if given and _plain_numbers(given, limits.MAX_FRAME) is None:
+            return None
+    return [_plain_key(k, columns, i) for i, k in enumerate(keys)]
+
+
+def _plain_numbers(values: list, bound: float) -> list[float] | None:
+    """``values`` as floats when every one is a finite int or float of magnitude at most ``bound``, else None."""
+    if not all(type(x) is float or type(x) is int for x in values):
+        return None
+    array = np.array(values, dtype=float)
+    return array.tolist() if bool(np.all(np.abs(array) <= bound)) else None
+
+
+def _plain_key(key: dict, columns: dict, i: int) -> dict:
+    out = {name: columns[name][i] for name in ("time", "value", *_ENUM_FIELDS)}
+    for side in ("handle_left", "handle_right"):
+        handle = columns[side][i]
+        out[side] = None if handle is None else (float(handle[0]), float(handle[1]))
+    for name in PARAMETER_USERS:
+        if name in key:
+            out[name] = float(key[name])
+    return out
 
 
 def _key(v: Any, raw: Any, path: str, limit: float) -> dict:

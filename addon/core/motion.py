@@ -66,13 +66,22 @@ class NativeChannel:
 
     ``kinds[i]`` says how piece ``i`` (the segment that starts at key ``i``) is written: ``"curve"`` BEZIER with FREE
     handles at the chain's inner control points; ``"linear"`` LINEAR; ``"step"`` CONSTANT (holds key ``i``'s value);
-    ``"eased"`` Blender's easing interpolation from key ``i``'s value to key ``i + 1``'s with ``easings[i]``.
+    ``"eased"`` Blender's easing interpolation from key ``i``'s value to key ``i + 1``'s with ``easings[i]``;
+    ``"fitted"`` the artist's channels (``easings[i]`` their ``core.channels.ChannelPath``: a function of time, which
+    Blender takes as the F-curves themselves and exporters fit).
     ``corners[k]`` marks a key whose two handles are not aligned (a corner or broken velocities)."""
 
     chain: Any  # splines.CubicBezierChain
     kinds: tuple[str, ...]
     easings: tuple[Any, ...]  # easing.Easing | None per piece
     corners: tuple[bool, ...]
+    #: Some pieces are keys at whole frames of a segment Blender cannot express (the chain is the curve there only).
+    dense: bool = False
+
+    @property
+    def exact_chain(self) -> bool:
+        """The chain itself is the curve everywhere (no dense or fitted pieces)."""
+        return not self.dense and "fitted" not in self.kinds
 
 
 def frames_of(animation: Animation, fps: float | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -375,8 +384,11 @@ class Motion:
         return rotations.make_sign_continuous(out) if own.any() else out
 
     def exact_location_chains(self) -> dict[str, Any]:
-        """Per variant, the location chain of :meth:`native_channels` (None where the location must be sampled)."""
-        return {v: (c.chain if (c := self.native_channels(v)["location"]) else None) for v in VARIANTS}
+        """Per variant, the location chain of :meth:`native_channels` where it is the curve itself (None where the
+        location is sampled, dense in a segment, or the artist's channels)."""
+        return {
+            v: (c.chain if (c := self.native_channels(v)["location"]) and c.exact_chain else None) for v in VARIANTS
+        }
 
     def native_channels(self, variant: str) -> dict[str, NativeChannel | None]:
         """Location and scale of ``variant`` as Blender keys that evaluate to the core's curve exactly, or None for a
@@ -384,7 +396,10 @@ class Motion:
         easing (Blender cannot re-time a Bezier segment), an easing Blender has not (smoothstep), or any re-timing
         of the approximating curve (its pieces do not start at the keys)."""
         curves = {"location": self.curves[variant], "scale": self.scale_curves[variant]}
-        native = {name: self._native(curve, variant) for name, curve in curves.items()}
+        native = {name: self._native(curve, variant, name) for name, curve in curves.items()}
+        for name, curve in curves.items():
+            if self._artists(variant, name) and not (self.animation.constant_speed or self._repeated):
+                native[name] = _fitted(curve)
         if self.scale_curves[variant] is None:  # two keys hold it (not one per frame)
             span = self.key_times[[0, -1]]
             held = splines.CubicBezierChain(
@@ -413,7 +428,7 @@ class Motion:
     def _repeated(self) -> bool:
         return self.animation.loop_mode not in ("none", "cycle") or self.animation.repeat != 1
 
-    def _native(self, curve, variant: str) -> NativeChannel | None:
+    def _native(self, curve, variant: str, prop: str) -> NativeChannel | None:
         if not isinstance(curve, splines.CubicBezierChain) or self.animation.constant_speed or self._repeated:
             return None
         if variant == "approximating":
@@ -428,9 +443,37 @@ class Motion:
             elif kind == "linear" and easing.blender_native:
                 kinds.append("eased")
             else:
-                return None
+                kinds.append("dense")  # Blender cannot re-time a curve segment: keys at its frames, there only
         easings = tuple(e if k == "eased" else None for k, e in zip(kinds, self.easings, strict=True))
+        if "dense" in kinds:
+            return self._densified(curve, prop, kinds, easings)
         return NativeChannel(curve, tuple(kinds), easings, _corners(curve))
+
+    def _densified(self, chain, prop: str, kinds: list[str], easings: tuple) -> NativeChannel:
+        """``chain`` with each ``"dense"`` piece replaced by linear pieces through the motion's values at the whole
+        frames inside it (the segment Blender cannot express natively, and only it, becomes dense keys)."""
+        fps, times, cps = float(self.animation.fps), chain.times, chain.control_points
+        dense = [i for i, kind in enumerate(kinds) if kind == "dense"]
+        inner = {i: _inner_frames(times[i], times[i + 1], fps) for i in dense}
+        wanted = np.concatenate([inner[i] for i in dense]) if dense else np.zeros(0)
+        values = getattr(self.sample(wanted)["interpolating"], prop) if len(wanted) else np.zeros((0, 3))
+        new_times, new_cps, new_kinds, new_easings, at = [times[0]], [], [], [], 0
+        for i, kind in enumerate(kinds):
+            if kind != "dense":
+                new_times.append(times[i + 1])
+                new_cps.append(cps[i])
+                new_kinds.append(kind)
+                new_easings.append(easings[i])
+                continue
+            count = len(inner[i])
+            points = np.concatenate([cps[i, :1], values[at : at + count], cps[i, 3:]])
+            at += count
+            new_times.extend([*inner[i], times[i + 1]])
+            new_cps.extend(_linear_piece(a, b) for a, b in zip(points[:-1], points[1:], strict=True))
+            new_kinds.extend(["linear"] * (count + 1))
+            new_easings.extend([None] * (count + 1))
+        dense_chain = splines.CubicBezierChain(np.array(new_times), np.array(new_cps), closed=chain.closed)
+        return NativeChannel(dense_chain, tuple(new_kinds), tuple(new_easings), _corners(dense_chain), dense=True)
 
     def key_distances(self) -> dict[str, np.ndarray]:
         """Each key's distance from each variant's location curve at the key's time (0 where it passes through)."""
@@ -459,6 +502,28 @@ class _Timeline:
     def plain(cls, t: np.ndarray) -> _Timeline:
         zeros = np.zeros(len(t), dtype=int)
         return cls(zeros, np.full(len(t), 0.5), t, t)
+
+
+def _fitted(path: channels.ChannelPath) -> NativeChannel:
+    """The artist's channels of a property as pieces between their key times, each the channels' own function of
+    time (``"fitted"``: exporters write it as cubics where it is one, else fit it; Blender takes the F-curves
+    themselves, ``Motion.artist_channels``)."""
+    chain = splines.CubicBezierChain(path.times, path.control_points)
+    pieces = len(path.times) - 1
+    return NativeChannel(chain, ("fitted",) * pieces, (path,) * pieces, (True,) * (pieces + 1))
+
+
+def _inner_frames(start: float, end: float, fps: float) -> np.ndarray:
+    """The times (seconds) of the whole frames between ``start`` and ``end``, a thousandth of a frame clear of both
+    (a key's own frame is its key)."""
+    frames = np.arange(math.ceil(start * fps), math.floor(end * fps) + 1, dtype=float)
+    frames = frames[(frames - start * fps > 1e-3) & (end * fps - frames > 1e-3)]
+    return frames / fps
+
+
+def _linear_piece(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """A straight piece from ``a`` to ``b`` at constant speed: control points at its thirds."""
+    return np.stack([a, (2.0 * a + b) / 3.0, (a + 2.0 * b) / 3.0, b])
 
 
 def _corners(chain: splines.CubicBezierChain) -> tuple[bool, ...]:

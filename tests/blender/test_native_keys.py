@@ -518,3 +518,45 @@ def test_key_tour_bakes_natively_and_plays_the_core_at_every_frame_and_between(s
         assert (error <= tolerance).all(), (
             f"{data_path} between frames: {error.max():.2e} at {fine[error.argmax() // 3]}"
         )
+
+
+DENSE_KIND = [  # a curve segment re-timed by an easing (Blender cannot re-time a Bezier) between native ones
+    (0.0, [0, 0, 0], {"interpolation": "step"}),
+    (0.5, [1, 2, 0.5], {"easing": "ease_in"}),
+    (1.25, [2, 1, 1], {}),
+    (2.0, [3, -1, 0], {"interpolation": "linear"}),
+    (2.5, [2, 0, 2], {}),
+]
+
+
+def test_exact_keys_are_dense_only_in_the_segment_blender_cannot_express(scene):
+    """The eased curve segment becomes LINEAR keys at its whole frames; the step stays one CONSTANT key, the other
+    segments one key each, and Blender plays the core's motion at every frame (and at every tenth of a frame
+    outside the dense segment)."""
+    from canned_animations.core import animation as core_animation
+
+    data = json.loads((core_animation.shipped_presets_dir() / "bouncing_ball.json").read_text())
+    data["keys"] = [{"time": t, "location": p, **extra} for t, p, extra in DENSE_KIND]
+    motion = core_motion.compile(core_animation.from_dict(data))
+    fps = motion.animation.fps
+    native = motion.native_channels("interpolating")["location"]
+    dense_frames = np.arange(13, 30)  # strictly inside 0.5 s .. 1.25 s at 24 fps
+    assert native.kinds == ("step", *["linear"] * (len(dense_frames) + 1), "curve", "linear")
+    result = bake.bake_animation(motion, scene=scene, key_mode="exact")
+    assert "interpolating.location" not in result.sampled_fallback
+    obj = result.object
+    (x_curve, *_) = curves_of(result.actions["interpolating"], obj, "location")
+    points = x_curve.keyframe_points
+    assert len(points) == len(DENSE_KIND) + len(dense_frames)
+    assert points[0].interpolation == "CONSTANT"
+    assert [p.interpolation for p in points[-3:-1]] == ["BEZIER", "LINEAR"]
+    first, last = result.frame_range
+    tenths = np.arange(first * 10, last * 10 + 1) / 10
+    inside_dense = (tenths > 12) & (tenths < 30) & (tenths != np.round(tenths))
+    frames = tenths[~inside_dense]
+    expected = motion.sample(frames / fps)["interpolating"].location
+    got = []
+    for f in frames:
+        scene.frame_set(int(np.floor(f)), subframe=float(f - np.floor(f)))
+        got.append(tuple(obj.location))
+    np.testing.assert_allclose(np.array(got), expected, rtol=0, atol=REL_TOL * np.abs(expected).max())

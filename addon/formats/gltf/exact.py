@@ -130,6 +130,26 @@ def _fit_eased(easing, ua: float, ub: float, tolerance: float, depth: int, short
     return None if right is None else (max(left[0], right[0]), left[1] + right[1])
 
 
+def _fit_function(piece, t0: float, t1: float, tolerance: float, depth: int, out: list):
+    """Append to ``out`` the cubic stretches that follow ``piece`` (``evaluate(t, derivative=0|1) -> (m, d)``, smooth
+    inside [t0, t1]) within ``tolerance`` (value units), bisecting; returns the largest deviation, None past
+    ``depth`` bisections. The ends are the limits from inside (a step's end jumps)."""
+    inside = np.array([np.nextafter(t0, t1), np.nextafter(t1, t0)])
+    (v0, v1), (d0, d1) = piece.evaluate(inside), piece.evaluate(inside, derivative=1)
+    stretch = _Stretch(t0, t1, v0, v1, d0, d1)
+    checks = t0 + _CHECKS * (t1 - t0)
+    error = float(np.abs(stretch.at(checks[:, None])[0] - piece.evaluate(checks)).max())
+    if error <= tolerance:
+        out.append(stretch)
+        return error
+    if depth <= 0:
+        return None
+    mid = 0.5 * (t0 + t1)
+    left = _fit_function(piece, t0, mid, tolerance, depth - 1, out)
+    right = None if left is None else _fit_function(piece, mid, t1, tolerance, depth - 1, out)
+    return None if right is None else max(left, right)
+
+
 def _stretches(channel, tolerance: float, max_depth: int):
     """The channel's cubic stretches in time order, whether all are exact, the largest fit error and the seconds
     over the tolerance; None when an eased piece needs more than ``max_depth`` bisections."""
@@ -173,6 +193,12 @@ def _stretches(channel, tolerance: float, max_depth: int):
                         t0 + ua * h, t0 + ub * h, p0 + e0 * change, p0 + e1 * change, m0 * change / h, m1 * change / h
                     )
                 )
+        elif kind == "fitted":  # a function of time (the artist's channels): cubic where it is one, else bisected
+            fit = _fit_function(channel.easings[i], t0, t1, tolerance, max_depth, stretches)
+            if fit is None:
+                return None
+            worst = max(worst, fit)
+            exact &= fit <= _EXACT_FIT * (1.0 + float(np.abs(cps[i]).max()))
         else:
             raise ValueError(f"piece {i}: unknown kind {kind!r}")
     return stretches, exact, (0.0 if exact else worst), unresolved
@@ -200,6 +226,9 @@ def native_sampler(
     - only ``"linear"`` pieces, no jump: LINEAR, one key per piece boundary; only ``"step"`` pieces: STEP (exact);
     - otherwise CUBICSPLINE with a key at every piece boundary: ``"curve"`` and ``"linear"`` pieces are their own
       cubic Hermite (tangents = the piece's velocities there), ``"step"`` a hold (equal values, zero tangents);
+    - ``"fitted"``: the piece's ``easings[i]`` is a function of time (``evaluate(t, derivative=0 | 1)``: the
+      artist's F-curves, ``core.channels.ChannelPath``), written as one cubic Hermite where it is a cubic in time,
+      else bisected until within ``tolerance`` at 16 points of each stretch (None past ``max_depth``);
     - ``"eased"`` (a linear piece re-timed by an easing): a cubic Hermite per stretch between the easing's breakpoints
       where the easing is a cubic there (quad, cubic, back and bounce families, the v1 ``ease_*``, smoothstep): exact;
       for the others (sine, quart, quint, expo, circ, elastic) the stretches are bisected until the cubic is within
