@@ -42,9 +42,11 @@ from __future__ import annotations
 
 import functools
 import importlib
+import itertools
 import json
 import math
 import sys
+import time
 import traceback
 from pathlib import Path
 
@@ -65,6 +67,9 @@ PRESET = ROOT / "presets" / f"{argv[argv.index('--preset') + 1] if '--preset' in
 DRAG_MARKER = "--drag-marker" in argv
 GUIDES = "--guides" in argv or "--handles" in argv or DRAG_MARKER
 HANDLES = "--handles" in argv
+#: ``--timeline`` (with ``--shot``): the three-clip timeline of :func:`check_timeline` built, baked and its guides
+#: drawn, clip 2 active in the Timeline panel.
+TIMELINE = "--timeline" in argv
 #: ``--drag-marker``: the key whose marker is dragged (the bouncing ball's second apex, key 7 in the panel's list) and
 #: how far the pointer goes up the screen, in pixels, over how many motion events.
 DRAG_KEY = 6
@@ -193,7 +198,8 @@ def run_checks():
     except Exception:
         check("checks ran to the end", False, error=traceback.format_exc(limit=5))
     # Then the checks that need Blender's event loop between their steps (the depsgraph and the timers run there).
-    bpy.app.timers.register(functools.partial(run_steps, check_markers_and_live()), first_interval=0.5)
+    steps = itertools.chain(check_markers_and_live(), check_timeline_live())
+    bpy.app.timers.register(functools.partial(run_steps, steps), first_interval=0.5)
     return None
 
 
@@ -240,6 +246,7 @@ def _run_checks():
         undo_check("remove guides", lambda: bpy.ops.canim.remove_guides("EXEC_DEFAULT", True))
         check_library_and_apply()
         check_keys_from_action()
+        check_timeline()
         select_tab(area)
 
 
@@ -347,6 +354,218 @@ def check_keys_from_action():
         frames == [1.0, 7.0, 13.0] and _keyframes(obj.animation_data.action, obj) == keyed,
         frames=frames,
     )
+
+
+def timeline_state() -> dict:
+    """What undo must bring back of the timeline: its clips, the avatar's actions and NLA tracks, the objects."""
+    scene = bpy.context.scene
+    avatar = scene.canim.avatar
+    adt = avatar.animation_data if avatar else None
+    clips = [
+        (c.source, c.generator, c.preset, c.at_mode, round(c.at_offset, 6), c.blend, round(c.influence, 6))
+        for c in scene.canim_timeline.clips
+    ]
+    layered = bpy.data.objects.get("ui_check_layered")
+    return {
+        "clips": clips,
+        "as_nla": scene.canim_timeline.as_nla,
+        "actions": sorted(a.name for a in bpy.data.actions),
+        "playing": adt.action.name if adt and adt.action else None,
+        "tracks": sorted(t.name for t in adt.nla_tracks) if adt else [],
+        "layered_tracks": sorted(t.name for t in layered.animation_data.nla_tracks) if layered else [],
+        "layered_action": getattr(layered.animation_data.action, "name", None) if layered else None,
+    }
+
+
+def timeline_undo(label, call):
+    """One step of the timeline (an operator run as the UI runs it, or a field set then its undo step pushed, as a
+    field edit in the sidebar does): it changes the state, one undo takes it back, redo brings it again."""
+    bpy.ops.ed.undo_push(message=f"before {label}")
+    before = timeline_state()
+    result = call()
+    if result is None:  # a field edit
+        bpy.ops.ed.undo_push(message=label)
+        result = {"FINISHED"}
+    after = timeline_state()
+    bpy.ops.ed.undo()
+    restored = timeline_state()
+    bpy.ops.ed.redo()
+    again = timeline_state()
+    check(
+        f"timeline: undo {label}",
+        result == {"FINISHED"} and after != before and restored == before and again == after,
+        result=sorted(result),
+        changed=after != before,
+        restored=restored == before,
+        redone=again == after,
+        before=before if restored != before else None,
+        after_undo=restored if restored != before else None,
+    )
+
+
+def _clip(index: int):
+    return bpy.context.scene.canim_timeline.clips[index]
+
+
+def check_timeline():
+    """Issue 23 in the real window: a three-clip timeline built in the Timeline panel (hover and spin added from the
+    Library, the bouncing ball from the shipped presets; spin started with hover + 0.5 s, combined at half influence),
+    baked, baked as NLA strips, and the keys layered over an object's own action (Apply as Layer), each step undone
+    by one undo and redone; the bake against the core's composition of the same timeline."""
+    scene = bpy.context.scene
+    scene.canim.name = "ui_timeline"
+    scene.canim_library.generator = "hover"
+    timeline_undo("add hover from the library", lambda: bpy.ops.canim.timeline_add_generator("EXEC_DEFAULT", True))
+    bpy.context.scene.canim_library.generator = "spin"
+    timeline_undo("add spin from the library", lambda: bpy.ops.canim.timeline_add_generator("EXEC_DEFAULT", True))
+    timeline_undo(
+        "add the bouncing ball preset",
+        lambda: bpy.ops.canim.timeline_add_preset("EXEC_DEFAULT", True, preset="bouncing_ball"),
+    )
+    timeline_undo("set clip 2 at: with the previous", lambda: setattr(_clip(1), "at_mode", "WITH"))
+    timeline_undo("set clip 2 at offset", lambda: setattr(_clip(1), "at_offset", 0.5))
+    timeline_undo("set clip 2 blend", lambda: setattr(_clip(1), "blend", "combine"))
+    timeline_undo("set clip 2 influence", lambda: setattr(_clip(1), "influence", 0.5))
+    timeline_undo("set clip 3 at offset", lambda: setattr(_clip(2), "at_offset", -0.3))
+    bpy.context.scene.canim_timeline.clip_index = 2
+    timeline_undo("move clip 3 up", lambda: bpy.ops.canim.timeline_move("EXEC_DEFAULT", True, direction="UP"))
+    bpy.ops.ed.undo()  # back to hover, spin, ball
+    clips = [(c.generator if c.source == "GENERATOR" else c.preset) for c in bpy.context.scene.canim_timeline.clips]
+    check("timeline: three clips in order", clips == ["hover", "spin", "bouncing_ball"], clips=clips)
+    timeline_undo("bake the timeline", lambda: bpy.ops.canim.timeline_bake("EXEC_DEFAULT", True))
+    check_timeline_bake()
+    timeline_undo("as NLA strips", lambda: setattr(bpy.context.scene.canim_timeline, "as_nla", True))
+    timeline_undo("bake as NLA strips", lambda: bpy.ops.canim.timeline_bake("EXEC_DEFAULT", True))
+    tracks = [t for t in timeline_state()["tracks"] if t.startswith("canim.nla.ui_timeline.")]
+    playing = timeline_state()["playing"]
+    check("timeline: one NLA track per clip, no action over them", len(tracks) == 3 and playing is None,
+          tracks=tracks, playing=playing)  # fmt: skip
+    report = bpy.context.scene.canim_timeline.report
+    bpy.context.scene.canim_timeline.clips[1].blend_in = 50.0
+    bpy.ops.ed.undo_push(message="ui_check: a blend in longer than the clip")
+    try:
+        result = bpy.ops.canim.timeline_bake("EXEC_DEFAULT", True)
+    except RuntimeError:  # the operator's ERROR report, raised to a script
+        result = {"CANCELLED"}
+    refused = bpy.context.scene.canim_timeline.report
+    check(
+        "timeline: a refusal names the clip and field",
+        result == {"CANCELLED"} and refused.startswith("cannot bake: clip 2 (spin): blend_in:"),
+        report=refused,
+        before=report,
+    )
+    bpy.ops.ed.undo()
+    check_apply_as_layer()
+
+
+def check_timeline_bake():
+    """The avatar's baked action against the core's composition of the panel's timeline, at every frame."""
+    scene = bpy.context.scene
+    timeline_ui = submodule("ui.timeline_ui")
+    animation = timeline_ui.animation_from_timeline(scene)
+    samples = submodule("core.motion").compile(animation).sample_frames()["interpolating"]
+    avatar = scene.canim.avatar
+    compat = submodule("blender.compat")
+    fcurves = {f.array_index: f for f in compat.action_fcurves(avatar.animation_data.action, avatar)
+               if f.data_path == "location"}  # fmt: skip
+    worst = max(
+        abs(fcurves[i].evaluate(float(frame)) - float(samples.location[row, i]))
+        for row, frame in enumerate(samples.frame)
+        for i in range(3)
+    )
+    check("timeline: the bake is the core's composition", worst <= BAKE_TOL, worst_m=worst,
+          frames=len(samples.frame), report=scene.canim_timeline.report)  # fmt: skip
+
+
+def check_apply_as_layer():
+    """Apply as Layer: the key list's animation combined over an object's own action (its keys untouched), one undo
+    removes the layer and gives the object its action back."""
+    scene = bpy.context.scene
+    obj = bpy.data.objects.new("ui_check_layered", None)
+    scene.collection.objects.link(obj)
+    obj.rotation_mode = "QUATERNION"
+    for frame, x in ((1, 0.0), (30, 2.0)):
+        obj.location = (x, 0.0, 0.0)
+        obj.keyframe_insert("location", frame=frame)
+    for other in bpy.context.view_layer.objects:
+        other.select_set(other == obj)
+    bpy.context.view_layer.objects.active = obj
+    own = _keyframes(obj.animation_data.action, obj)
+    own_name = obj.animation_data.action.name
+    bpy.context.scene.canim_timeline.layer_source = "KEYS"
+    timeline_undo("apply as layer", lambda: bpy.ops.canim.apply_as_layer("EXEC_DEFAULT", True))
+    obj = bpy.data.objects["ui_check_layered"]
+    nla = submodule("blender.nla")
+    base = nla.layered_base(obj)
+    layers = [t.name for t in obj.animation_data.nla_tracks if t.name.startswith(nla.LAYER_PREFIX)]
+    check(
+        "apply as layer: a combine layer over the object's own action, its keys untouched",
+        len(layers) == 1 and base is not None and base.name == own_name and _keyframes(base, obj) == own,
+        layers=layers,
+    )
+
+
+def check_timeline_live():
+    """The timeline's Live in the event loop: a change of a clip's influence re-bakes once the event is handled
+    (the action follows the composition), and one undo takes the change and the re-bake back."""
+    scene = bpy.context.scene
+    holder = scene.canim_timeline
+    holder.as_nla = False
+    holder.live = True
+    bpy.ops.ed.undo_push(message="ui_check: timeline Live on")
+    yield 0.3
+    before = _timeline_height()
+    asked_before = bpy.context.scene.canim_timeline.report
+    bpy.context.scene.canim_timeline.clips[0].influence = 0.4
+    timeline_ui = submodule("ui.timeline_ui")
+    asked = bpy.app.timers.is_registered(timeline_ui._tick)
+    started = time.perf_counter()
+    # The re-bake runs in a one-shot timer on the event loop; on the shared virtual screen a pass of the loop can
+    # take a second: wait for it (at most LIVE_WAIT seconds).
+    while bpy.app.timers.is_registered(timeline_ui._tick) and time.perf_counter() - started < LIVE_WAIT:
+        yield 0.2
+    waited = round(time.perf_counter() - started, 2)
+    bpy.ops.ed.undo_push(message="ui_check: timeline influence")
+    after = _timeline_height()
+    report = bpy.context.scene.canim_timeline.report
+    check(
+        "timeline live: an influence change re-bakes (the action is the new composition)",
+        abs(after[0] - after[1]) <= BAKE_TOL and abs(after[0] - before[0]) > BAKE_TOL,
+        before=before,
+        after=after,
+        report=report,
+        report_before=asked_before,
+        timer_asked=asked,
+        waited_s=waited,
+    )
+    bpy.ops.ed.undo()
+    yield 0.5
+    restored = _timeline_height()
+    check(
+        "timeline live: one undo takes the change and its re-bake back",
+        abs(restored[0] - before[0]) <= BAKE_TOL and bpy.context.scene.canim_timeline.clips[0].influence == 1.0,
+        restored=restored,
+        before=before,
+    )
+    bpy.context.scene.canim_timeline.live = False
+    yield 0.1
+
+
+#: Seconds the timeline's Live check waits for its re-bake's timer.
+LIVE_WAIT = 10.0
+#: The frame the timeline's Live check reads the avatar's height at (hover alone plays there).
+LIVE_FRAME = 5
+
+
+def _timeline_height() -> tuple[float, float]:
+    """The avatar's baked z at :data:`LIVE_FRAME` and the core's composition of the panel's timeline there."""
+    scene = bpy.context.scene
+    animation = submodule("ui.timeline_ui").animation_from_timeline(scene)
+    z = submodule("core.motion").compile(animation).sample([LIVE_FRAME / animation.fps])["interpolating"].location
+    avatar = scene.canim.avatar
+    curves = submodule("blender.compat").action_fcurves(avatar.animation_data.action, avatar)
+    fcurve = next(f for f in curves if f.data_path == "location" and f.array_index == 2)
+    return fcurve.evaluate(LIVE_FRAME), float(z[0, 2])
 
 
 def _keyframes(action, obj) -> list:
@@ -546,7 +765,9 @@ def prepare_shot():
         bpy.ops.canim.bake()
         scene = bpy.context.scene
         scene.canim.key_index = min(DRAG_KEY, len(scene.canim.keys) - 1) if DRAG_MARKER else 1
-        if GUIDES:
+        if TIMELINE:
+            build_shot_timeline()
+        elif GUIDES:
             scene.canim.show_handles = HANDLES
             scene.canim.show_guides = True
         else:  # the baked path as a motion path (the interpolating animation, through every key)
@@ -558,6 +779,25 @@ def prepare_shot():
     return None
 
 
+def build_shot_timeline():
+    """``--timeline``: hover, spin (with hover + 0.5 s, combined at half influence) and the bouncing ball (0.3 s
+    before spin ends), baked onto the avatar with the composed path's guides; clip 2 active."""
+    scene = bpy.context.scene
+    scene.canim.name = "hover_spin_ball"
+    for name in ("hover", "spin"):
+        scene.canim_library.generator = name
+        bpy.ops.canim.timeline_add_generator()
+    bpy.ops.canim.timeline_add_preset(preset="bouncing_ball")
+    clips = scene.canim_timeline.clips
+    clips[1].at_mode, clips[1].at_offset, clips[1].blend, clips[1].influence = "WITH", 0.5, "combine", 0.5
+    clips[1].blend_in = 0.25
+    clips[2].at_offset = -0.3
+    scene.canim_timeline.clip_index = 1
+    bpy.ops.canim.timeline_bake()
+    scene.canim_timeline.show_guides = True
+    scene.frame_set(30)
+
+
 def frame_view():
     _window, area, _region = view3d()
     open_sidebar(area)
@@ -567,9 +807,12 @@ def frame_view():
     bpy.context.window_manager.windows[0].screen.show_statusbar = False
     view = area.spaces.active.region_3d
     view.view_perspective = "PERSP"
-    if GUIDES:  # from above at an angle, the whole path left of the sidebar
+    if GUIDES or TIMELINE:  # from above at an angle, the whole path left of the sidebar
         canim = bpy.context.scene.canim
-        points = [tuple(k.location) for k in canim.keys]
+        keys = canim.keys
+        if TIMELINE:
+            keys = submodule("ui.timeline_ui").animation_from_timeline(bpy.context.scene).keys
+        points = [tuple(k.location) for k in keys]
         lo = [min(p[i] for p in points) for i in range(3)]
         hi = [max(p[i] for p in points) for i in range(3)]
         size = max(h - low for h, low in zip(hi, lo, strict=True))
