@@ -56,7 +56,10 @@ def bench_bake(repeats: int) -> None:
     except ImportError as exc:
         print(f"bake: skipped ({exc})")
         return
+    # the crawl's own avatar (a default sphere's mesh alone takes longer to make than the crawl's keys)
+    avatar = animation.from_dict({"format": "canned-animation", "version": 2, "generator": "crawl"})
     header = {"format": "canned-animation", "version": 3, "name": "bench_bake", "fps": 24}
+    header["avatar"] = {"shape": avatar.avatar_shape, "size": avatar.avatar_size}
     timeline = {**header, "timeline": BAKE_CLIPS}
     alone = {"format": "canned-animation", "version": 2, "name": "bench_alone", "generator": "crawl"}
 

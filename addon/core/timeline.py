@@ -237,6 +237,12 @@ class _Composer:
     def __init__(self, timeline: Timeline):
         self.timeline = timeline
         self.samplers = tuple(_ClipSampler(clip) for clip in timeline.clips)
+        #: ``(time, composed)``: the timeline's frames at its own fps, composed with its keys when it is read (a
+        #: bake, a check of the limits, the CSV all sample them next: one composition instead of two)
+        self.remembered: tuple[np.ndarray, dict] | None = None
+
+    def remember(self, time: np.ndarray, composed: dict) -> None:
+        self.remembered = (np.array(time, dtype=float), composed)
 
     def layers(self, time: np.ndarray):
         """Per clip ``(clip, rows, w, poses)``: the rows of ``time`` where it weighs (None: all), their weights and
@@ -275,6 +281,8 @@ class _Composer:
 
     def compose(self, time: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
         """``(location, rotation, scale)`` per variant at ``time``; the rotation as the NLA leaves it (not unit)."""
+        if self.remembered is not None and np.array_equal(time, self.remembered[0]):
+            return {v: tuple(values.copy() for values in arrays) for v, arrays in self.remembered[1].items()}
         n = len(time)
         state = {v: [np.zeros((n, 3)), np.tile(REST_POSE[1], (n, 1)), np.ones((n, 3))] for v in VARIANTS}
         owned = dict.fromkeys(VARIANTS, True)  # False: the state holds a clip's own arrays (copied before writing)
@@ -605,19 +613,26 @@ def _animation(v: Validator, timeline: Timeline) -> Animation:
     times = np.unique(np.concatenate([[timeline.start, timeline.end], *(c.key_times() for c in timeline.clips)]))
     times = times[(times >= timeline.start) & (times <= timeline.end)]
     spacing = max(limits.MIN_KEY_SPACING, limits.MIN_KEY_SPACING_FRAMES / fps)
+    end = timeline.end
     kept = [float(times[0])]
     for t in times[1:-1].tolist():  # a loop over keys at read time (not samples)
-        if t - kept[-1] >= spacing and timeline.end - t >= spacing:
+        if t - kept[-1] >= spacing and end - t >= spacing:
             kept.append(t)
-    if timeline.end > kept[0]:
-        kept.append(float(timeline.end))
+    if end > kept[0]:
+        kept.append(float(end))
     if len(kept) > limits.MAX_KEYS:
         v.fail("timeline", f"the clips compose {len(kept):,} keys, more than the cap of {limits.MAX_KEYS:,}")
     if len(kept) < 2:
         v.fail("timeline", "the clips span no time")
     key_times = np.array(kept)
     h = timeline.header
-    location, rotation, scale = timeline.composer.compose(key_times)["interpolating"]
+    # the keys and the frames (as core.motion.frames_of gives them) composed at once; the frames' part remembered
+    first, last = core_animation.frame_span(timeline.start, end, float(fps))
+    frame_times = np.arange(first, last + 1) / float(fps)
+    composed = timeline.composer.compose(np.concatenate([key_times, frame_times]))
+    n = len(key_times)
+    timeline.composer.remember(frame_times, {v: tuple(a[n:] for a in arrays) for v, arrays in composed.items()})
+    location, rotation, scale = (a[:n] for a in composed["interpolating"])
     rotation = rotations.make_sign_continuous(_unit(rotation))
     keys = tuple(
         Key(time=float(t), location=tuple(map(float, p)), rotation=tuple(map(float, q)), scale=tuple(map(float, s)))
