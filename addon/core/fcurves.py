@@ -83,6 +83,7 @@ DEFAULT_BACK, DEFAULT_AMPLITUDE, DEFAULT_PERIOD = 1.70158, 0.8, 4.1
 
 _FREE, _ALIGNED, _VECTOR, _AUTO, _CLAMPED = range(5)
 _FLT_EPSILON = 1.1920928955078125e-07  # fcurve.cc's flat-segment test compares value differences with it
+_FLT_MAX = 3.4028234663852886e38  # the smoothing's unclamped limits (FLT_MAX)
 _ALIGN_EPS = 1e-5  # calchandleNurb_intern: an ALIGNED handle is turned only if the other one is longer than this
 _OUT_BY_DEFAULT = ("back", "bounce", "elastic")  # AUTO easing means EASE_OUT for these, EASE_IN for the others
 _LN2_10 = 10.0 * math.log(2.0)
@@ -134,17 +135,20 @@ def _per_key(value, n: int, name: str, *, default) -> list:
 
 def _names(value, n: int, name: str, valid: tuple, *, default: str) -> np.ndarray:
     items = _per_key(value, n, name, default=default)
-    for i, item in enumerate(items):
-        if item not in valid:
-            raise ValueError(f"{name}[{i}]: unknown {item!r} (valid: {', '.join(valid)})")
-    return np.array([valid.index(item) for item in items], dtype=np.int64)
+    index = {item: i for i, item in enumerate(valid)}
+    codes = [index.get(item, -1) if isinstance(item, str) else -1 for item in items]
+    if -1 in codes:
+        i = codes.index(-1)
+        raise ValueError(f"{name}[{i}]: unknown {items[i]!r} (valid: {', '.join(valid)})")
+    return np.array(codes, dtype=np.int64)
 
 
 def _numbers(value, n: int, name: str, *, default: float, minimum: float = -math.inf) -> np.ndarray:
     items = np.array(_per_key(value, n, name, default=default), dtype=np.float64)
-    for i, item in enumerate(items):
-        if not (math.isfinite(item) and item >= minimum):
-            raise ValueError(f"{name}[{i}]: must be a finite number >= {minimum:g}, got {item!r}")
+    bad = np.flatnonzero(~(np.isfinite(items) & (items >= minimum)))
+    if bad.size:
+        i = int(bad[0])
+        raise ValueError(f"{name}[{i}]: must be a finite number >= {minimum:g}, got {items[i]!r}")
     return items
 
 
@@ -283,15 +287,23 @@ def _first_pass(x, y, h1, h2, left, right, *, smoothing: bool, cycle: bool, cons
 # handles, second pass: continuous acceleration (BKE_nurb_handle_smooth_fcurve), a port of the C loops
 
 
+def _div(p: float, q: float) -> float:
+    """p / q as C's floats (and numpy's) do it: +-inf or nan for q == 0 instead of an exception."""
+    if q != 0.0:
+        return p / q
+    return math.nan if p == 0.0 or math.isnan(p) else math.copysign(math.inf, p) * math.copysign(1.0, q)
+
+
 def _tridiagonal(a, b, c, d):
-    """``BLI_tridiagonal_solve`` (Thomas, double precision); None when the result is not finite."""
+    """``BLI_tridiagonal_solve`` (Thomas, double precision, on Python floats: the systems are short, one per run of
+    auto keys); None when the result is not finite."""
     n = len(b)
-    c1, d1 = np.empty(n), np.empty(n)
-    c1[0], d1[0] = c[0] / b[0], d[0] / b[0]
+    c1, d1 = [0.0] * n, [0.0] * n
+    c1[0], d1[0] = _div(c[0], b[0]), _div(d[0], b[0])
     for i in range(1, n):
         denom = b[i] - a[i] * c1[i - 1]
-        c1[i], d1[i] = c[i] / denom, (d[i] - a[i] * d1[i - 1]) / denom
-    h = np.empty(n)
+        c1[i], d1[i] = _div(c[i], denom), _div(d[i] - a[i] * d1[i - 1], denom)
+    h = [0.0] * n
     h[-1] = d1[-1]
     for i in range(n - 2, -1, -1):
         h[i] = d1[i] - c1[i] * h[i + 1]
@@ -302,29 +314,30 @@ def _tridiagonal_cyclic(a, b, c, d):
     """``BLI_tridiagonal_solve_cyclic``: the corner terms a[0], c[-1] by Sherman-Morrison, as Blender does."""
     n = len(b)
     if n == 1:
-        h = np.array([d[0] / (a[0] + b[0] + c[0])])
+        h = [_div(d[0], a[0] + b[0] + c[0])]
         return h if math.isfinite(h[0]) else None
     if n == 2:
         return _tridiagonal([0.0, a[1] + c[1]], b, [a[0] + c[0], 0.0], d)
     if a[0] == 0.0 and c[-1] == 0.0:
         return _tridiagonal(a, b, c, d)
-    b2 = np.array(b, dtype=np.float64)
+    b2 = list(b)
     b2[0] -= a[0]
     b2[-1] -= c[-1]
-    u = np.zeros(n)
+    u = [0.0] * n
     u[0], u[-1] = a[0], c[-1]
     tmp, h = _tridiagonal(a, b2, c, u), _tridiagonal(a, b2, c, d)
     if tmp is None or h is None:
         return None
-    return h - (h[0] + h[-1]) / (1.0 + tmp[0] + tmp[-1]) * tmp
+    corr = _div(h[0] + h[-1], 1.0 + tmp[0] + tmp[-1])
+    return [hi - corr * ti for hi, ti in zip(h, tmp, strict=True)]
 
 
 def _solve_with_limits(a, b, c, d, hmin, hmax):
     """``tridiagonal_solve_with_limits``: lock the handles past their clamp range, release those that want back."""
-    a0, b0, c0, d0 = (np.array(v, dtype=np.float64) for v in (a, b, c, d))
-    a, b, c, d = a0.copy(), b0.copy(), c0.copy(), d0.copy()
+    a0, b0, c0, d0 = list(a), list(b), list(c), list(d)
+    a, b, c, d = list(a), list(b), list(c), list(d)
     n = len(b)
-    is_locked, unlocks = np.zeros(n, dtype=bool), np.zeros(n, dtype=int)
+    is_locked, unlocks = [False] * n, [0] * n
     while True:
         h = _tridiagonal_cyclic(a, b, c, d)
         if h is None:
@@ -386,16 +399,24 @@ def _clamp_range(hmax, hmin, i, dy, clamped: bool) -> None:
 
 
 class _Smoother:
-    """The state of ``BKE_nurb_handle_smooth_fcurve`` over one curve's handles (edited in place)."""
+    """The state of ``BKE_nurb_handle_smooth_fcurve`` over one curve's handles, on Python floats (the runs of auto
+    keys are short and many: numpy's per-element overhead would dominate); ``run`` writes the handles back."""
 
     def __init__(self, co, h1, h2, left, right, locked, *, cycle: bool):
-        self.co, self.h1, self.h2, self.left, self.right, self.locked = co, h1, h2, left, right, locked
+        self.cx, self.cy = co[:, 0].tolist(), co[:, 1].tolist()
+        self.h1, self.h2, self.locked = h1.tolist(), h2.tolist(), locked.tolist()
+        self.left_out, self.right_out = left, right
+        self.left, self.right = left.tolist(), right.tolist()
         self.total, self.cycle = co.shape[0], cycle
 
     def free_auto(self, i) -> bool:
         return self.h1[i] >= _AUTO and self.h2[i] >= _AUTO and not self.locked[i]
 
     def run(self) -> None:
+        self.runs()
+        self.left_out[:], self.right_out[:] = self.left, self.right
+
+    def runs(self) -> None:
         total = self.total
         cyclic = self.cycle and self.free_auto(0) and self.free_auto(total - 1)
         self.cycle = cyclic
@@ -441,7 +462,7 @@ class _Smoother:
             return
         dx, dy, ratio = self.intervals(idx, full)
         hmin, hmax = self.limits(idx, dy, ratio)
-        a, b, c, d = (np.zeros(count) for _ in range(4))
+        a, b, c, d = [0.0] * count, [0.0] * count, [0.0] * count, [0.0] * count
         solve_count = count
         if full:
             solve_count = count - 1
@@ -461,25 +482,26 @@ class _Smoother:
         n = solve_count
         h = _solve_with_limits(a[:n], b[:n], c[:n], d[:n], hmin[:n], hmax[:n])
         if h is not None:
-            h = np.r_[h, h[0]] if full else h
+            h = [*h, h[0]] if full else h
             self.output(idx, h, ratio, start, count, solve_first, solve_last)
 
     def intervals(self, idx, full: bool):
         count = len(idx)
-        dx, dy = np.full(count, np.nan), np.full(count, np.nan)
+        dx, dy = [math.nan] * count, [math.nan] * count
         for i in range(1, count):
             j = idx[i]
-            dx[i], dy[i] = self.co[j] - self.co[j - 1]
-        ratio = np.ones(count)
+            dx[i], dy[i] = self.cx[j] - self.cx[j - 1], self.cy[j] - self.cy[j - 1]
+        ratio = [1.0] * count
         if full:
             dx[0], dy[0] = dx[-1], dy[-1]
             ratio[0] = ratio[-1] = dx[1] / dx[0]
-        ratio[1:-1] = dx[2:] / dx[1:-1]
+        for i in range(1, count - 1):
+            ratio[i] = dx[i + 1] / dx[i]
         return dx, dy, ratio
 
     def limits(self, idx, dy, ratio):
         count = len(idx)
-        hmax, hmin = np.full(count, np.finfo(np.float32).max), np.full(count, -np.finfo(np.float32).max)
+        hmax, hmin = [_FLT_MAX] * count, [-_FLT_MAX] * count
         clamped_cur = _CLAMPED in (self.h1[idx[0]], self.h2[idx[0]])
         for i in range(1, count):
             j = idx[i]
@@ -495,13 +517,13 @@ class _Smoother:
         first, last, n = idx[0], idx[-1], len(idx)
         adj_first = adj_last = 0.0
         if not solve_first:
-            size = self.right[first] - self.co[first]
+            size = (self.right[first][0] - self.cx[first], self.right[first][1] - self.cy[first])
             adj_first, h0 = _handle_adjust(size, dx[1])
             a[0], b[0], c[0], d[0] = 0.0, 1.0, 0.0, h0
         else:
             a[0], b[0], c[0], d[0] = 0.0, 2.0, 1.0 / ratio[1], dy[1]
         if not solve_last:
-            size = self.co[last] - self.left[last]
+            size = (self.cx[last] - self.left[last][0], self.cy[last] - self.left[last][1])
             adj_last, h_end = _handle_adjust(size, dx[n - 1])
             a[-1], b[-1], c[-1], d[-1] = 0.0, 1.0, 0.0, h_end
         else:
@@ -528,13 +550,14 @@ class _Smoother:
         mine_type, other_type = (self.h2[i], self.h1[i]) if right else (self.h1[i], self.h2[i])
         if mine_type < _VECTOR:
             return
-        co = self.co[i]
-        mine[i] = (mine[i][0], co[1] + dy)
+        cx, cy = self.cx[i], self.cy[i]
+        mine[i] = [mine[i][0], cy + dy]
+        mx, my = cx - mine[i][0], cy - mine[i][1]
         if other_type == _ALIGNED:
-            scale = np.linalg.norm(co - other[i]) / np.linalg.norm(co - mine[i])
-            other[i] = co + (co - mine[i]) * scale
+            scale = _div(math.hypot(cx - other[i][0], cy - other[i][1]), math.hypot(mx, my))
+            other[i] = [cx + mx * scale, cy + my * scale]
         elif endpoint and other_type >= _VECTOR:
-            other[i] = co + (co - mine[i])
+            other[i] = [cx + mx, cy + my]
 
 
 def _eq_continuous(a, b, c, d, dy, ratio, i) -> None:
@@ -545,11 +568,11 @@ def _eq_continuous(a, b, c, d, dy, ratio, i) -> None:
 def _handle_adjust(size, dx) -> tuple[float, float]:
     """``bezier_calc_handle_adj``: a fixed handle wider than the interval allows is scaled to fit; returns the
     correction of the equation and the handle's (scaled) y size."""
-    size = np.array(size, dtype=np.float64)
-    fac = dx / (size[0] + dx / 3.0)
+    size_x, size_y = size
+    fac = dx / (size_x + dx / 3.0)
     if fac < 1.0:
-        size *= fac
-    return 1.0 - 3.0 * size[0] / dx, float(size[1])
+        size_x, size_y = size_x * fac, size_y * fac
+    return 1.0 - 3.0 * size_x / dx, size_y
 
 
 # ---------------------------------------------------------------------------------------------------------------------
