@@ -3,8 +3,10 @@
     .venv/bin/python benchmarks/bench_fcurves.py [--samples N] [--keys K] [--loop L] [--repeats R]
 
 Goal: >= 10x Blender's loop for a bezier channel with weighted (FREE, not 1/3) handles, 200 keys, at 10^6 times.
-The loop is timed on ``--loop`` times (20,000) and scaled to ``--samples`` (said so in the output); building an
-FCurve of 10,000 keys must take well under 0.1 s. No asserts: this reports, tests judge.
+The loop is timed on ``--loop`` times (20,000) and scaled to ``--samples`` (said so in the output). A call of that
+size reads the curve's value table (core.fcurves._Table), which the first such call builds: that first call is
+timed on its own too (a fresh FCurve each repeat). Building an FCurve of 10,000 keys must take well under 0.1 s.
+No asserts: this reports, tests judge.
 """
 
 from __future__ import annotations
@@ -67,15 +69,10 @@ def main() -> None:
     args = parser.parse_args()
     rng = np.random.default_rng(0)
     x, y, left, right = weighted_keys(rng, args.keys)
-    ours = FCurve(
-        x,
-        y,
-        interpolation="bezier",
-        handle_left_type="free",
-        handle_right_type="free",
-        handle_left=left,
-        handle_right=right,
+    kwargs = dict(
+        interpolation="bezier", handle_left_type="free", handle_right_type="free", handle_left=left, handle_right=right
     )
+    ours = FCurve(x, y, **kwargs)
     curve = blender_curve(x, y, left, right)
     t = np.linspace(x[0] - 5.0, x[-1] + 5.0, args.samples)
     loop_t = t[:: max(1, args.samples // args.loop)][: args.loop]
@@ -89,6 +86,14 @@ def main() -> None:
     print(f"{'what':<34}{'ours ms':>10}{'Blender ms':>12}{'ratio':>8}")
     print(f"{f'evaluate {args.samples:,} times':<34}{a * 1e3:>10.1f}{b_scaled * 1e3:>12.1f}{b_scaled / a:>7.1f}x")
     print(f"  (Blender's loop timed on {loop_t.size:,} times, {b * 1e3:.1f} ms, scaled to {args.samples:,})")
+    first = float("inf")
+    for _ in range(args.repeats):
+        fresh = FCurve(x, y, **kwargs)
+        start = time.perf_counter()
+        fresh.evaluate(t)
+        first = min(first, time.perf_counter() - start)
+    label = "  first call (builds the table)"
+    print(f"{label:<34}{first * 1e3:>10.1f}{b_scaled * 1e3:>12.1f}{b_scaled / first:>7.1f}x")
     for smoothing in ("none", "continuous_acceleration"):
         cost = build_time(rng, 10_000, args.repeats, smoothing=smoothing)
         print(f"{f'build 10,000 keys ({smoothing})':<34}{cost * 1e3:>10.1f}")

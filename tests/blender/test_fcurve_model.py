@@ -32,6 +32,8 @@ TIME_ULPS = 8
 #: Continuous acceleration: Blender's tridiagonal system has float32 coefficients (l^2, 1/l of float32 gaps), whose
 #: ~1e-7 relative rounding the solve magnifies by the system's condition; seen up to 2e-6 relative, so 10x TOL.
 SMOOTH_GAIN = 10.0
+#: ... and its intervals at least this many float32 ulps of their frames (see _smoothing_gaps).
+SMOOTH_ULPS = 2.0**16
 SAMPLES = 200
 MIN_HANDLE = 0.5
 RNA_CYCLE = {"none": "NONE", "repeat": "REPEAT", "repeat_offset": "REPEAT_OFFSET", "mirror": "MIRROR"}
@@ -46,8 +48,12 @@ def f32(value):
 @st.composite
 def curves(draw):
     n = draw(st.integers(2, 12))
+    smoothing = draw(st.sampled_from(AUTO_SMOOTHING))
     gaps = draw(st.lists(st.floats(0.05, 30.0), min_size=n - 1, max_size=n - 1))
-    x = f32(draw(st.floats(-100.0, 0.0)) + np.r_[0.0, np.cumsum(gaps)])
+    start = draw(st.floats(-100.0, 0.0))
+    if smoothing != "none":
+        gaps = _smoothing_gaps(start, gaps)
+    x = f32(start + np.r_[0.0, np.cumsum(gaps)])
     y = f32(draw(st.lists(st.floats(-100.0, 100.0) | st.sampled_from([0.0, 1.0]), min_size=n, max_size=n)))
     per_key = {
         "interpolation": st.sampled_from(INTERPOLATIONS),
@@ -61,14 +67,85 @@ def curves(draw):
     spec = {name: [draw(s) for _ in range(n)] for name, s in per_key.items()}
     for name in ("back", "amplitude", "period"):
         spec[name] = list(f32(spec[name]))
-    room = np.r_[gaps[0], gaps] if n > 1 else np.ones(1)
-    # handle x offsets up to 1.5 gaps: weighted handles, and ones past the next key (BKE_fcurve_correct_bezpart)
-    spec["handle_left"] = _handles(draw, x, y, np.r_[room[:1], room[:-1]] if n > 2 else room[:n], side=-1)
+    room = np.r_[gaps[0], gaps] if n > 1 else np.ones(1)  # room[i]: the gap before key i (the first: the one after)
+    # handle x offsets up to 1.5 gaps: weighted handles, and ones past the next key (BKE_fcurve_correct_bezpart).
+    # The left handle's gap is the one before its own key: one before that (as here until 2026-12) let a handle reach
+    # 70 intervals back across a short one, whose smoothing equation (2 + bezier_calc_handle_adj's 1 - 3 size /
+    # interval) then nearly cancels in float32 (seen: 72x, 1.5e-3 off)
+    spec["handle_left"] = _handles(draw, x, y, room, side=-1)
     spec["handle_right"] = _handles(draw, x, y, np.r_[room[1:], room[-1:]] if n > 2 else room[:n], side=1)
     spec["extrapolation"] = draw(st.sampled_from(["constant", "linear"]))
-    spec["auto_smoothing"] = draw(st.sampled_from(AUTO_SMOOTHING))
+    spec["auto_smoothing"] = smoothing
     spec["cycles"] = draw(st.none() | st.builds(Cycles, *[st.sampled_from(CYCLE_MODES)] * 2, *[st.integers(0, 3)] * 2))
+    if spec["auto_smoothing"] != "none" and bpy.app.version >= (4, 5, 0):
+        _clear_of_the_gap(x, spec)
+    _free_amplified_alignments(x, y, spec)
     return x, y, spec
+
+
+def _smoothing_gaps(start, gaps):
+    """Continuous acceleration: each key interval at least SMOOTH_ULPS float32 ulps of its frames.
+
+    Blender stores the handles it computes in float32: an auto handle a third of an interval from its key is off by
+    up to an ulp of the frame in x, and a fixed handle's x size enters the smoothing's equations (the correction
+    1 - 3 size / interval of ``bezier_calc_handle_adj``), so that ulp / interval reaches the next keys' handles
+    (seen: an AUTO then a VECTOR handle 1/18 frame apart at frame 32, 14,000 ulps: 3.3e-4 off, the limit 3.2e-4). The
+    error grows as the interval shrinks against the frame's ulp, which no float64 model can repeat; intervals of
+    at least 2^16 ulps keep it under a quarter of the limit."""
+    out, frame = [], start
+    for gap in gaps:
+        ulp = float(np.spacing(np.float32(max(abs(frame), abs(frame + gap), 1.0))))
+        gap = max(gap, SMOOTH_ULPS * ulp)
+        out.append(gap)
+        frame += gap
+    return out
+
+
+def _clear_of_the_gap(x, spec):
+    """Continuous acceleration on 4.5+: drawn handles at least two HANDLE_GAPs from their key (edits ``spec``).
+
+    Blender 4.5 moves a handle closer than the gap to ``decrement_ulp(x - 1e-3f)`` (``increment_ulp(x + 1e-3f)``),
+    in float32: an x size of 1e-3 frames known to an ulp of the frame (1e-6 at frame 12, 0.1 % of it). A fixed
+    handle's x size enters the smoothing's equations (``bezier_calc_handle_adj``: 1 - 3 size / interval), so that
+    0.1 % reaches the neighbouring auto handles (seen: 4.3e-4 off at a key between a VECTOR and such a handle an
+    eighth of a frame away, the limit 4.29e-4). No float64 model can repeat that rounding. Without smoothing the gap
+    only moves a control point by an ulp, which the time slack covers, so there the gap stays tested."""
+    margin = 2.0 * HANDLE_GAP
+    spec["handle_left"][:, 0] = f32(np.minimum(spec["handle_left"][:, 0], x - margin))
+    spec["handle_right"][:, 0] = f32(np.maximum(spec["handle_right"][:, 0], x + margin))
+
+
+def _free_amplified_alignments(x, y, spec):
+    """Make FREE the ALIGNED handles whose float32 turn Blender cannot do to TOL of the values (edits ``spec``).
+
+    Blender turns an ALIGNED handle along its partner as that partner is stored, in float32: a VECTOR or AUTO
+    (clamped) handle it has just computed, or, for the right handle of a key aligned on both sides, the left handle
+    it has just turned (the left first, then the right along it: ``calchandleNurb_intern``). That partner's position
+    is rounded to an ulp of the key's frame (seen: a vector handle 1/3 frame long at frame 35 is 1.3e-6 off in x),
+    which turns the partner's direction by ulp / its length; the aligned handle, ``gain`` times longer, moves by
+    ulp x gain: 4.3e-6 in y for gain 6.4 at frame 35 (its segment's value 4.1e-6 off, the limit 2.25e-6 there), or,
+    aligned on both sides with gain 42 at frame 17, 4.1e-5 in x, which continuous acceleration carries into the
+    next key's VECTOR handle (2.9e-4 off, the limit 2.15e-4; both found on 4.5.18, the first on every version). That
+    error scales with the frame, not with the values, and comes from rounding no float64 model can repeat, so no
+    value tolerance can hold it: such handles are left as drawn (FREE) instead. Turns along a handle as given (the
+    left of a both-aligned key along the drawn right) round only once and stay."""
+    ours = _ours(x, y, spec)
+    budget = TOL * _scale(np.r_[ours.evaluate(_times(x)), y])
+    frames = np.abs(np.r_[x, ours.handle_left[:, 0], ours.handle_right[:, 0]]).max()
+    ulp = float(np.spacing(np.float32(max(frames, 1.0))))
+    co = np.column_stack([x, y])
+    lengths = np.linalg.norm(co - ours.handle_left, axis=1), np.linalg.norm(co - ours.handle_right, axis=1)
+    left_types, right_types = spec["handle_left_type"], spec["handle_right_type"]
+    for k in range(len(x)):
+        types = (left_types[k], right_types[k])
+        if "free" in types or "aligned" not in types:
+            continue  # Blender aligns nothing here
+        a, b = max(lengths[0][k], 1e-30), max(lengths[1][k], 1e-30)
+        left_gain = a / b if types[0] == "aligned" and types[1] != "aligned" else 0.0  # along a computed right
+        right_gain = b / a if types[1] == "aligned" else 0.0  # along a computed or just-turned left
+        for side, gain in ((left_types, left_gain), (right_types, right_gain)):
+            if ulp * gain > budget:
+                side[k] = "free"
 
 
 def _handles(draw, x, y, room, *, side):
@@ -159,7 +236,26 @@ def _extrapolation_slack(ours, t, ulp):
     return slack
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+#: The largest error / limit seen (handles, values) over the run, printed at the end of the module (pytest -s).
+WORST = {"handles": 0.0, "values": 0.0}
+
+
+@pytest.fixture(scope="module", autouse=True)
+def report_worst():
+    yield
+    print(
+        f"\nBlender {bpy.app.version_string}: worst error / limit: handles {WORST['handles']:.3f}, "
+        f"values {WORST['values']:.3f}"
+    )
+
+
+def _record(name, error, limit):
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = float(np.nanmax(np.where(limit > 0.0, error / limit, 0.0)))
+    WORST[name] = max(WORST[name], ratio)
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(case=curves())
 def test_handles_and_values_are_blenders(channel, case):
     x, y, spec = case
@@ -171,6 +267,7 @@ def test_handles_and_values_are_blenders(channel, case):
     error = np.maximum(np.abs(ours.handle_left - blender_left), np.abs(ours.handle_right - blender_right)).max(axis=1)
     gain = SMOOTH_GAIN if spec["auto_smoothing"] != "none" else 1.0
     limit = gain * TOL * _scale(coords) * _aligned_gain(x, y, blender_left, blender_right, spec)
+    _record("handles", error, limit)
     worst = int(np.argmax(error - limit))
     assert error[worst] <= limit[worst], f"key {worst}: handles off by {error[worst]:.3g}"
     t = _times(x)
@@ -180,6 +277,7 @@ def test_handles_and_values_are_blenders(channel, case):
     with np.errstate(invalid="ignore"):
         slack = np.nan_to_num(TIME_ULPS * ulp * np.abs(ours.evaluate(t, derivative=1)), nan=np.inf)
     limit = gain * TOL * _scale(np.r_[theirs, y]) + slack + _extrapolation_slack(ours, t, ulp)
+    _record("values", error, limit)
     worst = int(np.argmax(error - limit))
     assert error[worst] <= limit[worst], (
         f"at t={t[worst]!r}: ours {ours.evaluate(t)[worst]!r}, Blender {theirs[worst]!r}"
