@@ -25,6 +25,12 @@ their closed forms. At a key they are one-sided from inside the key span (the se
 the last key the one that ends there), and they ignore Blender's key snap (a 2e-4 wide plateau at each key that is an
 artefact of its key search, not of the curve).
 
+Speed: a call of many values (``_TABLE_MIN_SAMPLES``) reads a table built by the first such call (``_Table``): a
+uniform grid over the keys' range, each cell a degree-5 polynomial in time interpolating the exact value (the same
+evaluation as below) and checked against it at more points to 5.7e-14 of the channel's scale; cells with a key (and
+its key snap), eased segments and cells failing their check fall back to the exact evaluation. So a large call and
+small calls agree to ~1e-13 of the scale plus the value's own rounding in t (a few ulps of t times the slope).
+
 Not modelled: F-modifiers other than one Cycles modifier (first in the stack, no restricted range, no influence),
 drivers, sampled (baked) points, ``FCURVE_DISCRETE_VALUES`` / ``FCURVE_INT_VALUES`` channels, selection-dependent
 ALIGNED handles (Blender aligns the unselected side to the selected one; we follow its no-selection order).
