@@ -709,6 +709,7 @@ def check_baked(obj: bpy.types.Object, motion) -> None:
     quaternions up to sign). A motion edited after its bake would otherwise be exported under the bake's name."""
     actions = {action.name: action for action, _ in object_actions(obj)}
     keyed = {}  # (variant, field) -> [(n, 2) frame and value per component]
+    rotation_curves = {}  # variant -> its four quaternion F-curves
     for variant in VARIANTS:
         name = motion.animation.action_name(variant)
         if name not in actions:
@@ -716,16 +717,25 @@ def check_baked(obj: bpy.types.Object, motion) -> None:
         curves = {(f.data_path, f.array_index): f for f in compat.action_fcurves(actions[name], obj)}
         for field, data_path, _, _ in _BAKED_CHANNELS:
             width = 4 if field == "rotation" else 3
-            keyed[variant, field] = [_keys(curves[(data_path, i)]) for i in range(width) if (data_path, i) in curves]
-            if len(keyed[variant, field]) != width:
+            found = [curves[(data_path, i)] for i in range(width) if (data_path, i) in curves]
+            if len(found) != width:
                 raise ValueError(f"{obj.name}: {name} has no {data_path} keys to check against the motion")
+            keyed[variant, field] = [_keys(fcurve) for fcurve in found]
+            rotation_curves[variant] = found if field == "rotation" else rotation_curves.get(variant)
     frames = np.unique(np.concatenate([k[:, 0] for parts in keyed.values() for k in parts]))
     expected = motion.sample(frames / motion.animation.fps)  # once for every key of both actions
     for (variant, field), parts in keyed.items():
+        if field == "rotation" and not all(np.array_equal(k[:, 0], parts[0][:, 0]) for k in parts):
+            parts = _on_common_frames(rotation_curves[variant], frames)  # the artist's own channels: each its frames
         off = _largest_difference(getattr(expected[variant], field), frames, field, parts)
         if off > BAKE_CHECK_TOLERANCE:
             name = f"{motion.animation.action_name(variant)}.{field}"
             raise ValueError(f"{obj.name}: {name} is {off:.3g} off the motion to export: re-bake it")
+
+
+def _on_common_frames(fcurves: list, frames: np.ndarray) -> list[np.ndarray]:
+    """Each F-curve's ``(n, 2)`` frame and Blender's value at every one of ``frames``."""
+    return [np.column_stack([frames, [fcurve.evaluate(f) for f in frames]]) for fcurve in fcurves]
 
 
 def _keys(fcurve: bpy.types.FCurve) -> np.ndarray:
@@ -743,6 +753,7 @@ def _largest_difference(expected: np.ndarray, frames: np.ndarray, field: str, pa
         if not all(np.array_equal(a, at[0]) for a in at):
             return math.inf
         q = np.column_stack([k[:, 1] for k in parts])
+        q = q / np.maximum(np.linalg.norm(q, axis=1, keepdims=True), 1e-300)  # as Blender turns the object
         return float(np.abs(1.0 - np.abs(np.einsum("ij,ij->i", q, expected[at[0]]))).max(initial=0.0))
     off = 0.0
     for component, (keys, index) in enumerate(zip(parts, at, strict=True)):

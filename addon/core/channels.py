@@ -305,8 +305,8 @@ def _fcurve(v: Any, keys: list[dict], path: str, extrapolation: str, smoothing: 
             easing=columns["easing"],
             handle_left=_partial_handles(columns["handle_left"], handles["handle_left"], x, y, "handle_left"),
             handle_right=_partial_handles(columns["handle_right"], handles["handle_right"], x, y, "handle_right"),
-            handle_left_type=columns["handle_left_type"],
-            handle_right_type=columns["handle_right_type"],
+            handle_left_type=_evaluated_types(columns["handle_left_type"], columns["handle_left"], x, side=-1),
+            handle_right_type=_evaluated_types(columns["handle_right_type"], columns["handle_right"], x, side=1),
             back=_parameter(columns["back"], "back"),
             amplitude=_parameter(columns["amplitude"], "amplitude"),
             period=_parameter(columns["period"], "period"),
@@ -318,6 +318,19 @@ def _fcurve(v: Any, keys: list[dict], path: str, extrapolation: str, smoothing: 
         )
     except ValueError as error:
         v.fail(path, str(error))
+
+
+def _evaluated_types(types: list[str], handles: list, x: np.ndarray, *, side: int) -> list[str]:
+    """The handle types the model computes with: a given handle on its side of its key is taken as it is, whatever
+    its type (Blender evaluates its stored handles and recomputes the computed types only when the curve is edited),
+    so a curve read from Blender keeps Blender's own float32 handles; a missing one is computed for its type, as is
+    a computed type's handle on the wrong side (never read by Blender: a key added in bulk and not yet recalculated,
+    next to a LINEAR or CONSTANT segment). A free or aligned handle on the wrong side stays, and is refused."""
+    out = []
+    for kind, handle, key_x in zip(types, handles, x, strict=True):
+        usable = handle is not None and (handle[0] - key_x) * side >= 0
+        out.append("free" if usable or (handle is not None and kind in ("free", "aligned")) else kind)
+    return out
 
 
 def _partial_handles(given: list, full, x: np.ndarray, y: np.ndarray, side: str):

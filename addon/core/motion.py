@@ -118,7 +118,10 @@ class Motion:
         self._constant_scale = scales[0] if constant else None
         self._scale_signs = np.where(scales[0] < 0, -1.0, 1.0)
         self.scale_curves = {v: None if constant else self._family_curve(v, scales, scale_controls) for v in VARIANTS}
-        span = {"start": self.key_times[0], "end": self.key_times[-1]}
+        # the curves go on past the keys over the frames that cover them (their extrapolation, as Blender shows it)
+        first, last = frame_span(self.key_times[0], self.key_times[-1], animation.fps)
+        span = {"start": min(first / animation.fps, self.key_times[0])}
+        span["end"] = max(last / animation.fps, self.key_times[-1])
         #: The keys' location as Blender's F-curves where a key's tangent is Blender's (auto_clamped, vector).
         self.handle_curves = None
         if tangents.uses_blender_handles(self.controls):  # the loader refuses tangents next to the curves' location
@@ -174,7 +177,8 @@ class Motion:
 
     def _sample(self, frame: np.ndarray, time: np.ndarray, fps: float) -> dict[str, Samples]:
         base, cycle = self._base_time(time)
-        poses = self._poses(np.clip(base, self.key_times[0], self.key_times[-1]))
+        unlooped = base if self.animation.loop_mode == "none" else None  # the artist's curves, unclamped
+        poses = self._poses(np.clip(base, self.key_times[0], self.key_times[-1]), unclamped=unlooped)
         result = {}
         for variant in VARIANTS:
             location, rotation, scale = poses[variant]
@@ -207,8 +211,10 @@ class Motion:
             cycle = cycle // 2
         return start + phase * span, cycle
 
-    def _poses(self, held: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
-        """``(location, rotation, scale)`` of each variant at held key-span times."""
+    def _poses(self, held: np.ndarray, *, unclamped=None) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """``(location, rotation, scale)`` of each variant at held key-span times; the artist's curves at the
+        ``unclamped`` times where given (outside the keys' span they go on as Blender's F-curves do: their
+        extrapolation and Cycles, what the exact bake's keys show there)."""
         if self.animation.constant_speed:  # no easing, steps or velocities with it (the loader says so)
             poses = {}
             for variant in VARIANTS:
@@ -220,14 +226,20 @@ class Motion:
             return poses
         timeline = self._timeline(held)
         shared = None if self._no_offsets else self._rotation_along(timeline)
+        artist_t = timeline.retimed if unclamped is None else unclamped
         return {
             variant: (
-                self._along(self.curves[variant], variant, timeline),
-                self._oriented(variant, timeline, self._artist_rotation(variant, timeline.retimed, shared)),
-                self._scale(variant, timeline),
+                self._location(variant, timeline, artist_t),
+                self._oriented(variant, timeline, self._artist_rotation(variant, artist_t, shared)),
+                self._scale(variant, timeline, artist_t),
             )
             for variant in VARIANTS
         }
+
+    def _location(self, variant: str, timeline: _Timeline, artist_t: np.ndarray) -> np.ndarray:
+        if self._artists(variant, "location"):
+            return self.curves[variant].position(artist_t)
+        return self._along(self.curves[variant], variant, timeline)
 
     def _artists(self, variant: str, prop: str) -> bool:
         """True where the artist's curves give ``prop`` of ``variant`` (only ever the interpolating one)."""
@@ -359,10 +371,13 @@ class Motion:
             out[outside] = tangents.evaluate_pieces(curve, timeline.segment[outside], timeline.u[outside])
         return out
 
-    def _scale(self, variant: str, timeline: _Timeline) -> np.ndarray:
+    def _scale(self, variant: str, timeline: _Timeline, artist_t: np.ndarray | None = None) -> np.ndarray:
         if self.scale_curves[variant] is None:
             return np.broadcast_to(self._constant_scale, (len(timeline.retimed), 3)).copy()
-        scale = self._along(self.scale_curves[variant], variant, timeline)
+        if self._artists(variant, "scale"):
+            scale = self.scale_curves[variant].position(timeline.retimed if artist_t is None else artist_t)
+        else:
+            scale = self._along(self.scale_curves[variant], variant, timeline)
         # Every key of a component has one sign (the loader says so); a curve that overshoots towards 0 between
         # keys stops at MIN_SCALE of that sign, so the avatar never collapses or turns inside out.
         floor = limits.MIN_SCALE * self._scale_signs

@@ -130,23 +130,25 @@ def _fit_eased(easing, ua: float, ub: float, tolerance: float, depth: int, short
     return None if right is None else (max(left[0], right[0]), left[1] + right[1])
 
 
-def _fit_function(piece, t0: float, t1: float, tolerance: float, depth: int, out: list):
+def _fit_function(piece, t0: float, t1: float, tolerance: float, depth: int, out: list, shortest: float = 0.0):
     """Append to ``out`` the cubic stretches that follow ``piece`` (``evaluate(t, derivative=0|1) -> (m, d)``, smooth
     inside [t0, t1]) within ``tolerance`` (value units), bisecting; returns the largest deviation, None past
-    ``depth`` bisections. The ends are the limits from inside (a step's end jumps)."""
+    ``depth`` bisections. The ends are the limits from inside (a step's end jumps). A stretch no longer than
+    ``shortest`` (two float32 ticks of time) is kept as it is: float32 times cannot place keys closer (Blender's key
+    snap next to an elastic's jumping start is narrower than that)."""
     inside = np.array([np.nextafter(t0, t1), np.nextafter(t1, t0)])
     (v0, v1), (d0, d1) = piece.evaluate(inside), piece.evaluate(inside, derivative=1)
     stretch = _Stretch(t0, t1, v0, v1, d0, d1)
     checks = t0 + _CHECKS * (t1 - t0)
     error = float(np.abs(stretch.at(checks[:, None])[0] - piece.evaluate(checks)).max())
-    if error <= tolerance:
+    if error <= tolerance or t1 - t0 <= shortest:
         out.append(stretch)
-        return error
+        return error if error <= tolerance else 0.0
     if depth <= 0:
         return None
     mid = 0.5 * (t0 + t1)
-    left = _fit_function(piece, t0, mid, tolerance, depth - 1, out)
-    right = None if left is None else _fit_function(piece, mid, t1, tolerance, depth - 1, out)
+    left = _fit_function(piece, t0, mid, tolerance, depth - 1, out, shortest)
+    right = None if left is None else _fit_function(piece, mid, t1, tolerance, depth - 1, out, shortest)
     return None if right is None else max(left, right)
 
 
@@ -194,7 +196,8 @@ def _stretches(channel, tolerance: float, max_depth: int):
                     )
                 )
         elif kind == "fitted":  # a function of time (the artist's channels): cubic where it is one, else bisected
-            fit = _fit_function(channel.easings[i], t0, t1, tolerance, max_depth, stretches)
+            tick = float(np.spacing(np.float32(max(abs(t0), abs(t1)))))
+            fit = _fit_function(channel.easings[i], t0, t1, tolerance, max_depth, stretches, 2.0 * tick)
             if fit is None:
                 return None
             worst = max(worst, fit)
