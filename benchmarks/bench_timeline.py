@@ -14,7 +14,8 @@ samples each clip where it plays and its held pose once, then mixes both variant
 The bake (needs bpy): :data:`BAKE_CLIPS`, a crawl (12 s, 289 frames) with a shake, a spin and a pulse layered over
 it, from its dict to both baked actions on the avatar (``core.animation.from_dict``, ``core.motion.compile``,
 ``blender.bake.bake_animation``: the keys composed, the motion compiled, sampled once per frame and keyed), against
-the same for the crawl alone (the same 289 frames); a fresh file before each repeat, outside the timing.
+the same for the crawl alone (the same 289 frames), the two interleaved; a fresh file before each, outside the
+timing.
 """
 
 from __future__ import annotations
@@ -70,18 +71,16 @@ def bench_bake(repeats: int) -> None:
 
         return run
 
-    def timed(data):
-        best, keys = np.inf, 0
-        for _ in range(repeats):
-            bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
-            start = time.perf_counter()
-            keys = bake_dict(data)()
-            best = min(best, time.perf_counter() - start)
-        return best, keys
+    def once(data) -> tuple[float, int]:
+        bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
+        start = time.perf_counter()
+        keys = bake_dict(data)()
+        return time.perf_counter() - start, keys
 
-    timed(timeline)  # warm up: imports, the first bake's caches
-    ours, ours_keys = timed(timeline)
-    peer, peer_keys = timed(alone)
+    once(timeline), once(alone)  # warm up: imports, the first bake's caches
+    # interleaved, so that both see the same load of a shared machine; the best of each
+    rounds = [(once(timeline), once(alone)) for _ in range(repeats)]
+    (ours, ours_keys), (peer, peer_keys) = (min(r[i] for r in rounds) for i in (0, 1))
     print(f"bake, best of {repeats}: the 4-clip timeline {ours * 1e3:7.1f} ms ({ours_keys:,} keys)")
     print(f"bake, best of {repeats}: its bottom clip alone {peer * 1e3:7.1f} ms ({peer_keys:,} keys)")
     print(f"ratio timeline / clip: {ours / peer:.2f} (goal: at most 2)")
