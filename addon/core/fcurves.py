@@ -27,7 +27,7 @@ artefact of its key search, not of the curve).
 
 Speed: a call of many values (``_TABLE_MIN_SAMPLES``) reads a table built by the first such call (``_Table``): a
 uniform grid over the keys' range, each cell a degree-5 polynomial in time interpolating the exact value (the same
-evaluation as below) and checked against it at more points to 5.7e-14 of the channel's scale; cells with a key (and
+evaluation as below) and checked against it at more points to 5.7e-14 of its values' range; cells with a key (and
 its key snap), eased segments and cells failing their check fall back to the exact evaluation. So a large call and
 small calls agree to ~1e-13 of the scale plus the value's own rounding in t (a few ulps of t times the slope).
 
@@ -959,24 +959,24 @@ class _Table:
         root[bez] = _unit_root([column[edge_seg[bez]] for column in curve._ax.T], root[bez])
         s_lo, s_hi = root[position[cells]], root[position[cells + 1]]
 
+        y, kind = curve._y, curve._kind
+        ty = curve._cy.copy()  # y(s): bezier as berekeny, linear y0 + (y1 - y0) s, constant (or flat) y0
+        ty[kind == _LINEAR] = np.column_stack([y[:-1], np.diff(y), np.zeros((y.size - 1, 2))])[kind == _LINEAR]
+        ty[kind == _CONSTANT] = np.column_stack([y[:-1], np.zeros((y.size - 1, 3))])[kind == _CONSTANT]
+        cy = [column[seg] for column in ty.T]
+
         def points(fractions):
             s = s_lo + (s_hi - s_lo) * fractions[:, None]
             offset = start + span * (((a[2] * s + a[1]) * s + a[0]) * s)  # t - origin, without rounding t
-            w = offset * self.inv_h - 0.5
-            values = np.empty_like(s)
-            values[:, bezier] = _horner([column[seg[bezier]] for column in curve._cy.T], s[:, bezier], 0)
-            other = ~bezier
-            if other.any():
-                t = (self.origin[cells] + offset)[:, other]
-                values[:, other] = curve._interpolate(t.ravel(), 0).reshape(t.shape)
-            return w, values
+            return offset * self.inv_h - 0.5, _horner(cy, s, 0)
 
         w, values = points(_NODES)
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # coinciding nodes: not finite, flagged
             coef = _monomial(w, values)
             w_check, exact = points(_CHECKS)
             error = np.abs(_polynomial(coef, w_check) - exact).max(axis=0)
-        scale = max(np.abs(curve._y).max(), np.abs(curve._left[:, 1]).max(), np.abs(curve._right[:, 1]).max())
+        # the channel's scale: its values' range and magnitude (the nodes sample it densely), not its handles'
+        scale = max(float(np.ptp(values)), float(np.abs(values).max()), float(np.abs(curve._y).max()))
         ends = (np.abs(w_check[0] + 0.5) <= 1e-6) & (np.abs(w_check[-1] - 0.5) <= 1e-6)
         ok = (error <= _TABLE_TOL * scale) & ends & np.isfinite(coef).all(axis=0)
         return coef, ok
