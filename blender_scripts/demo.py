@@ -140,7 +140,8 @@ def main(argv=None) -> int:
     if args.library_figures is not None:
         t = time.perf_counter()
         written = render_library_figures(args.library_figures)
-        print(f"demo: {len(written)} generator previews in {args.library_figures} ({time.perf_counter() - t:.1f} s)")
+        seconds = time.perf_counter() - t
+        print(f"demo: {len(written)} previews (generators, timelines) in {args.library_figures} ({seconds:.1f} s)")
         return 0
     args.out_dir.mkdir(parents=True, exist_ok=True)
     flags = [] if args.no_pictures else picture_flags()
@@ -162,7 +163,7 @@ def main(argv=None) -> int:
             print(f"  {path.name:48s} {path.stat().st_size / 1024:9.1f} KiB")
     previews = sorted((args.out_dir / "library").glob("*.preview.png"))
     if previews:
-        print(f"  library/{'*.preview.png':40s} {len(previews)} generator previews")
+        print(f"  library/{'*.preview.png':40s} {len(previews)} previews (generators, shipped timelines)")
     print(f"demo: report: {report_path}; Blender's log: {log_path}")
     return 0
 
