@@ -3,7 +3,7 @@ plots and previews, the asset library `canned_animations.blend`, one preview per
 OUT/library/NAME.preview.png, and a short report of what the math did.
 
     python blender_scripts/demo.py --out-dir out [--no-pictures]
-    python blender_scripts/demo.py --library-figures docs/figures/library     # only the generators' previews
+    python blender_scripts/demo.py --library-figures docs/figures/library     # only the gallery's previews
 
 The generators' previews (docs/library.md's gallery) are contact sheets of each generator at its defaults (and of
 each shipped timeline, presets/NAME.json), baked as
