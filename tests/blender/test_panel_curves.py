@@ -254,3 +254,31 @@ def test_a_preset_file_with_curves_keeps_them_in_the_panel(canim, artist, tmp_pa
     assert bpy.ops.canim.preset_save() == {"FINISHED"}  # the panel's preset is written as format 3, curves and all
     _, baked = bake(canim, "exact")
     assert_artists_motion(artist_values(baked, obj, quarter), want, "exact bake of the loaded preset")
+
+
+def test_the_key_frames_panel_says_the_curves_interpolate_and_why_an_edit_stops_the_bake(canim, artist):
+    from fixtures.panel import draw
+
+    from canned_animations.ui import panel
+
+    obj, action, *_ = artist
+    keys_from_action(obj)
+    layout = draw(panel.VIEW3D_PT_canim_keys)
+    assert layout.text("FCURVE") == "Interpolating motion: the artist's curves"
+    said = " ".join(text for text, _icon in layout.labels)
+    assert f"From {obj.name} (action {action.name}), 9 channels: location, rotation (XYZ), scale" in said
+    assert "stops the bake until undone or dropped" in layout.text("INFO")
+    assert layout.text("ERROR") == ""
+    canim.keys[0].location[1] = 5.0
+    assert layout_error(panel) == (
+        "Cannot bake: key 1's location was edited after the artist's curves were taken: undo the edit, or Drop "
+        "Curves to interpolate the keys with the panel's curves"
+    )
+    assert bpy.ops.canim.curves_drop() == {"FINISHED"}
+    assert "artist's curves" not in " ".join(text for text, _icon in draw(panel.VIEW3D_PT_canim_keys).labels)
+
+
+def layout_error(panel) -> str:
+    from fixtures.panel import draw
+
+    return draw(panel.VIEW3D_PT_canim_keys).text("ERROR")
