@@ -196,22 +196,34 @@ class _ClipSampler:
         self.motion = core_motion.compile(clip.animation)
         self.fps = float(clip.animation.fps)
         frames = max(1, math.ceil(clip.duration * self.fps - 1e-9))
-        grid = clip.first_time + np.minimum(np.arange(frames + 1) / self.fps, clip.duration)
-        sampled = self.motion.sample(grid)
+        self.grid_tau = np.minimum(np.arange(frames + 1) / self.fps, clip.duration)
+        sampled = self.motion.sample(clip.first_time + self.grid_tau)
+        #: per variant the clip's poses at its own frames (``grid_tau``): the signs it mixes with, and the poses
+        #: :meth:`poses` gives wherever it is asked at one of those times (a clip that starts on a frame of the
+        #: timeline is asked at its own frames)
+        self.grid = {v: (sampled[v].location, sampled[v].rotation, sampled[v].scale) for v in VARIANTS}
         self.signs_of = {v: sampled[v].rotation for v in VARIANTS}
         self.first = {v: (sampled[v].location[0], sampled[v].rotation[0], sampled[v].scale[0]) for v in VARIANTS}
 
+    #: How close (seconds) a time must be to one of the clip's own frames to take the pose sampled there.
+    ON_GRID = 1e-12
+
     def poses(self, tau: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
         """``(location, rotation, scale)`` per variant at the clip's own times ``tau`` (seconds from its first key);
-        each quaternion in the hemisphere of the clip's own per-frame rotation nearest it in time."""
-        sampled = self.motion.sample(tau + self.clip.first_time)
-        nearest = np.clip(np.rint(tau * self.fps).astype(np.int64), 0, len(self.signs_of["interpolating"]) - 1)
+        each quaternion in the hemisphere of the clip's own per-frame rotation nearest it in time. At the clip's own
+        frames the poses sampled there once (the same values); elsewhere sampled now."""
+        nearest = np.clip(np.rint(tau * self.fps).astype(np.int64), 0, len(self.grid_tau) - 1)
+        off = np.flatnonzero(np.abs(self.grid_tau[nearest] - tau) > self.ON_GRID)
+        sampled = self.motion.sample(tau[off] + self.clip.first_time) if off.size else None
         result = {}
         for variant in VARIANTS:
-            s = sampled[variant]
-            reference = self.signs_of[variant][nearest]
-            flip = np.where(np.einsum("ij,ij->i", s.rotation, reference) < 0, -1.0, 1.0)
-            result[variant] = (s.location, s.rotation * flip[:, None], s.scale)
+            location, rotation, scale = (values[nearest] for values in self.grid[variant])
+            if sampled is not None:
+                s = sampled[variant]
+                reference = self.signs_of[variant][nearest[off]]
+                flip = np.where(np.einsum("ij,ij->i", s.rotation, reference) < 0, -1.0, 1.0)
+                location[off], rotation[off], scale[off] = s.location, s.rotation * flip[:, None], s.scale
+            result[variant] = (location, rotation, scale)
         return result
 
 
