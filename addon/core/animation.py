@@ -1278,7 +1278,10 @@ def to_dict(animation: Animation) -> dict:
     """The preset JSON object of ``animation`` (only what the preset said; defaults are written out explicitly)."""
     if animation.timeline is not None:
         return animation.timeline.to_dict()
-    keys = [_key_to_dict(key) for key in animation.keys]
+    # format 3 writes a quaternion as given (normalising is not idempotent: dump, load, dump keeps the bytes);
+    # versions 1 and 2 as before, normalised
+    as_given = animation.curves is not None
+    keys = [_key_to_dict(key, quaternion_as_given=as_given) for key in animation.keys]
     frame = animation.path_frame
     return preset_dict(
         animation.name,
@@ -1301,18 +1304,22 @@ def to_dict(animation: Animation) -> dict:
     )
 
 
-def _key_to_dict(key: Key) -> dict:
+def _key_to_dict(key: Key, *, quaternion_as_given: bool = False) -> dict:
     given = key.rotation_given
     return key_dict(
         key.time,
         key.location,
         euler=key.euler if given and key.euler is not None else None,
         order=key.euler_order,
-        quaternion=(key.quaternion_given or key.rotation) if given and key.euler is None else None,
+        quaternion=_quaternion_to_write(key, quaternion_as_given) if given and key.euler is None else None,
         scale=key.scale if key.scale_given else None,
         easing=None if key.easing is None else key.easing.to_json(),
         **_controls_to_dict(key),
     )
+
+
+def _quaternion_to_write(key: Key, as_given: bool) -> tuple:
+    return key.quaternion_given if as_given and key.quaternion_given is not None else key.rotation
 
 
 def _path_frame_to_dict(frame: path_frames.PathFrame) -> dict:

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from . import fcurves, limits, placement, rotations
+from . import fcurves, limits, placement, rotations, splines
 
 __all__ = ["PROPERTIES", "ROTATION_MODES", "ArtistCurves", "Channel", "channel_dict", "curves_dict", "read"]
 
@@ -429,3 +429,14 @@ class ChannelPath:
         p0, p3 = self.position(a), self.position(b)
         v0, v1 = self.velocity(a + inset), self.velocity(b - inset)
         return np.stack([p0, p0 + h * v0 / 3.0, p3 - h * v1 / 3.0, p3], axis=1)
+
+    def continuity(self) -> list:
+        """One ``splines.Junction`` per inner piece time: the one-sided limits of position and velocity there."""
+        inner = self.times[1:-1]
+        if not len(inner):
+            return []
+        eps = 1e-9 * max(self.end - self.start, 1e-9)
+        before, after = inner - eps, inner + eps
+        p_left, p_right = self.position(before), self.position(after)
+        v_left, v_right = self.velocity(before), self.velocity(after)
+        return [splines.junction(float(t), p_left[k], p_right[k], v_left[k], v_right[k]) for k, t in enumerate(inner)]

@@ -64,7 +64,7 @@ class Junction(NamedTuple):
     direction_angle_deg: float
 
 
-def _junction(time: float, p_left, p_right, v_left, v_right) -> Junction:
+def junction(time: float, p_left, p_right, v_left, v_right) -> Junction:
     nl, nr = float(np.linalg.norm(v_left)), float(np.linalg.norm(v_right))
     if nl == 0.0 or nr == 0.0:
         angle = 0.0
@@ -284,10 +284,10 @@ class CubicBezierChain(_Derivatives):
         v_end = 3.0 * (cp[:, 3] - cp[:, 2]) / h[:, None]  # velocity where each piece ends
         v_start = 3.0 * (cp[:, 1] - cp[:, 0]) / h[:, None]  # ... and where it starts
         result = [
-            _junction(self.times[k + 1], cp[k, 3], cp[k + 1, 0], v_end[k], v_start[k + 1]) for k in range(len(h) - 1)
+            junction(self.times[k + 1], cp[k, 3], cp[k + 1, 0], v_end[k], v_start[k + 1]) for k in range(len(h) - 1)
         ]
         if self.closed:
-            result.append(_junction(self.times[-1], cp[-1, 3], cp[0, 0], v_end[-1], v_start[0]))
+            result.append(junction(self.times[-1], cp[-1, 3], cp[0, 0], v_end[-1], v_start[0]))
         return result
 
 
@@ -356,7 +356,7 @@ class BezierCurve(_Derivatives):
             return []
         cp = self.control_points
         n, span = cp.shape[0] - 1, self.t1 - self.t0
-        return [_junction(self.t1, cp[-1], cp[0], n * (cp[-1] - cp[-2]) / span, n * (cp[1] - cp[0]) / span)]
+        return [junction(self.t1, cp[-1], cp[0], n * (cp[-1] - cp[-2]) / span, n * (cp[1] - cp[0]) / span)]
 
 
 def _scale(a: np.ndarray) -> float:
