@@ -646,9 +646,9 @@ def _animation(v: Validator, timeline: Timeline) -> Animation:
     timeline.composer.remember(frame_times, {v: tuple(a[n:] for a in arrays) for v, arrays in composed.items()})
     location, rotation, scale = (a[:n] for a in composed["interpolating"])
     rotation = rotations.make_sign_continuous(_unit(rotation))
+    columns = (key_times.tolist(), location.tolist(), rotation.tolist(), scale.tolist())  # Python floats at once
     keys = tuple(
-        Key(time=float(t), location=tuple(map(float, p)), rotation=tuple(map(float, q)), scale=tuple(map(float, s)))
-        for t, p, q, s in zip(key_times, location, rotation, scale, strict=True)
+        Key(time=t, location=tuple(p), rotation=tuple(q), scale=tuple(s)) for t, p, q, s in zip(*columns, strict=True)
     )
     return Animation(
         name=h.name,
