@@ -56,6 +56,8 @@ BLEND_ITEMS = [
     ("replace", "Replace", "Mix the clip's pose over what is below by the influence (NLA Replace)"),
     ("combine", "Combine", "Layer the clip's change from its own first pose over what is below (NLA Combine)"),
 ]
+#: The list's icon of how a clip mixes: Combine adds, Replace sets.
+BLEND_ICONS = {"replace": "SELECT_SET", "combine": "SELECT_EXTEND"}
 SOURCE_ITEMS = [
     ("GENERATOR", "Generator", "A parametric animation of the Library, with its parameters"),
     ("PRESET", "Preset", "A shipped preset (by name) or a preset file"),
@@ -713,22 +715,23 @@ class CANIM_OT_apply_as_layer(bpy.types.Operator):
 
 
 class CANIM_UL_clips(bpy.types.UIList):
-    """The clip list: number, name, where it starts, how it mixes."""
+    """The clip list: number, name, where it starts (its ``at``), how it mixes (blend icon and influence)."""
 
     def draw_item(self, _context, layout, _data, item, _icon, _active_data, _active_propname, index):
         if self.layout_type not in {"DEFAULT", "COMPACT"}:
             layout.alignment = "CENTER"
             layout.label(text=f"{index + 1}")
             return
-        split = layout.split(factor=0.12, align=True)
+        split = layout.split(factor=0.1, align=True)
         split.label(text=f"{index + 1}")
+        # The name gets half the row (it was cut to "ho..." sharing it with three labels), its start and mix the rest.
+        split = split.split(factor=0.45, align=True)
+        split.label(text=clip_name(item))
         row = split.row(align=True)
-        icon = "PRESET" if item.source == "PRESET" else "FILE_REFRESH"
-        row.label(text=clip_name(item), icon=icon)
         at = at_value(item)
         row.label(text=f"{at:g} s" if isinstance(at, float) else at)
-        mix = "+" if item.blend == "combine" else ""
-        row.label(text=f"{mix}{float_value(item.influence):g}")
+        row.label(text="", icon=BLEND_ICONS[item.blend])
+        row.label(text=f"{float_value(item.influence):g}")
 
 
 class CANIM_MT_timeline_presets(bpy.types.Menu):
