@@ -246,6 +246,7 @@ def _run_checks():
         undo_check("remove guides", lambda: bpy.ops.canim.remove_guides("EXEC_DEFAULT", True))
         check_library_and_apply()
         check_keys_from_action()
+        check_weighted_keys_from_action()
         check_timeline()
         select_tab(area)
 
@@ -353,6 +354,118 @@ def check_keys_from_action():
         "keys from action: a key at every keyed frame, the action untouched",
         frames == [1.0, 7.0, 13.0] and _keyframes(obj.animation_data.action, obj) == keyed,
         frames=frames,
+    )
+
+
+def _curves_state() -> dict:
+    """The panel's artist's curves and keys, for the weighted-handle checks' undo."""
+    canim = bpy.context.scene.canim
+    return {
+        "curves": canim.artist_curves,
+        "source": canim.artist_source,
+        "keys": [(round(k.time, 6), tuple(round(c, 6) for c in k.location)) for k in canim.keys],
+        "name": canim.name,
+    }
+
+
+def _weighted_artist(scene):
+    """An empty keyed by hand with weighted handles: location x FREE with uneven lengths, y VECTOR, z LINEAR into a
+    CONSTANT key; rotation z with ALIGNED long handles."""
+    obj = bpy.data.objects.new("ui_check_weighted", None)
+    scene.collection.objects.link(obj)
+    obj.rotation_mode = "XYZ"
+    for frame, location, turn in ((1, (0, 0, 0), 0.0), (10, (2, 1, 0.5), 1.2), (24, (1, -1.5, 2), 2.9)):
+        obj.location, obj.rotation_euler = location, (0.0, 0.0, turn)
+        obj.keyframe_insert("location", frame=frame)
+        obj.keyframe_insert("rotation_euler", frame=frame)
+    action = obj.animation_data.action
+    curves = {(fc.data_path, fc.array_index): fc for fc in submodule("blender.compat").action_fcurves(action, obj)}
+    x = curves["location", 0]
+    lefts, rights = (None, (4.0, 3.0), (20.0, 2.0)), ((7.0, 2.5), (20.0, 0.2), None)
+    for point, left, right in zip(x.keyframe_points, lefts, rights, strict=True):
+        point.handle_left_type = point.handle_right_type = "FREE"
+        if left:
+            point.handle_left = left
+        if right:
+            point.handle_right = right
+    for point in curves["location", 1].keyframe_points:
+        point.handle_left_type = point.handle_right_type = "VECTOR"
+    curves["location", 2].keyframe_points[0].interpolation = "LINEAR"
+    curves["location", 2].keyframe_points[1].interpolation = "CONSTANT"
+    point = curves["rotation_euler", 2].keyframe_points[1]
+    point.handle_left_type = point.handle_right_type = "ALIGNED"
+    point.handle_left, point.handle_right = (3.0, 0.5), (19.0, 2.2)
+    for fcurve in curves.values():
+        fcurve.update()
+    return obj
+
+
+def _artist_values(obj, action, frames) -> list:
+    found = {(fc.data_path, fc.array_index): fc for fc in submodule("blender.compat").action_fcurves(action, obj)}
+    paths = sorted(p for p in found if p[0] in ("location", "rotation_euler"))
+    return [[found[p].evaluate(f) for p in paths] for f in frames]
+
+
+def check_weighted_keys_from_action():
+    """Keys from Action on an object with weighted (FREE, uneven), vector, aligned, linear and constant keys: the panel
+    holds the artist's curves (the Key Frames panel says so: drawn without errors), an exact Bake from the panel
+    plays the artist's motion at every quarter frame, Drop Curves and each step undo back to the panel before."""
+    scene = bpy.context.scene
+    obj = _weighted_artist(scene)
+    for other in bpy.context.view_layer.objects:
+        other.select_set(other == obj)
+    bpy.context.view_layer.objects.active = obj
+    action = obj.animation_data.action
+    quarter = [1 + 0.25 * i for i in range(93)]
+    want = _artist_values(obj, action, quarter)
+    bpy.ops.ed.undo_push(message="ui_check: weighted artist")
+    before = _curves_state()
+    # The bake goes onto the artist's object (the action it plays kept, with a fake user); undone with the next step.
+    bpy.context.scene.canim.avatar = obj
+    result = bpy.ops.canim.keys_from_action("EXEC_DEFAULT", True)
+    taken = _curves_state()
+    canim = bpy.context.scene.canim
+    summary = submodule("ui.preset_conversion").curves_summary(canim)
+    check(
+        "keys from action (weighted handles): the panel holds the artist's curves",
+        result == {"FINISHED"} and bool(taken["curves"]) and taken["source"].startswith("ui_check_weighted (action"),
+        source=taken["source"],
+        summary=summary,
+    )
+    canim.key_mode = "exact"
+    bpy.context.view_layer.update()
+    for area in bpy.context.screen.areas:
+        area.tag_redraw()
+    result = bpy.ops.canim.bake("EXEC_DEFAULT", True)
+    obj = bpy.data.objects["ui_check_weighted"]
+    baked = obj.animation_data.action
+    got = _artist_values(obj, baked, quarter)
+    off = max(abs(a - b) for row_a, row_b in zip(got, want, strict=True) for a, b in zip(row_a, row_b, strict=True))
+    check(
+        "bake (exact) from the panel plays the artist's weighted curves at every quarter frame",
+        result == {"FINISHED"} and baked.name == "ui_check_weighted.interpolating" and off < 1e-4,
+        max_difference=off,
+        action=baked.name,
+    )
+    bpy.ops.ed.undo()  # the bake
+    result = bpy.ops.canim.curves_drop("EXEC_DEFAULT", True)
+    dropped = _curves_state()
+    bpy.ops.ed.undo()
+    back = _curves_state()
+    check(
+        "undo drop curves: the artist's curves come back",
+        result == {"FINISHED"} and dropped["curves"] == "" and back == taken,
+        dropped=dropped["curves"] == "",
+        restored=back == taken,
+    )
+    bpy.ops.ed.undo()  # keys from action
+    restored = _curves_state()
+    check(
+        "undo keys from action (weighted handles): the panel as before it",
+        restored == before and taken != before,
+        restored=restored == before,
+        before=before if restored != before else None,
+        after_undo=restored if restored != before else None,
     )
 
 
