@@ -36,6 +36,12 @@ opens Follow Path under Curves), and the drag:
 
     /work/shared/tools/real-blender shot out/marker_drag.png 15 \
         --python /project/blender_scripts/ui_check.py -- --shot --drag-marker
+
+The Timeline sub-panel (a three-clip timeline built, baked and its guides drawn; the panel re-registered open and
+first under the main panel for the shot, so no clicks are needed):
+
+    /work/shared/tools/real-blender shot out/timeline_panel.png 20 \
+        --python /project/blender_scripts/ui_check.py -- --shot --timeline
 """
 
 from __future__ import annotations
