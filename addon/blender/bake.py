@@ -82,8 +82,6 @@ def bake_animation(
             size=animation.avatar_size,
             name=f"{animation.name}_avatar",
         )
-        if animation.curves is not None and animation.curves.given("rotation"):
-            obj.rotation_mode = animation.curves.rotation_mode  # the artist's channels can then be written as they are
     obj[AVATAR_PROPERTY] = animation.name
     mode = obj.rotation_mode  # kept: an avatar we create is QUATERNION, an artist's object keeps its own
     first = float(samples["interpolating"].frame[0])
