@@ -209,6 +209,14 @@ def _scale(values) -> float:
     return max(float(np.ptp(values)), float(np.abs(values).max()), 1.0)
 
 
+def _bezier_handle_values(ours):
+    """The handle values of the bezier segments: Blender's ``berekeny`` sums c0 + c1 s + c2 s^2 + c3 s^3 in float32,
+    coefficients up to 7x the control points, so its rounding is relative to them, not to the curve's values (seen,
+    4.2: a FREE handle 5.25 below a segment from 1 to 0 made it 4.0e-6 off at 0.017, the values' limit 3.8e-6)."""
+    bezier = np.flatnonzero(np.array(ours.interpolation[:-1]) == "bezier")
+    return np.r_[ours.handle_right[bezier, 1], ours.handle_left[bezier + 1, 1]]
+
+
 def _aligned_gain(x, y, left, right, spec):
     """Per key: how much an ALIGNED turn magnifies float32 rounding, the longer handle over the shorter (Blender
     sets the turned handle to co + (co - other) * its length / the other's, both lengths in float32)."""
@@ -276,7 +284,9 @@ def test_handles_and_values_are_blenders(channel, case):
     ulp = np.spacing(np.float32(max(np.abs(t).max(), np.abs(x).max()))).astype(np.float64)
     with np.errstate(invalid="ignore"):
         slack = np.nan_to_num(TIME_ULPS * ulp * np.abs(ours.evaluate(t, derivative=1)), nan=np.inf)
-    limit = gain * TOL * _scale(np.r_[theirs, y]) + slack + _extrapolation_slack(ours, t, ulp)
+    limit = (
+        gain * TOL * _scale(np.r_[theirs, y, _bezier_handle_values(ours)]) + slack + _extrapolation_slack(ours, t, ulp)
+    )
     _record("values", error, limit)
     worst = int(np.argmax(error - limit))
     assert error[worst] <= limit[worst], (
