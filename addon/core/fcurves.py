@@ -848,9 +848,10 @@ def _bezier_values(cx, cy, t, span, order: int):
 #: Cells per key span of the value table (uniform in time over the keys' range), within [_CELLS_MIN, _CELLS_MAX];
 #: no table below _CELLS_PER_SPAN_MIN per span (more than 1024 spans), where most cells would fail their check.
 _CELLS_PER_SPAN, _CELLS_MIN, _CELLS_MAX, _CELLS_PER_SPAN_MIN = 256, 256, 1 << 16, 64
-#: The table is used for a call of at least this many times (and a quarter of its cells): below that, building it
-#: costs more than the exact evaluation it saves.
-_TABLE_MIN_SAMPLES = 4096
+#: The table is used for a call of at least this many times and _TABLE_SAMPLES_PER_CELL per cell of it: below that,
+#: building it costs more than the exact evaluation it saves, and its memory (57 bytes a cell) stays under twice that
+#: of the call's own result.
+_TABLE_MIN_SAMPLES, _TABLE_SAMPLES_PER_CELL = 4096, 4
 #: A cell's polynomial may differ from the exact value by this much of the channel's scale, else the cell is exact.
 _TABLE_TOL = 2.0**-44  # ~5.7e-14
 _CHUNK = 16384  # samples per pass: the temporaries stay in cache
@@ -1129,7 +1130,7 @@ class FCurve:
         spans = x.size - 1
         cells = min(_CELLS_MAX, max(_CELLS_MIN, _CELLS_PER_SPAN * spans))
         dense = 0 < spans <= cells // _CELLS_PER_SPAN_MIN  # else too few cells per span to fit them: exact values
-        self._table_samples = max(_TABLE_MIN_SAMPLES, cells // 4) if dense else math.inf
+        self._table_samples = max(_TABLE_MIN_SAMPLES, _TABLE_SAMPLES_PER_CELL * cells) if dense else math.inf
         py = p[:, :, 1]
         flat = (np.abs(py[:, 0] - py[:, 3]) < _FLT_EPSILON) & (np.abs(py[:, 1] - py[:, 2]) < _FLT_EPSILON)
         flat &= np.abs(py[:, 2] - py[:, 3]) < _FLT_EPSILON  # fcurve.cc's shortcut: all four at one value

@@ -8,6 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from canned_animations.core import fcurves
 from canned_animations.core.fcurves import INTERPOLATIONS, Cycles, FCurve
 
 #: Closed forms hold to float64 rounding of the solve (Cardano plus Newton polish).
@@ -227,7 +228,8 @@ def test_many_times_at_once_are_the_exact_values(gaps, start, data, extrapolatio
         cycles=data.draw(st.none() | st.just(Cycles("repeat_offset", "mirror"))),
     )
     span = x[-1] - x[0]
-    t = np.r_[x, np.linspace(x[0] - 0.3 * span, x[-1] + 0.3 * span, 12_000)]
+    many = max(fcurves._TABLE_MIN_SAMPLES, fcurves._TABLE_SAMPLES_PER_CELL * fcurves._CELLS_PER_SPAN * (n - 1))
+    t = np.r_[x, np.linspace(x[0] - 0.3 * span, x[-1] + 0.3 * span, many)]
     fast, exact = curve.evaluate(t), _exact(curve, t)
     assert curve._table is not None  # the call above read the table
     scale = max(float(np.ptp(exact)), float(np.abs(exact).max()), 1.0)
