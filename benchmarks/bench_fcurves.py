@@ -80,9 +80,10 @@ def main() -> None:
     a, b = best_of_pair(lambda: ours.evaluate(t), lambda: [evaluate(f) for f in loop_t], args.repeats)
     b_scaled = b * args.samples / loop_t.size
     exact_t = loop_t.astype(np.float32).astype(np.float64)
-    err = float(np.abs(ours.evaluate(exact_t) - np.array([evaluate(f) for f in exact_t])).max())
+    table = ours.evaluate(np.r_[exact_t, t])[: exact_t.size]  # in a call large enough to read the table
+    err = float(np.abs(table - np.array([evaluate(f) for f in exact_t])).max())
     print(f"bezier channel, {args.keys} keys, weighted FREE handles; Blender {bpy.app.version_string}")
-    print(f"max difference from Blender at {exact_t.size:,} frames: {err:.1e}")
+    print(f"max difference from Blender at {exact_t.size:,} frames (float32 frames, the value table): {err:.1e}")
     print(f"{'what':<34}{'ours ms':>10}{'Blender ms':>12}{'ratio':>8}")
     print(f"{f'evaluate {args.samples:,} times':<34}{a * 1e3:>10.1f}{b_scaled * 1e3:>12.1f}{b_scaled / a:>7.1f}x")
     print(f"  (Blender's loop timed on {loop_t.size:,} times, {b * 1e3:.1f} ms, scaled to {args.samples:,})")
