@@ -23,6 +23,8 @@ strip over its own animation (``blender.nla.apply_as_layer``).
 
 from __future__ import annotations
 
+import json
+import os
 import re
 import time
 import traceback
@@ -31,6 +33,7 @@ from pathlib import Path
 import bpy
 from bpy.app.handlers import persistent
 from bpy.props import BoolProperty, CollectionProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
+from bpy_extras.io_utils import ExportHelper
 
 from ..blender import bake, compat, guides, nla, rebake
 from ..core import animation as core_animation
@@ -40,7 +43,7 @@ from ..core import timeline as core_timeline
 from ..core.animation import PresetError
 from . import library as library_ui
 from .preset_conversion import animation_from_settings, panel_error
-from .values import animation_fps, float_value
+from .values import animation_fps, float_value, quiet
 
 SOURCE = "panel"
 #: The defaults of a clip's fields (``core.timeline.Clip``): a field at its default is not written.
@@ -419,6 +422,76 @@ def _words(scene, exc: Exception) -> str:
     return panel_words(text, scene.canim_timeline.clips)
 
 
+def is_timeline_file(path: Path) -> bool:
+    """True for a preset file that gives a ``timeline`` (a quick look for menus; the loader checks it all)."""
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    return isinstance(data, dict) and "timeline" in data
+
+
+def apply_timeline(scene: bpy.types.Scene, animation: core_animation.Animation, *, folder: Path | None = None) -> None:
+    """Put a timeline preset (loaded and checked) into the panel: its header into the main panel (name,
+    description, avatar, fps), its clips into the list, each as written (``at`` as its mode, anchor and offset; a
+    generator's parameters its defaults with the preset's values over them; a preset clip's file found next to the
+    timeline's ``folder`` kept as its full path). ValueError for what the panel cannot hold (no timeline, an inline
+    preset clip), before anything changes."""
+    timeline = animation.timeline
+    if timeline is None:
+        raise ValueError(f"{animation.name} is not a timeline (it gives keys): load it with the Presets menu")
+    for index, clip in enumerate(timeline.clips):
+        if "animation" in clip.entry:
+            raise ValueError(
+                f"clip {index + 1} ({clip.animation.name}) is an inline preset, which the panel cannot edit: "
+                "save it as a preset file and name the file in the clip"
+            )
+    settings, holder = scene.canim, scene.canim_timeline
+    with quiet():
+        settings.name = animation.name
+        settings.description = animation.description
+        settings.avatar_shape = animation.avatar_shape
+        settings.avatar_size = animation.avatar_size
+        settings.fps = animation.fps
+    _updating[0] += 1
+    try:
+        holder.clips.clear()
+        for clip in timeline.clips:
+            _clip_from(holder.clips.add(), clip, folder)
+        holder.clip_index = 0
+    finally:
+        _updating[0] -= 1
+
+
+def _clip_from(item, clip: core_timeline.Clip, folder: Path | None) -> None:
+    entry = clip.entry
+    if "generator" in entry:
+        item.source = "GENERATOR"
+        generator = library.get(entry["generator"])
+        item.generator = generator.name
+        set_params(item, generator, {**generator.defaults(), **entry.get("params", {})})
+    else:
+        item.source = "PRESET"
+        name = entry["preset"]
+        beside = folder / name if folder is not None else None
+        item.preset = str(beside.resolve()) if beside is not None and beside.is_file() else name
+    item.label = clip.label or ""
+    at = entry.get("at", ">")
+    if isinstance(at, str):
+        match = core_timeline.AT_PATTERN.fullmatch(at)
+        anchor = match["anchor"]
+        item.at_mode = {">": "AFTER", "<": "WITH"}.get(anchor, "LABEL")
+        item.at_label = anchor if item.at_mode == "LABEL" else ""
+        item.at_offset = float(match["offset"] or 0.0)
+    else:
+        item.at_mode = "TIME"
+        item.at_time = float(at)
+    item.blend = clip.blend
+    for name in ("influence", "blend_in", "blend_out", "repeat", "speed"):
+        setattr(item, name, getattr(clip, name))
+    item.reverse = clip.reverse
+
+
 # --------------------------------------------------------------------------------------------------------------------
 # Bake
 
@@ -652,6 +725,75 @@ class CANIM_OT_timeline_bake(bpy.types.Operator):
         return {"FINISHED"}
 
 
+class CANIM_OT_timeline_load(bpy.types.Operator):
+    """Load a timeline preset into the Timeline panel (its clips, and its name, avatar and fps into the main panel)"""
+
+    bl_idname = "canim.timeline_load"
+    bl_label = "Load Timeline"
+    bl_options = {"REGISTER", "UNDO"}
+
+    preset: StringProperty(name="Preset", description="A shipped timeline preset's name", options={"SKIP_SAVE"})
+    filepath: StringProperty(name="File", subtype="FILE_PATH", options={"SKIP_SAVE"})
+    filter_glob: StringProperty(default="*.json", options={"HIDDEN"})
+
+    def invoke(self, context, _event):
+        if self.preset or self.filepath:
+            return self.execute(context)
+        context.window_manager.fileselect_add(self)
+        return {"RUNNING_MODAL"}
+
+    def execute(self, context):
+        if self.preset:
+            path = core_animation.shipped_presets_dir() / f"{self.preset.removesuffix('.json')}.json"
+        elif self.filepath:
+            path = Path(bpy.path.abspath(self.filepath))
+        else:
+            return _fail(self, "cannot load a timeline: no preset given")
+        try:
+            animation = core_animation.load(path)
+            apply_timeline(context.scene, animation, folder=path.parent)
+        except (PresetError, ValueError) as exc:
+            return _fail(self, f"cannot load the timeline: {exc}")
+        _added(context, None)
+        clips = len(context.scene.canim_timeline.clips)
+        self.report({"INFO"}, f"loaded timeline {animation.name}: {clips} clips from {path}")
+        return {"FINISHED"}
+
+
+class CANIM_OT_timeline_export(bpy.types.Operator, ExportHelper):
+    """Write the timeline as a timeline preset file (format 3), checked by the loader first"""
+
+    bl_idname = "canim.timeline_export"
+    bl_label = "Export Timeline"
+    bl_options = {"REGISTER"}
+
+    filename_ext = ".json"
+    filter_glob: StringProperty(default="*.json", options={"HIDDEN"})
+
+    def invoke(self, context, _event):
+        folder = os.path.dirname(self.filepath) if self.filepath else ""
+        self.filepath = os.path.join(folder, context.scene.canim.name + self.filename_ext)
+        context.window_manager.fileselect_add(self)
+        return {"RUNNING_MODAL"}
+
+    def execute(self, context):
+        scene = context.scene
+        if not self.filepath:
+            return _fail(self, "no file given")
+        try:
+            animation = animation_from_timeline(scene)
+        except PresetError as exc:
+            return _fail(self, f"cannot export: {_words(scene, exc)}")
+        path = bpy.path.abspath(self.filepath)
+        try:
+            # The file browser already warned about an existing file (check_existing), as Blender's exporters do.
+            core_animation.dump(animation, path, overwrite=True)
+        except OSError as exc:
+            return _fail(self, f"cannot write {path}: {exc.strerror or exc}")
+        self.report({"INFO"}, f"exported timeline {animation.name} ({len(animation.timeline.clips)} clips) to {path}")
+        return {"FINISHED"}
+
+
 def layer_motion(scene) -> core_motion.Motion:
     """The animation Apply as Layer applies: the key list's or the timeline's, compiled and checked."""
     holder = scene.canim_timeline
@@ -736,7 +878,7 @@ class CANIM_UL_clips(bpy.types.UIList):
 
 class CANIM_MT_timeline_presets(bpy.types.Menu):
     bl_label = "Add Preset Clip"
-    bl_description = "Add a clip of a shipped preset or a preset file"
+    bl_description = "Add a clip of a shipped preset or a preset file; load or export a whole timeline"
 
     def draw(self, _context):
         layout = self.layout
@@ -744,8 +886,15 @@ class CANIM_MT_timeline_presets(bpy.types.Menu):
             layout.operator(
                 "canim.timeline_add_preset", text=path.stem.replace("_", " ").capitalize()
             ).preset = path.stem
-        layout.separator()
         layout.operator("canim.timeline_add_preset", text="Preset File...", icon="FILEBROWSER")
+        layout.separator()
+        layout.label(text="Load a Timeline")
+        for path in core_animation.preset_files(core_animation.shipped_presets_dir()):
+            if is_timeline_file(path):
+                text = path.stem.replace("_", " ").capitalize()
+                layout.operator("canim.timeline_load", text=text, icon="NLA").preset = path.stem
+        layout.operator("canim.timeline_load", text="Timeline File...", icon="FILEBROWSER")
+        layout.operator("canim.timeline_export", text="Export Timeline...", icon="EXPORT")
 
 
 class VIEW3D_PT_canim_timeline(bpy.types.Panel):
@@ -848,6 +997,8 @@ CLASSES = (
     CANIM_OT_timeline_remove,
     CANIM_OT_timeline_move,
     CANIM_OT_timeline_bake,
+    CANIM_OT_timeline_load,
+    CANIM_OT_timeline_export,
     CANIM_OT_apply_as_layer,
     CANIM_UL_clips,
     CANIM_MT_timeline_presets,

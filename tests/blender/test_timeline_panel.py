@@ -359,3 +359,66 @@ def test_apply_as_layer_keys_and_timeline(timeline):
         strip = o.animation_data.nla_tracks[f"{nla.LAYER_PREFIX}layered.interpolating"].strips[0]
         assert strip.blend_type == "REPLACE"
     assert "layered (timeline) as a replace NLA layer on 2 objects: target, target2" in timeline.layer_report
+
+
+@pytest.mark.parametrize("name", ["hover_spin", "jump_punch", "crawling_bug_stumble"])
+def test_load_a_shipped_timeline_plays_as_the_file(timeline, name):
+    assert bpy.ops.canim.timeline_load(preset=name) == {"FINISHED"}
+    scene = bpy.context.scene
+    shipped = core_animation.load(core_animation.shipped_presets_dir() / f"{name}.json")
+    assert scene.canim.name == name and len(timeline.clips) == len(shipped.timeline.clips)
+    panel = timeline_ui.animation_from_timeline(scene)
+    for ours, theirs in zip(panel.timeline.clips, shipped.timeline.clips, strict=True):
+        assert (ours.start, ours.blend, ours.influence, ours.repeat, ours.label) == (
+            theirs.start,
+            theirs.blend,
+            theirs.influence,
+            theirs.repeat,
+            theirs.label,
+        )
+    times = np.linspace(shipped.timeline.start, shipped.timeline.end, 97)
+    a = core_motion.compile(panel).sample(times)["interpolating"]
+    b = core_motion.compile(shipped).sample(times)["interpolating"]
+    assert np.abs(a.location - b.location).max() < 1e-9 and np.abs(a.rotation - b.rotation).max() < 1e-9
+
+
+def test_load_refuses_what_the_panel_cannot_hold(timeline, tmp_path):
+    add_generator("hover")
+    message = refusal(lambda: bpy.ops.canim.timeline_load(preset="bouncing_ball"))
+    assert "bouncing_ball is not a timeline" in message
+    inline = tmp_path / "inline.json"
+    inline.write_text(
+        json.dumps(
+            {
+                "format": "canned-animation",
+                "version": 3,
+                "name": "inline",
+                "timeline": [
+                    {"generator": "hover"},
+                    {
+                        "animation": {
+                            "format": "canned-animation",
+                            "version": 1,
+                            "name": "nudge",
+                            "keys": [{"time": 0, "location": [0, 0, 0]}, {"time": 0.5, "location": [0.2, 0, 0]}],
+                        }
+                    },
+                ],
+            }
+        )
+    )
+    assert "clip 2 (nudge) is an inline preset" in refusal(lambda: bpy.ops.canim.timeline_load(filepath=str(inline)))
+    assert [c.generator for c in timeline.clips] == ["hover"] and bpy.context.scene.canim.name == "layered"
+
+
+def test_export_writes_the_timeline_the_panel_bakes(timeline, tmp_path):
+    path = tmp_path / "layered.json"
+    assert "cannot export: timeline: no clips" in refusal(lambda: bpy.ops.canim.timeline_export(filepath=str(path)))
+    three_clips()
+    assert bpy.ops.canim.timeline_export(filepath=str(path)) == {"FINISHED"}
+    written = core_animation.load(path)
+    assert written.timeline.to_dict()["timeline"] == timeline_ui.timeline_dict(bpy.context.scene)["timeline"]
+    # and back into an empty panel: the same clips
+    timeline.clips.clear()
+    assert bpy.ops.canim.timeline_load(filepath=str(path)) == {"FINISHED"}
+    assert timeline_ui.timeline_dict(bpy.context.scene)["timeline"] == written.timeline.to_dict()["timeline"]
