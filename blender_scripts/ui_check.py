@@ -575,6 +575,13 @@ def check_timeline():
     )
     bpy.ops.ed.undo()
     check_apply_as_layer()
+    timeline_undo(
+        "load the shipped hover_spin timeline",
+        lambda: bpy.ops.canim.timeline_load("EXEC_DEFAULT", True, preset="hover_spin"),
+    )
+    loaded = [c.generator for c in bpy.context.scene.canim_timeline.clips]
+    check("timeline: the shipped hover_spin loads as its two clips", loaded == ["hover", "spin"], clips=loaded)
+    bpy.ops.ed.undo()  # back to the three clips
 
 
 def check_timeline_bake():
