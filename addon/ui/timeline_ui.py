@@ -965,12 +965,15 @@ def _draw_clip(layout, context, clip, index: int) -> None:
     col.use_property_split = True
     col.use_property_decorate = False
     col.prop(clip, "influence", slider=True)
-    sub = col.column(align=True)
-    sub.prop(clip, "blend_in", text="Blend In (s)")
-    sub.prop(clip, "blend_out", text="Out (s)")
-    col.prop(clip, "repeat")
-    col.prop(clip, "speed")
-    col.prop(clip, "reverse")
+    # Two to a row (the fields named inside them), so that a clip of eight parameters and a bake's report still fit
+    # the sidebar's height.
+    row = body.row(align=True)
+    row.prop(clip, "blend_in", text="Blend In")
+    row.prop(clip, "blend_out", text="Out")
+    row = body.row(align=True)
+    row.prop(clip, "repeat")
+    row.prop(clip, "speed")
+    body.prop(clip, "reverse")
 
 
 def _draw_layer(layout, context, holder) -> None:

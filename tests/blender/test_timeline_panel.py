@@ -5,6 +5,7 @@ field; Bake (and As NLA Strips) against the core's composition; Live; the guides
 from __future__ import annotations
 
 import json
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -422,3 +423,38 @@ def test_export_writes_the_timeline_the_panel_bakes(timeline, tmp_path):
     timeline.clips.clear()
     assert bpy.ops.canim.timeline_load(filepath=str(path)) == {"FINISHED"}
     assert timeline_ui.timeline_dict(bpy.context.scene)["timeline"] == written.timeline.to_dict()["timeline"]
+
+
+def _drawn_timeline(width: int, *, opened=None):
+    """The Timeline panel drawn into test_sidebar's stand-in layout (its widths and heights at UI scale 1)."""
+    import test_sidebar as sidebar
+
+    sidebar.Node.opened = opened
+    try:
+        root = sidebar.Node("panel")
+        context = SimpleNamespace(**vars(sidebar.context_of(width)), selected_objects=[])
+        timeline_ui.VIEW3D_PT_canim_timeline.draw(SimpleNamespace(layout=root), context)
+    finally:
+        sidebar.Node.opened = None
+    return sidebar, root
+
+
+def test_the_panel_fits_the_sidebar(timeline):
+    """No label is cut at the sidebar's default widths and the panel fits its height (its Apply as Layer section at
+    its default, closed) with any generator's clip active and a bake's report; open, its messages are not cut."""
+    sidebar, root = _drawn_timeline(220)
+    assert sidebar.cut_labels(root, 220) == []  # empty: the hint
+    for name in core_library.GENERATORS:
+        add_generator(name)
+    assert bpy.ops.canim.timeline_add_preset(preset="bouncing_ball") == {"FINISHED"}
+    timeline.clips[-1].at_mode, timeline.clips[-1].at_label = "LABEL", "crawl"
+    timeline.report = "baked layered.interpolating and layered.approximating on layered_avatar: 12345 keys, 999 frames"
+    timeline.layer_report = "layered (timeline) as a combine NLA layer on 12 objects: Cube, Cube.001, Cube.002 ..."
+    for index in range(len(timeline.clips)):
+        timeline.clip_index = index
+        for width in sidebar.SIDEBAR_WIDTHS:
+            sidebar, root = _drawn_timeline(width)
+            assert sidebar.cut_labels(root, width) == [], (index, width)
+            assert root.height() <= sidebar.SIDEBAR_HEIGHT, (timeline.clips[index].generator, root.height())
+            sidebar, root = _drawn_timeline(width, opened={"canim_apply_layer"})
+            assert sidebar.cut_labels(root, width) == [], (index, width)
