@@ -150,7 +150,12 @@ def test_native_channels_say_how_each_piece_is_written():
         key(5, (5, 0, 0)),
     ]
     compiled = motion.compile(load(keys))
-    assert compiled.native_channels("interpolating")["location"] is None  # a curve segment with an easing
+    dense = compiled.native_channels("interpolating")["location"]  # a curve segment with an easing: keys at frames
+    fps = compiled.animation.fps
+    inside = int(fps) - 1  # the whole frames strictly inside 4 s .. 5 s
+    assert dense.dense and dense.kinds == ("step", "eased", "linear", "curve", *["linear"] * (inside + 1))
+    np.testing.assert_allclose(dense.chain.times[4:-1] * fps, np.arange(4 * fps, 5 * fps))
+    assert compiled.exact_location_chains()["interpolating"] is None
     keys[4].pop("easing")
     native = motion.compile(load(keys)).native_channels("interpolating")["location"]
     assert native.kinds == ("step", "eased", "linear", "curve", "curve")
