@@ -237,8 +237,8 @@ def blender_curves(
             }
             for i in range(n)
         ]
-        spec = channels.channel_dict(keys, auto_smoothing=BLENDER_SMOOTHING, cycles=cycles)
-        out.append(channels.Channel(spec, model))
+        options = {"extrapolation": "constant", "auto_smoothing": BLENDER_SMOOTHING, "cycles": cycles}
+        out.append(channels.Channel(tuple(keys), options, model))
     return channels.ArtistCurves(rotation_mode="XYZ", location=tuple(out))
 
 

@@ -358,6 +358,8 @@ def presets(draw, max_keys: int = DRAWN_MAX_KEYS, max_frames: int = DRAWN_MAX_FR
     if draw(st.booleans()):
         size = draw(st.sampled_from([limits.MIN_AVATAR_SIZE, limits.MAX_AVATAR_SIZE, 1.0]))
         data["avatar"] = {"shape": draw(st.sampled_from(anim.AVATAR_SHAPES)), "size": size}
+    if any(key.get("tangent") in getattr(anim, "V3_TANGENTS", ()) for key in keys):
+        data["version"] = max(version, 3)  # Blender's own tangents (auto_clamped, vector) are format 3
     return data
 
 
