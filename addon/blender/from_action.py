@@ -329,20 +329,25 @@ def _channel_dict(channel: _Channel, fps: float) -> dict:
     scale = np.array([1.0 / fps, k])
     co, left, right = channel.co * scale, channel.handle_left * scale, channel.handle_right * scale
     factors = {"back": 1.0, "amplitude": k, "period": 1.0 / fps}
+    enums = {name: values.tolist() for name, values in channel.enums.items()}
     columns = {"time": co[:, 0].tolist(), "value": co[:, 1].tolist()}
-    columns.update({name: values.tolist() for name, values in channel.enums.items()})
-    columns.update(handle_left=left.tolist(), handle_right=right.tolist())
+    columns.update(interpolation=enums["interpolation"], easing=enums["easing"])  # the canonical order
+    columns.update(handle_left=left.tolist(), handle_left_type=enums["handle_left_type"])
+    columns.update(handle_right=right.tolist(), handle_right_type=enums["handle_right_type"])
     columns.update({name: (values * factors[name]).tolist() for name, values in channel.params.items()})
     names = list(columns)
     keys_out = [dict(zip(names, row, strict=True)) for row in zip(*columns.values(), strict=True)]
+    for key in keys_out:  # the canonical layout (core.channels.channel_dict): parameters only where they are read
+        for name, users in core_channels.PARAMETER_USERS.items():
+            if key["interpolation"] not in users:
+                del key[name]
     fcurve = channel.fcurve
     cycles = next((m for m in fcurve.modifiers if m.type == "CYCLES" and not m.mute), None)
-    return core_channels.channel_dict(
-        keys_out,
-        extrapolation=fcurve.extrapolation.lower(),
-        auto_smoothing=SMOOTHING.get(fcurve.auto_smoothing, "none"),
-        cycles=None if cycles is None else _cycles(cycles),
-    )
+    out = {"keys": keys_out, "extrapolation": fcurve.extrapolation.lower()}
+    out["auto_smoothing"] = SMOOTHING.get(fcurve.auto_smoothing, "none")
+    if cycles is not None:
+        out["cycles"] = {name: getattr(_cycles(cycles), name) for name in core_channels.CYCLE_FIELDS}
+    return out
 
 
 def _cycles(modifier):

@@ -185,7 +185,8 @@ def _given_handles(value, name: str, x, y, types, *, side: int) -> np.ndarray:
     handles = np.array(value, dtype=np.float64)
     if handles.shape != (x.size, 2):
         raise ValueError(f"{name}: expected shape ({x.size}, 2), got {handles.shape}")
-    for i in np.flatnonzero(needs):
+    bad = needs & ~(np.isfinite(handles).all(axis=1) & (side * (handles[:, 0] - x) >= 0.0))
+    for i in np.flatnonzero(bad)[:1]:  # checked in bulk; the first bad one named
         _check_handle(handles[i], name, i, x[i], side=side)
     return handles
 
