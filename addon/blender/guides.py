@@ -65,6 +65,12 @@ COLLECTION_NAME = GUIDES_PREFIX
 GUIDE_PROPERTY = "canim_guide"
 #: Custom property on each guide object: its role (the name it was made with), so drawing again finds and refills it.
 ROLE_PROPERTY = "canim_role"
+#: Custom properties of a weighted-handle marker (the end of a key's free handle, which the user drags): its key and
+#: side (``"3.left"``), and the location it was placed at (what :func:`handle_edit` compares with).
+HANDLE_PROPERTY = "canim_handle"
+HANDLE_AT_PROPERTY = "canim_handle_at"
+#: A handle marker's radius, as a share of its key marker's.
+HANDLE_MARKER_FRACTION = 0.5
 #: Custom property on each key marker: the index (from 0) of its key in the animation's (and the panel's) key list.
 MARKER_PROPERTY = "canim_key"
 #: Custom property on each key marker: the pose it was placed at (location, rotation values, scale: 10 floats), what
@@ -119,6 +125,8 @@ class Guides:
     polygons: dict = field(default_factory=dict)  # variant -> curve object (control polygon)
     handles: dict = field(default_factory=dict)  # variant -> curve object (tangent handles), when asked for
     handle_dots: dict = field(default_factory=dict)  # variant -> mesh object (a dot at each handle's free end)
+    handle_markers: list = field(default_factory=list)  # the weighted handles' end markers (draggable)
+    handle_lines: bpy.types.Object | None = None  # the lines from each key to its weighted handles' ends
     jumps: dict = field(default_factory=dict)  # variant -> curve object (a step's jump), when there are steps
     corners: bpy.types.Object | None = None  # crosses through the corner keys' markers, when there are any
     steps: bpy.types.Object | None = None  # frames round the step keys' markers, when there are any
@@ -140,6 +148,8 @@ class Guides:
             *(obj for obj in (self.corners, self.steps) if obj is not None),
             *self.frames.values(),
             *self.markers,
+            *self.handle_markers,
+            *(obj for obj in (self.handle_lines,) if obj is not None),
         ]
 
 
@@ -219,6 +229,7 @@ def show_guides(
     handles: bool = False,
     frames: bool = False,
     oversample: int = OVERSAMPLE,
+    weighted: dict | None = None,
 ) -> Guides:
     """Draw the guides of ``motion`` (an animation is compiled here) into the scene's ``CANIM_guides`` collection:
     the guides it holds of the same animation are updated in place (those no longer wanted removed), any others
@@ -231,7 +242,9 @@ def show_guides(
     piece's end points to their inner control points, thinner than the paths, drawn in front; none on a step piece)
     with a dot at each inner control point; with ``frames`` the path frame of :func:`frame_axes` (three curve objects,
     one per axis, drawn in front). ``obj`` (default: the scene's avatar of this animation) only places the
-    guides: when the avatar has a parent, they sit in the parent's space, as the avatar's path does.
+    guides: when the avatar has a parent, they sit in the parent's space, as the avatar's path does. ``weighted``:
+    ``{(key index, "left" | "right"): location}``, the ends of the keys' weighted handles, each drawn as a small
+    selectable marker the user drags (:func:`handle_edit` reads it back) and a line to its key, drawn in front.
     """
     if isinstance(oversample, bool) or not isinstance(oversample, int) or oversample < 1:
         raise ValueError(f"oversample must be a positive integer, got {oversample!r}")
@@ -293,6 +306,11 @@ def show_guides(
             guide = curve(f"{colour}.{animation.name}", list(segments), colour, HANDLE_LINE_FRACTION * line)
             guide.show_in_front = True  # the axes inside the avatar show through it
             result.frames[axis] = guide
+    result.handle_markers = _handle_markers(collection, old, weighted or {}, key_points, radii, obj)
+    if weighted:
+        lines = [np.array([key_points[i], point], dtype=float) for (i, _side), point in sorted(weighted.items())]
+        result.handle_lines = curve(f"weighted.{animation.name}", lines, "handles", HANDLE_LINE_FRACTION * line)
+        result.handle_lines.show_in_front = True
     if len(old_markers) != len(animation.keys):  # keys added or removed: new markers, numbered afresh
         strays += old_markers
         old_markers = None
@@ -304,7 +322,7 @@ def show_guides(
     for guide in result.objects:
         if guide.get(GUIDE_PROPERTY) != animation.name:
             guide[GUIDE_PROPERTY] = animation.name
-        if MARKER_PROPERTY in guide:
+        if MARKER_PROPERTY in guide or HANDLE_PROPERTY in guide:
             continue
         if not guide.hide_select:
             guide.hide_select = True  # a click in the viewport picks the avatar or a key marker, not a line
@@ -312,6 +330,47 @@ def show_guides(
         if guide.matrix_world != space:
             guide.matrix_world = space
     return result
+
+
+def _handle_markers(collection, old: dict, weighted: dict, key_points, radii, avatar) -> list[bpy.types.Object]:
+    """One small selectable sphere at each weighted handle's end (``weighted``: ``{(index, side): location}``), reused
+    by role where drawn before (one being dragged stays), placed only where its handle moved."""
+    markers = []
+    for (index, side), point in sorted(weighted.items()):
+        role = f"{GUIDES_PREFIX}.handle.{index}.{side}"
+        marker = old.pop(role, None)
+        if marker is None:
+            marker = bpy.data.objects.new(f"key {index + 1} {'in' if side == 'left' else 'out'} handle", _marker_mesh())
+            marker[ROLE_PROPERTY] = role
+            marker.color = (*COLOURS["handles"], 1.0)
+            marker.show_in_front = True
+            collection.objects.link(marker)
+        marker[HANDLE_PROPERTY] = f"{index}.{side}"
+        size = float(np.float32(HANDLE_MARKER_FRACTION * float(radii[index])))
+        if tuple(marker.delta_scale) != (size,) * 3:
+            marker.delta_scale = (size,) * 3
+        _follow_parent(marker, avatar)
+        want = np.float32(point).tolist()
+        if list(marker.location) != want or list(marker.get(HANDLE_AT_PROPERTY, ())) != want:
+            marker.location = want
+            marker[HANDLE_AT_PROPERTY] = list(marker.location)
+        markers.append(marker)
+    return markers
+
+
+def handle_edit(marker: bpy.types.Object) -> tuple[int, str, tuple[float, float, float]] | None:
+    """``(key index, side, location)`` of a weighted-handle marker the user moved since it was placed, else None."""
+    if HANDLE_PROPERTY not in marker or HANDLE_AT_PROPERTY not in marker:
+        return None
+    now = list(marker.location)
+    if now == list(marker[HANDLE_AT_PROPERTY]):
+        return None
+    index, side = str(marker[HANDLE_PROPERTY]).split(".")
+    return int(index), side, tuple(now)
+
+
+def remember_handle(marker: bpy.types.Object) -> None:
+    marker[HANDLE_AT_PROPERTY] = list(marker.location)
 
 
 def _collection_for(scene: bpy.types.Scene, name: str) -> tuple[bpy.types.Collection, dict, list, list]:

@@ -84,7 +84,10 @@ def refresh(scene: bpy.types.Scene, *, bake: bool = True) -> Refresh:
         _set(settings, "last_report", baked.summary())
     if settings.show_guides:
         start = time.perf_counter()
-        guides.show_guides(scene, motion, obj, handles=settings.show_handles, frames=settings.show_frames)
+        weighted = preset_conversion.handle_points(settings)
+        guides.show_guides(
+            scene, motion, obj, handles=settings.show_handles, frames=settings.show_frames, weighted=weighted
+        )
         _set(settings, "guides_error", "")
         result.seconds["guides"] = time.perf_counter() - start
     if bake:  # the report of Live (a redraw of the guides alone is no re-bake)
@@ -152,7 +155,7 @@ def on_depsgraph_update(scene: bpy.types.Scene, depsgraph: bpy.types.Depsgraph) 
         if not update.is_updated_transform or not isinstance(update.id, bpy.types.Object):
             continue
         marker = update.id.original
-        edit = guides.marker_edits(marker)
+        edit = guides.marker_edits(marker) or guides.handle_edit(marker)
         if edit is not None:
             edited.append((marker, edit))
     if edited:
@@ -164,6 +167,9 @@ def sync_markers(scene: bpy.types.Scene, markers) -> None:
     first: a transform's latest step may not have reached the depsgraph (and :func:`on_depsgraph_update`) when a
     re-bake runs, and redrawing the guides would put that marker back where its key was."""
     edited = [(m, e) for m in markers if (e := guides.marker_edits(m)) is not None]
+    collection = guides.guides_collection(scene)
+    handles = [] if collection is None else [o for o in collection.objects if guides.HANDLE_PROPERTY in o]
+    edited += [(m, e) for m in handles if (e := guides.handle_edit(m)) is not None]
     if edited:
         _write_edits(scene, edited)
 
@@ -173,7 +179,12 @@ def _write_edits(scene: bpy.types.Scene, edited: list) -> None:
     _syncing[0] = True
     try:
         for marker, edit in edited:
-            if collection is not None and collection.objects.get(marker.name) == marker:
+            if collection is None or collection.objects.get(marker.name) != marker:
+                continue
+            if isinstance(edit, tuple):  # a weighted handle's end: (key index, side, location)
+                apply_handle_edit(scene.canim, *edit)
+                guides.remember_handle(marker)
+            else:
                 apply_edit(scene.canim, edit)
                 guides.remember_pose(marker)
     finally:
@@ -195,6 +206,16 @@ def apply_edit(settings, edit: guides.MarkerEdit) -> bool:
     if edit.scale is not None:
         key.use_scale = True
         key.scale = edit.scale
+    return True
+
+
+def apply_handle_edit(settings, index: int, side: str, location) -> bool:
+    """A dragged weighted-handle marker into its key: the handle's end relative to the key's location (its length
+    in time stays the panel's). False when the key is not in the list or gives no weighted handles."""
+    if not 0 <= index < len(settings.keys) or not settings.keys[index].use_handles:
+        return False
+    key = settings.keys[index]
+    setattr(key, f"handle_{side}", [float(a) - float(b) for a, b in zip(location, key.location, strict=True)])
     return True
 
 

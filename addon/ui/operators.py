@@ -21,7 +21,14 @@ from ..core import motion as core_motion
 from ..core import rotations
 from ..core.animation import PresetError
 from . import live
-from .preset_conversion import animation_from_settings, apply_animation, curves_summary, hold_curves, panel_error
+from .preset_conversion import (
+    animation_from_settings,
+    apply_animation,
+    curves_summary,
+    handle_points,
+    hold_curves,
+    panel_error,
+)
 from .properties import frame_label, sort_keys
 from .values import animation_fps, euler_degrees, quiet
 
@@ -340,7 +347,12 @@ class CANIM_OT_bake(bpy.types.Operator):
         if settings.show_guides:  # guides follow re-bakes
             settings.guides_error = ""
             guides.show_guides(
-                context.scene, motion, result.object, handles=settings.show_handles, frames=settings.show_frames
+                context.scene,
+                motion,
+                result.object,
+                handles=settings.show_handles,
+                frames=settings.show_frames,
+                weighted=handle_points(settings),
             )
         self.report({"INFO"}, result.summary())
         return {"FINISHED"}

@@ -465,6 +465,19 @@ def _with_handles(settings, data: dict) -> dict:
     return out
 
 
+def handle_points(settings) -> dict:
+    """``{(key index, "left" | "right"): location}``: where the keys' weighted handles end (their markers in the
+    viewport, :func:`blender.guides.show_guides`' ``weighted``)."""
+    return {
+        (i, side): [
+            a + b for a, b in zip(float_values(key.location), float_values(getattr(key, f"handle_{side}")), strict=True)
+        ]
+        for i, key in enumerate(settings.keys)
+        if key.use_handles
+        for side in ("left", "right")
+    }
+
+
 def handles_problem(settings) -> PresetError | None:
     """Why the keys' weighted handles cannot be baked (None: they can, or no key gives any), at the field to change."""
     numbers = [i + 1 for i, key in enumerate(settings.keys) if key.use_handles]

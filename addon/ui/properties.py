@@ -26,7 +26,7 @@ from bpy.props import (
 from ..blender import guides
 from ..core import limits, rotations
 from ..core.animation import PresetError
-from . import live_queue, values
+from . import live_queue, preset_conversion, values
 from .items import (
     APPROXIMATING_ITEMS,
     EASING_ITEMS,
@@ -214,7 +214,8 @@ def on_show_guides_changed(self, _context):
         guides.remove_guides(scene)
         self.guides_error = panel_error(exc)
         return
-    guides.show_guides(scene, animation, handles=self.show_handles, frames=self.show_frames)
+    weighted = preset_conversion.handle_points(self)
+    guides.show_guides(scene, animation, handles=self.show_handles, frames=self.show_frames, weighted=weighted)
 
 
 # --------------------------------------------------------------------------------------------------------------------

@@ -184,3 +184,32 @@ def test_weighted_handles_in_the_panel_are_blenders_free_handles(canim):
     canim.keys[1].easing = "ease_in"  # the location is F-curves: no per-key easing with them
     with pytest.raises(RuntimeError, match=r"cannot bake: key 2\.easing: the weighted handles of key 3 make"):
         bpy.ops.canim.bake()
+
+
+def test_weighted_handles_are_markers_the_user_drags_in_the_viewport(canim):
+    """With the guides shown, each weighted handle's end is a selectable marker; moving it (as G does: the depsgraph
+    handler reads it) moves the key's handle end, and the preset's F-curve handle with it."""
+    from canned_animations.blender import guides
+
+    scene = canim.id_data
+    scene.render.fps = FPS
+    panel_keys(canim, ["auto"] * len(FRAMES))
+    key = canim.keys[2]
+    key.use_handles = True
+    key.handle_right = (0.5, 0.5, 0.0)
+    canim.show_guides = True
+    handles = [o for o in guides.guides_collection(scene).objects if guides.HANDLE_PROPERTY in o]
+    assert sorted(o[guides.HANDLE_PROPERTY] for o in handles) == ["2.left", "2.right"]
+    right = next(o for o in handles if o[guides.HANDLE_PROPERTY] == "2.right")
+    np.testing.assert_allclose(tuple(right.location), np.add(LOCATIONS[2], (0.5, 0.5, 0.0)), atol=1e-6)
+    assert not right.hide_select and guides.is_guide(right)
+    right.location = (LOCATIONS[2][0] + 1.0, LOCATIONS[2][1] - 2.0, LOCATIONS[2][2] + 0.25)
+    bpy.context.view_layer.update()  # the depsgraph handler reads the drag
+    np.testing.assert_allclose(tuple(key.handle_right), (1.0, -2.0, 0.25), atol=1e-6)
+    data = preset_conversion.settings_to_dict(canim)
+    handle = [c["keys"][2]["handle_right"][1] for c in data["curves"]["location"]]
+    np.testing.assert_allclose(handle, np.add(LOCATIONS[2], (1.0, -2.0, 0.25)), atol=1e-6)
+    key.use_handles = False
+    canim.show_guides = False
+    canim.show_guides = True
+    assert not [o for o in guides.guides_collection(scene).objects if guides.HANDLE_PROPERTY in o]

@@ -315,7 +315,7 @@ def test_the_panel_toggle_draws_and_removes(baked, monkeypatch):
 
     monkeypatch.setattr(properties, "animation_from_settings", lambda settings: baked.animation)
     settings = SimpleNamespace(
-        id_data=baked.scene, show_guides=True, show_handles=False, show_frames=False, guides_error="old"
+        id_data=baked.scene, show_guides=True, show_handles=False, show_frames=False, guides_error="old", keys=[]
     )
     properties.on_show_guides_changed(settings, bpy.context)
     assert guides.guides_collection(baked.scene) is not None
