@@ -549,6 +549,8 @@ def check_timeline():
     bpy.context.scene.canim_timeline.clip_index = 2
     timeline_undo("move clip 3 up", lambda: bpy.ops.canim.timeline_move("EXEC_DEFAULT", True, direction="UP"))
     bpy.ops.ed.undo()  # back to hover, spin, ball
+    timeline_undo("remove clip 3", lambda: bpy.ops.canim.timeline_remove("EXEC_DEFAULT", True, index=2))
+    bpy.ops.ed.undo()  # the ball back
     clips = [(c.generator if c.source == "GENERATOR" else c.preset) for c in bpy.context.scene.canim_timeline.clips]
     check("timeline: three clips in order", clips == ["hover", "spin", "bouncing_ball"], clips=clips)
     timeline_undo("bake the timeline", lambda: bpy.ops.canim.timeline_bake("EXEC_DEFAULT", True))
