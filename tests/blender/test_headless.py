@@ -282,7 +282,7 @@ BAD_CASES = {
     "nan": Bad(json.dumps(_edit(_set("keys.1.location", [1, float("nan"), 0]))), "keys[1].location[1]", ("finite",)),
     "infinity": Bad(json.dumps(_edit(_set("keys.2.scale", [1, float("inf"), 1]))), "keys[2].scale[1]", ("finite",)),
     # Header fields
-    "wrong version": Bad(_edit(_set("version", 3)), "version", ("unsupported version 3",)),
+    "wrong version": Bad(_edit(_set("version", 4)), "version", ("unsupported version 4",)),
     "wrong format": Bad(_edit(_set("format", "animation")), "format", ("canned-animation",)),
     "bad name": Bad(_edit(_set("name", "../Hop Hop")), "name", ("[a-z0-9_]+",)),
     "unknown field": Bad(_edit(_set("colour", "red")), "colour", ("unknown field",)),
