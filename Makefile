@@ -58,6 +58,9 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_live.py
 	$(PY) benchmarks/bench_path.py
 	$(PY) benchmarks/bench_tangents.py
+	$(PY) benchmarks/bench_fcurves.py
+	$(PY) benchmarks/bench_from_action.py
+	$(PY) benchmarks/bench_timeline.py
 
 # dist/canned_animations-<version>.zip, built and validated by Blender's own extension tool.
 extension: $(STAMP)
