@@ -360,10 +360,8 @@ class TimelineMotion(core_motion.Motion):
         for variant in VARIANTS:
             location = sampled[variant].location
             at, before, after = location[:n], location[n : 2 * n], location[2 * n :]
-            span = np.where(times - h < times[0], 0.0, h) + np.where(times + h > times[-1], 0.0, h)
-            with np.errstate(invalid="ignore", divide="ignore"):
-                slope = np.where(span[:, None] > 0, (after - before) / span[:, None], 0.0)
-            curves[variant] = splines.hermite(times, at, in_tangents=slope, out_tangents=slope)
+            arrive, leave = _drawn_slopes(times, at, before, after, h)
+            curves[variant] = splines.hermite(times, at, in_tangents=arrive, out_tangents=leave)
         return curves
 
     def _sample(self, frame: np.ndarray, time: np.ndarray, fps: float) -> dict[str, core_motion.Samples]:
@@ -663,3 +661,16 @@ def _animation(v: Validator, timeline: Timeline) -> Animation:
 
 
 core_animation.set_timeline_reader(read)
+
+
+def _drawn_slopes(times, at, before, after, h) -> tuple[np.ndarray, np.ndarray]:
+    """The one-sided velocities arriving at and leaving each key (``before`` / ``after``: the poses ``h`` either
+    side), each held to three times its neighbouring chord's, per component: where a clip replaces the pose at once
+    the drawing bends there instead of shooting off (a finite difference across a jump is no velocity)."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        chords = np.diff(at, axis=0) / np.diff(times)[:, None]
+        arrive = np.where(times[:, None] - h < times[0], 0.0, (at - before) / h)
+        leave = np.where(times[:, None] + h > times[-1], 0.0, (after - at) / h)
+    bound_in = 3.0 * np.abs(np.concatenate([chords[:1], chords]))
+    bound_out = 3.0 * np.abs(np.concatenate([chords, chords[-1:]]))
+    return np.clip(arrive, -bound_in, bound_in), np.clip(leave, -bound_out, bound_out)

@@ -331,3 +331,18 @@ def test_a_nested_file_refusal_names_its_file(tmp_path):
         animation.load(tmp_path / "t.json")
     assert caught.value.path == "timeline[0].preset"
     assert "broken.json" in caught.value.reason and "required field is missing" in caught.value.reason
+
+
+def test_the_drawn_curve_bends_at_a_replaced_pose_instead_of_shooting_off():
+    """A clip replacing the pose at full influence makes the composed motion jump; the curves drawn through the
+    composed keys (guides, plots) stay within three chords of their keys there (a finite difference across the jump
+    would put control points hundreds of metres away)."""
+    hold = {"format": "canned-animation", "version": 1, "name": "hold"}
+    low = {**hold, "keys": [{"time": 0, "location": [0, 0, 0]}, {"time": 1, "location": [0, 0, 0.5]}]}
+    high = {**hold, "keys": [{"time": 0, "location": [2, 0, 3]}, {"time": 1, "location": [2, 1, 3]}]}
+    anim = timeline({"animation": low}, {"animation": high})
+    compiled = motion.compile(anim)
+    poses = compiled.key_locations
+    reach = np.abs(np.diff(poses, axis=0)).max()
+    for variant, curve in compiled.curves.items():
+        assert np.abs(curve.control_points).max() <= np.abs(poses).max() + 3 * reach, variant
