@@ -233,6 +233,15 @@ def sheet_figure(
     return fig
 
 
+def family_label(animation: core_animation.Animation, variant: str) -> str:
+    """What draws ``variant``'s path: its curve family, or the artist's own F-curves (format 3) where they give the
+    interpolating location."""
+    curves = animation.curves
+    if variant == "interpolating" and curves is not None and curves.given("location"):
+        return "the artist's curves"
+    return animation.family(variant)
+
+
 def _title(animation: core_animation.Animation) -> str:
     loop = {"none": "", "cycle": ", loop"}.get(animation.loop_mode, f", loop {animation.loop_mode}")
     if animation.repeat != 1:
@@ -244,7 +253,8 @@ def _title(animation: core_animation.Animation) -> str:
     head = (
         f"{animation.name}: {len(animation.keys)} keys over {animation.duration:.2f} s at {animation.fps:g} fps{loop}"
     )
-    tail = f"{animation.interpolating} (through the keys) / {animation.approximating} (near them), rotation {rotation}"
+    through = family_label(animation, "interpolating")
+    tail = f"{through} (through the keys) / {animation.approximating} (near them), rotation {rotation}"
     joint = "\n" if len(head) + 3 + len(tail) > TITLE_LINE else " — "  # a long title on two lines, not cut at the edges
     return head + joint + tail
 
@@ -292,7 +302,7 @@ def sheet_views(data: PlotData) -> list[PathView]:
     views = []
     for k, variant in enumerate(VARIANTS):
         other = tuple(v for v in VARIANTS if v != variant)
-        title = f"{VIEW_NAMES[plane]}: {variant} ({data.animation.family(variant)})"
+        title = f"{VIEW_NAMES[plane]}: {variant} ({family_label(data.animation, variant)})"
         title += f"\n{note}" if k == 0 else "\n(thin grey: the other curve, for comparison)"
         views.append(PathView(plane, (variant,), {"reference": other, "title": title, "legend": True}))
     return views
@@ -387,7 +397,7 @@ def draw_path(
         raise ValueError(f"plane must be one of {', '.join(PLANES)}, got {plane!r}")
     i, j = PLANES[plane]
     for variant in variants:
-        family = data.animation.family(variant)
+        family = family_label(data.animation, variant)
         loc = data.samples[variant].location
         ax.plot(loc[:, i], loc[:, j], color=hex_colour(variant), lw=2.0, label=f"{variant} ({family})", zorder=3)
         if control:

@@ -236,3 +236,21 @@ def test_turning_rate_is_the_curves_own():
     v, a = curve.velocity(t[moving]), curve.acceleration(t[moving])
     exact = np.degrees(np.linalg.norm(np.cross(v, a), axis=1) / np.sum(v * v, axis=1))
     assert np.abs(rate[moving] - exact).max() <= TURNING_RTOL * exact.max()
+
+
+def test_a_preset_with_the_artists_curves_says_so():
+    """The interpolating path of a preset whose curves give the location is the artist's, not the keys' family."""
+    data = {
+        "format": "canned-animation",
+        "version": 3,
+        "name": "artist",
+        "keys": [{"time": 0.0, "location": [0, 0, 0]}, {"time": 1.0, "location": [1, 0, 0]}],
+        "curves": {
+            "rotation_mode": "XYZ",
+            "location": [{"keys": [{"time": 0.0, "value": 0.0}, {"time": 1.0, "value": 1.0}]}]
+            + [{"keys": [{"time": 0.0, "value": 0.0}]}] * 2,
+        },
+    }
+    artist = core_animation.from_dict(data)
+    assert plots.family_label(artist, "interpolating") == "the artist's curves"
+    assert plots.family_label(artist, "approximating") == "bspline"
