@@ -389,7 +389,7 @@ def curves_dict(curves: ArtistCurves) -> dict:
     return out
 
 
-class ChannelPath:
+class ChannelPath(splines.Derivatives):
     """A property's channels as one curve over ``[start, end]`` with the interface of the core's curves
     (``position`` / ``velocity`` / ``acceleration`` / ``evaluate``, ``times``, ``control_points``), so that
     constant speed, follow path, key distances and the guides take the artist's location as they take a spline.
@@ -410,15 +410,6 @@ class ChannelPath:
 
     def evaluate(self, t, *, derivative: int = 0) -> np.ndarray:
         return self.artist.values(self.prop, t, derivative=derivative)
-
-    def position(self, t) -> np.ndarray:
-        return self.evaluate(t)
-
-    def velocity(self, t) -> np.ndarray:
-        return self.evaluate(t, derivative=1)
-
-    def acceleration(self, t) -> np.ndarray:
-        return self.evaluate(t, derivative=2)
 
     @property
     def control_points(self) -> np.ndarray:

@@ -125,7 +125,7 @@ class Motion:
         #: The keys' location as Blender's F-curves where a key's tangent is Blender's (auto_clamped, vector).
         self.handle_curves = None
         if tangents.uses_blender_handles(self.controls):  # the loader refuses tangents next to the curves' location
-            self.handle_curves = self._handle_curves()
+            self.handle_curves = self.blender_handle_curves()
             self.curves["interpolating"] = channels.ChannelPath(self.handle_curves, "location", **span)
         for prop, table in (("location", self.curves), ("scale", self.scale_curves)):
             if self.artist is not None and self.artist.given(prop):
@@ -133,16 +133,17 @@ class Motion:
         self.rotation_curve = _rotation_curve(animation)
         self._quats = rotations.make_sign_continuous(np.array([k.rotation for k in animation.keys]))
 
-    def _handle_curves(self) -> channels.ArtistCurves:
+    def blender_handle_curves(self) -> channels.ArtistCurves:
+        """The keys' interpolating location as Blender's F-curves (``core.tangents.blender_curves``): Blender's own
+        handles where a key's tangent is Blender's, FREE handles at thirds along their tangents elsewhere."""
         animation = self.animation
         family = animation.family("interpolating")
-        options = {k: v for k, v in animation.options.items() if k in splines.FAMILY_OPTIONS.get(family, ())}
         return tangents.blender_curves(
             family,
             self.key_times,
             self.key_locations,
             closed=animation.closed,
-            options=options,
+            options=_family_options(animation, family),
             controls=self.controls,
             fps=animation.fps,
         )
@@ -152,7 +153,7 @@ class Motion:
         the interpolating one (the approximating one treats the keys as control points)."""
         animation = self.animation
         family = animation.family(variant)
-        options = {k: v for k, v in animation.options.items() if k in splines.FAMILY_OPTIONS.get(family, ())}
+        options = _family_options(animation, family)
         if variant == "interpolating" and (family == "monotone" or controls.shaped):
             return tangents.shaped_chain(
                 family, self.key_times, points, closed=animation.closed, options=options, controls=controls
@@ -526,6 +527,11 @@ def _fitted(path: channels.ChannelPath) -> NativeChannel:
     chain = splines.CubicBezierChain(path.times, path.control_points)
     pieces = len(path.times) - 1
     return NativeChannel(chain, ("fitted",) * pieces, (path,) * pieces, (True,) * (pieces + 1))
+
+
+def _family_options(animation: Animation, family: str) -> dict:
+    """The animation's curve options that ``family`` takes."""
+    return {k: v for k, v in animation.options.items() if k in splines.FAMILY_OPTIONS.get(family, ())}
 
 
 def _inner_frames(start: float, end: float, fps: float) -> np.ndarray:

@@ -34,6 +34,7 @@ __all__ = [
     "INTERPOLATING",
     "BezierCurve",
     "CubicBezierChain",
+    "Derivatives",
     "Junction",
     "NeighbourSlopes",
     "bezier_curve",
@@ -42,6 +43,7 @@ __all__ = [
     "catmull_rom",
     "control_polygon",
     "hermite",
+    "junction",
     "key_distances",
     "kochanek_bartels",
     "linear",
@@ -166,8 +168,9 @@ def _horner(out: np.ndarray, coeffs, s: np.ndarray) -> None:
 # curve types
 
 
-class _Derivatives:
-    """``position`` / ``velocity`` / ``acceleration`` of a curve in time, from its ``evaluate(t, derivative=k)``."""
+class Derivatives:
+    """``position`` / ``velocity`` / ``acceleration`` of a curve in time, from its ``evaluate(t, derivative=k)`` (the
+    chains, the Bezier curve and ``core.channels.ChannelPath`` share them)."""
 
     def position(self, t) -> np.ndarray:
         return self.evaluate(t)
@@ -180,7 +183,7 @@ class _Derivatives:
 
 
 @dataclass(frozen=True, eq=False)
-class CubicBezierChain(_Derivatives):
+class CubicBezierChain(Derivatives):
     """K cubic Bezier pieces; piece k spans ``[times[k], times[k+1]]`` with control points ``control_points[k]``.
 
     In local time ``s = t - times[k]`` (``u = s / h_k``) piece k is ``sum_i B_i^3(u) C[k, i]``; evaluated in power
@@ -292,7 +295,7 @@ class CubicBezierChain(_Derivatives):
 
 
 @dataclass(frozen=True, eq=False)
-class BezierCurve(_Derivatives):
+class BezierCurve(Derivatives):
     """One Bezier curve of order n over ``[t0, t1]``: ``P(t) = sum_i B_i^n(u) P_i`` with ``u = (t - t0) / (t1 - t0)``.
 
     C-infinity inside; passes through the first and last control points only. Derivatives in units per second^k:

@@ -29,7 +29,6 @@ from ..core import channels as core_channels
 from ..core import easing as easings
 from ..core import motion as core_motion
 from ..core import path_frames, splines
-from ..core import tangents as core_tangents
 from ..core.animation import PresetError
 from .items import EASING_PARAMETERS, OPTION_NAMES, TCB_NAMES
 from .values import animation_fps, euler_degrees, float_value, float_values, quiet
@@ -432,17 +431,7 @@ def _with_handles(settings, data: dict) -> dict:
         motion = core_motion.compile(animation)
     except (PresetError, ValueError):
         return data
-    family = animation.family("interpolating")
-    options = {k: v for k, v in animation.options.items() if k in splines.FAMILY_OPTIONS.get(family, ())}
-    own = core_tangents.blender_curves(
-        family,
-        motion.key_times,
-        motion.key_locations,
-        closed=animation.closed,
-        options=options,
-        controls=motion.controls,
-        fps=animation.fps,
-    )
+    own = motion.blender_handle_curves()
     location = [copy.deepcopy(channel.spec) for channel in own.location]
     last = len(items) - 1
     for i in range(len(items)):

@@ -14,6 +14,8 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
+from fixtures.layering import evaluated  # noqa: E402
+
 from canned_animations.blender import nla  # noqa: E402
 from canned_animations.core import animation, motion, rotations  # noqa: E402
 from canned_animations.core import timeline as core_timeline  # noqa: E402
@@ -49,17 +51,6 @@ CASES = {
 }
 
 
-def _evaluated(scene, obj, frames) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    location, rotation, scale = [], [], []
-    for frame in frames:
-        scene.frame_set(int(frame))
-        l, q, s = obj.matrix_world.decompose()
-        location.append(tuple(l))
-        rotation.append(tuple(q))
-        scale.append(tuple(s))
-    return np.array(location), np.array(rotation), np.array(scale)
-
-
 @pytest.mark.parametrize("variant", ["interpolating", "approximating"])
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_nla_evaluates_to_the_composed_motion(scene, new_object, case, variant):
@@ -71,7 +62,7 @@ def test_nla_evaluates_to_the_composed_motion(scene, new_object, case, variant):
     obj.location, obj.scale = (3.0, -2.0, 1.0), (2.0, 2.0, 2.0)  # not the rest pose the NLA mixes over
     result = nla.build_tracks(composed, obj, variant=variant)
     samples = composed.sample_frames()[variant]
-    location, rotation, scale = _evaluated(scene, obj, samples.frame)
+    location, rotation, scale = evaluated(scene, obj, samples.frame)
     errors = {
         "location": float(np.abs(location - samples.location).max()),
         "rotation": float(np.degrees(rotations.angle_between(rotations.normalize(rotation), samples.rotation)).max()),
@@ -106,7 +97,7 @@ def test_a_wrong_blend_is_seen(scene, new_object):
     result = nla.build_tracks(composed, obj)
     result.strips[1].blend_type = "REPLACE"
     samples = composed.sample_frames()["interpolating"]
-    _, rotation, _ = _evaluated(scene, obj, samples.frame)
+    _, rotation, _ = evaluated(scene, obj, samples.frame)
     worst = float(np.degrees(rotations.angle_between(rotations.normalize(rotation), samples.rotation)).max())
     assert worst > 1.0
 
@@ -151,7 +142,7 @@ def test_bake_preset_nla_writes_the_strips_into_the_blend(tmp_path, scene):
     assert bpy.data.actions.get("layered.interpolating").use_fake_user
     composed = motion.compile(animation.load(preset))
     samples = composed.sample_frames()["interpolating"]
-    location, rotation, scale = _evaluated(scene, obj, samples.frame)
+    location, rotation, scale = evaluated(scene, obj, samples.frame)
     assert np.abs(location - samples.location).max() <= LOCATION_TOL
     worst = np.degrees(rotations.angle_between(rotations.normalize(rotation), samples.rotation)).max()
     assert worst <= ROTATION_TOL_DEG
