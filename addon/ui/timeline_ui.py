@@ -605,6 +605,21 @@ def _params_text(clip) -> str:
     return ", ".join(f"{p.name} {param_value(p):g}" for p in clip.params) or "no parameters"
 
 
+def _invoke_unless_given(self, context, _event):
+    """An operator's ``invoke`` that runs at once when a preset name or file is given, else opens the file browser."""
+    if self.preset or self.filepath:
+        return self.execute(context)
+    context.window_manager.fileselect_add(self)
+    return {"RUNNING_MODAL"}
+
+
+def _chosen_path(operator) -> Path | None:
+    """The file an operator's ``preset`` (a shipped preset's name, ``.json`` optional) or ``filepath`` names."""
+    if operator.preset:
+        return core_animation.shipped_presets_dir() / f"{operator.preset.removesuffix('.json')}.json"
+    return Path(bpy.path.abspath(operator.filepath)) if operator.filepath else None
+
+
 class CANIM_OT_timeline_add_preset(bpy.types.Operator):
     """Add a clip of a preset (a shipped preset by name, or a preset file chosen in the file browser)"""
 
@@ -616,25 +631,15 @@ class CANIM_OT_timeline_add_preset(bpy.types.Operator):
     filepath: StringProperty(name="File", subtype="FILE_PATH", options={"SKIP_SAVE"})
     filter_glob: StringProperty(default="*.json", options={"HIDDEN"})
 
-    def invoke(self, context, _event):
-        if self.preset or self.filepath:
-            return self.execute(context)
-        context.window_manager.fileselect_add(self)
-        return {"RUNNING_MODAL"}
+    invoke = _invoke_unless_given
 
     def execute(self, context):
-        given = self.preset or self.filepath
-        if not given:
+        path = _chosen_path(self)
+        if path is None:
             return _fail(self, "cannot add the clip: no preset given")
-        if self.preset:
-            path = core_animation.shipped_presets_dir() / (
-                self.preset if self.preset.endswith(".json") else f"{self.preset}.json"
-            )
-            if not path.is_file():
-                names = ", ".join(p.stem for p in core_animation.preset_files(core_animation.shipped_presets_dir()))
-                return _fail(self, f"cannot add the clip: no shipped preset {self.preset!r} (shipped: {names})")
-        else:
-            path = Path(bpy.path.abspath(self.filepath))
+        if self.preset and not path.is_file():
+            names = ", ".join(p.stem for p in core_animation.preset_files(core_animation.shipped_presets_dir()))
+            return _fail(self, f"cannot add the clip: no shipped preset {self.preset!r} (shipped: {names})")
         try:
             animation = core_animation.load(path)
         except PresetError as exc:
@@ -736,18 +741,11 @@ class CANIM_OT_timeline_load(bpy.types.Operator):
     filepath: StringProperty(name="File", subtype="FILE_PATH", options={"SKIP_SAVE"})
     filter_glob: StringProperty(default="*.json", options={"HIDDEN"})
 
-    def invoke(self, context, _event):
-        if self.preset or self.filepath:
-            return self.execute(context)
-        context.window_manager.fileselect_add(self)
-        return {"RUNNING_MODAL"}
+    invoke = _invoke_unless_given
 
     def execute(self, context):
-        if self.preset:
-            path = core_animation.shipped_presets_dir() / f"{self.preset.removesuffix('.json')}.json"
-        elif self.filepath:
-            path = Path(bpy.path.abspath(self.filepath))
-        else:
+        path = _chosen_path(self)
+        if path is None:
             return _fail(self, "cannot load a timeline: no preset given")
         try:
             animation = core_animation.load(path)
