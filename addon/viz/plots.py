@@ -234,8 +234,10 @@ def sheet_figure(
 
 
 def family_label(animation: core_animation.Animation, variant: str) -> str:
-    """What draws ``variant``'s path: its curve family, or the artist's own F-curves (format 3) where they give the
-    interpolating location."""
+    """What draws ``variant``'s path: its curve family, the composed clips of a timeline, or the artist's own
+    F-curves (format 3) where they give the interpolating location."""
+    if animation.timeline is not None:
+        return "the composed clips"
     curves = animation.curves
     if variant == "interpolating" and curves is not None and curves.given("location"):
         return "the artist's curves"

@@ -254,3 +254,8 @@ def test_a_preset_with_the_artists_curves_says_so():
     artist = core_animation.from_dict(data)
     assert plots.family_label(artist, "interpolating") == "the artist's curves"
     assert plots.family_label(artist, "approximating") == "bspline"
+
+
+def test_a_timeline_says_its_paths_are_the_composed_clips():
+    hover_spin = core_animation.load(core_animation.shipped_presets_dir() / "hover_spin.json")
+    assert {plots.family_label(hover_spin, v) for v in core_animation.VARIANTS} == {"the composed clips"}
