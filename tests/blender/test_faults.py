@@ -29,6 +29,8 @@ PRESETS_DIR = faults.REPO / "presets"
 BALL = PRESETS_DIR / "bouncing_ball.json"
 #: Three shipped presets for the multi-preset runs.
 THREE = ("bouncing_ball", "pendulum", "figure_eight")
+#: Tries of two bakes started at once before the test gives up on their overlapping (timing on a loaded machine).
+OVERLAP_ATTEMPTS = 6
 #: The tmpfs: room for a whole bouncing_ball bake (about 200 kB) and the filler that takes most of it again.
 DISK_SIZE = 1024 * KIB
 #: Free space left on the filled disk: below a CSV, between a CSV and a .glb, below the .blend (about 104 KiB).
@@ -216,14 +218,22 @@ def test_a_killed_run_leaves_whole_files_and_the_next_run_cleans_up(tmp_path, re
 def test_two_forced_bakes_into_one_folder_at_once_both_succeed(tmp_path, reference):
     """With --force both runs replace what is there (the last rename wins); neither removes the other's temporaries
     (which would make that one fail), and afterwards every file is whole and no temporary is left."""
-    out = tmp_path / "out"
     presets = shipped(*THREE)
     for round_ in ("into an empty folder", "over a finished bake"):
-        runs = [faults.Watched(faults.bake_command(presets, out, "--force")) for _ in range(2)]
-        codes = [run.wait() for run in runs]
-        assert codes == [0, 0], f"{round_}: exits {codes}:\n" + "\n---\n".join(r.output[-2000:] for r in runs)
-        spans = [(run.first_time(r"Blender .* ready"), run.lines[-1][0]) for run in runs]
-        assert max(s for s, _ in spans) < min(e for _, e in spans), f"{round_}: the runs did not overlap: {spans}"
-        assert {p.name for p in faults.visible(out)} == faults.output_names(THREE), round_
-        assert_whole(out, reference, THREE)
-        assert faults.temporaries(out) == [], f"{round_}: temporaries left"
+        # Two runs started together need not overlap on a loaded machine (one Blender starts late): such a round
+        # tests nothing, so it is run again, up to OVERLAP_ATTEMPTS times; every attempt must still succeed whole.
+        for attempt in range(1, OVERLAP_ATTEMPTS + 1):
+            out = tmp_path / f"{round_.replace(' ', '_')}_{attempt}"
+            if round_ == "over a finished bake":
+                assert faults.bake(presets, out).returncode == 0
+            runs = [faults.Watched(faults.bake_command(presets, out, "--force")) for _ in range(2)]
+            codes = [run.wait() for run in runs]
+            assert codes == [0, 0], f"{round_}: exits {codes}:\n" + "\n---\n".join(r.output[-2000:] for r in runs)
+            assert {p.name for p in faults.visible(out)} == faults.output_names(THREE), round_
+            assert_whole(out, reference, THREE)
+            assert faults.temporaries(out) == [], f"{round_}: temporaries left"
+            spans = [(run.first_time(r"Blender .* ready"), run.lines[-1][0]) for run in runs]
+            if max(s for s, _ in spans) < min(e for _, e in spans):
+                break
+        else:
+            pytest.fail(f"{round_}: the two runs did not overlap in {OVERLAP_ATTEMPTS} attempts (last: {spans})")
