@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import time
 
 import numpy as np
 import pytest
@@ -449,18 +448,16 @@ def test_exact_bake_of_every_kind_plays_the_core_samples(scene):
         np.testing.assert_allclose(np.array(got), want, rtol=0, atol=REL_TOL * np.abs(want).max(), err_msg=variant)
 
 
-def test_bulk_write_of_many_keys_is_fast(scene, new_object):
-    """10^5 keys per F-curve (3 F-curves) of mixed kinds: one foreach_set per property, no per-key Python."""
+def test_bulk_write_of_many_keys(scene, new_object):
+    """10^5 keys per F-curve (3 F-curves) of mixed kinds, written in bulk, evaluate as the chain (speed is the
+    benchmarks' job, not a timed test's)."""
     rng = np.random.default_rng(13)
     n = 100_000
     kinds = tuple(rng.choice(["curve", "linear", "step"], size=n, p=[0.8, 0.1, 0.1]))
     channel = make_channel(rng, kinds, {})
     obj = new_object()
     action = compat.new_action("many")
-    start = time.perf_counter()
     assert keys.write_native(action, obj, "location", channel, FPS) == 3 * (n + 1)
-    elapsed = time.perf_counter() - start
-    assert elapsed < 5.0, f"{elapsed:.2f} s for {3 * (n + 1)} keys"
     fcurves = curves_of(action, obj)
     window = sample_frames(
         core_motion.NativeChannel(
