@@ -19,6 +19,8 @@ The action itself is only read.
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import math
 import re
 from dataclasses import dataclass
@@ -106,25 +108,8 @@ def keys_from_action(
 ) -> dict:
     """The preset (a format-3 dict, not yet validated: :func:`animation_from_action` does that) of the transform
     F-curves of ``action`` (default: the one ``obj`` plays) at ``scene``'s frame rate (default: the context's)."""
-    action = action or object_action(obj)
-    if action is None:
-        raise ActionKeysError(f"{obj.name} has no action")
-    scene = scene or bpy.context.scene
-    fps = scene.render.fps / scene.render.fps_base
-    where = f"{obj.name}'s action {action.name}"
-    channels = _transform_channels(obj, action)
-    _check_readable(obj, where, channels)
-    frames = _key_frames(where, channels, fps)
-    curves = _curves(obj, channels, fps, first=float(frames[0]))
-    artist = _model(where, curves, fps)
-    poses = {path: artist.values(prop, frames / fps) for prop, path in zip(PROPS, _paths(obj), strict=True)}
-    keys = [
-        core_animation.key_dict(float(frame / fps), _floats(location), scale=_floats(scale), **rotation)
-        for frame, location, rotation, scale in zip(
-            frames, poses["location"], _rotations(obj, poses[rotation_path(obj)]), poses["scale"], strict=True
-        )
-    ]
-    return _preset(obj, action, keys, fps, name=name, rotation_mode=_rotation_mode(obj, channels), curves=curves)
+    data = _action_preset(obj, action, scene, name)
+    return {**data, "curves": core_channels.curves_dict(data["curves"])}
 
 
 def animation_from_action(
@@ -137,11 +122,50 @@ def animation_from_action(
     """:func:`keys_from_action` validated by the preset loader (a :class:`~core.animation.PresetError` names the
     channel, the key and the field; its file is ``"OBJECT (action ACTION)"``)."""
     action = action or object_action(obj)
-    data = keys_from_action(obj, action=action, scene=scene, name=name)
-    return core_animation.from_dict(data, source=f"{obj.name} (action {action.name})")
+    with _collector_paused():
+        data = _action_preset(obj, action, scene, name)  # its curves already read: the loader checks the rest
+        return core_animation.from_dict(data, source=f"{obj.name} (action {action.name})")
 
 
-def _preset(obj, action, keys: list[dict], fps: float, *, name, rotation_mode: str, curves: dict) -> dict:
+@contextlib.contextmanager
+def _collector_paused():
+    """Python's cyclic garbage collector paused (as it was afterwards, even on an error): reading 10,000 keys
+    allocates some 10^5 small acyclic objects (floats, tuples, dicts of them), and the collections they trigger
+    scan Blender's whole heap each time, a third of the read (benchmarks/bench_from_action.py)."""
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_enabled:
+            gc.enable()
+
+
+def _action_preset(obj, action, scene, name) -> dict:
+    """The preset of :func:`keys_from_action` with its ``curves`` as the core's checked
+    :class:`~core.channels.ArtistCurves`, built from the F-curves' arrays (no per-key dicts to read again)."""
+    action = action or object_action(obj)
+    if action is None:
+        raise ActionKeysError(f"{obj.name} has no action")
+    scene = scene or bpy.context.scene
+    fps = scene.render.fps / scene.render.fps_base
+    where = f"{obj.name}'s action {action.name}"
+    channels = _transform_channels(obj, action)
+    _check_readable(obj, where, channels)
+    frames = _key_frames(where, channels, fps)
+    artist = _model(where, obj, channels, fps, first=float(frames[0]))
+    poses = {path: artist.values(prop, frames / fps) for prop, path in zip(PROPS, _paths(obj), strict=True)}
+    keys = _pose_dicts(frames / fps, poses["location"], _rotations(obj, poses[rotation_path(obj)]), poses["scale"])
+    return _preset(obj, action, keys, fps, name=name, rotation_mode=_rotation_mode(obj, channels), curves=artist)
+
+
+def _pose_dicts(times: np.ndarray, locations: np.ndarray, rotations: list[dict], scales: np.ndarray) -> list[dict]:
+    """The preset's keys, as :func:`core.animation.key_dict` writes a key with a rotation and a scale."""
+    rows = zip(times.tolist(), locations.tolist(), rotations, scales.tolist(), strict=True)
+    return [{"time": t, "location": loc, "rotation": rot, "scale": sc} for t, loc, rot, sc in rows]
+
+
+def _preset(obj, action, keys: list[dict], fps: float, *, name, rotation_mode: str, curves) -> dict:
     return core_animation.preset_dict(
         name if name is not None else preset_name(obj.name),
         keys,
@@ -151,10 +175,6 @@ def _preset(obj, action, keys: list[dict], fps: float, *, name, rotation_mode: s
         euler_order=obj.rotation_mode if obj.rotation_mode in core_animation.EULER_ORDERS else "XYZ",
         curves=curves,
     )
-
-
-def _floats(values) -> list[float]:
-    return [float(v) for v in values]
 
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -262,11 +282,12 @@ def _paths(obj: bpy.types.Object) -> tuple[str, str, str]:
     return ("location", rotation_path(obj), "scale")
 
 
-def _model(where: str, curves: dict, fps: float) -> core_channels.ArtistCurves:
+def _model(where: str, obj, channels: list[_Channel], fps: float, *, first: float) -> core_channels.ArtistCurves:
     """The curves as the core evaluates them (Blender's own evaluation, vectorised: the poses at the keys); what
     they cannot be (a handle on the wrong side of its key) refused naming the channel and key."""
+    rotation_mode, props = _curves(obj, channels, fps, first=first)
     try:
-        return core_channels.read(core_animation.Validator(where), curves, fps=fps)
+        return core_channels.from_columns(core_animation.Validator(where), rotation_mode, props, fps=fps)
     except core_animation.PresetError as error:
         raise ActionKeysError(f"{where}: {error.path}: {error.reason}") from None
 
@@ -275,10 +296,10 @@ def _rotations(obj: bpy.types.Object, values: np.ndarray) -> list[dict]:
     """The preset's rotation of each key: Euler degrees in the object's order, or a quaternion (axis-angle exactly)."""
     mode = obj.rotation_mode
     if mode in core_animation.EULER_ORDERS:
-        return [{"euler": _floats(angles), "order": mode} for angles in np.degrees(values)]
+        return [{"euler": angles, "order": mode} for angles in np.degrees(values).tolist()]
     if mode == "AXIS_ANGLE":
         values = placement.axis_angle_quaternions(values)
-    return [{"quaternion": _floats(q)} for q in values]
+    return [{"quaternion": q} for q in np.asarray(values, dtype=float).tolist()]
 
 
 def _rotation_mode(obj: bpy.types.Object, channels: list[_Channel]) -> str:
@@ -295,18 +316,19 @@ def _rotation_mode(obj: bpy.types.Object, channels: list[_Channel]) -> str:
 # The curves
 
 
-def _curves(obj: bpy.types.Object, channels: list[_Channel], fps: float, *, first: float) -> dict:
-    """The preset's ``curves``: every component of location, the rotation and scale, as the action has it (a
-    component it does not animate: one key holding the object's value at the first key frame)."""
+def _curves(obj: bpy.types.Object, channels: list[_Channel], fps: float, *, first: float) -> tuple[str, dict]:
+    """The rotation mode and, per property, the key columns and options (:func:`core.channels.from_columns`) of
+    every component of location, the rotation and scale, as the action has it (a component it does not animate:
+    one key holding the object's value at the first key frame)."""
     found = {(c.data_path, c.index): c for c in channels}
-    out = {"rotation_mode": obj.rotation_mode}
+    props = {}
     for prop, path in zip(PROPS, _paths(obj), strict=True):
         own = tuple(getattr(obj, path))
-        out[prop] = [
-            _channel_dict(found[(path, j)], fps) if (path, j) in found else _held(own[j], path, j, first / fps)
+        props[prop] = [
+            _channel_columns(found[(path, j)], fps) if (path, j) in found else _held(own[j], path, j, first / fps)
             for j in range(TRANSFORM_PATHS[path])
         ]
-    return out
+    return obj.rotation_mode, props
 
 
 def _units(path: str, index: int) -> float:
@@ -314,40 +336,36 @@ def _units(path: str, index: int) -> float:
     return 180.0 / math.pi if path == "rotation_euler" or (path == "rotation_axis_angle" and index == 0) else 1.0
 
 
-def _held(value: float, path: str, index: int, time: float) -> dict:
-    return core_channels.channel_dict([_flat_key(time, float(value) * _units(path, index))])
+def _held(value: float, path: str, index: int, time: float) -> tuple[dict, dict]:
+    key = {"time": time, "value": float(value) * _units(path, index), "interpolation": "linear", "easing": "auto"}
+    key.update(handle_left_type="auto_clamped", handle_right_type="auto_clamped")
+    return core_channels.key_columns([key]), {"extrapolation": "constant", "auto_smoothing": "none", "cycles": None}
 
 
-def _flat_key(time: float, value: float) -> dict:
-    key = {"time": time, "value": value, "interpolation": "linear", "easing": "auto"}
-    return {**key, "handle_left_type": "auto_clamped", "handle_right_type": "auto_clamped"}
-
-
-def _channel_dict(channel: _Channel, fps: float) -> dict:
-    """One F-curve as a preset channel: seconds, the preset's units, every key's own settings."""
+def _channel_columns(channel: _Channel, fps: float) -> tuple[dict, dict]:
+    """One F-curve as a preset channel's key columns and options: seconds, the preset's units, every key's own
+    settings (an easing parameter only where its interpolation reads it, as the preset writes it)."""
     k = _units(channel.data_path, channel.index)
     scale = np.array([1.0 / fps, k])
-    co, left, right = channel.co * scale, channel.handle_left * scale, channel.handle_right * scale
-    factors = {"back": 1.0, "amplitude": k, "period": 1.0 / fps}
-    enums = {name: values.tolist() for name, values in channel.enums.items()}
+    co = channel.co * scale
     columns = {"time": co[:, 0].tolist(), "value": co[:, 1].tolist()}
-    columns.update(interpolation=enums["interpolation"], easing=enums["easing"])  # the canonical order
-    columns.update(handle_left=left.tolist(), handle_left_type=enums["handle_left_type"])
-    columns.update(handle_right=right.tolist(), handle_right_type=enums["handle_right_type"])
-    columns.update({name: (values * factors[name]).tolist() for name, values in channel.params.items()})
-    names = list(columns)
-    keys_out = [dict(zip(names, row, strict=True)) for row in zip(*columns.values(), strict=True)]
-    for key in keys_out:  # the canonical layout (core.channels.channel_dict): parameters only where they are read
-        for name, users in core_channels.PARAMETER_USERS.items():
-            if key["interpolation"] not in users:
-                del key[name]
+    columns.update({name: values.tolist() for name, values in channel.enums.items()})
+    for side in ("handle_left", "handle_right"):
+        columns[side] = list(map(tuple, (getattr(channel, side) * scale).tolist()))
+    factors = {"back": 1.0, "amplitude": k, "period": 1.0 / fps}
+    interpolation = channel.enums["interpolation"]
+    for name, users in core_channels.PARAMETER_USERS.items():
+        read = np.isin(interpolation, users)
+        values = (channel.params[name] * factors[name]).tolist()
+        columns[name] = [value if used else None for value, used in zip(values, read.tolist(), strict=True)]
     fcurve = channel.fcurve
     cycles = next((m for m in fcurve.modifiers if m.type == "CYCLES" and not m.mute), None)
-    out = {"keys": keys_out, "extrapolation": fcurve.extrapolation.lower()}
-    out["auto_smoothing"] = SMOOTHING.get(fcurve.auto_smoothing, "none")
-    if cycles is not None:
-        out["cycles"] = {name: getattr(_cycles(cycles), name) for name in core_channels.CYCLE_FIELDS}
-    return out
+    options = {
+        "extrapolation": fcurve.extrapolation.lower(),
+        "auto_smoothing": SMOOTHING.get(fcurve.auto_smoothing, "none"),
+    }
+    options["cycles"] = None if cycles is None else _cycles(cycles)
+    return columns, options
 
 
 def _cycles(modifier):

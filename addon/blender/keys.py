@@ -325,17 +325,18 @@ def _channel_units(data_path: str, index: int) -> float:
 
 def _fcurve_buffers(channel: Any, fps: float, data_path: str, index: int) -> tuple[np.ndarray, dict]:
     """``co (n, 2)`` and the per-key properties of one artist channel in Blender's frames and units."""
-    model, spec = channel.fcurve, channel.keys
+    model, columns = channel.fcurve, channel.columns
     k = _channel_units(data_path, index)
     frames = _check_frames(np.asarray(model.x, dtype=np.float64) * fps)
     values = np.asarray(model.y, dtype=np.float64) * k
     scale = np.array([fps, k])
 
     def column(name: str, table: dict, default: str) -> np.ndarray:
-        return np.array([table[key.get(name, default).upper()] for key in spec], dtype=np.uint8)
+        codes = {name.lower(): code for name, code in table.items()}
+        return np.array([codes[default if x is None else x] for x in columns[name]], dtype=np.uint8)
 
     def parameter(name: str, default: float, factor: float) -> np.ndarray:
-        return np.array([key.get(name, default) * factor for key in spec], dtype=np.float32)
+        return np.array([default if x is None else x for x in columns[name]], dtype=np.float64) * factor
 
     props = {
         "interpolation": column("interpolation", _INTERPOLATION, "bezier"),
@@ -344,9 +345,9 @@ def _fcurve_buffers(channel: Any, fps: float, data_path: str, index: int) -> tup
         "handle_right_type": column("handle_right_type", _HANDLE_TYPE, "auto_clamped"),
         "handle_left": (np.asarray(model.handle_left, dtype=np.float64) * scale).astype(np.float32),
         "handle_right": (np.asarray(model.handle_right, dtype=np.float64) * scale).astype(np.float32),
-        "back": parameter("back", _EASING_DEFAULTS["back"], 1.0),
-        "amplitude": parameter("amplitude", _EASING_DEFAULTS["amplitude"], k),
-        "period": parameter("period", 0.0, fps),
+        "back": parameter("back", _EASING_DEFAULTS["back"], 1.0).astype(np.float32),
+        "amplitude": parameter("amplitude", _EASING_DEFAULTS["amplitude"], k).astype(np.float32),
+        "period": parameter("period", 0.0, fps).astype(np.float32),
     }
     return np.stack([frames, values], axis=1), props
 

@@ -12,6 +12,7 @@ axes). Every validation error is a :class:`PresetError` naming the file, the JSO
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import json
 import math
 import os
@@ -454,7 +455,7 @@ def _parse(v: Validator, data: Any) -> Animation:
         for i, raw in enumerate(raw_keys):
             keys.append(_key(v, raw, f"keys[{i}]", keys[-1] if keys else None, euler_order))
             _check_time(v, keys, fps)
-    keys = _with_euler_rotations(keys)
+        keys = _with_euler_rotations(keys)
     _check_frame_count(v, keys, fps)
     _check_controls(v, keys, interpolating=interpolating, easing=easing, constant_speed=constant_speed)
     _check_open_ends(v, keys, closed=loop)
@@ -522,9 +523,12 @@ def _curves(
             f"{reason}, and an easing would re-time the artist's curves",
             rule="curves_own_interpolation",
         )
-    for i, key in enumerate(top["keys"]):
+    shaping = [
+        (i, key) for i, key in enumerate(top["keys"]) if isinstance(key, dict) and not key.keys() <= _POSE_FIELDS
+    ]
+    for i, key in shaping:
         for name, prop in _SHAPING_FIELDS.items():
-            if isinstance(key, dict) and name in key and (prop is None or curves.given(prop)):
+            if name in key and (prop is None or curves.given(prop)):
                 v.refuse(f"keys[{i}].{name}", reason, rule="curves_own_interpolation")
     if follow_path and curves.given("rotation"):
         v.refuse(
@@ -701,6 +705,7 @@ def _with_euler_rotations(keys: list[Key]) -> list[Key]:
 
 
 _POSE_FIELDS = frozenset(("time", "location", "rotation", "scale"))
+_PLAIN_NUMBER_TYPES = frozenset((float, int))  # not bool (type(True) is bool), not strings numpy would convert
 
 
 def _pose_keys(raw_keys: list, fps: float, default_order: str) -> list[Key] | None:
@@ -720,6 +725,10 @@ def _pose_keys(raw_keys: list, fps: float, default_order: str) -> list[Key] | No
         return None
     if np.any(np.diff(np.signbit(scales), axis=0)):
         return None
+    if "euler" in rotations_given[0]:  # the quaternions as _with_euler_rotations makes them, in one call
+        angles = np.radians([r["euler"] for r in rotations_given])
+        quats = rotations.from_euler(angles, order=rotations_given[0]["euler_order"]).tolist()
+        rotations_given = [{**r, "rotation": tuple(q)} for r, q in zip(rotations_given, quats, strict=True)]
     blank = Key(time=0.0, location=(0.0, 0.0, 0.0)).__dict__
     out = []
     rows = zip(times.tolist(), locations.tolist(), scales.tolist(), rotations_given, strict=True)
@@ -733,10 +742,12 @@ def _pose_keys(raw_keys: list, fps: float, default_order: str) -> list[Key] | No
 def _plain_floats(values: list, bound: float, shape: tuple) -> np.ndarray | None:
     """``values`` (numbers, or lists of them) as a float array of ``shape`` when every number is a finite int or float
     of magnitude at most ``bound``, else None."""
-    flat = values if len(shape) == 1 else [x for row in values if type(row) is list for x in row]
-    if len(flat) != int(np.prod(shape)) or not all(type(x) is float or type(x) is int for x in flat):
+    if len(shape) > 1 and (set(map(type, values)) != {list} or set(map(len, values)) != {shape[1]}):
         return None
-    array = np.array(flat, dtype=float).reshape(shape)
+    flat = values if len(shape) == 1 else itertools.chain.from_iterable(values)
+    if len(values) != shape[0] or not set(map(type, flat)) <= _PLAIN_NUMBER_TYPES:
+        return None
+    array = np.array(values, dtype=float).reshape(shape)
     return array if bool(np.all(np.abs(array) <= bound)) else None
 
 
@@ -819,6 +830,9 @@ def _tangent(v: Validator, value: Any, path: str) -> str:
     return tangent
 
 
+_NO_TCB = (None, None, None)
+
+
 def _check_controls(v: Validator, keys: list[Key], *, interpolating: str, easing, constant_speed: bool) -> None:
     """What per-key fields mean together (the family, the easings, constant speed)."""
     last = len(keys) - 1
@@ -830,6 +844,9 @@ def _check_controls(v: Validator, keys: list[Key], *, interpolating: str, easing
         )
     segment_easings = [k.easing or easing for k in keys[:-1]]
     for i, key in enumerate(keys):
+        if key.in_velocity is key.out_velocity is key.scale_velocity is key.tangent is key.interpolation is None:
+            if key.tcb == _NO_TCB:  # a plain pose key: none of the rules below is about it
+                continue
         path = f"keys[{i}]"
         tcb_given = [n for n, x in zip(TCB, key.tcb, strict=True) if x is not None]
         if tcb_given and interpolating != "kochanek_bartels":

@@ -20,6 +20,7 @@ from the preset's keys as in format 2; the keys also give the approximating moti
 from __future__ import annotations
 
 import functools
+import itertools
 from dataclasses import dataclass
 from typing import Any
 
@@ -71,21 +72,55 @@ def degree_components(prop: str, rotation_mode: str) -> tuple[int, ...]:
 
 @dataclass(frozen=True)
 class Channel:
-    """One F-curve of a preset: its checked ``keys`` (dicts of :data:`KEY_FIELDS`), its ``options``
-    (extrapolation, auto_smoothing, cycles) and ``fcurve``, the model built from them (times in seconds, values in
-    the file's units); ``spec`` is its canonical JSON object (what :func:`channel_dict` writes)."""
+    """One F-curve of a preset: its checked keys as ``columns`` (each of :data:`KEY_FIELDS` to a list with one entry
+    per key: a handle is a ``(time, value)`` tuple or None, a parameter None where the key does not give it), its
+    ``options`` (extrapolation, auto_smoothing, cycles) and ``fcurve``, the model built from them (times in seconds,
+    values in the file's units); ``keys`` are the same as dicts, ``spec`` the canonical JSON object (what
+    :func:`channel_dict` writes), both made when first asked for."""
 
-    keys: tuple
+    columns: dict
     options: dict
     fcurve: fcurves.FCurve
+
+    @classmethod
+    def from_keys(cls, keys: list[dict], options: dict, fcurve: fcurves.FCurve) -> Channel:
+        return cls(key_columns(keys), options, fcurve)
 
     @property
     def times(self) -> np.ndarray:
         return self.fcurve.x
 
     @functools.cached_property
+    def keys(self) -> tuple[dict, ...]:
+        return tuple(_key_rows(self.columns))
+
+    @functools.cached_property
     def spec(self) -> dict:
         return channel_dict(list(self.keys), **self.options)
+
+
+def _key_rows(columns: dict) -> list[dict]:
+    """Key columns as one dict per key (a parameter only where given)."""
+    names = [name for name in KEY_FIELDS if name not in PARAMETER_USERS]
+    rows = zip(*(columns[name] for name in names), strict=True)
+    out = [dict(zip(names, row, strict=True)) for row in rows]
+    for name in PARAMETER_USERS:
+        for key, value in zip(out, columns[name], strict=True):
+            if value is not None:
+                key[name] = value
+    return out
+
+
+def _json_key(key: dict) -> dict:
+    """A key row as a preset's JSON key (what :func:`_key` reads): no absent handles, handles as lists."""
+    return {
+        name: list(value) if isinstance(value, tuple) else value for name, value in key.items() if value is not None
+    }
+
+
+def key_columns(keys: list[dict]) -> dict:
+    """Keys (dicts with :data:`KEY_FIELDS`, handles and parameters optional) as a :class:`Channel`'s columns."""
+    return {name: [key.get(name) for key in keys] for name in KEY_FIELDS}
 
 
 @dataclass(frozen=True)
@@ -141,7 +176,10 @@ def quaternions_of(values: np.ndarray, rotation_mode: str) -> np.ndarray:
 
 def read(v: Any, raw: Any, path: str = "curves", *, fps: float) -> ArtistCurves:
     """The checked :class:`ArtistCurves` of a preset's ``curves`` object (``fps``: the preset's rate, for Blender's
-    key snap, which is in frames)."""
+    key snap, which is in frames). An :class:`ArtistCurves` already built by :func:`from_columns` (Keys from Action
+    hands the loader its curves so) is taken as it is: it was checked when built."""
+    if isinstance(raw, ArtistCurves):
+        return raw
     top = v.mapping(raw, path)
     v.allowed(top, path, required={"rotation_mode"}, optional=set(PROPERTIES))
     mode = v.choice(top["rotation_mode"], f"{path}.rotation_mode", ROTATION_MODES)
@@ -174,12 +212,40 @@ def _channel(v: Any, raw: Any, path: str, limit: float, fps: float) -> Channel:
     extrapolation = v.choice(spec.get("extrapolation", "constant"), f"{path}.extrapolation", fcurves.EXTRAPOLATIONS)
     smoothing = v.choice(spec.get("auto_smoothing", "none"), f"{path}.auto_smoothing", fcurves.AUTO_SMOOTHING)
     cycles = _cycles(v, spec["cycles"], f"{path}.cycles") if "cycles" in spec else None
-    parsed = _plain_keys(keys, limit)  # the common case checked in bulk; anything else key by key, for the message
-    if parsed is None:
-        parsed = [_key(v, key, f"{path}.keys[{i}]", limit) for i, key in enumerate(keys)]
-    _check_order(v, parsed, path)
+    columns = _plain_keys(keys, limit)  # the common case checked in bulk; anything else key by key, for the message
+    if columns is None:
+        columns = key_columns([_key(v, key, f"{path}.keys[{i}]", limit) for i, key in enumerate(keys)])
     options = {"extrapolation": extrapolation, "auto_smoothing": smoothing, "cycles": cycles}
-    return Channel(tuple(parsed), options, _fcurve(v, parsed, path, extrapolation, smoothing, cycles, fps))
+    return _checked_channel(v, columns, options, path, fps)
+
+
+def _checked_channel(v: Any, columns: dict, options: dict, path: str, fps: float) -> Channel:
+    """The channel of checked key columns: its keys in time order, its model (whose own refusals name ``path``)."""
+    _check_order(v, columns["time"], path)
+    return Channel(columns, options, _fcurve(v, columns, path, fps=fps, **options))
+
+
+def from_columns(v: Any, rotation_mode: str, props: dict, *, fps: float, path: str = "curves") -> ArtistCurves:
+    """The :class:`ArtistCurves` of channels given as key columns (what Keys from Action reads from Blender's
+    arrays, checked here as :func:`read` checks a preset's keys, without the dicts): ``props`` maps a property to
+    its channels, each ``(columns, options)``; columns as :class:`Channel` holds them, options all given."""
+    if rotation_mode not in ROTATION_MODES:
+        v.fail(f"{path}.rotation_mode", f"unknown {rotation_mode!r} (valid: {', '.join(ROTATION_MODES)})")
+    out = {}
+    for prop, given in props.items():
+        if len(given) != width(prop, rotation_mode):
+            v.fail(f"{path}.{prop}", f"needs {width(prop, rotation_mode)} channels, got {len(given)}")
+        limit = MAX_VALUE[prop] if prop != "rotation" or rotation_mode in EULER_ORDERS else MAX_VALUE["scale"]
+        channels = []
+        for i, (columns, options) in enumerate(given):
+            where = f"{path}.{prop}[{i}]"
+            checked = _plain_columns(columns, limit)
+            if checked is None:  # the first bad field named, as in a preset's keys
+                keys = [_json_key(key) for key in _key_rows(columns)]
+                checked = key_columns([_key(v, key, f"{where}.keys[{j}]", limit) for j, key in enumerate(keys)])
+            channels.append(_checked_channel(v, checked, options, where, fps))
+        out[prop] = tuple(channels)
+    return ArtistCurves(rotation_mode=rotation_mode, **out)
 
 
 _ENUM_FIELDS = {
@@ -189,57 +255,73 @@ _ENUM_FIELDS = {
     "handle_right_type": ("auto_clamped", frozenset(fcurves.HANDLE_TYPES)),
 }
 _KEY_SET = frozenset(KEY_FIELDS)
+_PLAIN_NUMBER_TYPES = frozenset((float, int))
 
 
-def _plain_keys(keys: list, limit: float) -> list[dict] | None:
-    """The keys as :func:`_key` reads them when every one is plainly valid (checked column by column, in bulk), else
-    None: then :func:`_key` reads them one by one and names the first bad field."""
+def _plain_keys(keys: list, limit: float) -> dict | None:
+    """The keys' columns as :func:`_key` reads them when every key is plainly valid (checked column by column, in
+    bulk), else None: then :func:`_key` reads them one by one and names the first bad field."""
     if not all(type(k) is dict and k.keys() <= _KEY_SET and "time" in k and "value" in k for k in keys):
         return None
-    columns = {}
-    for name, bound in (("time", limits.MAX_FRAME), ("value", limit)):
-        columns[name] = _plain_numbers([k[name] for k in keys], bound)
-        if columns[name] is None:
-            return None
-    for name, (default, valid) in _ENUM_FIELDS.items():
-        columns[name] = [k.get(name, default) for k in keys]
-        if not set(columns[name]) <= valid:
-            return None
+    columns = {name: [k[name] for k in keys] for name in ("time", "value")}
+    columns.update({name: [k.get(name, default) for k in keys] for name, (default, _) in _ENUM_FIELDS.items()})
     for side in ("handle_left", "handle_right"):
-        columns[side] = handles = [k.get(side) for k in keys]
-        given = [h for h in handles if h is not None]
-        if (
-            not all(type(h) is list and len(h) == 2 for h in given)
-            or _plain_numbers([x for h in given for x in h], limit) is None
-        ):
+        handles = [k.get(side) for k in keys]
+        if not all(h is None or (type(h) is list and len(h) == 2) for h in handles):
+            return None
+        columns[side] = handles
+    columns.update({name: [k.get(name) for k in keys] for name in PARAMETER_USERS})
+    return _plain_columns(columns, limit)
+
+
+def _plain_columns(columns: dict, limit: float) -> dict | None:
+    """``columns`` (see :class:`Channel`; handles as pairs) with numbers as floats and handles as tuples when every
+    entry is plainly valid: finite numbers within their bounds, known names, the handles a free or aligned type
+    needs; else None."""
+    out = dict(columns)
+    for name, bound in (("time", limits.MAX_FRAME), ("value", limit)):
+        out[name] = _plain_numbers(columns[name], bound)
+        if out[name] is None:
+            return None
+    if not all(set(columns[name]) <= valid for name, (_, valid) in _ENUM_FIELDS.items()):
+        return None
+    for side in ("handle_left", "handle_right"):
+        handles = out[side] = _plain_handles(columns[side], limit)
+        if handles is None:
             return None
         kinds = columns[f"{side}_type"]
-        if any(h is None and kind in ("free", "aligned") for h, kind in zip(handles, kinds, strict=True)):
+        if None in handles and any(h is None and k in ("free", "aligned") for h, k in zip(handles, kinds, strict=True)):
             return None
     for name in PARAMETER_USERS:
-        given = [k[name] for k in keys if name in k]
+        given = [x for x in columns[name] if x is not None]
         if given and _plain_numbers(given, limits.MAX_FRAME) is None:
             return None
-    return [_plain_key(k, columns, i) for i, k in enumerate(keys)]
+        out[name] = [None if x is None else float(x) for x in columns[name]]
+    return out
+
+
+def _plain_handles(handles: list, limit: float) -> list | None:
+    """``handles`` as ``(time, value)`` float tuples (None stays None) when every given one is a pair of plain
+    numbers within ``limit``, else None; a list of float tuples (Keys from Action's) is returned as it is."""
+    given = [h for h in handles if h is not None] if None in handles else handles
+    if not set(map(type, given)) <= {list, tuple} or not set(map(len, given)) <= {2}:
+        return None
+    numbers = set(map(type, itertools.chain.from_iterable(given)))
+    if not numbers <= _PLAIN_NUMBER_TYPES:
+        return None
+    if given and not bool(np.all(np.abs(np.array(given, dtype=float)) <= limit)):
+        return None
+    if given is handles and numbers == {float} and set(map(type, handles)) == {tuple}:
+        return handles
+    return [None if h is None else (float(h[0]), float(h[1])) for h in handles]
 
 
 def _plain_numbers(values: list, bound: float) -> list[float] | None:
     """``values`` as floats when every one is a finite int or float of magnitude at most ``bound``, else None."""
-    if not all(type(x) is float or type(x) is int for x in values):
+    if not set(map(type, values)) <= _PLAIN_NUMBER_TYPES:  # not bool, not strings numpy would convert
         return None
     array = np.array(values, dtype=float)
     return array.tolist() if bool(np.all(np.abs(array) <= bound)) else None
-
-
-def _plain_key(key: dict, columns: dict, i: int) -> dict:
-    out = {name: columns[name][i] for name in ("time", "value", *_ENUM_FIELDS)}
-    for side in ("handle_left", "handle_right"):
-        handle = columns[side][i]
-        out[side] = None if handle is None else (float(handle[0]), float(handle[1]))
-    for name in PARAMETER_USERS:
-        if name in key:
-            out[name] = float(key[name])
-    return out
 
 
 def _key(v: Any, raw: Any, path: str, limit: float) -> dict:
@@ -266,8 +348,8 @@ def _key(v: Any, raw: Any, path: str, limit: float) -> dict:
     return out
 
 
-def _check_order(v: Any, keys: list[dict], path: str) -> None:
-    times = np.array([k["time"] for k in keys])
+def _check_order(v: Any, times: list[float], path: str) -> None:
+    times = np.asarray(times, dtype=float)
     bad = np.flatnonzero(np.diff(times) <= 0)
     if bad.size:
         i = int(bad[0]) + 1
@@ -289,11 +371,12 @@ def _cycles(v: Any, raw: Any, path: str) -> fcurves.Cycles:
     return fcurves.Cycles(**modes, **counts)
 
 
-def _fcurve(v: Any, keys: list[dict], path: str, extrapolation: str, smoothing: str, cycles, fps) -> fcurves.FCurve:
+def _fcurve(
+    v: Any, columns: dict, path: str, *, extrapolation: str, auto_smoothing: str, cycles, fps: float
+) -> fcurves.FCurve:
     """The model of the channel; its own checks (a handle on the wrong side of its key ...) as a PresetError."""
-    columns = {name: [k.get(name) for k in keys] for name in KEY_FIELDS}
     handles = {
-        side: None if any(h is None for h in columns[side]) else np.array(columns[side], dtype=float)
+        side: None if None in columns[side] else np.array(columns[side], dtype=float)
         for side in ("handle_left", "handle_right")
     }
     x, y = np.array(columns["time"], dtype=float), np.array(columns["value"], dtype=float)
@@ -312,7 +395,7 @@ def _fcurve(v: Any, keys: list[dict], path: str, extrapolation: str, smoothing: 
             period=_parameter(columns["period"], "period"),
             extrapolation=extrapolation,
             cycles=cycles,
-            auto_smoothing=smoothing,
+            auto_smoothing=auto_smoothing,
             key_snap=fcurves.KEY_SNAP / fps,
             handle_gap=fcurves.HANDLE_GAP / fps,
         )
@@ -326,6 +409,10 @@ def _evaluated_types(types: list[str], handles: list, x: np.ndarray, *, side: in
     so a curve read from Blender keeps Blender's own float32 handles; a missing one is computed for its type, as is
     a computed type's handle on the wrong side (never read by Blender: a key added in bulk and not yet recalculated,
     next to a LINEAR or CONSTANT segment). A free or aligned handle on the wrong side stays, and is refused."""
+    if None not in handles:  # every handle given (Keys from Action): in bulk
+        kinds = np.array(types, dtype=object)
+        usable = (np.array(handles, dtype=float)[:, 0] - x) * side >= 0
+        return np.where(usable | np.isin(kinds, ("free", "aligned")), "free", kinds).tolist()
     out = []
     for kind, handle, key_x in zip(types, handles, x, strict=True):
         usable = handle is not None and (handle[0] - key_x) * side >= 0

@@ -38,6 +38,7 @@ ALIGNED handles (Blender aligns the unselected side to the selected one; we foll
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -142,7 +143,10 @@ def _per_key(value, n: int, name: str, *, default) -> list:
 def _names(value, n: int, name: str, valid: tuple, *, default: str) -> np.ndarray:
     items = _per_key(value, n, name, default=default)
     index = {item: i for i, item in enumerate(valid)}
-    codes = [index.get(item, -1) if isinstance(item, str) else -1 for item in items]
+    if set(map(type, items)) <= {str}:  # the common case, at C speed
+        codes = list(map(index.get, items, itertools.repeat(-1)))
+    else:
+        codes = [index.get(item, -1) if isinstance(item, str) else -1 for item in items]
     if -1 in codes:
         i = codes.index(-1)
         raise ValueError(f"{name}[{i}]: unknown {items[i]!r} (valid: {', '.join(valid)})")
@@ -1114,7 +1118,9 @@ class FCurve:
         locked = _first_pass(
             x, y, h1, h2, left, right, smoothing=smoothing, cycle=cycle, constant=self._extrapolation == "constant"
         )
-        if smoothing:
+        # The smoothing moves only vector and auto handles (bezier_output_handle): a curve without one (every handle
+        # given, as read from Blender) is left as it is without the sequential pass.
+        if smoothing and bool(np.any((h1 >= _VECTOR) | (h2 >= _VECTOR))):
             co = np.column_stack([x, y])
             _Smoother(co, h1, h2, left, right, locked, cycle=cycle).run()
         return left, right

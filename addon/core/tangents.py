@@ -238,7 +238,7 @@ def blender_curves(
             for i in range(n)
         ]
         options = {"extrapolation": "constant", "auto_smoothing": BLENDER_SMOOTHING, "cycles": cycles}
-        out.append(channels.Channel(tuple(keys), options, model))
+        out.append(channels.Channel.from_keys(keys, options, model))
     return channels.ArtistCurves(rotation_mode="XYZ", location=tuple(out))
 
 
