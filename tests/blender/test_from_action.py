@@ -371,6 +371,14 @@ def test_refusals_name_the_object_the_action_and_the_reason(scene):
     driver.driver.expression = "1.0"
     assert ": scale[2] is driven (a driver), which keys cannot hold; remove it first" in refusal(obj)
 
+    obj = plain_object(scene)  # a value past the format's range: the key and the field named, as in a preset
+    key(obj, "location", {1: 0.0, 10: 2e7, 20: 1.0}, index=0)
+    assert refusal(obj).endswith(
+        "Action: curves.location[0].keys[1].value: 2e+07 is out of range: at most 1e+06 in magnitude"
+    )
+    with pytest.raises(from_action.ActionKeysError, match=r"keys\[1\]\.value: 2e\+07 is out of range"):
+        from_action.animation_from_action(obj)
+
 
 def test_keys_close_together_on_different_channels_are_all_kept_in_the_curves(scene):
     """location[0] at frame 10 and scale[1] at 10.05: one key of the preset there (the approximating motion's), and
