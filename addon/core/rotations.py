@@ -42,6 +42,7 @@ __all__ = [
     "make_sign_continuous",
     "matrix_to_euler",
     "multiply",
+    "multiply_rows",
     "norm",
     "normalize",
     "power",
@@ -186,6 +187,12 @@ def multiply(a, b) -> np.ndarray:
     a = _as_quat(a, "a")
     b = _as_quat(b, "b")
     return _finite("a, b: the product overflows float64 (components too large)", _mul, a, b)
+
+
+def multiply_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """:func:`multiply` (the same bits) of float arrays ``(m, 4)`` the caller made and holds finite and unit (the
+    timeline's mix of each layer), without the input and overflow checks that cost more than the product there."""
+    return _mul(a, b)
 
 
 def _mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -200,8 +200,8 @@ class CubicBezierChain(Derivatives):
     closed: bool = False
     family: str = "bezier_chain"
     passes_through_keys: bool = True
-    _poly: tuple = field(init=False, repr=False)
-    _buckets: tuple | None = field(init=False, repr=False)
+    _coeffs: np.ndarray = field(init=False, repr=False)  # (4, K, d): power coefficients in local seconds
+    _made: dict = field(init=False, repr=False)  # per derivative its Horner rows, and the bucket table: when first used
 
     def __post_init__(self):
         times = np.array(self.times, dtype=np.float64)
@@ -225,21 +225,33 @@ class CubicBezierChain(Derivatives):
             )
         if not np.all(np.isfinite(coeffs)):
             raise ValueError("control points too large for their time spans: the polynomial coefficients overflow")
-        # derivative k: sum_j j!/(j-k)! c_j s^(j-k); stored highest power first, (K, 4-k, d), for Horner
-        poly = []
-        for k in range(4):
-            factors = [math.perm(j, k) for j in range(k, 4)]
-            # (4-k, d, K): per power and coordinate a contiguous row over the pieces (cheap gathers, and the
-            # evaluation runs coordinate-major so the inner loops span samples, not the d = 3 coordinates)
-            rows = np.stack([f * coeffs[j].T for f, j in zip(factors, range(k, 4), strict=True)][::-1])
-            rows.flags.writeable = False
-            poly.append(np.ascontiguousarray(rows))
         for name, value in (("times", times), ("control_points", cp)):
             value.flags.writeable = False
             object.__setattr__(self, name, value)
-        object.__setattr__(self, "_poly", tuple(poly))
-        object.__setattr__(self, "_buckets", _bucket_table(times))
+        object.__setattr__(self, "_coeffs", coeffs)
+        object.__setattr__(self, "_made", {})  # a curve built and sampled once (a clip of a timeline) makes less
         object.__setattr__(self, "closed", bool(self.closed))
+
+    def _poly(self, k: int) -> np.ndarray:
+        """Derivative k's Horner rows: ``sum_j j!/(j-k)! c_j s^(j-k)`` highest power first, ``(4-k, d, K)``: per
+        power and coordinate a contiguous row over the pieces (cheap gathers, and the evaluation runs
+        coordinate-major so the inner loops span samples, not the d = 3 coordinates)."""
+        rows = self._made.get(k)
+        if rows is None:
+            factors = [math.perm(j, k) for j in range(k, 4)]
+            rows = np.ascontiguousarray(
+                np.stack([f * self._coeffs[j].T for f, j in zip(factors, range(k, 4), strict=True)][::-1])
+            )
+            rows.flags.writeable = False
+            self._made[k] = rows
+        return rows
+
+    @property
+    def _buckets(self):
+        """The bucket table of :func:`_locate` (None where the pieces are too uneven for one)."""
+        if "buckets" not in self._made:
+            self._made["buckets"] = _bucket_table(self.times)
+        return self._made["buckets"]
 
     @property
     def start(self) -> float:
@@ -260,7 +272,7 @@ class CubicBezierChain(Derivatives):
         m, d = t.shape[0], self.dimension
         if k > 3:
             return np.zeros((m, d))
-        poly, times = self._poly[k], self.times
+        poly, times = self._poly(k), self.times
         pieces = times.size - 1
         out = np.empty((d, m))  # coordinate-major; returned as its (m, d) transpose (a view, no copy)
         if m >= _SLICE_MIN * pieces and (m == 1 or bool((t[1:] >= t[:-1]).all())):

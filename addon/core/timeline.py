@@ -191,38 +191,68 @@ class _ClipSampler:
     """One clip compiled once, with its rotation sampled once per frame (sign-continuous: the signs it mixes with)
     and its first pose, per variant."""
 
-    def __init__(self, clip: Clip):
+    def __init__(self, clip: Clip, prepared: np.ndarray | None = None):
         self.clip = clip
         self.motion = core_motion.compile(clip.animation)
         self.fps = float(clip.animation.fps)
         frames = max(1, math.ceil(clip.duration * self.fps - 1e-9))
         self.grid_tau = np.minimum(np.arange(frames + 1) / self.fps, clip.duration)
-        sampled = self.motion.sample(clip.first_time + self.grid_tau)
+        prepared = np.unique(np.zeros(0) if prepared is None else prepared)
+        self.prepared_tau = prepared[self._off_grid(prepared)]
+        sampled = self.motion.sample(clip.first_time + np.concatenate([self.grid_tau, self.prepared_tau]))
+        g = len(self.grid_tau)
         #: per variant the clip's poses at its own frames (``grid_tau``): the signs it mixes with, and the poses
         #: :meth:`poses` gives wherever it is asked at one of those times (a clip that starts on a frame of the
         #: timeline is asked at its own frames)
-        self.grid = {v: (sampled[v].location, sampled[v].rotation, sampled[v].scale) for v in VARIANTS}
-        self.signs_of = {v: sampled[v].rotation for v in VARIANTS}
+        self.grid = {v: (sampled[v].location[:g], sampled[v].rotation[:g], sampled[v].scale[:g]) for v in VARIANTS}
+        self.signs_of = {v: sampled[v].rotation[:g] for v in VARIANTS}
         self.first = {v: (sampled[v].location[0], sampled[v].rotation[0], sampled[v].scale[0]) for v in VARIANTS}
+        #: per variant the poses at ``prepared_tau`` (the times the composer will ask for off the frames: the
+        #: timeline's keys), sampled in the same call as the grid, each rotation in its grid neighbour's hemisphere
+        self.prepared = {v: self._signed(v, sampled[v], slice(g, None), self.prepared_tau) for v in VARIANTS}
 
     #: How close (seconds) a time must be to one of the clip's own frames to take the pose sampled there.
     ON_GRID = 1e-12
 
+    def _nearest(self, tau: np.ndarray) -> np.ndarray:
+        return np.clip(np.rint(tau * self.fps).astype(np.int64), 0, len(self.grid_tau) - 1)
+
+    def _off_grid(self, tau: np.ndarray) -> np.ndarray:
+        return np.abs(self.grid_tau[self._nearest(tau)] - tau) > self.ON_GRID
+
+    def _signed(self, variant: str, sampled, rows, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The sampled poses ``rows`` at ``tau``, each quaternion in the hemisphere of its nearest grid rotation."""
+        rotation = sampled.rotation[rows]
+        reference = self.signs_of[variant][self._nearest(tau)]
+        flip = np.where(np.einsum("ij,ij->i", rotation, reference) < 0, -1.0, 1.0)
+        return sampled.location[rows], rotation * flip[:, None], sampled.scale[rows]
+
     def poses(self, tau: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
         """``(location, rotation, scale)`` per variant at the clip's own times ``tau`` (seconds from its first key);
         each quaternion in the hemisphere of the clip's own per-frame rotation nearest it in time. At the clip's own
-        frames the poses sampled there once (the same values); elsewhere sampled now."""
-        nearest = np.clip(np.rint(tau * self.fps).astype(np.int64), 0, len(self.grid_tau) - 1)
+        frames and its prepared times the poses sampled there once (the same values); elsewhere sampled now."""
+        nearest = self._nearest(tau)
         off = np.flatnonzero(np.abs(self.grid_tau[nearest] - tau) > self.ON_GRID)
+        found = np.zeros(0, dtype=np.int64)
+        if off.size and self.prepared_tau.size:
+            at = np.clip(np.searchsorted(self.prepared_tau, tau[off]), 0, self.prepared_tau.size - 1)
+            below = np.maximum(at - 1, 0)
+            at = np.where(
+                np.abs(self.prepared_tau[below] - tau[off]) < np.abs(self.prepared_tau[at] - tau[off]), below, at
+            )
+            hit = np.abs(self.prepared_tau[at] - tau[off]) <= self.ON_GRID
+            found, off, at = off[hit], off[~hit], at[hit]
         sampled = self.motion.sample(tau[off] + self.clip.first_time) if off.size else None
         result = {}
         for variant in VARIANTS:
             location, rotation, scale = (values[nearest] for values in self.grid[variant])
+            if found.size:
+                for values, prepared in zip((location, rotation, scale), self.prepared[variant], strict=True):
+                    values[found] = prepared[at]
             if sampled is not None:
-                s = sampled[variant]
-                reference = self.signs_of[variant][nearest[off]]
-                flip = np.where(np.einsum("ij,ij->i", s.rotation, reference) < 0, -1.0, 1.0)
-                location[off], rotation[off], scale[off] = s.location, s.rotation * flip[:, None], s.scale
+                location[off], rotation[off], scale[off] = self._signed(
+                    variant, sampled[variant], slice(None), tau[off]
+                )
             result[variant] = (location, rotation, scale)
         return result
 
@@ -248,10 +278,23 @@ class _Composer:
 
     def __init__(self, timeline: Timeline):
         self.timeline = timeline
-        self.samplers = tuple(_ClipSampler(clip) for clip in timeline.clips)
+        # what the read asks for first (the keys and frames, _animation): off a clip's frames sampled with them
+        fps = float(timeline.header.fps)
+        first, last = core_animation.frame_span(timeline.start, timeline.end, fps)
+        asked = np.concatenate([*(clip.key_times() for clip in timeline.clips), np.arange(first, last + 1) / fps])
+        self.samplers = tuple(
+            _ClipSampler(clip, self._prepared(clip, asked, holds_back=index == 0))
+            for index, clip in enumerate(timeline.clips)
+        )
         #: ``(time, composed)``: the timeline's frames at its own fps, composed with its keys when it is read (a
         #: bake, a check of the limits, the CSV all sample them next: one composition instead of two)
         self.remembered: tuple[np.ndarray, dict] | None = None
+
+    @staticmethod
+    def _prepared(clip: Clip, time: np.ndarray, *, holds_back: bool) -> np.ndarray:
+        """The clip's own times at the timeline ``time`` where it weighs and plays (not held)."""
+        tau, w = clip.local(time, holds_back=holds_back)
+        return tau[(w > 0) & (time > clip.start) & (time < clip.end)]
 
     def remember(self, time: np.ndarray, composed: dict) -> None:
         self.remembered = (np.array(time, dtype=float), composed)
@@ -325,11 +368,11 @@ class _Composer:
                 return [lc, qc, sc]
             return [location + (lc - location) * wc, rotation + (qc - rotation) * wc, scale + (sc - scale) * wc]
         l0, q0, s0 = sampler.first[variant]
-        change = _unit(rotations.multiply(rotations.conjugate(q0), qc))
+        change = _unit(rotations.multiply_rows(rotations.conjugate(q0)[None, :], qc))
         ratio = sc / s0
         if not whole:
             change, ratio = nla_power(change, w), ratio**wc
-        return [location + (lc - l0) * wc, rotations.multiply(_unit(rotation), change), scale * ratio]
+        return [location + (lc - l0) * wc, rotations.multiply_rows(_unit(rotation), change), scale * ratio]
 
 
 class TimelineMotion(core_motion.Motion):

@@ -22,6 +22,7 @@ that makes it at its defaults or the fixed preset of :mod:`.fixed` (:func:`shipp
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 from .. import animation
@@ -73,10 +74,11 @@ def get(name: str) -> Generator:
         raise ValueError(f"unknown generator {name!r} (valid: {', '.join(GENERATORS)})") from None
 
 
-def expand(data: dict, *, source: str) -> dict:
+def expand(data: dict, *, source: str, versioned: bool = True) -> dict:
     """The full preset dict of a preset that names a generator: its ``params`` checked and merged with the
     defaults, its ``name`` (else the generator's) and ``description`` (else the generator's) kept. Raises
-    ``core.animation.PresetError`` (``SOURCE: params.NAME: reason``) for anything else."""
+    ``core.animation.PresetError`` (``SOURCE: params.NAME: reason``) for anything else. ``versioned=False``: the
+    loader's (:meth:`Generator.preset`)."""
     v = animation.Validator(source)
     top = v.mapping(data, "")
     for field in top:
@@ -102,10 +104,10 @@ def expand(data: dict, *, source: str) -> dict:
         if isinstance(value, animation.HugeInt):
             v.fail(f"params.{key}", f"an integer of {len(value.lstrip('-'))} digits is far too large")
     preset_name = v.string(top["name"], "name") if "name" in top else None
-    result: dict[str, Any] = GENERATORS[name].preset(params, name=preset_name, source=source)
+    result: dict[str, Any] = GENERATORS[name].preset(params, name=preset_name, source=source, versioned=versioned)
     if "description" in top:
         result["description"] = v.string(top["description"], "description")
     return result
 
 
-animation.set_generator_expander(expand)
+animation.set_generator_expander(functools.partial(expand, versioned=False))  # from_dict parses it at once

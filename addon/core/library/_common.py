@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from .. import animation, limits
-from .base import Param
+from .base import PARSED_AT_ONCE, Param
 
 __all__ = [
     "DECIMALS",
@@ -103,6 +103,7 @@ def make_preset(
         euler_order="XYZ",
         path_frame=path_frame,
         easing="linear",
+        version=animation.VERSION if PARSED_AT_ONCE.get() else None,
     )
 
 
@@ -175,7 +176,13 @@ def turned_away(previous: np.ndarray, tilt: float, azimuth: float) -> np.ndarray
     """The unit vector opposite ``previous`` tilted by ``tilt`` radians towards ``azimuth`` (round that axis)."""
     back = -previous
     helper = np.array([1.0, 0.0, 0.0]) if abs(back[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    side = np.cross(back, helper)
+    side = _cross(back, helper)
     side /= np.linalg.norm(side)
-    other = np.cross(back, side)
+    other = _cross(back, side)
     return math.cos(tilt) * back + math.sin(tilt) * (math.cos(azimuth) * side + math.sin(azimuth) * other)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross`` of two 3-vectors, term for term (the same bits), without its per-call cost (a shake's loop)."""
+    (a0, a1, a2), (b0, b1, b2) = a.tolist(), b.tolist()
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])

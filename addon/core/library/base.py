@@ -9,6 +9,7 @@ round: the loader expands a preset that names a generator through the hook the l
 
 from __future__ import annotations
 
+import contextvars
 import math
 import re
 from collections.abc import Callable
@@ -106,6 +107,12 @@ class Param:
         return float(value)
 
 
+#: True while a preset is built for a caller that parses it at once and keeps no dict (:meth:`Generator.preset`
+#: with ``versioned=False``): ``make_preset`` then stamps the latest version instead of working out the lowest one
+#: the keys need, which is a whole parse of its own (the loader reads any field under the latest version).
+PARSED_AT_ONCE = contextvars.ContextVar("canim_parsed_at_once", default=False)
+
+
 @dataclass(frozen=True)
 class Generator:
     """A parametric preset: ``build(**params)`` returns the preset dict (format version 1 or 2, keys and all) for
@@ -143,21 +150,29 @@ class Generator:
             merged[name] = self.param(str(name)).check(value, f"params.{name}")
         return merged
 
-    def preset(self, params: dict | None = None, *, name: str | None = None, source: str = "<params>") -> dict:
+    def preset(
+        self, params: dict | None = None, *, name: str | None = None, source: str = "<params>", versioned: bool = True
+    ) -> dict:
         """The preset dict for ``params`` (missing ones at their defaults), named ``name`` (default: the
-        generator's). Refused values raise ``core.animation.PresetError`` naming ``source`` and ``params.NAME``."""
+        generator's). Refused values raise ``core.animation.PresetError`` naming ``source`` and ``params.NAME``.
+        ``versioned=False``: for a caller that parses the dict at once and keeps no dict (the loader), its
+        ``version`` the latest instead of the lowest it needs (one parse instead of two)."""
         try:
             merged = self.checked(params)
         except ParamError as exc:
             raise animation.PresetError(source, exc.path, exc.reason) from None
+        token = None if versioned else PARSED_AT_ONCE.set(True)
         try:
             data = self.build(**merged)
         except ValueError as exc:  # a combination the generator cannot build (each value was in range)
             raise animation.PresetError(source, "params", f"{self.name}: {exc}") from None
+        finally:
+            if token is not None:
+                PARSED_AT_ONCE.reset(token)
         data["name"] = self.name if name is None else name
         return data
 
     def animation(self, params: dict | None = None, *, name: str | None = None, source: str | None = None):
         """The validated ``core.animation.Animation`` of :meth:`preset`."""
         source = source or f"<generator {self.name}>"
-        return animation.from_dict(self.preset(params, name=name, source=source), source=source)
+        return animation.from_dict(self.preset(params, name=name, source=source, versioned=False), source=source)
