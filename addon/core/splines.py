@@ -214,7 +214,7 @@ class CubicBezierChain(Derivatives):
             raise ValueError("chain times must be strictly increasing")
         if cp.ndim != 3 or cp.shape[:2] != (times.size - 1, 4) or cp.shape[2] == 0:
             raise ValueError(f"control points must have shape ({times.size - 1}, 4, d), got {cp.shape}")
-        if self.closed and not np.allclose(cp[-1, 3], cp[0, 0], rtol=0.0, atol=SEAM_TOLERANCE * _scale(cp)):
+        if self.closed and not _seam_closed(cp[-1, 3], cp[0, 0], atol=SEAM_TOLERANCE * _scale(cp)):
             raise ValueError("closed chain: the last piece must end where the first begins")
         h = np.diff(times)[:, None]
         p0, p1, p2, p3 = cp[:, 0], cp[:, 1], cp[:, 2], cp[:, 3]
@@ -327,7 +327,7 @@ class BezierCurve(Derivatives):
         t0, t1 = float(self.t0), float(self.t1)
         if not (math.isfinite(t0) and math.isfinite(t1)) or t1 <= t0:
             raise ValueError(f"Bezier time span must be finite with t0 < t1, got [{t0}, {t1}]")
-        if self.closed and not np.allclose(cp[-1], cp[0], rtol=0.0, atol=SEAM_TOLERANCE * _scale(cp)):
+        if self.closed and not _seam_closed(cp[-1], cp[0], atol=SEAM_TOLERANCE * _scale(cp)):
             raise ValueError("closed Bezier curve: the last control point must equal the first")
         cp.flags.writeable = False
         object.__setattr__(self, "control_points", cp)
@@ -382,6 +382,11 @@ def _scale(a: np.ndarray) -> float:
 # key validation and Hermite assembly
 
 
+def _seam_closed(last: np.ndarray, first: np.ndarray, *, atol: float) -> bool:
+    """``np.allclose(last, first, rtol=0, atol=atol)`` for finite points (checked before), without its cost."""
+    return bool(np.all(np.abs(last - first) <= atol))
+
+
 def _keys(times, points, closed: bool) -> tuple[np.ndarray, np.ndarray]:
     """Checked ``times (n,)`` and ``points (n, d)`` (TypeError for non-numeric input)."""
     times = as_real_array(times, "times")
@@ -405,7 +410,7 @@ def _keys(times, points, closed: bool) -> tuple[np.ndarray, np.ndarray]:
     if closed:
         if n < 3:
             raise ValueError(f"a closed curve needs at least 3 keys (the last repeats the first), got {n}")
-        if not np.allclose(points[-1], points[0], rtol=0.0, atol=SEAM_TOLERANCE * _scale(points)):
+        if not _seam_closed(points[-1], points[0], atol=SEAM_TOLERANCE * _scale(points)):
             raise ValueError("closed curve: the last key (the seam) must equal the first, points[-1] != points[0]")
     return times, points
 
