@@ -205,10 +205,9 @@ def _channel(v: Any, raw: Any, path: str, limit: float, fps: float) -> Channel:
     spec = v.mapping(raw, path)
     v.allowed(spec, path, required={"keys"}, optional=set(CHANNEL_FIELDS))
     keys = spec["keys"]
-    if not isinstance(keys, list) or not keys:
+    if not isinstance(keys, list):
         v.fail(f"{path}.keys", "must be a list of at least one key object")
-    if len(keys) > limits.MAX_KEYS:
-        v.fail(f"{path}.keys", f"{len(keys)} keys is more than the cap of {limits.MAX_KEYS:,}")
+    _check_key_count(v, len(keys), f"{path}.keys")
     extrapolation = v.choice(spec.get("extrapolation", "constant"), f"{path}.extrapolation", fcurves.EXTRAPOLATIONS)
     smoothing = v.choice(spec.get("auto_smoothing", "none"), f"{path}.auto_smoothing", fcurves.AUTO_SMOOTHING)
     cycles = _cycles(v, spec["cycles"], f"{path}.cycles") if "cycles" in spec else None
@@ -217,6 +216,13 @@ def _channel(v: Any, raw: Any, path: str, limit: float, fps: float) -> Channel:
         columns = key_columns([_key(v, key, f"{path}.keys[{i}]", limit) for i, key in enumerate(keys)])
     options = {"extrapolation": extrapolation, "auto_smoothing": smoothing, "cycles": cycles}
     return _checked_channel(v, columns, options, path, fps)
+
+
+def _check_key_count(v: Any, count: int, path: str) -> None:
+    if count == 0:
+        v.fail(path, "must be a list of at least one key object")
+    if count > limits.MAX_KEYS:
+        v.fail(path, f"{count} keys is more than the cap of {limits.MAX_KEYS:,}")
 
 
 def _checked_channel(v: Any, columns: dict, options: dict, path: str, fps: float) -> Channel:
@@ -239,6 +245,9 @@ def from_columns(v: Any, rotation_mode: str, props: dict, *, fps: float, path: s
         channels = []
         for i, (columns, options) in enumerate(given):
             where = f"{path}.{prop}[{i}]"
+            _check_key_count(v, len(columns["time"]), f"{where}.keys")
+            if options["cycles"] is not None:
+                _cycles(v, {name: getattr(options["cycles"], name) for name in CYCLE_FIELDS}, f"{where}.cycles")
             checked = _plain_columns(columns, limit)
             if checked is None:  # the first bad field named, as in a preset's keys
                 keys = [_json_key(key) for key in _key_rows(columns)]
@@ -271,6 +280,8 @@ def _plain_keys(keys: list, limit: float) -> dict | None:
             return None
         columns[side] = handles
     columns.update({name: [k.get(name) for k in keys] for name in PARAMETER_USERS})
+    if any(None in columns[name] and any(k.get(name, 0) is None for k in keys) for name in PARAMETER_USERS):
+        return None  # a parameter given as null: key by key, which refuses it at its field
     return _plain_columns(columns, limit)
 
 

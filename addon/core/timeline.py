@@ -199,7 +199,11 @@ class _ClipSampler:
         self.grid_tau = np.minimum(np.arange(frames + 1) / self.fps, clip.duration)
         prepared = np.unique(np.zeros(0) if prepared is None else prepared)
         self.prepared_tau = prepared[self._off_grid(prepared)]
-        sampled = self.motion.sample(clip.first_time + np.concatenate([self.grid_tau, self.prepared_tau]))
+        # sampled in one call with the grid, except along a path: a heading holds through a rest from the last
+        # moving sample of the same call, so the grid (the clip's own frames, as its strip plays) is sampled alone
+        together = clip.animation.path_frame is None
+        times = np.concatenate([self.grid_tau, self.prepared_tau]) if together else self.grid_tau
+        sampled = self.motion.sample(clip.first_time + times)
         g = len(self.grid_tau)
         #: per variant the clip's poses at its own frames (``grid_tau``): the signs it mixes with, and the poses
         #: :meth:`poses` gives wherever it is asked at one of those times (a clip that starts on a frame of the
@@ -208,7 +212,10 @@ class _ClipSampler:
         self.signs_of = {v: sampled[v].rotation[:g] for v in VARIANTS}
         self.first = {v: (sampled[v].location[0], sampled[v].rotation[0], sampled[v].scale[0]) for v in VARIANTS}
         #: per variant the poses at ``prepared_tau`` (the times the composer will ask for off the frames: the
-        #: timeline's keys), sampled in the same call as the grid, each rotation in its grid neighbour's hemisphere
+        #: timeline's keys), sampled with the grid (alone along a path), each rotation in its grid neighbour's
+        #: hemisphere
+        if not together and self.prepared_tau.size:
+            sampled, g = self.motion.sample(clip.first_time + self.prepared_tau), 0
         self.prepared = {v: self._signed(v, sampled[v], slice(g, None), self.prepared_tau) for v in VARIANTS}
 
     #: How close (seconds) a time must be to one of the clip's own frames to take the pose sampled there.

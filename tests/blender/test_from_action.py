@@ -14,6 +14,7 @@ bpy = pytest.importorskip("bpy")
 
 from canned_animations.blender import bake, compat, from_action  # noqa: E402
 from canned_animations.core import animation as core_animation  # noqa: E402
+from canned_animations.core import limits  # noqa: E402
 
 pytestmark = pytest.mark.blender
 
@@ -370,6 +371,21 @@ def test_refusals_name_the_object_the_action_and_the_reason(scene):
     driver = obj.driver_add("scale", 2)
     driver.driver.expression = "1.0"
     assert ": scale[2] is driven (a driver), which keys cannot hold; remove it first" in refusal(obj)
+
+    obj = plain_object(scene)  # a Cycles count past the format's, as a preset's cycles are checked
+    key(obj, "location", {1: 0.0, 10: 1.0}, index=0)
+    artist_fcurves(obj)[0].modifiers.new("CYCLES").cycles_before = 20000
+    assert "curves.location[0].cycles.before_count: 20000 is out of range" in refusal(obj)
+
+    obj = plain_object(scene)  # more keys in one channel than a preset holds (the poses merge them: still refused)
+    points = compat.ensure_fcurve(compat.new_action("Many"), obj, "location", 0).keyframe_points
+    compat.assign_action(obj, points.id_data)
+    points.add(limits.MAX_KEYS + 1)
+    points.foreach_set(
+        "co", np.column_stack([np.arange(limits.MAX_KEYS + 1) * 0.1, np.zeros(limits.MAX_KEYS + 1)]).ravel()
+    )
+    with pytest.raises(from_action.ActionKeysError, match=rf"curves.location\[0\].keys: {limits.MAX_KEYS + 1} keys"):
+        from_action.animation_from_action(obj)
 
     obj = plain_object(scene)  # a value past the format's range: the key and the field named, as in a preset
     key(obj, "location", {1: 0.0, 10: 2e7, 20: 1.0}, index=0)
