@@ -131,6 +131,19 @@ class Key:
     def segment(self) -> str:
         return self.interpolation or "curve"
 
+    @classmethod
+    def poses(cls, rows) -> list[Key]:
+        """Keys of checked poses, each row ``(time, location, scale, fields)`` (``fields``: more of the keys' own,
+        e.g. ``rotation``): every other field at its default, without the dataclass's per-field checks (a long
+        list's keys in a fraction of the time)."""
+        blank = cls(time=0.0, location=(0.0, 0.0, 0.0)).__dict__
+        out = []
+        for time, location, scale, fields in rows:
+            key = object.__new__(cls)
+            key.__dict__.update(blank, time=time, location=tuple(location), scale=tuple(scale), **fields)
+            out.append(key)
+        return out
+
 
 @dataclass(frozen=True)
 class Animation:
@@ -729,14 +742,7 @@ def _pose_keys(raw_keys: list, fps: float, default_order: str) -> list[Key] | No
         angles = np.radians([r["euler"] for r in rotations_given])
         quats = rotations.from_euler(angles, order=rotations_given[0]["euler_order"]).tolist()
         rotations_given = [{**r, "rotation": tuple(q)} for r, q in zip(rotations_given, quats, strict=True)]
-    blank = Key(time=0.0, location=(0.0, 0.0, 0.0)).__dict__
-    out = []
-    rows = zip(times.tolist(), locations.tolist(), scales.tolist(), rotations_given, strict=True)
-    for time, location, scale, rotation in rows:
-        key = object.__new__(Key)
-        key.__dict__.update(blank, time=time, location=tuple(location), scale=tuple(scale), **rotation)
-        out.append(key)
-    return out
+    return Key.poses(zip(times.tolist(), locations.tolist(), scales.tolist(), rotations_given, strict=True))
 
 
 def _plain_floats(values: list, bound: float, shape: tuple) -> np.ndarray | None:

@@ -198,7 +198,7 @@ class _ClipSampler:
         frames = max(1, math.ceil(clip.duration * self.fps - 1e-9))
         self.grid_tau = np.minimum(np.arange(frames + 1) / self.fps, clip.duration)
         prepared = np.unique(np.zeros(0) if prepared is None else prepared)
-        self.prepared_tau = prepared[self._off_grid(prepared)]
+        self.prepared_tau = prepared[self.off_grid(prepared)]
         # sampled in one call with the grid, except along a path: a heading holds through a rest from the last
         # moving sample of the same call, so the grid (the clip's own frames, as its strip plays) is sampled alone
         together = clip.animation.path_frame is None
@@ -224,7 +224,7 @@ class _ClipSampler:
     def _nearest(self, tau: np.ndarray) -> np.ndarray:
         return np.clip(np.rint(tau * self.fps).astype(np.int64), 0, len(self.grid_tau) - 1)
 
-    def _off_grid(self, tau: np.ndarray) -> np.ndarray:
+    def off_grid(self, tau: np.ndarray) -> np.ndarray:
         return np.abs(self.grid_tau[self._nearest(tau)] - tau) > self.ON_GRID
 
     def _signed(self, variant: str, sampled, rows, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -330,9 +330,12 @@ class _Composer:
 
     @staticmethod
     def _with_held(sampler: _ClipSampler, tau: np.ndarray, held: np.ndarray):
-        """The poses at ``tau`` where the clip plays, and at its two held times (start, end) sampled once each."""
-        inside = np.flatnonzero(~held)
+        """The poses at ``tau`` where the clip plays, and at its two held times (start, end) sampled once each (or
+        looked up, as the others, where they are on the clip's own frames: its first and last are)."""
         ends = np.array([tau[held].min(), tau[held].max()])
+        if not sampler.off_grid(ends).any():
+            return sampler.poses(tau)
+        inside = np.flatnonzero(~held)
         sampled = sampler.poses(np.concatenate([tau[inside], ends]))
         order = np.empty(len(tau), dtype=np.intp)
         order[inside] = np.arange(len(inside))
@@ -694,10 +697,8 @@ def _animation(v: Validator, timeline: Timeline) -> Animation:
     timeline.composer.remember(frame_times, {v: tuple(a[n:] for a in arrays) for v, arrays in composed.items()})
     location, rotation, scale = (a[:n] for a in composed["interpolating"])
     rotation = rotations.make_sign_continuous(_unit(rotation))
-    columns = (key_times.tolist(), location.tolist(), rotation.tolist(), scale.tolist())  # Python floats at once
-    keys = tuple(
-        Key(time=t, location=tuple(p), rotation=tuple(q), scale=tuple(s)) for t, p, q, s in zip(*columns, strict=True)
-    )
+    rows = zip(key_times.tolist(), location.tolist(), scale.tolist(), rotation.tolist(), strict=True)
+    keys = tuple(Key.poses((t, p, s, {"rotation": tuple(q)}) for t, p, s, q in rows))  # Python floats at once
     return Animation(
         name=h.name,
         keys=keys,
