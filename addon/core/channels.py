@@ -294,6 +294,8 @@ def _plain_columns(columns: dict, limit: float) -> dict | None:
         out[name] = _plain_numbers(columns[name], bound)
         if out[name] is None:
             return None
+    if not all(set(map(type, columns[name])) <= {str} for name in _ENUM_FIELDS):  # a list is no name (unhashable)
+        return None
     if not all(set(columns[name]) <= valid for name, (_, valid) in _ENUM_FIELDS.items()):
         return None
     for side in ("handle_left", "handle_right"):

@@ -276,8 +276,18 @@ def nla_power(q: np.ndarray, w: np.ndarray) -> np.ndarray:
     return np.concatenate([np.cos(angle)[:, None], vector * factor[:, None]], axis=1)
 
 
+#: What Blender's ``normalize_qt`` makes of a zero quaternion (a replace halfway between q and -q mixes to one).
+ZERO_QUATERNION_AS = np.array([0.0, 1.0, 0.0, 0.0])
+
+
 def _unit(q: np.ndarray) -> np.ndarray:
-    return q / np.sqrt(np.einsum("ij,ij->i", q, q))[:, None]
+    """Rows made unit as Blender's ``normalize_qt`` does: a zero row becomes :data:`ZERO_QUATERNION_AS`."""
+    length = np.sqrt(np.einsum("ij,ij->i", q, q))
+    zero = length == 0.0
+    out = q / np.where(zero, 1.0, length)[:, None]
+    if zero.any():
+        out[zero] = ZERO_QUATERNION_AS
+    return out
 
 
 class _Composer:

@@ -27,8 +27,17 @@ SCALE_TOL = 1e-5
 
 BASE = {"format": "canned-animation", "version": 3, "name": "layered", "fps": 24}
 
+
+def turned_by(w: float) -> dict:
+    """A still clip whose keys give the quaternion (w, 0, 0, 0): the identity, as +1 or as -1."""
+    keys = [{"time": t, "location": [0.0, 0.0, 1.0], "rotation": {"quaternion": [w, 0.0, 0.0, 0.0]}} for t in (0, 1)]
+    return {"animation": {"format": "canned-animation", "version": 1, "name": "still", "keys": keys}}
+
+
 CASES = {
     "single_replace": [{"generator": "hover"}],
+    # halfway between q and -q the replace mixes to a zero quaternion: Blender's normalize_qt makes it (0, 1, 0, 0)
+    "replace_halfway_between_q_and_minus_q": [turned_by(1.0), {**turned_by(-1.0), "at": 0, "influence": 0.5}],
     "combine_half_blend_in": [
         {"generator": "hover"},
         {"generator": "spin", "blend": "combine", "at": "<+0.5", "influence": 0.5, "blend_in": 0.25},

@@ -42,6 +42,8 @@ FREE = {"handle_left_type": "free", "handle_right_type": "free"}
         ([key(0.0, "1.0")], "keys[0].value: must be a number, got"),
         ([key(0.0, 2e6)], "keys[0].value: 2e+06 is out of range"),
         ([key(0.0, 0.0, interpolation="smooth")], "keys[0].interpolation"),
+        ([key(0.0, 0.0, interpolation=["bezier"])], "keys[0].interpolation: unknown value"),
+        ([key(0.0, 0.0, handle_left_type={"free": 1})], "keys[0].handle_left_type: unknown value"),
         ([key(0.0, 0.0, handle_left=[-0.1, 0.0], **FREE)], "keys[0].handle_right: a free handle needs"),
         ([key(0.0, 0.0, handle_left=[-0.1, 0.0, 1.0], handle_right=[0.1, 0.0], **FREE)], "keys[0].handle_left"),
         ([key(0.0, 0.0, handle_left=["a", 0.0], handle_right=[0.1, 0.0], **FREE)], "keys[0].handle_left[0]"),
