@@ -199,11 +199,9 @@ class _ClipSampler:
         self.grid_tau = np.minimum(np.arange(frames + 1) / self.fps, clip.duration)
         prepared = np.unique(np.zeros(0) if prepared is None else prepared)
         self.prepared_tau = prepared[self.off_grid(prepared)]
-        # sampled in one call with the grid, except along a path: a heading holds through a rest from the last
-        # moving sample of the same call, so the grid (the clip's own frames, as its strip plays) is sampled alone
-        together = clip.animation.path_frame is None
-        times = np.concatenate([self.grid_tau, self.prepared_tau]) if together else self.grid_tau
-        sampled = self.motion.sample(clip.first_time + times)
+        # one call for both: along a path a heading holds through a rest from the last moving sample of the call,
+        # so the frames and the keys that play a rest hold the same heading (its NLA strip is made of these poses)
+        sampled = self.motion.sample(clip.first_time + np.concatenate([self.grid_tau, self.prepared_tau]))
         g = len(self.grid_tau)
         #: per variant the clip's poses at its own frames (``grid_tau``): the signs it mixes with, and the poses
         #: :meth:`poses` gives wherever it is asked at one of those times (a clip that starts on a frame of the
@@ -212,10 +210,7 @@ class _ClipSampler:
         self.signs_of = {v: sampled[v].rotation[:g] for v in VARIANTS}
         self.first = {v: (sampled[v].location[0], sampled[v].rotation[0], sampled[v].scale[0]) for v in VARIANTS}
         #: per variant the poses at ``prepared_tau`` (the times the composer will ask for off the frames: the
-        #: timeline's keys), sampled with the grid (alone along a path), each rotation in its grid neighbour's
-        #: hemisphere
-        if not together and self.prepared_tau.size:
-            sampled, g = self.motion.sample(clip.first_time + self.prepared_tau), 0
+        #: timeline's keys), sampled with the grid, each rotation in its grid neighbour's hemisphere
         self.prepared = {v: self._signed(v, sampled[v], slice(g, None), self.prepared_tau) for v in VARIANTS}
 
     #: How close (seconds) a time must be to one of the clip's own frames to take the pose sampled there.
