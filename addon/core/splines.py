@@ -120,6 +120,7 @@ _SLICE_MIN = 512  # sorted t with this many samples per piece: piece-by-piece sl
 
 _BLOCK = 1 << 16  # samples per block on the unsorted path
 _BUCKET_STEPS = 8  # the bucket lookup may advance at most this many pieces per sample, else binary search
+_BUCKET_MIN_SAMPLES = 256  # fewer samples in a call: a binary search each (the same pieces) beats making the table
 
 
 def _bucket_table(times: np.ndarray):
@@ -285,9 +286,10 @@ class CubicBezierChain(Derivatives):
             return out.T
         width = poly.shape[0]
         flat = poly.reshape(width * d, pieces)
+        buckets = self._buckets if m >= _BUCKET_MIN_SAMPLES else None
         for a in range(0, m, _BLOCK):  # a loop over blocks of samples (bounded temporaries), each vectorised
             tb = t[a : a + _BLOCK]
-            seg = _locate(times, self._buckets, tb)
+            seg = _locate(times, buckets, tb)
             s = tb - times[seg]
             c = flat.take(seg, axis=1).reshape(width, d, -1)  # all coefficients of the block, one gather
             _horner(out[:, a : a + _BLOCK], c, s)
