@@ -4,7 +4,7 @@ and baking a 4-clip timeline into Blender against baking its bottom clip alone.
 Plain script, one run each (best of a few repeats), the ratios measured in the same run (goals: at most 1.5; the
 bake within 2x):
 
-    .venv/bin/python benchmarks/bench_timeline.py [--samples 1000000] [--repeats 3] [--bake-repeats 5]
+    .venv/bin/python benchmarks/bench_timeline.py [--samples 1000000] [--repeats 3] [--bake-repeats 21]
 
 The 8 clips follow and overlap each other, replace and combine, with influences, blends, speeds, a reverse and
 repeats; each holds on after it ends (Hold Forward), so most clips weigh at most times. The peer is each clip's own
@@ -81,9 +81,12 @@ def bench_bake(repeats: int) -> None:
     # interleaved, so that both see the same load of a shared machine; the best of each
     rounds = [(once(timeline), once(alone)) for _ in range(repeats)]
     (ours, ours_keys), (peer, peer_keys) = (min(r[i] for r in rounds) for i in (0, 1))
+    paired = float(np.median([t[0] / a[0] for t, a in rounds]))  # each round's own ratio: robust to a slow spell
     print(f"bake, best of {repeats}: the 4-clip timeline {ours * 1e3:7.1f} ms ({ours_keys:,} keys)")
     print(f"bake, best of {repeats}: its bottom clip alone {peer * 1e3:7.1f} ms ({peer_keys:,} keys)")
-    print(f"ratio timeline / clip: {ours / peer:.2f} (goal: at most 2)")
+    print(
+        f"ratio timeline / clip: {ours / peer:.2f} (median of the {repeats} rounds' own: {paired:.2f}; goal: at most 2)"
+    )
 
 
 def best_of(fn, repeats: int) -> float:
@@ -99,7 +102,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=1_000_000)
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--bake-repeats", type=int, default=5)
+    parser.add_argument("--bake-repeats", type=int, default=21)
     args = parser.parse_args()
 
     preset = {"format": "canned-animation", "version": 3, "name": "bench", "fps": 24, "timeline": CLIPS}
