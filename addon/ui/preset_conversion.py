@@ -609,14 +609,19 @@ def animation_from_settings(settings, *, name: str | None = None) -> core_animat
     return core_animation.from_dict(data, source="panel")
 
 
+def apply_header(settings, animation: core_animation.Animation) -> None:
+    """Put ``animation``'s name, description, avatar and fps into the panel (inside the caller's ``quiet()``)."""
+    settings.name = animation.name
+    settings.description = animation.description
+    settings.avatar_shape = animation.avatar_shape
+    settings.avatar_size = animation.avatar_size
+    settings.fps = animation.fps
+
+
 def apply_animation(settings, animation: core_animation.Animation) -> None:
     """Put ``animation`` (keys and settings) into the panel, keeping per key how its rotation and scale were given."""
     with quiet():
-        settings.name = animation.name
-        settings.description = animation.description
-        settings.avatar_shape = animation.avatar_shape
-        settings.avatar_size = animation.avatar_size
-        settings.fps = animation.fps
+        apply_header(settings, animation)
         settings.loop = animation.loop_mode
         settings.repeat = animation.repeat
         settings.interpolating = animation.interpolating

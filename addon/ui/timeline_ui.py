@@ -42,7 +42,7 @@ from ..core import motion as core_motion
 from ..core import timeline as core_timeline
 from ..core.animation import PresetError
 from . import library as library_ui
-from .preset_conversion import animation_from_settings, panel_error
+from .preset_conversion import animation_from_settings, apply_header, panel_error
 from .values import animation_fps, float_value, quiet
 
 SOURCE = "panel"
@@ -448,11 +448,7 @@ def apply_timeline(scene: bpy.types.Scene, animation: core_animation.Animation, 
             )
     settings, holder = scene.canim, scene.canim_timeline
     with quiet():
-        settings.name = animation.name
-        settings.description = animation.description
-        settings.avatar_shape = animation.avatar_shape
-        settings.avatar_size = animation.avatar_size
-        settings.fps = animation.fps
+        apply_header(settings, animation)
     _updating[0] += 1
     try:
         holder.clips.clear()
@@ -605,36 +601,38 @@ def _params_text(clip) -> str:
     return ", ".join(f"{p.name} {param_value(p):g}" for p in clip.params) or "no parameters"
 
 
-def _invoke_unless_given(self, context, _event):
-    """An operator's ``invoke`` that runs at once when a preset name or file is given, else opens the file browser."""
-    if self.preset or self.filepath:
-        return self.execute(context)
-    context.window_manager.fileselect_add(self)
-    return {"RUNNING_MODAL"}
+class _ChoosesPreset:
+    """An operator on a preset named by ``preset`` (a shipped preset's name, declared by each operator with its own
+    description) or chosen as ``filepath`` in the file browser, which opens when neither is given."""
+
+    bl_options = {"REGISTER", "UNDO"}
+
+    filepath: StringProperty(name="File", subtype="FILE_PATH", options={"SKIP_SAVE"})
+    filter_glob: StringProperty(default="*.json", options={"HIDDEN"})
+
+    def invoke(self, context, _event):
+        if self.preset or self.filepath:
+            return self.execute(context)
+        context.window_manager.fileselect_add(self)
+        return {"RUNNING_MODAL"}
+
+    def chosen_path(self) -> Path | None:
+        """The file ``preset`` (``.json`` optional) or ``filepath`` names."""
+        if self.preset:
+            return core_animation.shipped_presets_dir() / f"{self.preset.removesuffix('.json')}.json"
+        return Path(bpy.path.abspath(self.filepath)) if self.filepath else None
 
 
-def _chosen_path(operator) -> Path | None:
-    """The file an operator's ``preset`` (a shipped preset's name, ``.json`` optional) or ``filepath`` names."""
-    if operator.preset:
-        return core_animation.shipped_presets_dir() / f"{operator.preset.removesuffix('.json')}.json"
-    return Path(bpy.path.abspath(operator.filepath)) if operator.filepath else None
-
-
-class CANIM_OT_timeline_add_preset(bpy.types.Operator):
+class CANIM_OT_timeline_add_preset(_ChoosesPreset, bpy.types.Operator):
     """Add a clip of a preset (a shipped preset by name, or a preset file chosen in the file browser)"""
 
     bl_idname = "canim.timeline_add_preset"
     bl_label = "Add Preset Clip"
-    bl_options = {"REGISTER", "UNDO"}
 
     preset: StringProperty(name="Preset", description="A shipped preset's name", options={"SKIP_SAVE"})
-    filepath: StringProperty(name="File", subtype="FILE_PATH", options={"SKIP_SAVE"})
-    filter_glob: StringProperty(default="*.json", options={"HIDDEN"})
-
-    invoke = _invoke_unless_given
 
     def execute(self, context):
-        path = _chosen_path(self)
+        path = self.chosen_path()
         if path is None:
             return _fail(self, "cannot add the clip: no preset given")
         if self.preset and not path.is_file():
@@ -730,21 +728,16 @@ class CANIM_OT_timeline_bake(bpy.types.Operator):
         return {"FINISHED"}
 
 
-class CANIM_OT_timeline_load(bpy.types.Operator):
+class CANIM_OT_timeline_load(_ChoosesPreset, bpy.types.Operator):
     """Load a timeline preset into the Timeline panel (its clips, and its name, avatar and fps into the main panel)"""
 
     bl_idname = "canim.timeline_load"
     bl_label = "Load Timeline"
-    bl_options = {"REGISTER", "UNDO"}
 
     preset: StringProperty(name="Preset", description="A shipped timeline preset's name", options={"SKIP_SAVE"})
-    filepath: StringProperty(name="File", subtype="FILE_PATH", options={"SKIP_SAVE"})
-    filter_glob: StringProperty(default="*.json", options={"HIDDEN"})
-
-    invoke = _invoke_unless_given
 
     def execute(self, context):
-        path = _chosen_path(self)
+        path = self.chosen_path()
         if path is None:
             return _fail(self, "cannot load a timeline: no preset given")
         try:
