@@ -163,11 +163,7 @@ def quaternions_of(values: np.ndarray, rotation_mode: str) -> np.ndarray:
         return rotations.from_euler(values, order=rotation_mode)
     if rotation_mode == "AXIS_ANGLE":
         return placement.axis_angle_quaternions(values)
-    norm = np.linalg.norm(values, axis=1, keepdims=True)
-    zero = norm[:, 0] == 0.0
-    out = values / np.where(zero[:, None], 1.0, norm)
-    out[zero] = (0.0, 1.0, 0.0, 0.0)
-    return out
+    return rotations.normalize_as_blender(values)
 
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -197,7 +193,7 @@ def _property(v: Any, raw: Any, path: str, prop: str, mode: str, fps: float) -> 
     if not isinstance(raw, list) or len(raw) != count:
         shown = f"{len(raw)} entries" if isinstance(raw, list) else "not a list"
         v.fail(path, f"needs {count} channels for {prop} in rotation mode {mode}, got {shown}")
-    limit = MAX_VALUE[prop] if prop != "rotation" or mode in EULER_ORDERS else MAX_VALUE["scale"]
+    limit = _value_limit(prop, mode)
     return tuple(_channel(v, item, f"{path}[{i}]", limit, fps) for i, item in enumerate(raw))
 
 
@@ -213,9 +209,19 @@ def _channel(v: Any, raw: Any, path: str, limit: float, fps: float) -> Channel:
     cycles = _cycles(v, spec["cycles"], f"{path}.cycles") if "cycles" in spec else None
     columns = _plain_keys(keys, limit)  # the common case checked in bulk; anything else key by key, for the message
     if columns is None:
-        columns = key_columns([_key(v, key, f"{path}.keys[{i}]", limit) for i, key in enumerate(keys)])
+        columns = _keys_one_by_one(v, keys, path, limit)
     options = {"extrapolation": extrapolation, "auto_smoothing": smoothing, "cycles": cycles}
     return _checked_channel(v, columns, options, path, fps)
+
+
+def _value_limit(prop: str, rotation_mode: str) -> float:
+    """The largest magnitude of a channel value of ``prop``: quaternion and axis-angle components as scale factors."""
+    return MAX_VALUE[prop] if prop != "rotation" or rotation_mode in EULER_ORDERS else MAX_VALUE["scale"]
+
+
+def _keys_one_by_one(v: Any, keys: list, path: str, limit: float) -> dict:
+    """The columns of JSON ``keys`` read key by key (:func:`_key`): the first bad field named ``PATH.keys[i].FIELD``."""
+    return key_columns([_key(v, key, f"{path}.keys[{i}]", limit) for i, key in enumerate(keys)])
 
 
 def _check_key_count(v: Any, count: int, path: str) -> None:
@@ -241,7 +247,7 @@ def from_columns(v: Any, rotation_mode: str, props: dict, *, fps: float, path: s
     for prop, given in props.items():
         if len(given) != width(prop, rotation_mode):
             v.fail(f"{path}.{prop}", f"needs {width(prop, rotation_mode)} channels, got {len(given)}")
-        limit = MAX_VALUE[prop] if prop != "rotation" or rotation_mode in EULER_ORDERS else MAX_VALUE["scale"]
+        limit = _value_limit(prop, rotation_mode)
         channels = []
         for i, (columns, options) in enumerate(given):
             where = f"{path}.{prop}[{i}]"
@@ -250,8 +256,7 @@ def from_columns(v: Any, rotation_mode: str, props: dict, *, fps: float, path: s
                 _cycles(v, {name: getattr(options["cycles"], name) for name in CYCLE_FIELDS}, f"{where}.cycles")
             checked = _plain_columns(columns, limit)
             if checked is None:  # the first bad field named, as in a preset's keys
-                keys = [_json_key(key) for key in _key_rows(columns)]
-                checked = key_columns([_key(v, key, f"{where}.keys[{j}]", limit) for j, key in enumerate(keys)])
+                checked = _keys_one_by_one(v, [_json_key(key) for key in _key_rows(columns)], where, limit)
             channels.append(_checked_channel(v, checked, options, where, fps))
         out[prop] = tuple(channels)
     return ArtistCurves(rotation_mode=rotation_mode, **out)

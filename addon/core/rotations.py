@@ -45,6 +45,7 @@ __all__ = [
     "multiply_rows",
     "norm",
     "normalize",
+    "normalize_as_blender",
     "power",
     "rotate_vectors",
     "slerp",
@@ -227,6 +228,21 @@ def norm(q) -> np.ndarray:
 def normalize(q) -> np.ndarray:
     """``q / |q|`` for any finite components (scaled by a power of two first); a zero quaternion raises ValueError."""
     return _unit(_as_quat(q), _zero_message("q"))
+
+
+#: What Blender's ``normalize_qt`` makes of a zero quaternion (a replace halfway between q and -q mixes to one).
+BLENDER_ZERO_QUATERNION = np.array([0.0, 1.0, 0.0, 0.0])
+
+
+def normalize_as_blender(q: np.ndarray) -> np.ndarray:
+    """Rows ``(m, 4)`` of finite quaternions made unit as Blender's ``normalize_qt`` does: a zero row becomes
+    :data:`BLENDER_ZERO_QUATERNION` instead of an error (what an object with such a quaternion shows)."""
+    length = np.sqrt(np.einsum("ij,ij->i", q, q))
+    zero = length == 0.0
+    out = q / np.where(zero, 1.0, length)[:, None]
+    if zero.any():
+        out[zero] = BLENDER_ZERO_QUATERNION
+    return out
 
 
 def inverse(q) -> np.ndarray:

@@ -271,20 +271,6 @@ def nla_power(q: np.ndarray, w: np.ndarray) -> np.ndarray:
     return np.concatenate([np.cos(angle)[:, None], vector * factor[:, None]], axis=1)
 
 
-#: What Blender's ``normalize_qt`` makes of a zero quaternion (a replace halfway between q and -q mixes to one).
-ZERO_QUATERNION_AS = np.array([0.0, 1.0, 0.0, 0.0])
-
-
-def _unit(q: np.ndarray) -> np.ndarray:
-    """Rows made unit as Blender's ``normalize_qt`` does: a zero row becomes :data:`ZERO_QUATERNION_AS`."""
-    length = np.sqrt(np.einsum("ij,ij->i", q, q))
-    zero = length == 0.0
-    out = q / np.where(zero, 1.0, length)[:, None]
-    if zero.any():
-        out[zero] = ZERO_QUATERNION_AS
-    return out
-
-
 class _Composer:
     """The timeline's clips compiled once; :meth:`compose` mixes them at any times."""
 
@@ -383,11 +369,15 @@ class _Composer:
                 return [lc, qc, sc]
             return [location + (lc - location) * wc, rotation + (qc - rotation) * wc, scale + (sc - scale) * wc]
         l0, q0, s0 = sampler.first[variant]
-        change = _unit(rotations.multiply_rows(rotations.conjugate(q0)[None, :], qc))
+        change = rotations.normalize_as_blender(rotations.multiply_rows(rotations.conjugate(q0)[None, :], qc))
         ratio = sc / s0
         if not whole:
             change, ratio = nla_power(change, w), ratio**wc
-        return [location + (lc - l0) * wc, rotations.multiply_rows(_unit(rotation), change), scale * ratio]
+        return [
+            location + (lc - l0) * wc,
+            rotations.multiply_rows(rotations.normalize_as_blender(rotation), change),
+            scale * ratio,
+        ]
 
 
 class TimelineMotion(core_motion.Motion):
@@ -434,7 +424,7 @@ class TimelineMotion(core_motion.Motion):
                 frame=frame,
                 time=time,
                 location=location,
-                rotation=rotations.make_sign_continuous(_unit(rotation)),
+                rotation=rotations.make_sign_continuous(rotations.normalize_as_blender(rotation)),
                 scale=scale,
             )
         return result
@@ -701,7 +691,7 @@ def _animation(v: Validator, timeline: Timeline) -> Animation:
     n = len(key_times)
     timeline.composer.remember(frame_times, {v: tuple(a[n:] for a in arrays) for v, arrays in composed.items()})
     location, rotation, scale = (a[:n] for a in composed["interpolating"])
-    rotation = rotations.make_sign_continuous(_unit(rotation))
+    rotation = rotations.make_sign_continuous(rotations.normalize_as_blender(rotation))
     rows = zip(key_times.tolist(), location.tolist(), scale.tolist(), rotation.tolist(), strict=True)
     keys = tuple(Key.poses((t, p, s, {"rotation": tuple(q)}) for t, p, s, q in rows))  # Python floats at once
     return Animation(
